@@ -1,0 +1,197 @@
+"""A scene: what to shade (mesh), how it reflects (material), what lights it, and who looks.
+
+``Scene`` is an immutable value: the web UI and the lessons make a new one with
+:meth:`Scene.with_` for every change, and the renderer caches what does not change between two
+scenes (the VTK pipeline for the mesh, per-triangle tables, the visibility buffer).
+
+The same fields are stored in scene files (TOML), see :mod:`explorer.scenefile`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Literal
+
+from .lights import AmbientLight, Light, check_lights
+from .material import Material
+from .validation import Vector3, check_choice, check_real, check_vector
+
+Viewer = Literal["local", "infinite"]
+Shading = Literal["flat", "vertex", "pixel"]
+Model = Literal["phong", "blinn-phong"]
+Display = Literal["clamp", "tonemap"]
+
+VIEWERS: tuple[str, ...] = ("local", "infinite")
+SHADINGS: tuple[str, ...] = ("flat", "vertex", "pixel")
+MODELS: tuple[str, ...] = ("phong", "blinn-phong")
+DISPLAYS: tuple[str, ...] = ("clamp", "tonemap")
+
+#: Built-in meshes by name (see :mod:`explorer.meshes`); ``resolution`` means, per mesh:
+#: sphere → theta = phi resolution; icosphere → subdivisions; torus → segments around the ring;
+#: plane → cells along each side; cylinder → facets; the PyVista example meshes ignore it.
+BUILTIN_MESHES: tuple[str, ...] = ("sphere", "icosphere", "torus", "plane", "cube", "cylinder",
+                                   "airplane", "nut", "ant", "cow", "bunny_coarse", "teapot")
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    """A mesh by name (a built-in, with its resolution) or by file path (any format PyVista reads).
+
+    >>> MeshSpec("sphere", resolution=32)
+    MeshSpec(name='sphere', resolution=32, path=None)
+    """
+
+    name: str = "sphere"
+    resolution: int | None = None
+    path: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.path is not None:
+            if not isinstance(self.path, str) or not self.path:
+                raise ValueError(f"mesh path must be a non-empty string, got {self.path!r}")
+            object.__setattr__(self, "name", "file")
+        else:
+            check_choice("mesh name", self.name, BUILTIN_MESHES)
+        if self.resolution is not None:
+            if isinstance(self.resolution, bool) or not isinstance(self.resolution, int) \
+                    or not 1 <= self.resolution <= 2048:
+                raise ValueError("mesh resolution must be a whole number in [1, 2048], "
+                                 f"got {self.resolution!r}")
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A pinhole (or parallel) camera with PyVista's fields.
+
+    ``view_angle`` is the vertical field of view in degrees (VTK's convention); with
+    ``parallel_projection`` the visible height is 2·``parallel_scale``.
+
+    >>> Camera(position=(0, 0, 5)).direction
+    (0.0, 0.0, -1.0)
+    """
+
+    position: Vector3 = (0.0, 0.0, 5.0)
+    focal_point: Vector3 = (0.0, 0.0, 0.0)
+    view_up: Vector3 = (0.0, 1.0, 0.0)
+    view_angle: float = 30.0
+    parallel_projection: bool = False
+    parallel_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "position", check_vector("camera position", self.position))
+        set_(self, "focal_point", check_vector("camera focal_point", self.focal_point))
+        set_(self, "view_up", check_vector("camera view_up", self.view_up, nonzero=True))
+        set_(self, "view_angle", check_real("camera view_angle", self.view_angle, low=0.0,
+                                            high=179.0, low_open=True))
+        set_(self, "parallel_scale", check_real("camera parallel_scale", self.parallel_scale,
+                                                low=0.0, low_open=True))
+        if not isinstance(self.parallel_projection, bool):
+            raise ValueError("camera parallel_projection must be true or false, "
+                             f"got {self.parallel_projection!r}")
+        d = [f - p for f, p in zip(self.focal_point, self.position, strict=True)]
+        if math.hypot(*d) == 0.0:
+            raise ValueError("camera position and focal_point must differ")
+        cross = (d[1] * self.view_up[2] - d[2] * self.view_up[1],
+                 d[2] * self.view_up[0] - d[0] * self.view_up[2],
+                 d[0] * self.view_up[1] - d[1] * self.view_up[0])
+        if math.hypot(*cross) == 0.0:
+            raise ValueError("camera view_up must not be parallel to the viewing direction")
+
+    @property
+    def direction(self) -> Vector3:
+        """Unit direction of projection (from position towards focal point)."""
+        d = [f - p for f, p in zip(self.focal_point, self.position, strict=True)]
+        n = math.hypot(*d)
+        return tuple(x / n for x in d)  # type: ignore[return-value]
+
+    @classmethod
+    def from_pyvista(cls, camera: Any) -> Camera:
+        """Copy the fields of a ``pyvista.Camera`` (or any object with the same attributes)."""
+        return cls(position=tuple(camera.position), focal_point=tuple(camera.focal_point),
+                   view_up=tuple(camera.up), view_angle=float(camera.view_angle),
+                   parallel_projection=bool(camera.parallel_projection),
+                   parallel_scale=float(camera.parallel_scale))
+
+    def with_(self, **changes: object) -> Camera:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class ViewOptions:
+    """How a scene is shown: shading frequency, the reflection models side by side, size, display.
+
+    ``blinn_exponent``: "same" uses the material's h for Blinn-Phong too; "matched" fits the
+    Blinn exponent so that the highlight has Phong's size (see :func:`explorer.shading.matched_blinn_exponent`).
+    """
+
+    shading: Shading = "pixel"
+    models: tuple[Model, ...] = ("phong", "blinn-phong")
+    size: tuple[int, int] = (512, 512)
+    display: Display = "clamp"
+    blinn_exponent: Literal["same", "matched"] = "same"
+
+    def __post_init__(self) -> None:
+        check_choice("shading", self.shading, SHADINGS)
+        check_choice("display", self.display, DISPLAYS)
+        check_choice("blinn_exponent", self.blinn_exponent, ("same", "matched"))
+        models = self.models
+        if isinstance(models, str) or not isinstance(models, (list, tuple)) \
+                or not 1 <= len(models) <= 2:
+            raise ValueError(f"models must list one or two of {MODELS!r}, got {models!r}")
+        for m in models:
+            check_choice("models entry", m, MODELS)
+        object.__setattr__(self, "models", tuple(models))
+        size = self.size
+        if not isinstance(size, (list, tuple)) or len(size) != 2 or any(
+                isinstance(s, bool) or not isinstance(s, int) or not 16 <= s <= 4096 for s in size):
+            raise ValueError(f"size must be (width, height), whole numbers in [16, 4096], got {size!r}")
+        object.__setattr__(self, "size", tuple(size))
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Everything needed to render: mesh, material, lights, ambient light, camera and viewer.
+
+    ``mesh`` is a :class:`MeshSpec` (kept in scene files) or a PyVista mesh (in code).
+    ``viewer="local"``: v points from each surface point to the camera position;
+    ``viewer="infinite"``: v = −(direction of projection) everywhere (Blinn's observer at infinity).
+    """
+
+    mesh: Any = field(default_factory=MeshSpec)
+    material: Material = field(default_factory=Material)
+    lights: tuple[Light, ...] = ()
+    ambient: AmbientLight = field(default_factory=AmbientLight)
+    camera: Camera = field(default_factory=Camera)
+    viewer: Viewer = "local"
+    view: ViewOptions = field(default_factory=ViewOptions)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.material, Material):
+            raise ValueError(f"material must be an explorer.Material, got {self.material!r}")
+        if not isinstance(self.ambient, AmbientLight):
+            raise ValueError(f"ambient must be an explorer.AmbientLight, got {self.ambient!r}")
+        object.__setattr__(self, "lights", check_lights(self.lights))
+        if not isinstance(self.camera, Camera):
+            if all(hasattr(self.camera, a) for a in ("position", "focal_point", "up")):
+                object.__setattr__(self, "camera", Camera.from_pyvista(self.camera))
+            else:
+                raise ValueError(f"camera must be an explorer.Camera or pyvista.Camera, "
+                                 f"got {self.camera!r}")
+        check_choice("viewer", self.viewer, VIEWERS)
+        if not isinstance(self.view, ViewOptions):
+            raise ValueError(f"view must be an explorer.ViewOptions, got {self.view!r}")
+        if isinstance(self.mesh, str):
+            object.__setattr__(self, "mesh", MeshSpec(self.mesh))
+
+    def with_(self, **changes: object) -> Scene:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def view_kwargs(self) -> dict[str, Any]:
+        """The viewer as keyword arguments for :func:`explorer.shade`: ``eye=`` or ``view_direction=``."""
+        if self.viewer == "local":
+            return {"eye": self.camera.position}
+        return {"view_direction": self.camera.direction}

@@ -1,0 +1,124 @@
+"""Checks shared by every public constructor and function.
+
+Each check raises :class:`ValueError` naming the argument and what is allowed, so that bad input
+from a scene file, the command line or the browser is refused at once and nothing is half-changed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+Vector3 = tuple[float, float, float]
+
+
+def check_real(name: str, value: Any, *, low: float | None = None, high: float | None = None,
+               low_open: bool = False) -> float:
+    """Return ``value`` as a finite float inside [low, high] (or (low, high] with ``low_open``).
+
+    >>> check_real("ka", 0.5, low=0.0, high=1.0)
+    0.5
+    >>> check_real("ka", 1.5, low=0.0, high=1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: ka must be a number in [0, 1], got 1.5
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a number{_range_text(low, high, low_open)}, "
+                         f"got {value!r}")
+    x = float(value)
+    bad = not math.isfinite(x)
+    if low is not None and (x < low or (low_open and x <= low)):
+        bad = True
+    if high is not None and x > high:
+        bad = True
+    if bad:
+        raise ValueError(f"{name} must be a number{_range_text(low, high, low_open)}, got {value!r}")
+    return x
+
+
+def _range_text(low: float | None, high: float | None, low_open: bool) -> str:
+    if low is None and high is None:
+        return " (finite)"
+    if high is None:
+        return f" > {_fmt(low)} (finite)" if low_open else f" >= {_fmt(low)} (finite)"
+    if low is None:
+        return f" <= {_fmt(high)}"
+    return f" in {'(' if low_open else '['}{_fmt(low)}, {_fmt(high)}]"
+
+
+def _fmt(x: float | None) -> str:
+    return f"{x:g}"
+
+
+def check_vector(name: str, value: Any, *, nonzero: bool = False) -> Vector3:
+    """Return ``value`` as a tuple of three finite floats; ``nonzero`` rejects the zero vector.
+
+    >>> check_vector("direction", (0, 0, -1), nonzero=True)
+    (0.0, 0.0, -1.0)
+    """
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
+        raise ValueError(f"{name} must be three finite numbers (x, y, z), got {value!r}")
+    if len(value) != 3:
+        raise ValueError(f"{name} must be three finite numbers (x, y, z), got {len(value)} values")
+    out = tuple(check_real(f"{name}[{i}]", v) for i, v in enumerate(value))
+    if nonzero and math.hypot(*out) == 0.0:
+        raise ValueError(f"{name} must have non-zero length, got {value!r}")
+    return out  # type: ignore[return-value]
+
+
+def check_color(name: str, value: Any) -> Vector3:
+    """Return ``value`` as an RGB triple with every channel in [0, 1].
+
+    >>> check_color("color", (1, 0.5, 0))
+    (1.0, 0.5, 0.0)
+    """
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)) \
+            or len(value) != 3:
+        raise ValueError(f"{name} must be an RGB triple with channels in [0, 1], got {value!r}")
+    return tuple(check_real(f"{name}[{i}]", v, low=0.0, high=1.0)  # type: ignore[return-value]
+                 for i, v in enumerate(value))
+
+
+def check_points(name: str, value: Any) -> np.ndarray:
+    """Return ``value`` as a float64 array of shape (N, 3) with finite entries.
+
+    >>> check_points("points", [[0, 0, float("nan")]])
+    Traceback (most recent call last):
+    ...
+    ValueError: points must be finite (no NaN or inf)
+    """
+    return np.ascontiguousarray(check_point_columns(name, value).T)
+
+
+def check_point_columns(name: str, value: Any) -> np.ndarray:
+    """Validate an (N, 3) array of real, finite numbers; return it as a (3, N) float64 array.
+
+    The (3, N) layout gives three contiguous columns x, y, z (structure of arrays).
+    """
+    arr = np.asarray(value)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"{name} must be an array of shape (N, 3), got shape {arr.shape}")
+    if arr.dtype == np.bool_ or not np.issubdtype(arr.dtype, np.number) \
+            or np.issubdtype(arr.dtype, np.complexfloating):
+        raise ValueError(f"{name} must hold real numbers, got dtype {arr.dtype}")
+    cols = np.ascontiguousarray(arr.T, dtype=np.float64)
+    # one pass without a temporary: the sum is finite when every entry is (the exact test runs
+    # only if the sum overflowed or met a NaN/inf)
+    if not np.isfinite(cols.sum()) and not np.isfinite(cols).all():
+        raise ValueError(f"{name} must be finite (no NaN or inf)")
+    return cols
+
+
+def check_choice(name: str, value: Any, allowed: Sequence[str]) -> str:
+    """Return ``value`` if it is one of ``allowed``.
+
+    >>> check_choice("model", "phong", ("phong", "blinn-phong"))
+    'phong'
+    """
+    if not isinstance(value, str) or value not in allowed:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}, got {value!r}")
+    return value

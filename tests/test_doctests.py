@@ -1,0 +1,18 @@
+"""Run the docstring examples of the core modules: they are documentation that must stay true."""
+
+import doctest
+import importlib
+
+import pytest
+
+CORE_MODULES = ["explorer", "explorer.validation", "explorer.vectors", "explorer.material",
+                "explorer.lights", "explorer.scene", "explorer.plan", "explorer.shading",
+                "explorer.balance"]
+
+
+@pytest.mark.parametrize("name", CORE_MODULES)
+def test_docstring_examples(name):
+    module = importlib.import_module(name)
+    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0, f"{name} has no examples"
+    assert result.failed == 0
