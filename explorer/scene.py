@@ -124,7 +124,8 @@ class ViewOptions:
     """How a scene is shown: shading frequency, the reflection models side by side, size, display.
 
     ``blinn_exponent``: "same" uses the material's h for Blinn-Phong too; "matched" fits the
-    Blinn exponent so that the highlight has Phong's size (see :func:`explorer.shading.matched_blinn_exponent`).
+    Blinn exponent so that the highlight has Phong's size
+    (see :func:`explorer.shading.matched_blinn_exponent`).
     """
 
     shading: Shading = "pixel"
