@@ -43,6 +43,8 @@ _LAZY = {
     "render": "explorer.render",
     "Renderer": "explorer.render",
     "Frame": "explorer.render",
+    "PixelSample": "explorer.render",
+    "effective_material": "explorer.render",
     "reference": "explorer.reference",
     "compare": "explorer.compare",
     "build_mesh": "explorer.meshes",

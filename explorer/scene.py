@@ -31,7 +31,7 @@ DISPLAYS: tuple[str, ...] = ("clamp", "tonemap")
 #: sphere → theta = phi resolution; icosphere → subdivisions; torus → segments around the ring;
 #: plane → cells along each side; cylinder → facets; the PyVista example meshes ignore it.
 BUILTIN_MESHES: tuple[str, ...] = ("sphere", "icosphere", "torus", "plane", "cube", "cylinder",
-                                   "airplane", "nut", "ant", "cow", "bunny_coarse", "teapot")
+                                   "airplane", "nut", "ant", "hills")
 
 
 @dataclass(frozen=True)

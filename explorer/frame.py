@@ -1,0 +1,98 @@
+"""A rendered frame: linear HDR colours, coverage, timings, and what each pixel was computed from.
+
+``Frame.rgb`` holds the lecture's E = E_a + Σ(E_d + E_s)·f_att per pixel, linear and unclamped —
+values above 1 are the lecture's "overflow" (``Frame.clipped``).  For a display or a PNG,
+:meth:`Frame.to_uint8` maps them to 8 bits:
+
+- ``"clamp"``: min(E, 1)·255, rounded — what a monitor does with overflow; no gamma.
+- ``"tonemap"``: extended Reinhard per channel, E·(1 + E/W²)/(1 + E) with the white point
+  W = max(1, largest covered value): W maps to 1, so nothing clips, and an image that does not
+  overflow (W = 1) comes out exactly as with "clamp".
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .scene import DISPLAYS
+from .validation import check_choice
+
+
+@dataclass(frozen=True, eq=False)
+class PixelSample:
+    """What one pixel's colour was computed from: rgb = Σ_i weights_i · shade(points_i, normals_i).
+
+    k = 1 sample for "pixel" (the hit point, interpolated unit normal) and "flat" (the centroid,
+    the unit face normal); k = 3 for "vertex" (the corners, their normals, the barycentric
+    weights).  Normals are already flipped towards the camera (two-sided lighting).
+    """
+
+    points: np.ndarray     # (k, 3)
+    normals: np.ndarray    # (k, 3)
+    weights: np.ndarray    # (k,)
+    triangle: int          # id of the triangle seen (−1 for an analytic reference)
+
+
+@dataclass(frozen=True, eq=False)
+class Frame:
+    """One rendered image; see the module docstring for the display mappings."""
+
+    rgb: np.ndarray                      # (H, W, 3) float64, linear HDR, background 0
+    mask: np.ndarray                     # (H, W) bool, the surface covers the pixel centre
+    timings: dict[str, float]            # stage → seconds: raster, reconstruct, shade, total, …
+    plan: Any                            # the ShadingPlan used
+    scene: Any
+    shading: str                         # "flat" | "vertex" | "pixel" | "reference"
+    model: str
+    window_size: tuple[int, int]         # (W, H)
+    ids: np.ndarray | None = None        # (H, W) int32 triangle ids, −1 background
+    sampler: Callable[[int, int], PixelSample] | None = field(default=None, repr=False)
+
+    @property
+    def clipped(self) -> np.ndarray:
+        """(H, W) bool: covered pixels where some channel exceeds 1 (overflow of the model)."""
+        return self.mask & (self.rgb > 1.0).any(axis=-1)
+
+    def white_point(self) -> float:
+        """W = max(1, the largest covered channel value): the value "tonemap" maps to 255."""
+        covered = self.rgb[self.mask]
+        return max(1.0, float(covered.max())) if covered.size else 1.0
+
+    def to_uint8(self, display: str | None = None, *, white: float | None = None) -> np.ndarray:
+        """(H, W, 3) uint8 for a PNG: ``display`` "clamp" or "tonemap" (default: the scene's).
+
+        ``white`` overrides the tone-mapping white point W (e.g. one W shared by two panels
+        shown side by side); it must be ≥ 1.
+        """
+        display = self.scene.view.display if display is None else display
+        check_choice("display", display, DISPLAYS)
+        e = self.rgb
+        if display == "tonemap":
+            w = self.white_point() if white is None else float(white)
+            if not w >= 1.0 or not np.isfinite(w):
+                raise ValueError(f"white must be a finite number >= 1, got {white!r}")
+            e = tonemap(e, w)
+        return np.rint(np.clip(e, 0.0, 1.0) * 255.0).astype(np.uint8)
+
+    def sample(self, row: int, col: int) -> PixelSample | None:
+        """What pixel (row, col) was computed from (row 0 at the top); None on the background."""
+        width, height = self.window_size
+        if isinstance(row, bool) or isinstance(col, bool) or not (
+                isinstance(row, (int, np.integer)) and isinstance(col, (int, np.integer))) \
+                or not (0 <= row < height and 0 <= col < width):
+            raise ValueError(f"pixel (row, col) must be whole numbers in [0, {height}) × "
+                             f"[0, {width}), got ({row!r}, {col!r})")
+        if not self.mask[row, col] or self.sampler is None:
+            return None
+        triangle = int(self.ids[row, col]) if self.ids is not None else -1
+        return self.sampler(int(row) * width + int(col), triangle)
+
+
+def tonemap(e: np.ndarray, white: float) -> np.ndarray:
+    """Extended Reinhard, per channel: E·(1 + E/W²)/(1 + E); E = W → 1, W = 1 → identity on [0, 1]."""
+    e = np.maximum(e, 0.0)
+    return e * (1.0 + e / (white * white)) / (1.0 + e)

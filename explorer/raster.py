@@ -1,0 +1,200 @@
+"""Rasterization by VTK: a *visibility buffer* — which triangle covers each pixel centre.
+
+VTK draws the triangle mesh unlit, every triangle in its own flat colour RGB = id + 1 (24 bits,
+so up to 16 777 214 triangles), on a black background, with **anti-aliasing off** (multisampling
+or FXAA would blend two ids into a third).  Reading the pixels back and decoding the colours gives
+the triangle id per pixel (−1 = background); nothing else is taken from VTK — the lighting is
+ours (:mod:`explorer.reconstruct`, :mod:`explorer.shading`).
+
+Orientation: ``ids[row, col]`` with row 0 at the **top**, like ``pyvista.Plotter.screenshot()``
+(VTK's buffers start at the bottom row).  The camera is copied into VTK on every render, and the
+clipping range is reset from the mesh bounds so the whole mesh lies between the near and far
+planes (a mesh behind the camera simply draws nothing).
+
+OpenGL contexts belong to one thread.  All VTK calls therefore run on one private worker thread
+per :class:`Rasterizer`, so callers may come from any thread (the web UI shades off its event
+loop); a lock serializes them.
+"""
+
+from __future__ import annotations
+
+import threading
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .scene import Camera
+
+#: Largest triangle count the 24-bit id colours can encode (0 is the background).
+MAX_TRIANGLES = 2**24 - 2
+
+#: Largest window side accepted.
+MAX_WINDOW_SIDE = 4096
+
+
+@dataclass(frozen=True)
+class CameraMatrices:
+    """The VTK camera as used for one render: composite projection (world → NDC) and its inverse."""
+
+    projection: np.ndarray         # (4, 4) world → normalized device coordinates
+    inverse: np.ndarray            # (4, 4) NDC → world
+    position: tuple[float, float, float]
+    direction: tuple[float, float, float]
+    parallel: bool
+
+
+def id_colors(n_triangles: int) -> np.ndarray:
+    """(T, 3) uint8 colours encoding triangle id + 1: R = low byte, G = middle, B = high byte."""
+    if n_triangles > MAX_TRIANGLES:
+        raise ValueError(f"meshes may have at most {MAX_TRIANGLES} triangles, got {n_triangles}")
+    code = np.arange(1, n_triangles + 1, dtype=np.uint32)
+    return np.stack([code & 0xFF, (code >> 8) & 0xFF, (code >> 16) & 0xFF], axis=1).astype(np.uint8)
+
+
+def decode_ids(rgba: np.ndarray, width: int, height: int) -> np.ndarray:
+    """VTK's RGBA bytes (bottom row first) → (H, W) int32 triangle ids, −1 for the background."""
+    code = rgba.view(np.uint32).reshape(height, width)[::-1] & 0xFFFFFF
+    return code.astype(np.int32) - 1
+
+
+class Rasterizer:
+    """An off-screen VTK render window drawing visibility buffers; one actor per cached mesh."""
+
+    def __init__(self, max_meshes: int = 4) -> None:
+        self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="explorer-vtk")
+        self._lock = threading.Lock()
+        self._max_meshes = max_meshes
+        self._actors: dict[Any, Any] = {}     # mesh key → vtkActor (insertion order = LRU order)
+        self._window: Any = None
+        self.renders = 0                       # how many visibility buffers VTK drew
+
+    # --- public, thread-safe ---------------------------------------------------------------
+
+    def visibility(self, key: Any, mesh: Any, camera: Camera, window_size: tuple[int, int],
+                   *, cull: str = "none") -> tuple[np.ndarray, CameraMatrices, dict[str, float]]:
+        """Draw ``mesh`` (triangles only) seen by ``camera``: (ids (H, W), camera matrices, timings).
+
+        ``cull``: "none", "back" or "front" — which faces VTK may skip (closed meshes only).
+        """
+        with self._lock:
+            return self._executor.submit(self._draw, key, mesh, camera, window_size, cull).result()
+
+    def close(self) -> None:
+        """Release the render window (the object can not be used afterwards)."""
+        with self._lock:
+            if self._window is not None:
+                self._executor.submit(self._finalize).result()
+            self._executor.shutdown(wait=True)
+
+    # --- the VTK thread ------------------------------------------------------------------------
+
+    def _draw(self, key: Any, mesh: Any, camera: Camera, window_size: tuple[int, int],
+              cull: str) -> tuple[np.ndarray, CameraMatrices, dict[str, float]]:
+        import time
+
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+        from vtkmodules.vtkCommonCore import vtkUnsignedCharArray
+
+        t0 = time.perf_counter()
+        window, renderer = self._ensure_window()
+        actor = self._actor(key, mesh)
+        for other in self._actors.values():
+            other.SetVisibility(other is actor)
+        prop = actor.GetProperty()
+        prop.SetBackfaceCulling(cull == "back")
+        prop.SetFrontfaceCulling(cull == "front")
+        width, height = window_size
+        if tuple(window.GetSize()) != (width, height):
+            window.SetSize(width, height)
+        vtk_camera = renderer.GetActiveCamera()
+        _set_camera(vtk_camera, camera)
+        renderer.ResetCameraClippingRange(*mesh.bounds)
+        window.Render()
+        t1 = time.perf_counter()
+        buffer = vtkUnsignedCharArray()
+        window.GetRGBACharPixelData(0, 0, width - 1, height - 1, 0, buffer, 0)
+        ids = decode_ids(vtk_to_numpy(buffer), width, height)
+        self.renders += 1
+        t2 = time.perf_counter()
+        return ids, _matrices(vtk_camera, camera, width / height), {"raster_render": t1 - t0,
+                                                                  "readback": t2 - t1}
+
+    def _ensure_window(self) -> tuple[Any, Any]:
+        if self._window is None:
+            import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (registers the OpenGL window)
+            from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow
+
+            window = vtkRenderWindow()
+            window.SetOffScreenRendering(True)
+            window.SetMultiSamples(0)                  # anti-aliasing off: ids must stay exact
+            window.SetAlphaBitPlanes(True)
+            renderer = vtkRenderer()
+            renderer.SetBackground(0.0, 0.0, 0.0)
+            renderer.SetUseFXAA(False)
+            window.AddRenderer(renderer)
+            self._window, self._renderer = window, renderer
+        return self._window, self._renderer
+
+    def _actor(self, key: Any, mesh: Any) -> Any:
+        actor = self._actors.pop(key, None)
+        if actor is None:
+            actor = _id_actor(mesh)
+            self._renderer.AddActor(actor)
+            while len(self._actors) >= self._max_meshes:
+                oldest = next(iter(self._actors))
+                self._renderer.RemoveActor(self._actors.pop(oldest))
+        self._actors[key] = actor              # most recently used last
+        return actor
+
+    def _finalize(self) -> None:
+        for actor in self._actors.values():
+            self._renderer.RemoveActor(actor)
+        self._actors.clear()
+        self._window.Finalize()
+        self._window = self._renderer = None
+
+
+def _id_actor(mesh: Any) -> Any:
+    """A VTK actor drawing each triangle unlit in its id colour."""
+    import pyvista as pv
+    from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
+
+    surface = pv.PolyData(mesh.points, faces=mesh.faces)     # geometry only, no point data
+    surface.cell_data["explorer_id"] = id_colors(mesh.n_cells)
+    mapper = vtkPolyDataMapper()
+    mapper.SetInputData(surface)
+    mapper.SetScalarModeToUseCellFieldData()
+    mapper.SelectColorArray("explorer_id")
+    mapper.SetColorModeToDirectScalars()       # uint8 RGB used as is, no lookup table
+    mapper.ScalarVisibilityOn()
+    mapper.InterpolateScalarsBeforeMappingOff()
+    actor = vtkActor()
+    actor.SetMapper(mapper)
+    prop = actor.GetProperty()
+    prop.LightingOff()                          # colour = the id colour, exactly
+    prop.SetInterpolationToFlat()
+    prop.SetAmbient(1.0)
+    prop.SetDiffuse(0.0)
+    prop.SetSpecular(0.0)
+    return actor
+
+
+def _set_camera(vtk_camera: Any, camera: Camera) -> None:
+    """Copy every field of ``camera`` into the VTK camera (nothing stale survives)."""
+    vtk_camera.SetPosition(*camera.position)
+    vtk_camera.SetFocalPoint(*camera.focal_point)
+    vtk_camera.SetViewUp(*camera.view_up)
+    vtk_camera.SetViewAngle(camera.view_angle)
+    vtk_camera.SetParallelProjection(camera.parallel_projection)
+    vtk_camera.SetParallelScale(camera.parallel_scale)
+    vtk_camera.OrthogonalizeViewUp()
+
+
+def _matrices(vtk_camera: Any, camera: Camera, aspect: float) -> CameraMatrices:
+    m = vtk_camera.GetCompositeProjectionTransformMatrix(aspect, -1.0, 1.0)
+    projection = np.array([[m.GetElement(i, j) for j in range(4)] for i in range(4)])
+    return CameraMatrices(projection=projection, inverse=np.linalg.inv(projection),
+                          position=camera.position, direction=camera.direction,
+                          parallel=camera.parallel_projection)
