@@ -92,8 +92,8 @@ class _Style:
         return self.px(16)
 
     def font(self, role: str) -> ImageFont.FreeTypeFont:
-        base = {"title": 26, "sub": 19, "caption": 16, "tick": 15}[role]
-        return _font(self.px(base), bold=role == "title")
+        base, smallest = {"title": (26, 12), "sub": (19, 10), "caption": (16, 10), "tick": (15, 9)}[role]
+        return _font(max(smallest, self.px(base)), bold=role == "title")
 
     def line(self, role: str) -> int:
         ascent, descent = self.font(role).getmetrics()
@@ -302,6 +302,7 @@ def side_by_side(frames: Mapping[str, Any] | Sequence[Any], *, display: str = "c
     image = Image.new("RGB", (lay.width, lay.height), PAGE)
     draw = ImageDraw.Draw(image)
     white = _shared_white(items) if display == "tonemap" else None
+    labels: list[tuple[str, str]] = []
     for i, (model, frame) in enumerate(items):
         pixels = (frame.to_uint8(display=display) if white is None
                   else frame.to_uint8(display=display, white=white)).copy()
@@ -309,8 +310,7 @@ def side_by_side(frames: Mapping[str, Any] | Sequence[Any], *, display: str = "c
         if mark_clipped and display == "clamp":
             pixels[clipped] = CLIPPED_COLOR
         _paste(image, pixels, lay.panel_box(i), scale)
-        sub = SHADING_NAMES.get(str(frame.shading), str(frame.shading))
-        _label(draw, lay, st, i, panel_title(model), sub)
+        labels.append((panel_title(model), SHADING_NAMES.get(str(frame.shading), str(frame.shading))))
         if mark_clipped:
             _clipped_legend(draw, lay, st, i, clipped, np.asarray(frame.mask, bool), display)
     if diff:
@@ -323,9 +323,9 @@ def side_by_side(frames: Mapping[str, Any] | Sequence[Any], *, display: str = "c
             raise ValueError(f"diff_scale must be a positive number, got {diff_scale!r}")
         i = len(items)
         _paste(image, heatmap(d, top, mask), lay.panel_box(i), scale)
-        names = f"|{_plain(name_a)} − {_plain(name_b)}|"
-        _label(draw, lay, st, i, names, "max over R, G, B · linear")
+        labels.append((f"|{_plain(name_a)} − {_plain(name_b)}|", "max over R, G, B · linear"))
         _colour_bar(image, draw, lay, st, i, top, largest)
+    _labels(draw, lay, st, labels)
     y = lay.panel_top + lay.panel_height + lay.footer_height + st.px(10)
     for line in lines:
         _draw_rich(draw, (lay.margin, y), line, cap_font, MUTED)
@@ -350,11 +350,15 @@ def _paste(image: Image.Image, pixels: np.ndarray, box: tuple[int, int, int, int
     image.paste(Image.fromarray(np.ascontiguousarray(pixels, dtype=np.uint8), "RGB"), box[:2])
 
 
-def _label(draw: ImageDraw.ImageDraw, lay: Layout, st: _Style, i: int, title: str, sub: str) -> None:
-    left = lay.panel_box(i)[0]
-    _centred(draw, left, lay.panel_width, lay.margin, title, st.font("title"), INK)
-    _centred(draw, left, lay.panel_width, lay.margin + st.line("title") + st.px(4), sub,
-             st.font("sub"), MUTED)
+def _labels(draw: ImageDraw.ImageDraw, lay: Layout, st: _Style, labels: list[tuple[str, str]]) -> None:
+    """Title and subtitle centred over each panel; one font size for all titles (the one that fits)."""
+    width = lay.panel_width
+    title_font = min((_fitted(t, st.font("title"), width) for t, _ in labels), key=lambda f: f.size)
+    sub_font = min((_fitted(s, st.font("sub"), width) for _, s in labels), key=lambda f: f.size)
+    for i, (title, sub) in enumerate(labels):
+        left = lay.panel_box(i)[0]
+        _centred(draw, left, width, lay.margin, title, title_font, INK)
+        _centred(draw, left, width, lay.margin + st.line("title") + st.px(4), sub, sub_font, MUTED)
 
 
 def _clipped_legend(draw: ImageDraw.ImageDraw, lay: Layout, st: _Style, i: int,
@@ -365,10 +369,13 @@ def _clipped_legend(draw: ImageDraw.ImageDraw, lay: Layout, st: _Style, i: int,
         text = "tone-mapped: nothing is clipped"
     else:
         share = 100.0 * clipped.sum() / max(int(mask.sum()), 1)
-        text = f"clipped (a channel > 1): {share:.1f} % of the mesh"
+        amount = "< 0.1" if 0 < share < 0.05 else f"{share:.1f}"
         box = st.px(14)
         draw.rectangle((left, y, left + box - 1, y + box - 1), fill=CLIPPED_COLOR)
         left += box + st.px(6)
+        text = f"clipped (a channel > 1): {amount} % of the mesh"
+        if st.font("tick").getlength(text) > right - left:
+            text = f"clipped: {amount} %"
     font = _fitted(text, st.font("tick"), right - left)
     draw.text((left, y), text, font=font, fill=INK)
 
@@ -392,6 +399,11 @@ def _colour_bar(image: Image.Image, draw: ImageDraw.ImageDraw, lay: Layout, st: 
         tw = font.getlength(text)
         tx = x - tw / 2 if 0 < k < 2 else (x if k == 0 else x - tw)
         draw.text((tx, y_text), text, font=font, fill=INK)
-    note = (f"largest |Δ| = {largest:.3g} = {largest * 255:.0f}/255" if largest > 0
-            else "identical: |Δ| = 0 everywhere")
+    levels = largest * 255.0
+    if largest <= 0:
+        note = "identical: |Δ| = 0 everywhere"
+    elif levels < 1:
+        note = f"largest |Δ| = {largest:.3g} ≈ {levels:.2g}/255 (under one 8-bit level)"
+    else:
+        note = f"largest |Δ| = {largest:.3g} ≈ {levels:.0f}/255"
     _centred(draw, left, width, y_text + st.line("tick"), note, font, MUTED)

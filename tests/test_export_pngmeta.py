@@ -1,0 +1,155 @@
+"""The scene embedded in the PNG: written as an iTXt chunk, read back, damage refused."""
+
+from __future__ import annotations
+
+import io
+import struct
+import zlib
+
+import numpy as np
+import pytest
+from PIL import Image, PngImagePlugin
+
+import explorer as ex
+from explorer.export import pngmeta
+from explorer.export.pngmeta import PngSceneError, png_bytes, read_embedded, read_scene, save_png
+from explorer.scenefile import example_path, load_scene, scene_to_string
+
+
+@pytest.fixture(scope="module")
+def scene() -> ex.Scene:
+    return load_scene(example_path("sphere"))
+
+
+@pytest.fixture(scope="module")
+def image() -> Image.Image:
+    rng = np.random.default_rng(1)
+    return Image.fromarray(rng.integers(0, 256, (30, 40, 3), dtype=np.uint8), "RGB")
+
+
+def chunks(data: bytes) -> list[tuple[bytes, bytes]]:
+    """(type, payload) of every chunk, read with struct (independently of Pillow)."""
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    out, pos = [], 8
+    while pos < len(data):
+        (length,) = struct.unpack(">I", data[pos:pos + 4])
+        kind = data[pos + 4:pos + 8]
+        out.append((kind, data[pos + 8:pos + 8 + length]))
+        pos += 12 + length
+    return out
+
+
+def test_scene_is_an_uncompressed_itxt_chunk_before_the_pixels(scene, image) -> None:
+    data = png_bytes(image, scene)
+    kinds = [k for k, _ in chunks(data)]
+    itxt = [p for k, p in chunks(data) if k == b"iTXt" and p.startswith(b"lighting-explorer-scene\0")]
+    assert len(itxt) == 1
+    assert kinds.index(b"iTXt") < kinds.index(b"IDAT")
+    # keyword \0, compression flag 0, method 0, language \0, translated keyword \0, text
+    key, rest = itxt[0].split(b"\0", 1)
+    assert rest[:2] == b"\0\0"
+    text = rest[2:].split(b"\0", 2)[2].decode("utf-8")
+    assert text == scene_to_string(scene)
+
+
+def test_pixels_are_stored_losslessly(scene, image) -> None:
+    decoded = Image.open(io.BytesIO(png_bytes(image, scene)))
+    np.testing.assert_array_equal(np.asarray(decoded), np.asarray(image))
+
+
+def test_scene_and_options_read_back(scene, image) -> None:
+    changed = scene.with_(viewer="infinite", material=scene.material.with_(ks=0.55, shininess=123.0))
+    data = png_bytes(image, changed, options={"diff": True, "scale": 2})
+    assert read_scene(data) == changed
+    got, options = read_embedded(data)
+    assert got == changed and got != scene
+    assert options == {"diff": True, "mark_clipped": False, "scale": 2}
+
+
+def test_save_png_writes_the_file_and_leaves_no_temporary(tmp_path, scene, image) -> None:
+    path = tmp_path / "shot.png"
+    save_png(image, path, scene)
+    assert read_scene(path) == scene
+    assert read_scene(str(path)) == scene
+    assert [p.name for p in tmp_path.iterdir()] == ["shot.png"]
+
+
+def test_a_png_without_the_chunk_is_refused_by_name(tmp_path, image) -> None:
+    path = tmp_path / "holiday.png"
+    image.save(path)
+    with pytest.raises(PngSceneError, match="holiday.png: this PNG has no embedded scene"):
+        read_scene(path)
+    assert issubclass(PngSceneError, ValueError)
+
+
+@pytest.mark.parametrize("damage", ["flip a text byte", "flip a pixel byte", "truncate"])
+def test_a_damaged_png_is_refused_by_name(tmp_path, scene, image, damage) -> None:
+    data = bytearray(png_bytes(image, scene))
+    if damage == "flip a text byte":
+        data[data.index(b"[material]") + 3] ^= 0x20
+    elif damage == "flip a pixel byte":
+        data[data.index(b"IDAT") + 20] ^= 0xFF
+    else:
+        data = data[: len(data) // 2]
+    path = tmp_path / "broken.png"
+    path.write_bytes(bytes(data))
+    with pytest.raises(PngSceneError, match=r"broken\.png: damaged PNG file"):
+        read_scene(path)
+
+
+def test_not_a_png_and_missing_files_are_refused(tmp_path) -> None:
+    with pytest.raises(PngSceneError, match="not a PNG file"):
+        read_scene(b"GIF89a not a png")
+    with pytest.raises(PngSceneError, match=r"nothere\.png: cannot read the file"):
+        read_scene(tmp_path / "nothere.png")
+
+
+def png_with_text(**texts: str) -> bytes:
+    info = PngImagePlugin.PngInfo()
+    for key, value in texts.items():
+        info.add_itxt(key.replace("_", "-"), value)
+    buffer = io.BytesIO()
+    Image.new("RGB", (8, 8)).save(buffer, format="PNG", pnginfo=info)
+    return buffer.getvalue()
+
+
+def test_an_invalid_embedded_scene_is_refused_with_the_scene_files_reason() -> None:
+    data = png_with_text(lighting_explorer_scene="[material]\nks = 5\n")
+    with pytest.raises(PngSceneError, match=r"embedded scene is not valid: .*material\.ks"):
+        read_scene(data)
+    data = png_with_text(lighting_explorer_scene="import os; os.system('touch /tmp/x')")
+    with pytest.raises(PngSceneError, match="TOML syntax error"):
+        read_scene(data)
+
+
+def test_bad_options_are_refused_and_missing_options_take_defaults(scene) -> None:
+    text = scene_to_string(scene)
+    _, options = read_embedded(png_with_text(lighting_explorer_scene=text))
+    assert options == pngmeta.OPTION_DEFAULTS
+    for bad, reason in (("{not json", "not JSON"), ("[1, 2]", "JSON object"),
+                        ('{"diff": "yes"}', "'diff' must be true or false"),
+                        ('{"scale": 99}', r"'scale' must be a whole number in \[1, 8\]"),
+                        ('{"colour": 1}', "unknown render option 'colour'")):
+        data = png_with_text(lighting_explorer_scene=text, lighting_explorer_render=bad)
+        with pytest.raises(PngSceneError, match=reason):
+            read_embedded(data)
+    with pytest.raises(PngSceneError, match="scale"):
+        png_bytes(Image.new("RGB", (4, 4)), scene, options={"scale": 0})
+
+
+def test_png_bytes_refuses_what_is_not_a_scene(image) -> None:
+    with pytest.raises(ValueError, match="explorer.Scene"):
+        png_bytes(image, {"mesh": "sphere"})
+
+
+def test_crc_check_is_what_pillow_enforces(scene, image) -> None:
+    """A chunk with a recomputed CRC but different text parses: the CRC guards against damage,
+    the scene-file parser against nonsense."""
+    data = png_bytes(image, scene)
+    start = data.index(b"lighting-explorer-scene") - 8
+    (length,) = struct.unpack(">I", data[start:start + 4])
+    payload = data[start + 8:start + 8 + length].replace(b"ka = 0.1", b"ka = 0.2")
+    chunk = b"iTXt" + payload
+    fixed = data[:start] + struct.pack(">I", len(payload)) + chunk + \
+        struct.pack(">I", zlib.crc32(chunk)) + data[start + 12 + length:]
+    assert read_scene(fixed).material.ka == 0.2
