@@ -18,6 +18,8 @@ loop); a lock serializes them.
 
 from __future__ import annotations
 
+import os
+import sys
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -123,6 +125,7 @@ class Rasterizer:
 
     def _ensure_window(self) -> tuple[Any, Any]:
         if self._window is None:
+            _prefer_egl_without_display()
             import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (registers the OpenGL window)
             from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow
 
@@ -154,6 +157,14 @@ class Rasterizer:
         self._actors.clear()
         self._window.Finalize()
         self._window = self._renderer = None
+
+
+def _prefer_egl_without_display() -> None:
+    """On Linux without an X display, ask VTK for its EGL window straight away (VTK would try X
+    first, log "bad X server connection", and then fall back to EGL anyway)."""
+    if sys.platform.startswith("linux") and not os.environ.get("DISPLAY") \
+            and not os.environ.get("WAYLAND_DISPLAY"):
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
 
 
 def _id_actor(mesh: Any) -> Any:

@@ -38,7 +38,7 @@ def _columns(a: np.ndarray) -> Columns:
 
 @dataclass(frozen=True, eq=False)
 class TriangleTable:
-    """Per-mesh tables (SoA): vertices, vertex normals, and per triangle p₀, e₁, e₂, n₀, n₁, n₂."""
+    """Per-mesh tables (SoA): vertices, vertex normals, and per triangle p₀, e₁, e₂, n₀, n₁ − n₀, n₂ − n₀."""
 
     corners: np.ndarray              # (T, 3) vertex ids
     points: Columns                  # vertex positions, V each
@@ -47,8 +47,8 @@ class TriangleTable:
     e1: Columns
     e2: Columns
     n0: Columns
-    n1: Columns
-    n2: Columns
+    dn1: Columns                     # n₁ − n₀
+    dn2: Columns                     # n₂ − n₀
     cull: str = "none"               # "back"/"front" for closed, consistently wound meshes
 
     @property
@@ -75,7 +75,7 @@ def triangle_table(mesh: Any) -> TriangleTable:
     n = [normals[corners[:, i]] for i in range(3)]
     return TriangleTable(corners=corners, points=_columns(points), normals=_columns(normals),
                          p0=_columns(p[0]), e1=_columns(p[1] - p[0]), e2=_columns(p[2] - p[0]),
-                         n0=_columns(n[0]), n1=_columns(n[1]), n2=_columns(n[2]),
+                         n0=_columns(n[0]), dn1=_columns(n[1] - n[0]), dn2=_columns(n[2] - n[0]),
                          cull=culling(points, corners))
 
 
@@ -110,39 +110,75 @@ def _cross(a: Columns, b: Columns) -> Columns:
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-def pixel_rays(matrices: CameraMatrices, pixel: np.ndarray, width: int,
-               height: int) -> tuple[Columns, Columns]:
-    """Rays (origin on the near plane, direction to the far plane) through pixel centres.
-
-    ``pixel`` holds flat indices row·W + col (row 0 at the top).  NDC of the centre:
-    x = 2(col + ½)/W − 1, y = 1 − 2(row + ½)/H; the points at z = −1 and z = +1 are unprojected
-    with the inverse composite projection.
-    """
+def pixel_ndc(pixel: np.ndarray, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """NDC (x, y) of pixel centres: x = 2(col + ½)/W − 1, y = 1 − 2(row + ½)/H (row 0 at the top)."""
     row, col = np.divmod(pixel, width)
     x = (col + 0.5) * (2.0 / width) - 1.0
     y = 1.0 - (row + 0.5) * (2.0 / height)
+    return x, y
+
+
+def pixel_rays(matrices: CameraMatrices, pixel: np.ndarray, width: int,
+               height: int) -> tuple[Columns | tuple[float, ...], Columns | tuple[float, ...]]:
+    """(origin, direction) of the rays through the pixel centres ``pixel`` (flat row·W + col).
+
+    The inverse composite projection M⁻¹ maps NDC (x, y, z, 1) back to the world.
+    Perspective: every ray starts at the eye; d = F(x, y) − eye for the far-plane point F —
+    written homogeneously, h = M⁻¹(x, y, 1, 1), d ∝ (h_xyz − eye·h_w), which is affine in x and y.
+    Parallel: d is the constant direction of projection; the origin is the near-plane point
+    M⁻¹(x, y, −1, 1), also affine in x and y.
+    """
+    x, y = pixel_ndc(pixel, width, height)
     inv = matrices.inverse
+    if matrices.parallel:
+        h = [inv[i, 0] * x + inv[i, 1] * y + (inv[i, 3] - inv[i, 2]) for i in range(4)]
+        return (h[0] / h[3], h[1] / h[3], h[2] / h[3]), matrices.direction
+    eye = np.asarray(matrices.position)
+    a = inv[:3, 0] - eye * inv[3, 0]                       # d = a·x + b·y + c (up to a scale)
+    b = inv[:3, 1] - eye * inv[3, 1]
+    c = inv[:3, 2] + inv[:3, 3] - eye * (inv[3, 2] + inv[3, 3])
+    if c @ np.asarray(matrices.direction) < 0:             # the centre ray must look forwards
+        a, b, c = -a, -b, -c
+    return matrices.position, tuple(a[i] * x + b[i] * y + c[i] for i in range(3))
 
-    def unproject(z: float) -> Columns:
-        h = [inv[i, 0] * x + inv[i, 1] * y + (inv[i, 2] * z + inv[i, 3]) for i in range(4)]
-        return h[0] / h[3], h[1] / h[3], h[2] / h[3]
 
-    near, far = unproject(-1.0), unproject(1.0)
-    return near, (far[0] - near[0], far[1] - near[1], far[2] - near[2])
+@dataclass(frozen=True, eq=False)
+class Coverage:
+    """Which pixels the mesh covers and by which triangles (from the visibility buffer alone).
+
+    ``pixel``: flat indices row·W + col of covered pixels (ascending); ``triangle``: the id seen
+    there; ``faces``: the ids of all visible triangles; ``local``: index into ``faces`` per pixel.
+    """
+
+    shape: tuple[int, int]
+    pixel: np.ndarray
+    triangle: np.ndarray
+    faces: np.ndarray
+    local: np.ndarray
+
+
+def coverage(ids: np.ndarray, n_triangles: int) -> Coverage:
+    """Covered pixels and visible triangles of a visibility buffer (−1 = background)."""
+    flat = ids.reshape(-1)
+    pixel = np.flatnonzero(flat >= 0)
+    triangle = flat[pixel].astype(np.intp)
+    seen = np.zeros(n_triangles, dtype=bool)
+    seen[triangle] = True
+    faces = np.flatnonzero(seen)
+    slot = np.zeros(n_triangles, dtype=np.intp)
+    slot[faces] = np.arange(faces.size)
+    return Coverage(shape=ids.shape, pixel=pixel, triangle=triangle, faces=faces,
+                    local=slot[triangle])
 
 
 @dataclass(eq=False)
 class Reconstruction:
-    """The covered pixels of one visibility buffer and what they see, per pixel (SoA).
+    """What each covered pixel sees: barycentric weights w₀, w₁, w₂ on its triangle, the ray
+    parameter t, and (on first use) the position p and two-sided normal n (unnormalized)."""
 
-    ``pixel`` flat indices, ``triangle`` ids, barycentric weights ``w0, w1, w2``; ``position`` and
-    ``normal`` (two-sided: facing the camera, unnormalized) are computed on first use.
-    """
-
-    pixel: np.ndarray
-    triangle: np.ndarray
-    origin: Columns
-    direction: Columns
+    cover: Coverage
+    origin: Columns | tuple[float, ...]
+    direction: Columns | tuple[float, ...]
     w1: np.ndarray
     w2: np.ndarray
     t: np.ndarray
@@ -150,8 +186,18 @@ class Reconstruction:
     _cache: dict[str, Any] = field(default_factory=dict)
 
     @property
+    def pixel(self) -> np.ndarray:
+        return self.cover.pixel
+
+    @property
+    def triangle(self) -> np.ndarray:
+        return self.cover.triangle
+
+    @property
     def w0(self) -> np.ndarray:
-        return 1.0 - self.w1 - self.w2
+        if "w0" not in self._cache:
+            self._cache["w0"] = 1.0 - self.w1 - self.w2
+        return self._cache["w0"]
 
     @property
     def position(self) -> Columns:
@@ -163,49 +209,59 @@ class Reconstruction:
 
     @property
     def normal(self) -> Columns:
-        """n = w₀·n₀ + w₁·n₁ + w₂·n₂, flipped where n·(−d) < 0 (it faces away from the camera)."""
+        """n = n₀ + w₁·(n₁ − n₀) + w₂·(n₂ − n₀), flipped where n·d > 0 (facing away from the camera)."""
         if "normal" not in self._cache:
-            tri, w1, w2 = self.triangle, self.w1, self.w2
-            w0 = self.w0
-            tab = self.table
-            n = tuple(a[tri] * w0 + b[tri] * w1 + c[tri] * w2
-                      for a, b, c in zip(tab.n0, tab.n1, tab.n2, strict=True))
+            tri, w1, w2, tab = self.triangle, self.w1, self.w2, self.table
+            n = tuple(a[tri] + b[tri] * w1 + c[tri] * w2
+                      for a, b, c in zip(tab.n0, tab.dn1, tab.dn2, strict=True))
             sign = np.where(dot_columns(n, self.direction) > 0.0, -1.0, 1.0)
             self._cache["normal"] = (n[0] * sign, n[1] * sign, n[2] * sign)
         return self._cache["normal"]
 
 
-def reconstruct(ids: np.ndarray, matrices: CameraMatrices, table: TriangleTable) -> Reconstruction:
+def reconstruct(cover: Coverage, matrices: CameraMatrices, table: TriangleTable) -> Reconstruction:
     """Intersect each covered pixel's ray with its triangle (Möller–Trumbore, vectorized).
 
-    With e₁, e₂ the triangle's edges from p₀, P = d × e₂, det = e₁·P, s = o − p₀, Q = s × e₁:
-    w₁ = s·P/det, w₂ = d·Q/det, t = e₂·Q/det.
+    Möller–Trumbore with edges e₁, e₂ from p₀, s = o − p₀ and N = e₁ × e₂ reads
+    det = −d·N, w₁ = d·(e₂ × s)/det, w₂ = d·(s × e₁)/det, t = s·N/det.  Whatever is constant per
+    triangle is computed once per visible triangle: with a perspective camera s (o = eye) is, so
+    only d varies per pixel; with a parallel camera d is constant and o varies.
     """
-    height, width = ids.shape
-    flat = ids.reshape(-1)
-    pixel = np.flatnonzero(flat >= 0)
-    tri = flat[pixel].astype(np.intp)
-    origin, d = pixel_rays(matrices, pixel, width, height)
-    p0 = tuple(c[tri] for c in table.p0)
-    e1 = tuple(c[tri] for c in table.e1)
-    e2 = tuple(c[tri] for c in table.e2)
-    pvec = _cross(d, e2)
-    det = dot_columns(e1, pvec)
-    s = (origin[0] - p0[0], origin[1] - p0[1], origin[2] - p0[2])
-    qvec = _cross(s, e1)
-    scale = np.sqrt(dot_columns(e1, e1) * dot_columns(e2, e2) * dot_columns(d, d))
-    ok = np.abs(det) > PARALLEL_EPS * scale
-    inv_det = np.divide(1.0, det, out=np.zeros_like(det), where=ok)
-    w1 = dot_columns(s, pvec) * inv_det
-    w2 = dot_columns(d, qvec) * inv_det
-    t = dot_columns(e2, qvec) * inv_det
-    if not ok.all():                      # edge-on triangles: use the centroid
+    height, width = cover.shape
+    origin, d = pixel_rays(matrices, cover.pixel, width, height)
+    f, local = cover.faces, cover.local
+    p0 = tuple(c[f] for c in table.p0)
+    e1 = tuple(c[f] for c in table.e1)
+    e2 = tuple(c[f] for c in table.e2)
+    n = _cross(e1, e2)
+    n_len = np.sqrt(dot_columns(n, n))
+    if not matrices.parallel:                        # per triangle: s, e₂ × s, s × e₁, s·N
+        s = tuple(o - p for o, p in zip(origin, p0, strict=True))
+        r, q, s_n = _cross(e2, s), _cross(s, e1), dot_columns(s, n)
+        gather = [tuple(c[local] for c in v) for v in (n, r, q)]
+        n_px, r_px, q_px = gather
+        d_n = dot_columns(n_px, d)
+        ok = np.abs(d_n) > PARALLEL_EPS * n_len[local] * np.sqrt(dot_columns(d, d))
+        inv_det = np.divide(-1.0, d_n, out=np.zeros_like(d_n), where=ok)
+        w1 = dot_columns(r_px, d) * inv_det
+        w2 = dot_columns(q_px, d) * inv_det
+        t = s_n[local] * inv_det
+    else:                                            # per triangle: the affine maps o ↦ w₁, w₂, t
+        d_n = dot_columns(n, d)
+        ok_f = np.abs(d_n) > PARALLEL_EPS * n_len
+        inv_det = np.divide(-1.0, d_n, out=np.zeros_like(d_n), where=ok_f)
+        maps = []
+        for vec in (_cross(d, e2), _cross(e1, d), n):   # w₁ = s·(d×e₂)/det, w₂ = s·(e₁×d)/det, t
+            a = tuple(c * inv_det for c in vec)
+            maps.append((tuple(c[local] for c in a), (-dot_columns(a, p0))[local]))
+        w1, w2, t = (dot_columns(a, origin) + b for a, b in maps)
+        ok = ok_f[local]
+    if not ok.all():                                 # edge-on triangles: take the centroid
         bad = ~ok
         w1[bad] = w2[bad] = 1.0 / 3.0
-        c = tuple(col[tri[bad]] for col in table.centroid)
-        dd = tuple(col[bad] for col in d)
-        oo = tuple(col[bad] for col in origin)
-        t[bad] = dot_columns(tuple(ci - oi for ci, oi in zip(c, oo, strict=True)), dd) \
-            / dot_columns(dd, dd)
-    return Reconstruction(pixel=pixel, triangle=tri, origin=origin, direction=d, w1=w1, w2=w2,
-                          t=t, table=table)
+        centre = tuple(col[cover.triangle[bad]] for col in table.centroid)
+        o_bad = tuple(np.broadcast_to(c, ok.shape)[bad] for c in origin)
+        d_bad = tuple(np.broadcast_to(c, ok.shape)[bad] for c in d)
+        t[bad] = dot_columns(tuple(c - o for c, o in zip(centre, o_bad, strict=True)), d_bad) \
+            / dot_columns(d_bad, d_bad)
+    return Reconstruction(cover=cover, origin=origin, direction=d, w1=w1, w2=w2, t=t, table=table)

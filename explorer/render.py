@@ -22,10 +22,13 @@ rasterizes again (ids only).  The module-level :func:`render` uses one shared Re
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
+import types
 from collections import OrderedDict
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -35,7 +38,7 @@ from .material import Material
 from .meshes import build_mesh
 from .plan import ShadingPlan, plan
 from .raster import MAX_WINDOW_SIDE, CameraMatrices, Rasterizer
-from .reconstruct import Reconstruction, TriangleTable, reconstruct, triangle_table
+from .reconstruct import Coverage, Reconstruction, TriangleTable, coverage, reconstruct, triangle_table
 from .scene import MODELS, SHADINGS, MeshSpec, Scene
 from .shading import matched_blinn_exponent, shade_columns
 from .validation import check_choice
@@ -70,20 +73,32 @@ def check_window_size(window_size: object) -> tuple[int, int]:
 
 
 class _Raster:
-    """One visibility buffer and (lazily) its reconstruction."""
+    """One visibility buffer, its coverage, and (on first use) its reconstruction and the
+    samples of each shading frequency — all independent of material and lights."""
 
     def __init__(self, ids: np.ndarray, matrices: CameraMatrices, table: TriangleTable,
                  timings: dict[str, float]) -> None:
         self.ids, self.matrices, self.table, self.timings = ids, matrices, table, timings
+        self.mask = ids >= 0
+        self.cover: Coverage = coverage(ids, table.n_triangles)
         self._reconstruction: Reconstruction | None = None
+        self._samples: dict[str, Samples] = {}
 
-    def reconstruction(self, counters: dict[str, int]) -> tuple[Reconstruction, float]:
-        if self._reconstruction is not None:
-            return self._reconstruction, 0.0
+    def samples(self, shading: str, counters: dict[str, int]) -> tuple[Samples, float]:
+        """The samples for ``shading`` and the seconds spent making them now (0 when cached)."""
+        if shading in self._samples:
+            return self._samples[shading], 0.0
         t0 = time.perf_counter()
-        self._reconstruction = reconstruct(self.ids, self.matrices, self.table)
-        counters["reconstruct"] += 1
-        return self._reconstruction, time.perf_counter() - t0
+        if shading == "flat":
+            samples = flat_samples(self)
+        else:
+            if self._reconstruction is None:
+                self._reconstruction = reconstruct(self.cover, self.matrices, self.table)
+                counters["reconstruct"] += 1
+            maker = vertex_samples if shading == "vertex" else pixel_samples
+            samples = maker(self, self._reconstruction)
+        self._samples[shading] = samples
+        return samples, time.perf_counter() - t0
 
 
 class Renderer:
@@ -129,21 +144,21 @@ class Renderer:
         with self._lock:
             t0 = time.perf_counter()
             raster, raster_time = self._raster(scene, size)
-            rec, rec_time = (raster.reconstruction(self.counters) if shading != "flat"
-                             else (None, 0.0))
+            samples, rec_time = raster.samples(shading, self.counters)
+            shared = time.perf_counter() - t0
             frames = {}
             for m in models:
                 t1 = time.perf_counter()
-                rgb, sampler = _SHADERS[shading](raster, rec, plans[m])
+                rgb = _image(raster, samples.compose(shade_columns(plans[m], samples.points,
+                                                                   samples.normals)))
                 self.counters["shade"] += 1
                 shade_time = time.perf_counter() - t1
-                total = raster_time + rec_time + shade_time if frames else time.perf_counter() - t0
                 timings = {"raster": raster_time, "reconstruct": rec_time, "shade": shade_time,
-                           "total": total, **({k: v for k, v in raster.timings.items()}
-                                              if raster_time else {})}
-                frames[m] = Frame(rgb=rgb, mask=raster.ids >= 0, timings=timings, plan=plans[m],
-                                  scene=scene, shading=shading, model=m, window_size=size, ids=raster.ids,
-                                  sampler=sampler)
+                           "total": shared + shade_time,
+                           **(raster.timings if raster_time else {})}
+                frames[m] = Frame(rgb=rgb, mask=raster.mask, timings=timings, plan=plans[m],
+                                  scene=scene, shading=shading, model=m, window_size=size,
+                                  ids=raster.ids, sampler=_sampler(raster.cover, samples))
             return frames
 
     def close(self) -> None:
@@ -195,6 +210,44 @@ class Renderer:
 
 # --- the three shading frequencies ----------------------------------------------------------
 
+@dataclass(frozen=True, eq=False)
+class Samples:
+    """Where the lighting is evaluated, and how each covered pixel's colour is made from it.
+
+    ``points``/``normals``: the sample points (SoA; normals two-sided, unnormalized);
+    pixel i's colour is Σ_j ``weights[i, j]``·E(sample ``index[i, j]``), j < k (k = 1 or 3).
+    """
+
+    points: tuple[np.ndarray, ...]
+    normals: tuple[np.ndarray, ...]
+    index: tuple[np.ndarray, ...] | None     # k columns of sample ids; None: sample i is pixel i
+    weights: tuple[np.ndarray, ...] | None   # k columns of weights; None: all 1
+
+    def compose(self, e: np.ndarray) -> np.ndarray:
+        """(N, 3) pixel colours from the (S, 3) colours E of the samples (channel by channel)."""
+        if self.index is None:
+            return e
+        if self.weights is None:
+            return e[self.index[0]]
+        out = np.empty((3, self.index[0].size))
+        for c in range(3):
+            e_c = np.ascontiguousarray(e[:, c])
+            o = out[c]
+            np.multiply(e_c[self.index[0]], self.weights[0], out=o)
+            for i, w in zip(self.index[1:], self.weights[1:], strict=True):
+                o += e_c[i] * w
+        return out.T
+
+    def pixel_sample(self, i: int, triangle: int) -> PixelSample:
+        """The samples of covered pixel number i (unit normals)."""
+        ids = [i] if self.index is None else [int(col[i]) for col in self.index]
+        n = np.array([[c[j] for c in self.normals] for j in ids])
+        weights = [1.0] * len(ids) if self.weights is None else [float(w[i]) for w in self.weights]
+        return PixelSample(points=np.array([[c[j] for c in self.points] for j in ids]),
+                           normals=n / np.linalg.norm(n, axis=1, keepdims=True),
+                           weights=np.array(weights), triangle=triangle)
+
+
 def _towards_camera(m: CameraMatrices, points: tuple[np.ndarray, ...]) -> tuple[Any, ...]:
     """A vector from ``points`` towards the camera: eye − p (perspective), −direction (parallel)."""
     if m.parallel:
@@ -202,100 +255,58 @@ def _towards_camera(m: CameraMatrices, points: tuple[np.ndarray, ...]) -> tuple[
     return tuple(e - p for e, p in zip(m.position, points, strict=True))
 
 
-def _visible(raster: _Raster) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(covered pixel indices, their triangle ids, the ids of the triangles seen at all)."""
-    flat = raster.ids.reshape(-1)
-    pixel = np.flatnonzero(flat >= 0)
-    tri = flat[pixel]
-    seen = np.zeros(raster.table.n_triangles, dtype=bool)
-    seen[tri] = True
-    return pixel, tri, np.flatnonzero(seen)
-
-
-def _image(raster: _Raster, pixel: np.ndarray, rgb: np.ndarray) -> np.ndarray:
-    height, width = raster.ids.shape
-    image = np.zeros((height * width, 3))
-    image[pixel] = rgb
-    return image.reshape(height, width, 3)
-
-
-def _shade_flat(raster: _Raster, rec: Reconstruction | None, p: ShadingPlan) -> tuple[np.ndarray, Any]:
-    """Lighting once per visible face, at its centroid, with the face normal (flipped to the camera)."""
-    table = raster.table
-    pixel, tri, faces = _visible(raster)
-    centroid = tuple(c[faces] for c in table.centroid)
-    normal = tuple(c[faces] for c in table.face_normal)
+def flat_samples(raster: _Raster) -> Samples:
+    """Flat: one sample per visible face — its centroid, its face normal e₁ × e₂ turned to the camera."""
+    table, cover = raster.table, raster.cover
+    centroid = tuple(c[cover.faces] for c in table.centroid)
+    normal = tuple(c[cover.faces] for c in table.face_normal)
     sign = np.where(dot_columns(normal, _towards_camera(raster.matrices, centroid)) < 0, -1.0, 1.0)
-    normal = tuple(c * sign for c in normal)
-    face_rgb = shade_columns(p, centroid, normal)
-    slot = np.zeros(table.n_triangles, dtype=np.intp)
-    slot[faces] = np.arange(faces.size)
-    rgb = _image(raster, pixel, face_rgb[slot[tri]])
-
-    def sampler(pixel_index: int, triangle: int) -> PixelSample:
-        k = slot[triangle]
-        n = np.array([[c[k] for c in normal]])
-        return PixelSample(points=np.array([[c[k] for c in centroid]]),
-                           normals=n / np.linalg.norm(n), weights=np.ones(1), triangle=triangle)
-
-    return rgb, sampler
+    return Samples(centroid, tuple(c * sign for c in normal), (cover.local,), None)
 
 
-def _shade_vertex(raster: _Raster, rec: Reconstruction, p: ShadingPlan) -> tuple[np.ndarray, Any]:
-    """Gouraud: lighting at the corners of the visible triangles, colours interpolated per pixel.
+def vertex_samples(raster: _Raster, rec: Reconstruction) -> Samples:
+    """Gouraud: samples at the corners of the visible triangles, weights = barycentrics per pixel.
 
-    A triangle faces the camera when its interpolated normal at the centroid, n₀ + n₁ + n₂, does;
-    a back-facing triangle uses its vertices shaded with −n.  Each (vertex, side) pair is shaded
-    once.
+    A triangle faces the camera when its interpolated normal at the centroid, ∝ n₀ + n₁ + n₂, does;
+    a back-facing triangle uses its vertices with −n.  Each (vertex, side) is one sample.
     """
-    table = raster.table
-    _, _, faces = _visible(raster)
+    table, faces = raster.table, raster.cover.faces
     corners = table.corners[faces]                                   # (F, 3) vertex ids
-    n_sum = tuple(a[faces] + b[faces] + c[faces] for a, b, c in zip(table.n0, table.n1, table.n2,
-                                                                    strict=True))
+    n_sum = tuple(3.0 * a[faces] + b[faces] + c[faces]               # 3n₀ + (n₁ − n₀) + (n₂ − n₀)
+                  for a, b, c in zip(table.n0, table.dn1, table.dn2, strict=True))
     centroid = tuple(c[faces] for c in table.centroid)
     back = dot_columns(n_sum, _towards_camera(raster.matrices, centroid)) < 0
     n_v = table.points[0].size
     key = corners + (n_v * back)[:, None]                           # vertex id, + V for the back side
-    needed, slot_of_corner = np.unique(key.reshape(-1), return_inverse=True)
+    used = np.zeros(2 * n_v, dtype=bool)
+    used[key] = True
+    needed = np.flatnonzero(used)                                    # the (vertex, side) pairs
+    slot = np.cumsum(used) - 1                                       # key → sample number
     vertex = needed % n_v
     side = np.where(needed >= n_v, -1.0, 1.0)
-    points = tuple(c[vertex] for c in table.points)
-    normals = tuple(c[vertex] * side for c in table.normals)
-    vertex_rgb = shade_columns(p, points, normals)
-    face_slot = np.zeros((table.n_triangles, 3), dtype=np.intp)
-    face_slot[faces] = slot_of_corner.reshape(-1, 3)
-    s = face_slot[rec.triangle]
-    w0, w1, w2 = rec.w0, rec.w1, rec.w2
-    rgb = (vertex_rgb[s[:, 0]] * w0[:, None] + vertex_rgb[s[:, 1]] * w1[:, None]
-           + vertex_rgb[s[:, 2]] * w2[:, None])
-    image = _image(raster, rec.pixel, rgb)
-
-    def sampler(pixel_index: int, triangle: int) -> PixelSample:
-        index = int(np.searchsorted(rec.pixel, pixel_index))
-        k = face_slot[triangle]
-        return PixelSample(points=np.array([[c[j] for c in points] for j in k]),
-                           normals=np.array([[c[j] for c in normals] for j in k]),
-                           weights=np.array([w0[index], w1[index], w2[index]]), triangle=triangle)
-
-    return image, sampler
+    corner_slot = slot[key][raster.cover.local]                      # (N, 3) per pixel
+    return Samples(tuple(c[vertex] for c in table.points),
+                   tuple(c[vertex] * side for c in table.normals),
+                   tuple(np.ascontiguousarray(corner_slot[:, j]) for j in range(3)),
+                   (rec.w0, rec.w1, rec.w2))
 
 
-def _shade_pixel(raster: _Raster, rec: Reconstruction, p: ShadingPlan) -> tuple[np.ndarray, Any]:
-    """Phong shading: interpolated position and normal (flipped to the camera) per pixel."""
-    position, normal = rec.position, rec.normal
-    image = _image(raster, rec.pixel, shade_columns(p, position, normal))
-
-    def sampler(pixel_index: int, triangle: int) -> PixelSample:
-        index = int(np.searchsorted(rec.pixel, pixel_index))
-        n = np.array([[c[index] for c in normal]])
-        return PixelSample(points=np.array([[c[index] for c in position]]),
-                           normals=n / np.linalg.norm(n), weights=np.ones(1), triangle=triangle)
-
-    return image, sampler
+def pixel_samples(raster: _Raster, rec: Reconstruction) -> Samples:
+    """Phong shading: one sample per pixel — the hit point and the interpolated two-sided normal."""
+    return Samples(rec.position, rec.normal, None, None)
 
 
-_SHADERS = {"flat": _shade_flat, "vertex": _shade_vertex, "pixel": _shade_pixel}
+def _sampler(cover: Coverage, samples: Samples) -> Any:
+    def sample(pixel_index: int, triangle: int) -> PixelSample:
+        return samples.pixel_sample(int(np.searchsorted(cover.pixel, pixel_index)), triangle)
+    return sample
+
+
+def _image(raster: _Raster, rgb: np.ndarray) -> np.ndarray:
+    height, width = raster.ids.shape
+    image = np.zeros((height * width, 3))
+    image[raster.cover.pixel] = rgb
+    return image.reshape(height, width, 3)
 
 
 # --- the shared renderer --------------------------------------------------------------------
@@ -323,3 +334,15 @@ def render_models(scene: Scene, models: Sequence[str] | None = None, shading: st
                   window_size: Sequence[int] | None = None) -> dict[str, Frame]:
     """:meth:`Renderer.render_models` on the shared renderer."""
     return default_renderer().render_models(scene, models, shading, window_size)
+
+
+class _CallableModule(types.ModuleType):
+    """``explorer.render`` is both this module and the function: importing the submodule binds
+    the name ``render`` on the package to the module, so ``ex.render(scene)`` must still work."""
+
+    def __call__(self, scene: Scene, shading: str | None = None, model: str | None = None,
+                 window_size: Sequence[int] | None = None) -> Frame:
+        return render(scene, shading, model, window_size)
+
+
+sys.modules[__name__].__class__ = _CallableModule
