@@ -145,6 +145,13 @@ def test_tonemap_override_is_recorded_and_changes_overflowing_pixels(tmp_path) -
     assert render(scene_file, "-o", tone, "--size", SIZE, "--display", "tonemap") == 0
     assert read_scene(tone).view.display == "tonemap"
     assert (panel(pixels(clamp), 2, 0) != panel(pixels(tone), 2, 0)).any()
+    # both panels share one white point, the larger: equal values look equal side by side
+    frames = Renderer().render_models(read_scene(tone), window_size=(W, H))
+    whites = [f.white_point() for f in frames.values()]
+    assert max(whites) > 1.0 and whites[0] != whites[1]
+    for i, frame in enumerate(frames.values()):
+        np.testing.assert_array_equal(panel(pixels(tone), 2, i),
+                                      frame.to_uint8("tonemap", white=max(whites)))
 
 
 def test_save_scene_writes_the_overridden_scene(shot, tmp_path) -> None:

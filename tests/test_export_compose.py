@@ -253,3 +253,12 @@ def test_caption_names_the_key_parameters() -> None:
     # h' for h = 80 is about 4·h (the rule of thumb's upper end): 300 … 330
     matched = float(local.split("h′ = ")[1].split(",")[0])
     assert 300 < matched < 330
+
+
+@pytest.mark.parametrize("name", ["explorer.export.compose", "explorer.export.caption"])
+def test_docstring_examples(name: str) -> None:
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0

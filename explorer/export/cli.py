@@ -144,8 +144,9 @@ def run(args: argparse.Namespace) -> int:
         scene = apply_overrides(scene, args)
         options = _options(stored, args)
         if options["diff"] and len(scene.view.models) < 2:
-            raise ValueError("--diff needs two models side by side (phong and blinn-phong), "
-                             f"the scene has only {scene.view.models[0]}")
+            origin = "--diff" if args.diff else "the PNG's stored --diff"
+            raise ValueError(f"{origin} needs two models side by side (phong and blinn-phong), "
+                             f"the scene has only {scene.view.models[0]} (use --no-diff)")
     except ValueError as exc:          # SceneFileError, PngSceneError and bad options included
         return _fail(str(exc))
 
