@@ -12,7 +12,7 @@ from typing import Literal
 
 import numpy as np
 
-from .validation import Vector3, check_color, check_real, check_vector
+from .validation import MAX_COORDINATE, Vector3, check_color, check_real, check_vector
 
 #: Largest light intensity accepted (keeps every sum finite in float64).
 MAX_INTENSITY = 1.0e6
@@ -48,7 +48,7 @@ class PointLight:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "position", check_vector("position", self.position))
+        set_(self, "position", check_vector("position", self.position, max_abs=MAX_COORDINATE))
         set_(self, "color", check_color("color", self.color))
         set_(self, "intensity", _check_intensity(self.intensity))
         att = self.attenuation

@@ -25,7 +25,7 @@ import numpy as np
 
 from .lights import AmbientLight, DirectionalLight, Light, check_lights
 from .material import Material
-from .validation import Vector3, check_choice, check_vector
+from .validation import MAX_COORDINATE, Vector3, check_choice, check_vector
 
 MODELS: tuple[str, ...] = ("phong", "blinn-phong")
 Model = Literal["phong", "blinn-phong"]
@@ -145,7 +145,7 @@ def plan(material: Material, lights: Sequence[Light] | Light, *, ambient: Ambien
         raise ValueError("give exactly one of eye (local viewer) and view_direction "
                          "(viewer at infinity)")
     if eye is not None:
-        eye = check_vector("eye", eye)
+        eye = check_vector("eye", eye, max_abs=MAX_COORDINATE)
         viewer, view_vector = "local", None
     else:
         d = np.asarray(check_vector("view_direction", view_direction, nonzero=True))

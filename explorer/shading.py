@@ -29,22 +29,28 @@ Guards (each hard case of the lecture's model, and what we return):
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Iterator, Sequence
+from typing import NamedTuple
 
 import numpy as np
 
 from .lights import AmbientLight, DirectionalLight, Light
 from .material import Material
 from .plan import ShadingPlan, plan
-from .validation import check_point_columns
-from .vectors import Columns, dot_columns, normalize_columns
+from .validation import MAX_COORDINATE, Vector3, check_point_rows
+from .vectors import Columns, dot_columns, length_columns, normalize_columns
 
 #: The attenuation denominator c1 + c2·d + c3·d² is floored here so 1/att stays finite when a
 #: light without constant term (c1 = 0) sits almost on the surface.
 MIN_ATTENUATION_DENOMINATOR = 1.0e-12
 
-#: |l + v|² below this means "light opposite the viewer": h⃗ is undefined, Blinn's E_s = 0.
-MIN_HALFWAY_LENGTH2 = 1.0e-24
+#: |l + v|² at or below this (|l + v| <= 10⁻⁶) means "light opposite the viewer": h⃗ is undefined,
+#: Blinn's E_s = 0.  Per point |l + v|² = 2 + 2 l·v carries a rounding error near 10⁻¹⁵, so a
+#: smaller threshold could not be told apart from 0; :func:`halfway` uses the same one.
+MIN_HALFWAY_LENGTH2 = 1.0e-12
+
+#: The smallest positive normal float64; 1/TINY is finite.
+TINY = float(np.finfo(np.float64).tiny)
 
 
 # --- the terms, one formula each --------------------------------------------------------------
@@ -88,7 +94,8 @@ def specular_lobe(cos_beta: np.ndarray, shininess: float, n_dot_l: np.ndarray) -
     """
     c, n_dot_l = np.broadcast_arrays(np.asarray(cos_beta, dtype=np.float64),
                                      np.asarray(n_dot_l, dtype=np.float64))
-    return _lobe_inplace(np.array(c), shininess, n_dot_l)
+    with np.errstate(under="ignore"):
+        return _lobe_inplace(np.array(c), shininess, n_dot_l > 0)
 
 
 def fresnel(ks: float, cos_alpha: np.ndarray) -> np.ndarray:
@@ -157,7 +164,12 @@ def attenuation(d: np.ndarray, c: Sequence[float]) -> np.ndarray:
     """
     c1, c2, c3 = c
     d = np.asarray(d, dtype=np.float64)
-    return 1.0 / np.maximum(c1 + d * (c2 + c3 * d), MIN_ATTENUATION_DENOMINATOR)
+    den = np.multiply(d, c3, out=np.empty(d.shape))   # c3·d
+    den += c2                                         # c2 + c3·d
+    den *= d                                          # c2·d + c3·d²
+    den += c1                                         # c1 + c2·d + c3·d²
+    np.maximum(den, MIN_ATTENUATION_DENOMINATOR, out=den)
+    return np.reciprocal(den, out=den)
 
 
 SPECULAR_MODELS = {"phong": phong_specular, "blinn-phong": blinn_specular}
@@ -174,7 +186,8 @@ def shade(points: np.ndarray, normals: np.ndarray, material: Material,
     Parameters
     ----------
     points, normals : (N, 3) arrays, float32 or float64
-        Surface points and normals (normalized here; zero normals give ambient only).
+        Surface points (every coordinate within ±:data:`~explorer.validation.MAX_COORDINATE`) and
+        normals (normalized here; zero normals give ambient only).
     material : Material
     lights : list of PointLight / DirectionalLight
     eye : (3,), optional
@@ -183,6 +196,9 @@ def shade(points: np.ndarray, normals: np.ndarray, material: Material,
         Viewer at infinity: the direction the camera looks; v = −view_direction/|view_direction|.
     model : {"phong", "blinn-phong"}, default: "phong"
     ambient : AmbientLight, default: white, intensity 1
+
+    Everything is computed in float64 (float32 input is widened block by block), so float32
+    input adds no rounding of its own and the result does not depend on where the scene sits.
 
     Examples
     --------
@@ -194,17 +210,12 @@ def shade(points: np.ndarray, normals: np.ndarray, material: Material,
     [[1.0, 1.0, 1.0]]
     """
     p = plan(material, lights, ambient=ambient, eye=eye, view_direction=view_direction, model=model)
-    position = check_point_columns("points", points)
-    normal = check_point_columns("normals", normals)
+    position = check_point_rows("points", points, max_abs=MAX_COORDINATE)
+    normal = check_point_rows("normals", normals)
     if position.shape != normal.shape:
         raise ValueError("points and normals must have the same shape, "
-                         f"got {position.shape[::-1]} and {normal.shape[::-1]}")
-    return shade_columns(p, tuple(position), tuple(normal))
-
-
-#: Points shaded per block: the ~20 temporaries of one block stay in the CPU's L2 cache, which
-#: makes numpy's memory-bound element-wise arithmetic about twice as fast as whole-array passes.
-CHUNK = 16000
+                         f"got {position.shape} and {normal.shape}")
+    return _shade_blocks(p, position.shape[0], _row_blocks(position, normal))
 
 
 def shade_columns(p: ShadingPlan, position: Columns, normal: Columns) -> np.ndarray:
@@ -214,27 +225,66 @@ def shade_columns(p: ShadingPlan, position: Columns, normal: Columns) -> np.ndar
     the caller).  Returns (N, 3) linear RGB.
     """
     n_pts = position[0].shape[0]
-    e_a = ambient(p.ambient_light, p.material) if p.ambient else np.zeros(3)
-    if not p.active_lights:
-        return np.broadcast_to(e_a, (n_pts, 3)).copy()
+    blocks = ((block, tuple(c[block] for c in position), tuple(c[block] for c in normal))
+              for block in _blocks(n_pts))
+    return _shade_blocks(p, n_pts, blocks)
+
+
+#: Points shaded per block: the temporaries of one block stay in the CPU's cache, which makes
+#: numpy's memory-bound element-wise arithmetic much faster than whole-array passes.
+CHUNK = 8192
+
+Block = tuple[slice, Columns, Columns]
+
+
+def _blocks(n_pts: int) -> list[slice]:
+    return [slice(start, min(start + CHUNK, n_pts)) for start in range(0, n_pts, CHUNK)]
+
+
+def _row_blocks(points: np.ndarray, normals: np.ndarray) -> Iterator[Block]:
+    """(N, 3) rows → blocks of three contiguous float64 columns x, y, z (structure of arrays).
+
+    Each block is transposed (and widened from float32) into the same small buffer while it is
+    in cache, instead of copying the whole (N, 3) arrays first.
+    """
+    n_pts = points.shape[0]
+    buffer = np.empty((2, 3, min(CHUNK, n_pts)))
+    for block in _blocks(n_pts):
+        k = block.stop - block.start
+        position, normal = buffer[0, :, :k], buffer[1, :, :k]
+        np.copyto(position, points[block].T)
+        np.copyto(normal, normals[block].T)
+        yield block, (position[0], position[1], position[2]), (normal[0], normal[1], normal[2])
+
+
+def _shade_blocks(p: ShadingPlan, n_pts: int, blocks: Iterable[Block]) -> np.ndarray:
+    """E = E_a + Σ_i (E_d,i + E_s,i), block by block.
+
+    Every term is a per-point weight times a constant colour — E_a is the term whose weight is 1
+    everywhere — so the sum over the terms is one small matrix product per block.
+    """
     rgb = np.empty((n_pts, 3))
-    colors = _term_colors(p)
-    for start in range(0, n_pts, CHUNK):
-        block = slice(start, start + CHUNK)
-        weights = _term_weights(p, tuple(c[block] for c in position),
-                                tuple(c[block] for c in normal))
-        out = rgb[block]
-        np.matmul(np.stack(weights).T, colors, out=out)   # Σ_i (E_d,i + E_s,i)
-        if p.ambient:
-            out += e_a                                    # + E_a
+    colors = _term_colors(p)                                  # (terms, 3)
+    if not p.active_lights:                                   # E = E_a (or black)
+        rgb[...] = colors.sum(axis=0)
+        return rgb
+    weights = np.empty((colors.shape[0], min(CHUNK, n_pts)))  # (terms, points), reused
+    if p.ambient:
+        weights[0] = 1.0                                      # the weight of E_a
+    with np.errstate(under="ignore"):     # underflow to 0 is the right answer here (c^h, d², ...)
+        for block, position, normal in blocks:
+            w = weights[:, :block.stop - block.start]
+            _term_weights(p, position, normal, out=w[1:] if p.ambient else w)
+            np.matmul(w.T, colors, out=rgb[block])            # E_a + Σ_i (E_d,i + E_s,i)
     return rgb
 
 
 def _term_colors(p: ShadingPlan) -> np.ndarray:
-    """The constant RGB factor of each per-point weight, in the order :func:`_term_weights` emits:
-    I·C_d·k_d for a diffuse term, I·C_s·k_s (or I·C_s with Fresnel's W(α)) for a specular one."""
+    """The constant RGB factor of each per-point weight, in the order :func:`_shade_blocks` and
+    :func:`_term_weights` use: E_a = I_a·C_d·k_a first (if the plan has it), then per light
+    I·C_d·k_d for a diffuse term and I·C_s·k_s (or I·C_s with Fresnel's W(α)) for a specular one."""
     mat = p.material
-    rows = []
+    rows = [ambient(p.ambient_light, mat)] if p.ambient else []
     for lp in p.active_lights:
         radiance = p.light_sources[lp.index].radiance * lp.scale
         if lp.diffuse:
@@ -244,108 +294,139 @@ def _term_colors(p: ShadingPlan) -> np.ndarray:
     return np.array(rows).reshape(-1, 3)
 
 
-def _term_weights(p: ShadingPlan, position: Columns, normal: Columns) -> list[np.ndarray]:
-    """Per-point weights: cos α·f_att for each diffuse term, lobe·(W(α))·f_att for each specular.
+def _term_weights(p: ShadingPlan, position: Columns, normal: Columns, out: np.ndarray) -> None:
+    """Per-point weights into the rows of ``out``: cos α·f_att for each diffuse term,
+    lobe·(W(α))·f_att for each specular term (vectors in world space, as given).
 
     Only scalar products are formed per point.  With unit n, l, v:
 
+    - l = (L − p)/d, so n·l = n·(L − p)/d and l·v = (L − p)·v/d  (l is never normalized)
     - r·v = (2n(n·l) − l)·v = 2(n·l)(n·v) − l·v            (r itself is never formed)
     - n·h⃗ = n·(l + v)/|l + v| = (n·l + n·v)/√(2 + 2 l·v)   (h⃗ itself is never formed)
-    - l = (L − p)/d, so n·l = n·(L − p)/d and l·v = (L − p)·v/d  (l is never normalized)
     """
-    mat = p.material
-    weights: list[np.ndarray] = []
-    if not p.active_lights:
-        return weights
+    rows = iter(out)
     n, _ = normalize_columns(normal)                          # unit normals (zero stays zero)
-    if p.specular:
-        v, v_len = _view_vector(p, position)                  # unit, towards the viewer
-        n_dot_v = dot_columns(n, v)
-        viewer_at_point = p.viewer == "local" and not v_len.min() > 0
+    view = _view(p, position, n) if p.specular else None
     for lp in p.active_lights:
         light = p.light_sources[lp.index]
         if isinstance(light, DirectionalLight):
-            l = light.to_light                                # constant unit vector
+            l: Columns | Vector3 = light.to_light             # constant unit vector
             n_dot_l = dot_columns(n, l)
-            inv_d = d = None
+            inv_d = None
         else:
-            lx, ly, lz = light.position
-            to_light = (lx - position[0], ly - position[1], lz - position[2])   # L − p
-            d = _length(to_light)
-            # d = 0 (light at the point): n·(L − p) = 0 there, so 0·(1/tiny) = 0 — no light
-            inv_d = 1.0 / np.maximum(d, np.finfo(np.float64).tiny)
-            n_dot_l = dot_columns(n, to_light)
+            l, d, inv_d = _towards_light(light.position, position)   # l = (L − p)·inv_d
+            n_dot_l = dot_columns(n, l)
             n_dot_l *= inv_d
-        cos_alpha = lambert(n_dot_l)
         f_att = attenuation(d, light.attenuation) if lp.attenuation == "distance" else None
         if lp.diffuse:
-            weights.append(cos_alpha * f_att if f_att is not None else cos_alpha)
-        if not lp.specular:
-            continue
-        if lp.halfway == "constant":                          # Blinn 1977: h⃗ once per light
-            cos_beta = dot_columns(n, tuple(halfway(np.asarray(l), np.asarray(v))))
+            w = next(rows)
+            np.maximum(n_dot_l, 0.0, out=w)                   # cos α = max(0, n·l)
+            if f_att is not None:
+                w *= f_att
+        if lp.specular:
+            w = next(rows)
+            _specular_weight(p, lp.halfway, n, n_dot_l, l, inv_d, view, out=w)   # type: ignore[arg-type]
+            if f_att is not None:
+                w *= f_att
+
+
+class _View(NamedTuple):
+    """The viewer, seen from the points of one block."""
+
+    v: Columns | Vector3          #: unit vector towards the viewer (constant at infinity)
+    n_dot_v: np.ndarray
+    two_n_dot_v: np.ndarray
+    defined: np.ndarray | None    #: |E − p| > 0 where the eye may sit on a point, else None
+
+
+def _view(p: ShadingPlan, position: Columns, n: Columns) -> _View:
+    """v per point towards the eye (local viewer), or one constant v (viewer at infinity)."""
+    if p.viewer == "infinite":
+        v: Columns | Vector3 = p.view_vector  # type: ignore[assignment]
+        defined = None
+    else:
+        ex, ey, ez = p.eye  # type: ignore[misc]
+        v, v_len = normalize_columns((ex - position[0], ey - position[1], ez - position[2]))
+        defined = None if v_len.min() > 0 else v_len > 0     # the eye exactly at a point
+    n_dot_v = dot_columns(n, v)
+    return _View(v, n_dot_v, n_dot_v * 2.0, defined)
+
+
+def _towards_light(light_position: Vector3, position: Columns) -> tuple[Columns, np.ndarray, np.ndarray]:
+    """L − p, its length d and 1/d per point.
+
+    d = 0 (the light exactly at the point): L − p = 0 there, and (L − p)·(1/tiny) = 0 — that
+    light contributes nothing at that point.
+    """
+    lx, ly, lz = light_position
+    to_light = (lx - position[0], ly - position[1], lz - position[2])
+    d = length_columns(to_light)
+    inv_d = np.maximum(d, TINY)
+    np.reciprocal(inv_d, out=inv_d)
+    return to_light, d, inv_d
+
+
+def _specular_weight(p: ShadingPlan, halfway_mode: str, n: Columns, n_dot_l: np.ndarray,
+                     l: Columns | Vector3, inv_d: np.ndarray | None, view: _View,
+                     out: np.ndarray) -> None:
+    """lobe = (cos β)^h, times W(α) with Fresnel, into ``out``; cos β = r·v or n·h⃗.
+
+    ``l`` is the constant unit l of a directional light (``inv_d`` None) or L − p (``inv_d`` = 1/d).
+    """
+    inside = n_dot_l > 0                                      # light behind the surface: no highlight
+    if halfway_mode == "constant":                            # Blinn 1977: h⃗ once per light
+        hx, hy, hz = halfway(np.asarray(l), np.asarray(view.v))
+        np.multiply(n[0], hx, out=out)
+        out += n[1] * hy
+        out += n[2] * hz                                      # n·h⃗
+    else:
+        l_dot_v = dot_columns(view.v, l)
+        if inv_d is not None:
+            l_dot_v *= inv_d
+        if p.model == "phong":
+            np.multiply(n_dot_l, view.two_n_dot_v, out=out)
+            out -= l_dot_v                                    # r·v = 2(n·l)(n·v) − l·v
         else:
-            if inv_d is None:
-                l_dot_v = dot_columns(v, l)
-            else:
-                l_dot_v = dot_columns(v, to_light)
-                l_dot_v *= inv_d
-            if p.model == "phong":
-                cos_beta = n_dot_l * n_dot_v
-                cos_beta *= 2.0
-                cos_beta -= l_dot_v                           # r·v
-            else:
-                cos_beta = _n_dot_halfway(n_dot_l, n_dot_v, l_dot_v)
-            if viewer_at_point:
-                cos_beta = np.where(v_len > 0, cos_beta, 0.0)  # v undefined: no highlight
-        w = _lobe_inplace(cos_beta, mat.shininess, n_dot_l)
-        if mat.fresnel:
-            w *= fresnel(mat.ks, cos_alpha)
-        if f_att is not None:
-            w *= f_att
-        weights.append(w)
-    return weights
+            inside &= _n_dot_halfway(n_dot_l, view.n_dot_v, l_dot_v, out=out)   # n·h⃗
+        if view.defined is not None:
+            inside &= view.defined                            # v undefined: no highlight
+    _lobe_inplace(out, p.material.shininess, inside)
+    if p.material.fresnel:
+        out *= fresnel(p.material.ks, n_dot_l)                # W(α), cos α = n·l
 
 
-def _length(a: Columns) -> np.ndarray:
-    """|a| per row (rescaled where the square would under- or overflow)."""
-    return normalize_columns(a, unit=False)[1]
+def _n_dot_halfway(n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarray,
+                   out: np.ndarray) -> np.ndarray:
+    """n·h⃗ = (n·l + n·v)/|l + v| with |l + v|² = 2 + 2 l·v, into ``out``.
 
-
-def _n_dot_halfway(n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarray) -> np.ndarray:
-    """n·h⃗ = (n·l + n·v)/|l + v| with |l + v|² = 2 + 2 l·v; 0 where l + v = 0 (h⃗ undefined)."""
+    Returns where h⃗ is defined, |l + v|² > :data:`MIN_HALFWAY_LENGTH2`; elsewhere the light is
+    opposite the viewer and ``out`` holds a finite value the caller masks.
+    """
     len2 = l_dot_v * 2.0
-    len2 += 2.0
-    cos = n_dot_l + n_dot_v
-    opposite = len2 <= MIN_HALFWAY_LENGTH2 ** 0.5        # |l + v| < 1e-6: light opposite the viewer
-    cos /= np.sqrt(np.maximum(len2, MIN_HALFWAY_LENGTH2))
-    cos[opposite] = 0.0
-    return cos
+    len2 += 2.0                                               # |l + v|²
+    defined = len2 > MIN_HALFWAY_LENGTH2
+    np.maximum(len2, MIN_HALFWAY_LENGTH2, out=len2)
+    np.sqrt(len2, out=len2)
+    np.add(n_dot_l, n_dot_v, out=out)
+    out /= len2
+    return defined
 
 
-def _lobe_inplace(cos_beta: np.ndarray, shininess: float, n_dot_l: np.ndarray) -> np.ndarray:
-    """:func:`specular_lobe`, overwriting ``cos_beta`` when it can (same guards, fewer temporaries)."""
-    # Only c above the underflow cutoff can give a normal float: c^h >= 2^-1021.  Everything else
-    # (c <= 0 included) is 0.  Raising 1.0 instead of those c, then masking, keeps pow() away
-    # from zeros and from results that underflow — both take a slow path in libm (10-40×) — and
-    # makes h = 0 give exactly 1 inside the lobe and 0 outside (never pow(0, 0) = 1).
+def _lobe_inplace(c: np.ndarray, shininess: float, inside: np.ndarray) -> np.ndarray:
+    """c ← min(c, 1)^h where ``inside`` and c > 0, else 0 (the rule of :func:`specular_lobe`).
+
+    Only c above the underflow cutoff can give a normal float: c^h >= 2^-1021.  Raising the
+    cutoff itself instead of every smaller c (c <= 0 included), then masking, keeps pow() away from
+    zeros and from results that underflow — both take a slow path in libm — and makes h = 0 give
+    exactly 1 inside the lobe and 0 outside (never pow(0, 0) = 1).  ``inside`` is overwritten.
+    """
     cutoff = 2.0 ** (-1021.0 / shininess) if shininess > 0 else 0.0
-    inside = cos_beta > cutoff
-    inside &= n_dot_l > 0                                  # light behind the surface: no highlight
-    c = np.where(inside, cos_beta, 1.0)
-    np.minimum(c, 1.0, out=c)                              # rounding must not give 1.0000001^h
-    with np.errstate(under="ignore"):
-        np.power(c, shininess, out=c)
+    inside &= c > cutoff
+    np.maximum(c, cutoff, out=c)
+    np.minimum(c, 1.0, out=c)                         # rounding must not give 1.0000001^h
+    np.power(c, shininess, out=c)
     c *= inside
     return c
-
-
-def _view_vector(p: ShadingPlan, position: Columns) -> tuple[Columns | np.ndarray, np.ndarray]:
-    """v: towards the eye per point (local viewer), or one constant vector (viewer at infinity)."""
-    if p.viewer == "infinite":
-        return np.asarray(p.view_vector), np.ones(1)
-    ex, ey, ez = p.eye  # type: ignore[misc]
-    return normalize_columns((ex - position[0], ey - position[1], ez - position[2]))
 
 
 def matched_blinn_exponent(shininess: float) -> float:

@@ -14,6 +14,11 @@ import numpy as np
 
 Vector3 = tuple[float, float, float]
 
+#: Largest |coordinate| accepted for points, light positions and the eye.  Far beyond any scene,
+#: and small enough that every difference, squared distance and c3·d² stays finite in float64
+#: (2·10¹⁵⁰ squared, times 3 and times c3 <= 10⁶, is about 10³⁰⁷ < 1.8·10³⁰⁸).
+MAX_COORDINATE = 1.0e150
+
 
 def check_real(name: str, value: Any, *, low: float | None = None, high: float | None = None,
                low_open: bool = False) -> float:
@@ -54,17 +59,24 @@ def _fmt(x: float | None) -> str:
     return f"{x:g}"
 
 
-def check_vector(name: str, value: Any, *, nonzero: bool = False) -> Vector3:
-    """Return ``value`` as a tuple of three finite floats; ``nonzero`` rejects the zero vector.
+def check_vector(name: str, value: Any, *, nonzero: bool = False,
+                 max_abs: float | None = None) -> Vector3:
+    """Return ``value`` as a tuple of three finite floats; ``nonzero`` rejects the zero vector,
+    ``max_abs`` bounds every component (positions use :data:`MAX_COORDINATE`).
 
     >>> check_vector("direction", (0, 0, -1), nonzero=True)
     (0.0, 0.0, -1.0)
+    >>> check_vector("eye", (0, 0, 1e200), max_abs=MAX_COORDINATE)
+    Traceback (most recent call last):
+    ...
+    ValueError: eye[2] must be a number in [-1e+150, 1e+150], got 1e+200
     """
     if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
         raise ValueError(f"{name} must be three finite numbers (x, y, z), got {value!r}")
     if len(value) != 3:
         raise ValueError(f"{name} must be three finite numbers (x, y, z), got {len(value)} values")
-    out = tuple(check_real(f"{name}[{i}]", v) for i, v in enumerate(value))
+    low = None if max_abs is None else -max_abs
+    out = tuple(check_real(f"{name}[{i}]", v, low=low, high=max_abs) for i, v in enumerate(value))
     if nonzero and math.hypot(*out) == 0.0:
         raise ValueError(f"{name} must have non-zero length, got {value!r}")
     return out  # type: ignore[return-value]
@@ -83,7 +95,7 @@ def check_color(name: str, value: Any) -> Vector3:
                  for i, v in enumerate(value))
 
 
-def check_points(name: str, value: Any) -> np.ndarray:
+def check_points(name: str, value: Any, *, max_abs: float | None = None) -> np.ndarray:
     """Return ``value`` as a float64 array of shape (N, 3) with finite entries.
 
     >>> check_points("points", [[0, 0, float("nan")]])
@@ -91,13 +103,21 @@ def check_points(name: str, value: Any) -> np.ndarray:
     ...
     ValueError: points must be finite (no NaN or inf)
     """
-    return np.ascontiguousarray(check_point_columns(name, value).T)
+    return np.ascontiguousarray(check_point_rows(name, value, max_abs=max_abs), dtype=np.float64)
 
 
-def check_point_columns(name: str, value: Any) -> np.ndarray:
-    """Validate an (N, 3) array of real, finite numbers; return it as a (3, N) float64 array.
+def check_point_rows(name: str, value: Any, *, max_abs: float | None = None) -> np.ndarray:
+    """Validate an (N, 3) array of real, finite numbers (each |x| <= ``max_abs`` if given).
 
-    The (3, N) layout gives three contiguous columns x, y, z (structure of arrays).
+    Returns the array as given (no copy; float32 stays float32): :func:`explorer.shading.shade`
+    converts it to float64 one cache-sized block at a time.
+
+    >>> check_point_rows("points", np.zeros((2, 3), dtype=np.float32)).dtype
+    dtype('float32')
+    >>> check_point_rows("points", [[0, 0, 1e200]], max_abs=MAX_COORDINATE)
+    Traceback (most recent call last):
+    ...
+    ValueError: points must have coordinates in [-1e+150, 1e+150], got 1e+200
     """
     arr = np.asarray(value)
     if arr.ndim != 2 or arr.shape[1] != 3:
@@ -105,12 +125,29 @@ def check_point_columns(name: str, value: Any) -> np.ndarray:
     if arr.dtype == np.bool_ or not np.issubdtype(arr.dtype, np.number) \
             or np.issubdtype(arr.dtype, np.complexfloating):
         raise ValueError(f"{name} must hold real numbers, got dtype {arr.dtype}")
-    cols = np.ascontiguousarray(arr.T, dtype=np.float64)
-    # one pass without a temporary: the sum is finite when every entry is (the exact test runs
-    # only if the sum overflowed or met a NaN/inf)
-    if not np.isfinite(cols.sum()) and not np.isfinite(cols).all():
+    if arr.size == 0:
+        return arr
+    if max_abs is None:
+        # one pass without a temporary: the sum is finite exactly when every entry is (unless
+        # it overflowed — then the exact test decides)
+        if not np.isfinite(arr.sum()) and not np.isfinite(arr).all():
+            raise ValueError(f"{name} must be finite (no NaN or inf)")
+        return arr
+    lo, hi = arr.min(), arr.max()          # NaN propagates into both, ±inf shows up in one
+    if not (np.isfinite(lo) and np.isfinite(hi)):
         raise ValueError(f"{name} must be finite (no NaN or inf)")
-    return cols
+    if lo < -max_abs or hi > max_abs:
+        worst = lo if -lo > hi else hi
+        raise ValueError(f"{name} must have coordinates in [{-max_abs:g}, {max_abs:g}], got {worst:g}")
+    return arr
+
+
+def check_point_columns(name: str, value: Any, *, max_abs: float | None = None) -> np.ndarray:
+    """Validate an (N, 3) array of real, finite numbers; return it as a (3, N) float64 array.
+
+    The (3, N) layout gives three contiguous columns x, y, z (structure of arrays).
+    """
+    return np.ascontiguousarray(check_point_rows(name, value, max_abs=max_abs).T, dtype=np.float64)
 
 
 def check_choice(name: str, value: Any, allowed: Sequence[str]) -> str:

@@ -15,6 +15,10 @@ Columns = tuple[np.ndarray, np.ndarray, np.ndarray]
 #: neither underflows a short vector to zero nor overflows a long one to inf.
 TINY2 = 1.0e-290
 HUGE2 = 1.0e290
+#: The same bounds on |a| (for the lengths after the square root).
+TINY, HUGE = TINY2 ** 0.5, HUGE2 ** 0.5
+#: The smallest positive float64 (subnormal): divisor for zero-length rows.
+SMALLEST = float(np.finfo(np.float64).smallest_subnormal)
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -51,31 +55,56 @@ def dot_columns(a: Columns, b: Columns | tuple[float, float, float]) -> np.ndarr
     return out
 
 
-def normalize_columns(a: Columns, *, unit: bool = True) -> tuple[Columns, np.ndarray]:
-    """Return (a/|a|, |a|) per row; rows of zero length give the zero vector and length 0.
-
-    The squared length is formed directly; the rare rows whose square would under- or overflow
-    (|a| < 1e-145 or > 1e145) are rescaled by their largest component first.  With
-    ``unit=False`` only the length is computed (the first item is ``a`` itself).
-    """
+def squared_length_columns(a: Columns) -> np.ndarray:
+    """|a|² = ax² + ay² + az² per row (may under- or overflow: see :func:`length_columns`)."""
     x, y, z = a
     len2 = x * x
     len2 += y * y
     len2 += z * z
-    length = np.sqrt(len2)
-    if not (len2.min(initial=np.inf) > TINY2 and len2.max(initial=0.0) < HUGE2):
-        length = _careful_length(x, y, z, len2, length)
-    if not unit:
-        return a, length
-    safe = length + (length == 0)       # x = y = z = 0 there, so 0/1 keeps the zero vector
+    return len2
+
+
+def length_columns(a: Columns, *, bounded: bool = True) -> np.ndarray:
+    """|a| per row, also where |a|² would underflow (|a| < 1e-145: rescaled first).
+
+    ``bounded=True`` is for differences of points (every |coordinate| <= 1e150, so |a|² cannot
+    overflow); ``bounded=False`` also rescales rows whose square would overflow (|a| > 1e145).
+
+    >>> length_columns((np.array([3e-200, 0.0]), np.array([4e-200, 0.0]), np.zeros(2))).tolist()
+    [5e-200, 0.0]
+    """
+    if bounded:
+        len2 = squared_length_columns(a)
+        extreme = not len2.min(initial=np.inf) > TINY2
+    else:
+        with np.errstate(over="ignore", under="ignore"):   # such rows are redone below
+            len2 = squared_length_columns(a)
+        extreme = not (len2.min(initial=np.inf) > TINY2 and len2.max(initial=0.0) < HUGE2)
+    length = np.sqrt(len2, out=len2)
+    if extreme:
+        length = _careful_length(*a, length)
+    return length
+
+
+def normalize_columns(a: Columns) -> tuple[Columns, np.ndarray]:
+    """Return (a/|a|, |a|) per row; rows of zero length give the zero vector and length 0.
+
+    Works for any finite components: rows whose squared length would under- or overflow
+    (|a| < 1e-145 or > 1e145) are rescaled by their largest component first.
+    """
+    length = length_columns(a, bounded=False)
+    # |a| = 0 only where x = y = z = 0, and 0/SMALLEST keeps the zero vector; every other length
+    # (even a subnormal one) is >= SMALLEST and divides as usual
+    safe = np.maximum(length, SMALLEST)
+    x, y, z = a
     return (x / safe, y / safe, z / safe), length
 
 
-def _careful_length(x: np.ndarray, y: np.ndarray, z: np.ndarray, len2: np.ndarray,
-                    length: np.ndarray) -> np.ndarray:
+def _careful_length(x: np.ndarray, y: np.ndarray, z: np.ndarray, length: np.ndarray) -> np.ndarray:
     """|a| for rows whose squared length under- or overflowed: rescale by max |component|."""
-    extreme = ~((len2 > TINY2) & (len2 < HUGE2))
+    extreme = ~((length > TINY) & (length < HUGE))
     big = np.maximum(np.maximum(np.abs(x), np.abs(y)), np.abs(z))
     safe = np.where(big > 0, big, 1.0)
-    sx, sy, sz = x / safe, y / safe, z / safe
-    return np.where(extreme, big * np.sqrt(sx * sx + sy * sy + sz * sz), length)
+    sx, sy, sz = x / safe, y / safe, z / safe          # largest component ±1: no overflow
+    with np.errstate(under="ignore"):                  # a tiny component's square may vanish
+        return np.where(extreme, big * np.sqrt(sx * sx + sy * sy + sz * sz), length)
