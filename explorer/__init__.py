@@ -11,7 +11,15 @@ and the web UI load on first use.
 from __future__ import annotations
 
 import importlib
+import os
+import sys
 from typing import Any
+
+# Headless Linux (no X display): let VTK open its off-screen window through EGL directly instead of
+# trying X first, which fails with a "bad X server connection" warning on every render.  Set before
+# VTK is ever imported; an explicit setting by the user wins.
+if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
 
 from .balance import balance
 from .lights import AmbientLight, DirectionalLight, PointLight
@@ -40,6 +48,8 @@ _LAZY = {
     "scene_to_string": "explorer.scenefile",
     "scene_from_string": "explorer.scenefile",
     "SceneFileError": "explorer.scenefile",
+    "scene_to_url_param": "explorer.scenefile",
+    "scene_from_url_param": "explorer.scenefile",
     "render": "explorer.render",
     "Renderer": "explorer.render",
     "Frame": "explorer.render",
