@@ -57,6 +57,7 @@ _LAZY = {
     "effective_material": "explorer.render",
     "reference": "explorer.reference",
     "compare": "explorer.compare",
+    "ErrorStats": "explorer.compare",
     "build_mesh": "explorer.meshes",
 }
 

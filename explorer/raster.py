@@ -203,6 +203,15 @@ def _set_camera(vtk_camera: Any, camera: Camera) -> None:
     vtk_camera.OrthogonalizeViewUp()
 
 
+def camera_matrices(camera: Camera, aspect: float) -> CameraMatrices:
+    """The projection of ``camera`` as VTK computes it, without a render window (aspect = W/H)."""
+    from vtkmodules.vtkRenderingCore import vtkCamera
+
+    vtk_camera = vtkCamera()
+    _set_camera(vtk_camera, camera)
+    return _matrices(vtk_camera, camera, aspect)
+
+
 def _matrices(vtk_camera: Any, camera: Camera, aspect: float) -> CameraMatrices:
     m = vtk_camera.GetCompositeProjectionTransformMatrix(aspect, -1.0, 1.0)
     projection = np.array([[m.GetElement(i, j) for j in range(4)] for i in range(4)])
