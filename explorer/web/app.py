@@ -1,0 +1,297 @@
+"""The trame app: initial state, the page layout built once, and handlers that only delegate.
+
+Everything the page does is a method of :class:`explorer.web.session.Session` (no trame there);
+``App`` turns page events into those calls and writes the returned updates into the shared trame
+state.  One server process has one state: every browser tab shows (and changes) the same scene.
+
+Hooks for other parts of the explorer (lessons, the accuracy panel):
+
+- :attr:`App.scene` the current scene; :meth:`App.apply_scene` sets every control from a Scene;
+- :meth:`App.add_frame_listener` ``fn(scene, frames)`` after each frame is shown;
+- :meth:`App.run_in_worker` long work off the event loop with the page's progress bar;
+- panels: :mod:`explorer.web.panels` (``panels(app)`` in a plug-in module, or ``App(panels=…)``).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from trame.app import TrameApp
+from trame.decorators import change, trigger
+from trame.ui.vuetify3 import VAppLayout
+from trame.widgets import client, html
+from trame.widgets import vuetify3 as v3
+
+from ..scene import Scene
+from . import files, views
+from .panels import Panel, plugin_panels, tip
+from .panels.lights import ambient_card, lights_card
+from .panels.material import material_card
+from .panels.view import display_card, files_card, mesh_card, mesh_items, viewer_card
+from .session import OPTION_KEYS, Session
+from .state import LIGHT_SLOTS, SCENE_KEYS, StateError
+
+STATIC = Path(__file__).with_name("static")
+TITLE = "Lighting Explorer"
+
+INITIAL_STATE: dict[str, Any] = {
+    "error": "", "busy": False, "busy_message": "", "projector": False, "drawer": True,
+    "img_phong": "", "img_blinn": "", "img_diff": "", "diff_bar": "", "diff_scale": 0, "diff_max": 0,
+    "time_phong": "", "time_blinn": "", "plan_phong": [], "plan_blinn": [],
+    "clipped_phong": "", "clipped_blinn": "", "frame_count": 0,
+    "probe": None, "lobe_plot": "", "lobe_text": "", "formula_img": "", "formula_text": "",
+    "formula_note": "", "mesh_upload": None, "scene_upload": None, "mesh_items": mesh_items(),
+    "open_panels": ["material", "lights"],
+    **{f"l{i}_att_plot": "" for i in range(LIGHT_SLOTS)},
+    **{f"l{i}_att_text": "" for i in range(LIGHT_SLOTS)},
+}
+
+VIEW_KEYS = {"ArrowLeft": (-15, 0), "ArrowRight": (15, 0), "ArrowUp": (0, -15), "ArrowDown": (0, 15)}
+
+
+def builtin_panels() -> list[Panel]:
+    """The drawer's own cards, in order."""
+    return [Panel("material", "Material  C_d, k_a, k_d, k_s, h", lambda app: material_card(),
+                  "mdi-palette", order=10, open=True),
+            Panel("lights", "Lights  I, d, 1/(c1+c2·d+c3·d²)", lambda app: lights_card(), "mdi-lightbulb",
+                  order=20, open=True),
+            Panel("ambient", "Ambient light  I_a", lambda app: ambient_card(), "mdi-weather-sunny", order=30),
+            Panel("mesh", "Shading & mesh", lambda app: mesh_card(), "mdi-triangle-outline", order=40),
+            Panel("viewer", "Viewer & camera", lambda app: viewer_card(), "mdi-eye", order=50),
+            Panel("display", "Display & Blinn exponent", lambda app: display_card(), "mdi-monitor", order=60),
+            Panel("files", "Screenshot, scene files, link", lambda app: files_card(), "mdi-share-variant",
+                  order=70)]
+
+
+class App(TrameApp):
+    """The web explorer (``explorer serve``)."""
+
+    def __init__(self, server: Any = None, *, scene: Scene | None = None,
+                 panels: Sequence[Panel] = ()) -> None:
+        super().__init__(server)
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._early: list[dict[str, Any]] = []
+        self._early_lock = threading.Lock()
+        self._listeners: list[Callable[[Scene, dict[str, Any]], None]] = []
+        self.session = Session(scene, publish=self._publish)
+        self.state.update({**INITIAL_STATE, **self.session.state()})
+        self.state.client_only("orbit_drag")
+        self.panels = sorted([*builtin_panels(), *plugin_panels(self), *panels], key=lambda p: p.order)
+        self.state.open_panels = [p.key for p in self.panels if p.open]
+        self._build_ui()
+        self.ctrl.on_server_ready.add(self._on_ready)
+
+    # --- hooks for lessons and other panels --------------------------------------------------------
+
+    @property
+    def scene(self) -> Scene:
+        """The scene the page shows now."""
+        return self.session.scene
+
+    def apply_scene(self, scene: Scene) -> None:
+        """Set every control from ``scene`` and render it (refused scenes show a message)."""
+        try:
+            self._set(self.session.apply_scene(scene))
+        except StateError as exc:
+            self._set({"error": str(exc)})
+
+    def add_frame_listener(self, fn: Callable[[Scene, dict[str, Any]], None]) -> None:
+        """Call ``fn(scene, frames)`` on the event loop after each new frame is shown."""
+        self._listeners.append(fn)
+
+    async def run_in_worker(self, fn: Callable[[], Any], message: str = "working …") -> Any:
+        """Run ``fn()`` on the render thread (never blocking the page), with the progress bar on."""
+        self._set({"busy": True, "busy_message": message})
+        try:
+            return await asyncio.wrap_future(self.session.worker.call(fn))
+        finally:
+            self._set({"busy": self.session.worker.pending, "busy_message": ""})
+
+    # --- state plumbing ----------------------------------------------------------------------------
+
+    def _set(self, updates: dict[str, Any]) -> None:
+        with self.state:
+            self.state.update(updates)
+
+    def _publish(self, updates: dict[str, Any]) -> None:
+        """From any thread: apply ``updates`` on the event loop."""
+        with self._early_lock:
+            if self._loop is None:
+                self._early.append(updates)
+                return
+        self._loop.call_soon_threadsafe(self._deliver, updates)
+
+    def _deliver(self, updates: dict[str, Any]) -> None:
+        self._set(updates)
+        if "img_phong" in updates and self._listeners and self.session.frames is not None:
+            for fn in self._listeners:
+                fn(self.session.scene, self.session.frames)
+
+    def _on_ready(self, **_: Any) -> None:
+        with self._early_lock:
+            self._loop = asyncio.get_event_loop()
+            early, self._early = self._early, []
+        for updates in early:
+            self._deliver(updates)
+        self.session.request_render()
+        options = self.server.server_options
+        print(f"{TITLE} serving on http://{options.host}:{self.server.port}/", flush=True)
+
+    # --- page events: all delegate ----------------------------------------------------------------
+
+    @change(*SCENE_KEYS, *OPTION_KEYS)
+    def _on_controls(self, **values: Any) -> None:
+        self.state.update(self.session.on_change(values, set(self.state.modified_keys)))
+
+    @change("projector")
+    def _on_projector(self, projector: Any, **_: Any) -> None:
+        self.state.drawer = not bool(projector)
+
+    @change("mesh_upload")
+    async def _on_mesh_upload(self, mesh_upload: Any, **_: Any) -> None:
+        if not mesh_upload:
+            return
+        try:
+            path, name = files.save_mesh_upload(mesh_upload)
+            spec = await self.run_in_worker(lambda: files.check_mesh_file(path, name),
+                                            f"loading mesh {name} …")
+            self._set({**self.session.use_mesh(spec, name), "mesh_upload": None})
+        except StateError as exc:
+            self._set({"error": str(exc), "mesh_upload": None})
+
+    @change("scene_upload")
+    def _on_scene_upload(self, scene_upload: Any, **_: Any) -> None:
+        if not scene_upload:
+            return
+        try:
+            self.apply_scene(files.scene_from_upload(scene_upload))
+        except StateError as exc:
+            self.state.error = str(exc)
+        self.state.scene_upload = None
+
+    @trigger("open_link")
+    def _open_link(self, search: Any = "") -> None:
+        try:
+            scene = files.scene_from_link(search)
+        except StateError as exc:
+            self.state.error = str(exc)
+            return
+        if scene is not None:
+            self.apply_scene(scene)
+
+    @trigger("orbit")
+    def _orbit(self, dx: Any = 0, dy: Any = 0) -> None:
+        self.state.update(self.session.orbit(dx, dy))
+
+    @trigger("zoom")
+    def _zoom(self, delta: Any = 0) -> None:
+        self.state.update(self.session.zoom(delta))
+
+    @trigger("view_key")
+    def _view_key(self, key: Any = "") -> None:
+        if key in VIEW_KEYS:
+            self.state.update(self.session.orbit(*VIEW_KEYS[key]))
+        elif key in ("+", "=", "-"):
+            self.state.update(self.session.zoom(-100 if key != "-" else 100))
+        elif key == "0":
+            self.state.update(self.session.reset_camera())
+
+    @trigger("reset_camera")
+    def _reset_camera(self) -> None:
+        self.state.update(self.session.reset_camera())
+
+    @trigger("add_light")
+    def _add_light(self) -> None:
+        self.state.update(self.session.add_light())
+
+    @trigger("remove_light")
+    def _remove_light(self, index: Any = -1) -> None:
+        self.state.update(self.session.remove_light(index))
+
+    @trigger("probe")
+    def _probe(self, view: Any = "", row: Any = -1, col: Any = -1) -> None:
+        self.state.update(self.session.probe(view, row, col))
+
+    @trigger("clear_probe")
+    def _clear_probe(self) -> None:
+        self.state.update(self.session.clear_probe())
+
+    @trigger("screenshot")
+    async def _screenshot(self) -> bytes | None:
+        frames, options = self.session.frames, dict(self.session.options)
+        if not frames:
+            self._set({"error": "nothing rendered yet"})
+            return None
+        return await self.run_in_worker(lambda: files.screenshot_png(frames, **options), "composing PNG …")
+
+    @trigger("scene_toml")
+    def _scene_toml(self) -> str:
+        return files.scene_toml(self.session.scene)
+
+    # --- the page ----------------------------------------------------------------------------------
+
+    def _build_ui(self) -> None:
+        self.server.enable_module({"serve": {"__explorer": str(STATIC)},
+                                   "styles": ["__explorer/explorer.css"]})
+        with VAppLayout(self.server, full_height=True) as layout:
+            self.ui = layout
+            self._toolbar()
+            with v3.VNavigationDrawer(v_model=("drawer",), width=390, permanent=True, id="drawer"):
+                self._panels("drawer")
+            with v3.VMain(classes=("{'explorer-projector': projector}",), id="main"):
+                views.error_banner()
+                with html.Div(classes="content-row"):
+                    with html.Div(classes="content-main"):
+                        views.views_row()
+                        with html.Div(classes="insights"):
+                            views.probe_card()
+                            views.lobe_card()
+                            views.formula_card()
+                        self._panels("below")
+                    if any(p.where == "side" for p in self.panels):
+                        with html.Div(classes="content-side", v_if="!projector"):
+                            self._panels("side")
+            client.ClientTriggers(mounted="trigger('open_link', [window.location.search])")
+
+    def _toolbar(self) -> None:
+        with v3.VAppBar(density="compact", color="primary", id="toolbar"):
+            with v3.VAppBarNavIcon(click="drawer = !drawer",
+                                   raw_attrs=['aria-label="show or hide the controls"']):
+                tip("Show or hide the controls")
+            v3.VToolbarTitle(f"{TITLE} — the Phong reflection model")
+            v3.VProgressLinear(indeterminate=True, absolute=True, location="bottom", color="amber",
+                               classes=("{'busy-bar': true, active: busy}",), id="busy")
+            html.Span("{{ busy_message }}", classes="busy-message mx-2")
+            with v3.VBtn(icon="mdi-camera", id="toolbar-screenshot",
+                         click="utils.download('lighting-explorer.png', trigger('screenshot'), 'image/png')",
+                         raw_attrs=['aria-label="screenshot PNG"']):
+                tip("Screenshot: the views side by side with a caption, scene embedded")
+            with v3.VBtn(icon="mdi-camera-retake-outline", click="trigger('reset_camera')",
+                         raw_attrs=['aria-label="reset camera"']):
+                tip("Reset the camera")
+            with v3.VBtn(icon=("projector ? 'mdi-projector-off' : 'mdi-projector'",),
+                         click="projector = !projector", id="projector-toggle",
+                         raw_attrs=['aria-label="projector mode"']):
+                tip("Projector mode: views fill the width, large labels, controls folded (one click away)")
+
+    def _panels(self, where: str) -> None:
+        mine = [p for p in self.panels if p.where == where]
+        if not mine:
+            return
+        if where != "drawer":
+            for panel in mine:
+                with v3.VCard(variant="outlined", classes="insight", id=f"panel-{panel.key}"):
+                    v3.VCardTitle(panel.title, classes="text-subtitle-1 py-1")
+                    with v3.VCardText():
+                        panel.build(self)
+            return
+        with v3.VExpansionPanels(v_model=("open_panels",), multiple=True, variant="accordion", id="panels"):
+            for panel in mine:
+                with v3.VExpansionPanel(value=panel.key, id=f"panel-{panel.key}"):
+                    v3.VExpansionPanelTitle(panel.title, classes="panel-title")
+                    with v3.VExpansionPanelText():
+                        panel.build(self)

@@ -1,0 +1,63 @@
+"""The insight cards' contents: specular lobe plot and the formula with live numbers.
+
+Both come from :mod:`explorer.insight` (the core's own functions); this module only picks the
+inputs (the scene, the probed pixel) and turns the results into page-state values.  They are
+computed after a frame has been shown, and skipped while newer frames wait.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from ..scene import Scene
+from .plots import svg_data_url
+
+
+def lobe_updates(scene: Scene) -> dict[str, Any]:
+    """The polar lobe plot for the first light that is on (state keys ``lobe_plot``, ``lobe_text``)."""
+    from ..insight.lobe import lobe_plot_svg, scene_lobe_curves
+
+    index = next((i for i, light in enumerate(scene.lights) if light.enabled), None)
+    if index is None:
+        return {"lobe_plot": "", "lobe_text": "no light is on: no specular lobe"}
+    try:
+        curves = scene_lobe_curves(scene, index)
+    except ValueError as exc:
+        return {"lobe_plot": "", "lobe_text": str(exc)}
+    text = f"light {index + 1}, incidence α = {curves.incidence_deg:.1f}° at the focal point"
+    if curves.phong_fwhm_deg is not None and curves.blinn_fwhm_deg is not None:
+        text += (f"; width at half maximum: Phong {curves.phong_fwhm_deg:.1f}°, "
+                 f"Blinn-Phong {curves.blinn_fwhm_deg:.1f}°")
+    return {"lobe_plot": svg_data_url(lobe_plot_svg(curves)), "lobe_text": text}
+
+
+def formula_updates(scene: Scene, frames: Mapping[str, Any] | None,
+                    probe_at: tuple[str, int, int] | None) -> dict[str, Any]:
+    """The formula of the current configuration; with a probed pixel, its numbers substituted."""
+    from ..insight.formula import formula_data_url, formula_lines
+    from ..insight.probe import probe
+
+    model = probe_at[0] if probe_at else scene.view.models[0]
+    result = None
+    if probe_at and frames and model in frames:
+        frame = frames[model]
+        _, row, col = probe_at
+        if row < frame.rgb.shape[0] and col < frame.rgb.shape[1]:
+            result = probe(frame, row, col)
+    name = "Phong" if model == "phong" else "Blinn-Phong"
+    where = (f"numbers of pixel (row {probe_at[1]}, column {probe_at[2]})" if result is not None
+             else "click a pixel to substitute its numbers")
+    try:
+        lines = formula_lines(scene, model, result)
+        text = "\n".join(formula_lines(scene, model, result, notation="text"))
+        return {"formula_img": formula_data_url(lines), "formula_text": text,
+                "formula_note": f"{name}; {where}"}
+    except ValueError as exc:
+        return {"formula_img": "", "formula_text": "", "formula_note": f"formula unavailable: {exc}"}
+
+
+def insight_updates(scene: Scene, frames: Mapping[str, Any] | None,
+                    probe_at: tuple[str, int, int] | None) -> dict[str, Any]:
+    """Both insight cards."""
+    return {**lobe_updates(scene), **formula_updates(scene, frames, probe_at)}

@@ -1,0 +1,99 @@
+"""Cards for how the scene is shown: shading & mesh, viewer & camera, display, scene files."""
+
+from __future__ import annotations
+
+from trame.widgets import html
+from trame.widgets import vuetify3 as v3
+
+from ...scene import BUILTIN_MESHES
+from ..files import MAX_MESH_BYTES, MESH_EXTENSIONS
+from ..state import SIZES
+from . import note, select, slider, switch, tip, toggle
+
+LINK = "window.location.origin + window.location.pathname + '?scene=' + share_param"
+SHADING_ITEMS = [("flat", "flat"), ("vertex", "per-vertex (Gouraud)"), ("pixel", "per-pixel (Phong shading)")]
+
+
+def mesh_card() -> None:
+    """Shading frequency, the mesh and its resolution, or an uploaded mesh file."""
+    toggle("shading", SHADING_ITEMS,
+           "Where lighting is evaluated: flat = once per face; per-vertex (Gouraud) = at the vertices, "
+           "colours interpolated; per-pixel (Phong shading) = normals interpolated, lighting per pixel",
+           label="shading frequency")
+    note("“Phong” names two things: the reflection model (r·v)^h (left view) and per-pixel "
+         "Phong shading (interpolated normals) — any reflection model can be shaded either way.")
+    select("mesh_name", "mesh", "A built-in mesh (centred at the origin) or your uploaded file",
+           items=("mesh_items",))
+    with html.Div(v_if="res_used"):
+        slider("mesh_resolution", "resolution", "Mesh resolution: coarse meshes show Gouraud's artefacts "
+               "(a highlight between vertices vanishes per-vertex)", ("res_min",), ("res_max",), 1,
+               digits=0)
+    with html.Div(classes="control", raw_attrs=['data-tip="Upload a mesh file"']):
+        v3.VFileInput(v_model=("mesh_upload", None), label="upload mesh file", density="compact",
+                      accept=",".join(MESH_EXTENSIONS), prepend_icon="mdi-upload", hide_details="auto",
+                      show_size=True, id="mesh-upload", clearable=True,
+                      rules=(f"[f => !f || (Array.isArray(f) ? f : [f]).every(x => x.size <= "
+                             f"{MAX_MESH_BYTES}) || 'at most {MAX_MESH_BYTES // 2**20} MB']",))
+        tip(f"Upload a mesh ({', '.join(MESH_EXTENSIONS)}, up to {MAX_MESH_BYTES // 2**20} MB); "
+            "a file that is not a usable mesh changes nothing")
+    note("mesh file: {{ mesh_file_name }}", v_if="mesh_file_name")
+
+
+def viewer_card() -> None:
+    """Local viewer (v per point, perspective) or viewer at infinity (v constant, parallel projection)."""
+    toggle("viewer", [("local", "local"), ("infinite", "at infinity")],
+           "local: v points from each surface point to the eye (perspective); at infinity: parallel "
+           "projection, v constant in the whole scene (Blinn's second condition)", label="viewer")
+    with html.Div(classes="d-flex ga-2 my-2"):
+        with v3.VBtn("reset camera", prepend_icon="mdi-camera-retake-outline", size="small",
+                     click="trigger('reset_camera')", id="reset-camera"):
+            tip("Back to the scene's camera (keys on a focused view: arrows orbit, + / − zoom, 0 resets)")
+    select("size", "view size", "pixels per side of each view (larger = slower)",
+           items=(str([{"title": f"{s} × {s}", "value": s} for s in SIZES]),))
+    note("drag a view to orbit, wheel to zoom, click a pixel to probe it")
+
+
+def display_card() -> None:
+    """Clamp (the lecture's overflow) or tone-map; the Blinn exponent; the |Δ| view."""
+    toggle("display", [("clamp", "clamp"), ("tonemap", "tone-map")],
+           "clamp: values above 1 are cut (the lecture's overflow); tone-map: compress the HDR range so "
+           "nothing clips", label="display")
+    with html.Div(v_if="display === 'clamp'"):
+        switch("show_clipped", "mark clipped pixels",
+               "paint pixels where some channel exceeds 1 (overflow) magenta")
+    toggle("blinn_exponent", [("same", "same h"), ("matched", "matched")],
+           "Blinn-Phong exponent: the same h as Phong (its highlight is larger), or h′ fitted so the "
+           "highlight has Phong's size", label="Blinn exponent")
+    note("{{ blinn_factor }}", id="blinn-factor")
+    switch("show_diff", "difference view |Phong − Blinn-Phong|",
+           "a third view: the per-pixel difference (largest over R, G, B), with its scale")
+
+
+def files_card() -> None:
+    """Save / load the scene, the share link, the screenshot."""
+    with html.Div(classes="d-flex flex-wrap ga-2"):
+        with v3.VBtn("screenshot PNG", prepend_icon="mdi-camera", size="small", id="screenshot",
+                     click="utils.download('lighting-explorer.png', trigger('screenshot'), 'image/png')"):
+            tip("Download the views side by side with a caption; the scene is embedded, so "
+                "'explorer render shot.png' reproduces it")
+        with v3.VBtn("save scene", prepend_icon="mdi-content-save", size="small", id="save-scene",
+                     click="utils.download('scene.toml', trigger('scene_toml'), 'application/toml')"):
+            tip("Download the scene as a TOML scene file")
+    with html.Div(classes="control", raw_attrs=['data-tip="Load a scene file"']):
+        v3.VFileInput(v_model=("scene_upload", None), label="load scene (TOML or PNG)", density="compact",
+                      accept=".toml,.png", prepend_icon="mdi-folder-open", hide_details=True,
+                      id="scene-upload", clearable=True)
+        tip("Load a scene file (.toml) or a screenshot PNG that carries its scene")
+    with html.Div(classes="d-flex align-center ga-1"):
+        v3.VTextField(model_value=(LINK,),
+                      label="link to this scene", readonly=True, density="compact", hide_details=True,
+                      id="share-link")
+        with v3.VBtn(icon="mdi-content-copy", size="small", variant="text", id="copy-link",
+                     click=f"navigator.clipboard && navigator.clipboard.writeText({LINK})",
+                     raw_attrs=['aria-label="copy the link"']):
+            tip("Copy the link: opening it restores this scene")
+
+
+def mesh_items() -> list[dict[str, str]]:
+    """The mesh drop-down's entries."""
+    return [{"title": name, "value": name} for name in BUILTIN_MESHES]

@@ -1,0 +1,109 @@
+"""From rendered frames to what the page shows: JPEG data URLs, the |Δ| heat-map, readouts.
+
+The views are plain ``<img>`` elements bound to JPEG data URLs in the trame state — measured on
+this machine the lowest-latency way to get a numpy image into the browser (≈ 1 ms to encode a
+512² JPEG; PNG is kept for the lossless screenshot export).  Nothing here computes lighting: the
+pixels come from :class:`explorer.render.Frame`, the heat-map from :mod:`explorer.export.compose`.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from PIL import Image
+
+#: JPEG quality of the live views (90: highlights stay crisp, a 512² view is ~30–60 kB).
+JPEG_QUALITY = 90
+#: Order of the timing stages in the readout.
+STAGES = ("raster", "reconstruct", "shade", "encode", "total")
+MODEL_NAMES = {"phong": "Phong", "blinn-phong": "Blinn-Phong"}
+
+
+def jpeg_data_url(pixels: np.ndarray, quality: int = JPEG_QUALITY) -> str:
+    """(H, W, 3) uint8 → ``data:image/jpeg;base64,…``."""
+    buffer = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(pixels, dtype=np.uint8), "RGB").save(
+        buffer, format="JPEG", quality=quality)
+    return "data:image/jpeg;base64," + base64.b64encode(buffer.getvalue()).decode("ascii")
+
+
+def png_data_url(pixels: np.ndarray) -> str:
+    """(H, W, 3) uint8 → ``data:image/png;base64,…`` (small, lossless images: colour bars)."""
+    buffer = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(pixels, dtype=np.uint8), "RGB").save(buffer, format="PNG")
+    return "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode("ascii")
+
+
+def view_pixels(frame: Any, display: str, mark_clipped: bool) -> np.ndarray:
+    """The frame as 8-bit pixels; with the clamp display, clipped ("overflowing") pixels marked."""
+    from ..export.compose import CLIPPED_COLOR
+
+    pixels = frame.to_uint8(display=display)
+    if mark_clipped and display == "clamp":
+        clipped = np.asarray(frame.clipped, bool)
+        if clipped.any():
+            pixels = pixels.copy()
+            pixels[clipped] = CLIPPED_COLOR
+    return pixels
+
+
+def timing_line(timings: Mapping[str, float]) -> str:
+    """``raster 3.1 · reconstruct 4.0 · shade 7.9 · encode 1.2 · total 16.2 ms``."""
+    parts = [f"{stage} {timings[stage] * 1e3:.1f}" for stage in STAGES if stage in timings]
+    return " · ".join(parts) + " ms"
+
+
+def diff_view(frames: Mapping[str, Any]) -> dict[str, Any]:
+    """The |Phong − Blinn-Phong| heat-map (max over R, G, B, linear units) with its scale."""
+    from ..export.compose import difference, heatmap, nice_scale
+
+    a, b = (frames[m] for m in list(frames)[:2])
+    d = difference(a.rgb, b.rgb)
+    mask = np.asarray(a.mask, bool) | np.asarray(b.mask, bool)
+    largest = float(d[mask].max()) if mask.any() else 0.0
+    top = nice_scale(largest)
+    return {"img_diff": jpeg_data_url(heatmap(d, top, mask)), "diff_scale": top, "diff_max": largest,
+            "diff_bar": colour_bar(top)}
+
+
+_BARS: dict[float, str] = {}
+
+
+def colour_bar(top: float) -> str:
+    """A horizontal strip 0 → ``top`` in the heat-map's colours, as a PNG data URL (cached)."""
+    if top not in _BARS:
+        from ..export.compose import heatmap
+
+        ramp = np.tile(np.linspace(0.0, top, 256), (12, 1))
+        _BARS[top] = png_data_url(heatmap(ramp, top))
+    return _BARS[top]
+
+
+def present(frames: Mapping[str, Any], *, display: str, mark_clipped: bool, show_diff: bool,
+            keys: Mapping[str, str]) -> dict[str, Any]:
+    """State updates for one render: an image, a timing line, plan lines and clipped count per view.
+
+    ``keys`` maps model → the state suffix of its view (``{"phong": "phong", "blinn-phong": "blinn"}``).
+    """
+    out: dict[str, Any] = {}
+    for model, frame in frames.items():
+        key = keys[model]
+        t0 = time.perf_counter()
+        out[f"img_{key}"] = jpeg_data_url(view_pixels(frame, display, mark_clipped))
+        timings = dict(frame.timings)
+        timings["encode"] = time.perf_counter() - t0
+        out[f"time_{key}"] = timing_line(timings)
+        out[f"plan_{key}"] = list(frame.plan.summary())
+        mask = np.asarray(frame.mask, bool)
+        out[f"clipped_{key}"] = (f"{int(np.count_nonzero(frame.clipped))} of {int(mask.sum())} "
+                                 "covered pixels clipped (some channel > 1)")
+    if show_diff and len(frames) >= 2:
+        out.update(diff_view(frames))
+    else:
+        out["img_diff"] = ""
+    return out

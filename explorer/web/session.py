@@ -1,0 +1,390 @@
+"""One explorer session: the current scene, its camera, the render worker and the page's actions.
+
+A :class:`Session` knows nothing about trame: every method takes plain values from the page and
+returns a dict of page-state updates (or bytes/text for a download).  The web app
+(:mod:`explorer.web.app`) only forwards events here and writes the returned updates into the
+trame state, so the whole behaviour can be tested without a browser.
+
+Rendered frames arrive on the worker thread and are handed to ``publish(updates)``; the app
+moves them onto its event loop.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from ..balance import balance
+from ..lights import PointLight
+from ..scene import BUILTIN_MESHES, MeshSpec, Scene
+from ..shading import matched_blinn_exponent
+from . import present
+from .orbit import drag, zoom
+from .state import (
+    LIGHT_SLOTS,
+    LOCKS,
+    RESOLUTION_RANGES,
+    StateError,
+    angles_from_vector,
+    default_resolution,
+    scene_from_state,
+    state_from_scene,
+)
+from .worker import Worker
+
+#: State suffix of each model's view.
+VIEW_KEYS = {"phong": "phong", "blinn-phong": "blinn"}
+#: Page keys the session listens to besides the scene's own (see :data:`state.SCENE_KEYS`).
+OPTION_KEYS = ("h_log", "lock", "show_clipped", "show_diff")
+#: Colours given to new lights, one per slot.
+NEW_LIGHT_COLORS = ((1.0, 1.0, 1.0), (1.0, 0.85, 0.7), (0.7, 0.85, 1.0), (0.85, 1.0, 0.75))
+NEW_LIGHT_PLACES = ((40.0, 35.0, 5.0), (-50.0, 20.0, 4.0), (150.0, 40.0, 5.0), (-140.0, -20.0, 5.0))
+
+
+def default_scene() -> Scene:
+    """What the explorer opens with: the default material on a sphere, one point light."""
+    return Scene(lights=(PointLight(position=(3.0, 3.0, 3.0)),))
+
+
+def _round_sig(x: float, digits: int = 3) -> float:
+    return float(f"{x:.{digits}g}")
+
+
+def h_to_slider(h: float) -> float:
+    """Position of the log slider for exponent h: log10 h, clipped to the slider's 1…1000."""
+    return round(math.log10(min(max(h, 1.0), 1000.0)), 3)
+
+
+def blinn_factor_text(h: float) -> str:
+    """The fitted Blinn exponent and its factor, next to the rule of thumb."""
+    if h <= 0:
+        return "h = 0: no highlight lobe to match"
+    hb = matched_blinn_exponent(h)
+    return f"matched h′ = {hb:.4g} = {hb / h:.2f} × h (rule of thumb: 2–4 ×)"
+
+
+@dataclass(frozen=True)
+class FrameJob:
+    """One frame request for the worker."""
+
+    scene: Scene
+    show_clipped: bool
+    show_diff: bool
+    probe_at: tuple[str, int, int] | None
+
+
+class Session:
+    """The state of one explorer: scene, camera, options, last frames, and the actions on them."""
+
+    def __init__(self, scene: Scene | None = None, *, publish: Callable[[dict[str, Any]], None],
+                 renderer: Any = None) -> None:
+        self.scene = scene if scene is not None else default_scene()
+        state_from_scene(self.scene)                      # refuse what the page cannot show
+        self.home_camera = self.scene.camera
+        self.options = {"show_clipped": False, "show_diff": False}
+        self.lock = "off"
+        self.lock_total = 1.0
+        self.probe_at: tuple[str, int, int] | None = None
+        self.mesh_names: dict[str, str] = {}       # stored upload path → the browser's file name
+        self.frames: dict[str, Any] | None = None
+        self._publish = publish
+        self._renderer = renderer
+        self._ranges: dict[Any, list[tuple[float, float] | None]] = {}
+        self._insight_key: Any = None
+        self.worker: Worker[FrameJob, tuple[FrameJob, dict[str, Any], dict[str, Any]]] = Worker(
+            self._render, self._rendered, self._failed)
+
+    # --- state for the page -------------------------------------------------------------------
+
+    def state(self) -> dict[str, Any]:
+        """Every page key the scene and options decide."""
+        out = state_from_scene(self.scene)
+        out.update(self.derived(self.scene))
+        out.update(self.options, lock=self.lock)
+        return out
+
+    def derived(self, scene: Scene) -> dict[str, Any]:
+        """Read-only values shown next to the controls: slider positions, factors, the link."""
+        from ..scenefile import scene_to_url_param
+
+        h = scene.material.shininess
+        name = scene.mesh.name
+        low, high = RESOLUTION_RANGES.get(name, (1, 1))
+        file_name = ""
+        items = [{"title": n, "value": n} for n in BUILTIN_MESHES]
+        if scene.mesh.path is not None:
+            file_name = self.mesh_names.get(scene.mesh.path, os.path.basename(scene.mesh.path))
+            items.append({"title": f"file: {file_name}", "value": "file"})
+        return {"h_log": h_to_slider(h), "blinn_factor": blinn_factor_text(h),
+                "res_min": low, "res_max": high, "res_used": name in RESOLUTION_RANGES,
+                "mesh_file_name": file_name, "mesh_items": items,
+                "share_param": scene_to_url_param(scene), "lock_total": round(self.lock_total, 4)}
+
+    # --- changes from the page ----------------------------------------------------------------
+
+    def on_change(self, values: Mapping[str, Any], modified: set[str]) -> dict[str, Any]:
+        """The page changed some controls: validate, couple (h slider, lock), maybe re-render."""
+        values = dict(values)
+        updates: dict[str, Any] = {}
+        try:
+            self._couple(values, modified, updates)
+            options = {k: values.get(k) for k in self.options}
+            for key, value in options.items():
+                if not isinstance(value, bool):
+                    raise StateError(f"{key.replace('_', ' ')} must be true or false, got {value!r}")
+            scene = scene_from_state(values, self.scene)
+        except StateError as exc:
+            return {**self.state(), "error": str(exc)}
+        changed = scene != self.scene or options != self.options
+        self.options = options
+        if scene != self.scene:
+            updates.update(self.derived(scene))
+        self.scene = scene
+        if changed:
+            updates["error"] = ""
+            self.request_render()
+        return updates
+
+    def _couple(self, values: dict[str, Any], modified: set[str], updates: dict[str, Any]) -> None:
+        """Controls that move others: the log slider of h, the mesh's resolution, the lock."""
+        if "h_log" in modified and "h" not in modified:
+            t = values.get("h_log")
+            if isinstance(t, bool) or not isinstance(t, (int, float)) or not 0.0 <= t <= 3.0:
+                raise StateError(f"the h slider must be in [0, 3] (log10 of 1 … 1000), got {t!r}")
+            if abs(h_to_slider(values.get("h", 0) or 0) - t) > 1e-3:
+                values["h"] = updates["h"] = _round_sig(10.0 ** t)
+        if "mesh_name" in modified and "mesh_resolution" not in modified \
+                and values.get("mesh_name") in RESOLUTION_RANGES:
+            values["mesh_resolution"] = updates["mesh_resolution"] = \
+                default_resolution(MeshSpec(values["mesh_name"]))
+        lock = values.get("lock")
+        if lock not in LOCKS:
+            raise StateError(f"consistency lock must be one of {', '.join(map(repr, LOCKS))}, got {lock!r}")
+        changed = [k for k in ("ka", "kd", "ks") if k in modified]
+        if lock != self.lock:
+            self.lock = lock
+            if lock == "kd+ks-constant":
+                self.lock_total = float(values.get("kd", 0) or 0) + float(values.get("ks", 0) or 0)
+            changed = changed or (["ka"] if lock == "sum-to-one" else [])
+        if lock != "off" and len(changed) == 1:
+            try:
+                ka, kd, ks = balance(values.get("ka"), values.get("kd"), values.get("ks"), rule=lock,
+                                     changed=changed[0],
+                                     total=self.lock_total if lock == "kd+ks-constant" else None)
+            except ValueError as exc:
+                raise StateError(str(exc)) from exc
+            for key, value in (("ka", ka), ("kd", kd), ("ks", ks)):
+                if key != changed[0]:
+                    values[key] = updates[key] = round(value, 6)
+        updates["lock_total"] = round(self.lock_total, 4)
+
+    def apply_scene(self, scene: Scene) -> dict[str, Any]:
+        """Show ``scene`` (a lesson step, a loaded file, a link): every control is set from it."""
+        if not isinstance(scene, Scene):
+            raise StateError(f"apply_scene needs an explorer.Scene, got {type(scene).__name__}")
+        state_from_scene(scene)                           # refuse what the page cannot show
+        self.scene = scene
+        self.home_camera = scene.camera
+        self.request_render()
+        return {**self.state(), "error": ""}
+
+    def use_mesh(self, spec: MeshSpec, name: str) -> dict[str, Any]:
+        """Show an uploaded (already validated) mesh file."""
+        self.mesh_names[spec.path] = name  # type: ignore[index]
+        self.scene = self.scene.with_(mesh=spec)
+        self.request_render()
+        return {**state_from_scene(self.scene), **self.derived(self.scene), "error": ""}
+
+    # --- camera ---------------------------------------------------------------------------------
+
+    @staticmethod
+    def _delta(name: str, value: Any, limit: float = 1.0e4) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                or abs(value) > limit:
+            raise StateError(f"{name} must be a finite number of pixels (|{name}| ≤ {limit:g}), "
+                             f"got {value!r}")
+        return float(value)
+
+    def orbit(self, dx: Any, dy: Any) -> dict[str, Any]:
+        """Turn the camera for a drag of (dx, dy) pixels on a view."""
+        try:
+            camera = drag(self.scene.camera, self._delta("dx", dx), self._delta("dy", dy))
+        except (StateError, ValueError) as exc:
+            return {"error": str(exc)}
+        return self._camera(camera)
+
+    def zoom(self, delta: Any) -> dict[str, Any]:
+        """Zoom for a wheel delta (100 per notch, negative = closer)."""
+        try:
+            camera = zoom(self.scene.camera, self._delta("wheel delta", delta))
+        except (StateError, ValueError) as exc:
+            return {"error": str(exc)}
+        return self._camera(camera)
+
+    def reset_camera(self) -> dict[str, Any]:
+        """Back to the camera the scene came with (projection kept as the viewer asks)."""
+        from .orbit import with_projection
+
+        camera = self.home_camera
+        if camera.parallel_projection != (self.scene.viewer == "infinite"):
+            camera = with_projection(camera, parallel=self.scene.viewer == "infinite")
+        return self._camera(camera)
+
+    def _camera(self, camera: Any) -> dict[str, Any]:
+        self.scene = self.scene.with_(camera=camera)
+        self.request_render()
+        return {"share_param": self.derived(self.scene)["share_param"]}
+
+    # --- lights ---------------------------------------------------------------------------------
+
+    def add_light(self) -> dict[str, Any]:
+        """One more point light (up to four), placed where the others are not."""
+        n = len(self.scene.lights)
+        if n >= LIGHT_SLOTS:
+            return {"error": f"at most {LIGHT_SLOTS} lights"}
+        az, el, d = NEW_LIGHT_PLACES[n]
+        from .state import unit_from_angles
+        light = PointLight(position=tuple(d * x for x in unit_from_angles(az, el)),
+                           color=NEW_LIGHT_COLORS[n], intensity=0.8)
+        return self._lights(self.scene.lights + (light,))
+
+    def remove_light(self, index: Any) -> dict[str, Any]:
+        """Remove light ``index`` (0-based); the lights after it move up."""
+        n = len(self.scene.lights)
+        if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < n:
+            return {"error": f"light index must be a whole number in [0, {n - 1}], got {index!r}"}
+        return self._lights(self.scene.lights[:index] + self.scene.lights[index + 1:])
+
+    def _lights(self, lights: tuple[Any, ...]) -> dict[str, Any]:
+        self.scene = self.scene.with_(lights=lights)
+        self.request_render()
+        return {**state_from_scene(self.scene), **self.derived(self.scene), "error": ""}
+
+    # --- rendering (worker thread) ----------------------------------------------------------------
+
+    def request_render(self) -> None:
+        """Ask for frames of the current scene; a newer request replaces a waiting one."""
+        self._publish({"busy": True})
+        self.worker.submit(FrameJob(self.scene, self.options["show_clipped"], self.options["show_diff"],
+                                    self.probe_at))
+
+    def _render(self, job: FrameJob) -> tuple[FrameJob, dict[str, Any], dict[str, Any]]:
+        if self._renderer is None:
+            from ..render import Renderer
+            self._renderer = Renderer()
+        scene = job.scene
+        frames = self._renderer.render_models(scene, models=scene.view.models,
+                                              shading=scene.view.shading, window_size=scene.view.size)
+        updates = present.present(frames, display=scene.view.display, mark_clipped=job.show_clipped,
+                                  show_diff=job.show_diff, keys=VIEW_KEYS)
+        updates.update(self._attenuation_plots(scene))
+        if job.probe_at is not None:
+            updates["probe"] = self._probe(frames, *job.probe_at)
+        return job, frames, updates
+
+    def _rendered(self, job: FrameJob, result: tuple[FrameJob, dict[str, Any], dict[str, Any]]) -> None:
+        _, frames, updates = result
+        self.frames = frames
+        updates["busy"] = self.worker.pending
+        updates["frame_count"] = self.worker.completed
+        self._publish(updates)
+        if not self.worker.pending:          # insight only when no newer frame waits
+            self._publish_insight(job.scene, frames, job.probe_at)
+
+    def _publish_insight(self, scene: Scene, frames: Mapping[str, Any], probe_at: Any) -> None:
+        from .insights import insight_updates
+
+        key = (scene, probe_at)
+        if key != self._insight_key:
+            self._insight_key = key
+            try:
+                self._publish(insight_updates(scene, frames, probe_at))
+            except Exception as exc:  # noqa: BLE001 - an insight card must never stop the views
+                self._publish({"formula_note": f"insight unavailable: {exc}"})
+
+    def _failed(self, job: FrameJob, exc: BaseException) -> None:
+        self._publish({"error": f"could not render this scene: {exc}", "busy": self.worker.pending})
+
+    def _attenuation_plots(self, scene: Scene) -> dict[str, Any]:
+        """Per point light: the plot of 1/(c1 + c2·d + c3·d²) with the mesh's distance range."""
+        from .plots import attenuation_svg, svg_data_url
+
+        ranges = self._distance_ranges(scene)
+        out: dict[str, Any] = {}
+        for i, light in enumerate(scene.lights):
+            if light.kind != "point":
+                out[f"l{i}_att_plot"], out[f"l{i}_att_text"] = "", "directional: no attenuation"
+                continue
+            r = ranges[i]
+            out[f"l{i}_att_plot"] = svg_data_url(attenuation_svg(light.attenuation, r))
+            out[f"l{i}_att_text"] = "" if r is None else f"mesh at d = {r[0]:.3g} … {r[1]:.3g}"
+        return out
+
+    def _distance_ranges(self, scene: Scene) -> list[tuple[float, float] | None]:
+        """[d_near, d_far] from each point light to the mesh's vertices (cached per mesh and lights)."""
+        import numpy as np
+
+        from ..meshes import build_mesh
+
+        key = (scene.mesh, tuple(getattr(light, "position", None) for light in scene.lights))
+        if key not in self._ranges:
+            points = np.asarray(build_mesh(scene.mesh).points, dtype=np.float64)
+            out: list[tuple[float, float] | None] = []
+            for light in scene.lights:
+                if light.kind != "point":
+                    out.append(None)
+                    continue
+                d = np.linalg.norm(points - np.asarray(light.position), axis=1)
+                out.append((float(d.min()), float(d.max())))
+            if len(self._ranges) > 32:
+                self._ranges.clear()
+            self._ranges[key] = out
+        return self._ranges[key]
+
+    # --- the pixel probe ------------------------------------------------------------------------
+
+    def probe(self, view: Any, row: Any, col: Any) -> dict[str, Any]:
+        """Probe pixel (row, col) of a view ("phong" or "blinn"): every term, computed by the core."""
+        models = {v: m for m, v in VIEW_KEYS.items()}
+        if view not in models:
+            return {"error": f"probe view must be one of {', '.join(map(repr, models))}, got {view!r}"}
+        w, h = self.scene.view.size
+        for name, value, size in (("row", row, h), ("column", col, w)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                    or not 0 <= value < size:
+                return {"error": f"probe {name} must be a pixel index in [0, {size - 1}], got {value!r}"}
+        self.probe_at = (models[view], int(row), int(col))
+        if self.frames is None:
+            return {}
+        return {"probe": self._probe(self.frames, *self.probe_at), "error": ""}
+
+    @staticmethod
+    def _probe(frames: Mapping[str, Any], model: str, row: int, col: int) -> dict[str, Any] | None:
+        from ..insight.probe import probe
+
+        frame = frames.get(model)
+        if frame is None or row >= frame.rgb.shape[0] or col >= frame.rgb.shape[1]:
+            return None
+        result = probe(frame, row, col)
+        if result is None:
+            return {"view": VIEW_KEYS[model], "row": row, "col": col, "background": True, "rows": []}
+        out = result.to_dict()
+        out.update(view=VIEW_KEYS[model], row=row, col=col, background=False,
+                   rendered=[float(x) for x in frame.rgb[row, col]])
+        return out
+
+    def clear_probe(self) -> dict[str, Any]:
+        self.probe_at = None
+        return {"probe": None}
+
+    def light_angles(self, i: int) -> tuple[float, float, float]:
+        """(azimuth, elevation, distance) of light i as the page shows them."""
+        light = self.scene.lights[i]
+        v = light.position if light.kind == "point" else tuple(-x for x in light.direction)
+        return angles_from_vector(v)
+
+    def close(self) -> None:
+        self.worker.close()

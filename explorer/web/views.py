@@ -1,0 +1,128 @@
+"""The content area: Phong | Blinn-Phong views (and |Δ|), their readouts, and the insight cards.
+
+Each view is a plain ``<img>`` bound to a JPEG data URL.  Pointer events on it are turned into
+camera moves in Python (:mod:`explorer.web.orbit`): a drag orbits both views, the wheel zooms, a
+click without drag probes the pixel; on a focused view the arrow keys orbit, + / − zoom, 0 resets.
+"""
+
+from __future__ import annotations
+
+from trame.widgets import html
+from trame.widgets import vuetify3 as v3
+
+from .panels import attrs, tip
+
+VIEW_TITLES = {"phong": ("Phong", "reflection model (r·v)^h, r = 2n(n·l) − l"),
+               "blinn": ("Blinn-Phong", "reflection model (n·h)^h, h = (l + v)/|l + v|")}
+SHADING_TEXT = ("{{ {flat: 'flat shading (one normal per face)', vertex: 'per-vertex shading (Gouraud)', "
+                "pixel: 'per-pixel shading (Phong shading)'}[shading] }}")
+
+# client-side pointer handling: the drag's last position lives in the client-only ``orbit_drag``
+_DOWN = ("orbit_drag = {{x: $event.clientX, y: $event.clientY, moved: 0}}; "
+         "$event.target.setPointerCapture($event.pointerId)")
+_MOVE = ("orbit_drag && (trigger('orbit', [$event.clientX - orbit_drag.x, $event.clientY - orbit_drag.y]), "
+         "orbit_drag = {{x: $event.clientX, y: $event.clientY, moved: orbit_drag.moved + "
+         "Math.abs($event.clientX - orbit_drag.x) + Math.abs($event.clientY - orbit_drag.y)}})")
+_UP = ("orbit_drag && orbit_drag.moved < 4 && trigger('probe', ['{view}', "
+       "Math.floor($event.offsetY * $event.target.naturalHeight / $event.target.clientHeight), "
+       "Math.floor($event.offsetX * $event.target.naturalWidth / $event.target.clientWidth)]); "
+       "orbit_drag = null")
+_KEYS = ("['ArrowLeft','ArrowRight','ArrowUp','ArrowDown','+','=','-','0'].includes($event.key) && "
+         "($event.preventDefault(), trigger('view_key', [$event.key]))")
+
+
+def _events(view: str) -> list[str]:
+    return [f'@pointerdown="{_DOWN.format()}"', f'@pointermove="{_MOVE.format()}"',
+            f'@pointerup="{_UP.format(view=view)}"', '@pointercancel="orbit_drag = null"',
+            '@wheel.prevent="trigger(\'zoom\', [$event.deltaY])"', f'@keydown="{_KEYS}"']
+
+
+def model_view(view: str) -> None:
+    """One view: title (model and shading), the image with the probe marker, timings, plan."""
+    name, formula = VIEW_TITLES[view]
+    with html.Div(classes="view", id=f"view-{view}"):
+        html.Div(f"{name}", classes="view-title")
+        html.Div(formula, classes="view-formula")
+        html.Div(SHADING_TEXT, classes="view-shading")
+        with html.Div(classes="view-box"):
+            html.Img(src=(f"img_{view}",), id=f"img-{view}", classes="view-img", draggable="false",
+                     tabindex="0", alt=f"{name} view",
+                     raw_attrs=[*attrs(aria_label=f"{name} view: drag or arrow keys to orbit, wheel or "
+                                                  "+ and − to zoom, click to probe a pixel"), *_events(view)])
+            html.Div(v_if=f"probe && probe.view === '{view}'", classes="probe-marker",
+                     style=("{left: (100 * (probe.col + 0.5) / size) + '%', "
+                            "top: (100 * (probe.row + 0.5) / size) + '%'}",))
+        html.Div(f"{{{{ time_{view} }}}}", classes="readout timing", id=f"time-{view}")
+        with html.Div(classes="readout plan", id=f"plan-{view}"):
+            html.Div("{{ line }}", v_for=f"line in plan_{view}", key="line")
+        html.Div(f"{{{{ clipped_{view} }}}}", classes="readout", v_if="display === 'clamp' && show_clipped")
+
+
+def diff_view() -> None:
+    """|Phong − Blinn-Phong| per pixel, max over R, G, B, as a heat-map with its scale."""
+    with html.Div(classes="view", id="view-diff", v_if="show_diff && img_diff"):
+        html.Div("|Phong − Blinn-Phong|", classes="view-title")
+        html.Div("difference per pixel, largest over R, G, B (linear units)", classes="view-formula")
+        html.Div("\u00a0", classes="view-shading")
+        with html.Div(classes="view-box"):
+            html.Img(src=("img_diff",), id="img-diff", classes="view-img", draggable="false",
+                     alt="difference")
+        with html.Div(classes="diff-scale"):
+            html.Span("0")
+            html.Img(src=("diff_bar",), classes="diff-bar", alt="colour scale")
+            html.Span("{{ diff_scale }}")
+        html.Div("largest difference {{ Number(diff_max).toPrecision(3) }}", classes="readout")
+
+
+def views_row() -> None:
+    """The views side by side (wrap on narrow screens; fill the width in projector mode)."""
+    with html.Div(classes="views", id="views"):
+        model_view("phong")
+        model_view("blinn")
+        diff_view()
+
+
+def error_banner() -> None:
+    """Refused input and failed work are reported here, in words (the server keeps running)."""
+    v3.VAlert(v_if="error", text=("error",), type="warning", variant="tonal", closable=True,
+              density="compact", id="error", classes="ma-2", click_close="error = ''")
+
+
+def probe_card() -> None:
+    """The pixel probe: every quantity of the lecture at the clicked pixel, computed by the core."""
+    with v3.VCard(variant="outlined", classes="insight", id="probe-card"):
+        with v3.VCardTitle(classes="text-subtitle-1 py-1 d-flex align-center"):
+            html.Span("pixel probe")
+            v3.VSpacer()
+            with v3.VBtn(icon="mdi-close", size="x-small", variant="text", v_if="probe",
+                         click="trigger('clear_probe')", raw_attrs=['aria-label="clear the probe"']):
+                tip("Clear the probe")
+        with v3.VCardText():
+            html.Div("click a pixel of a view: n, l, v, r, h, n·l, r·v, n·h, d, f_att and E_a, E_d, E_s "
+                     "per light, computed by the core for that pixel", v_if="!probe", classes="note")
+            html.Div("background pixel: nothing is shaded here", v_if="probe && probe.background",
+                     classes="note")
+            with html.Table(v_if="probe && !probe.background", classes="probe-table", id="probe-table"):
+                with html.Tr(v_for="row in probe.rows"):
+                    html.Th("{{ row[0] }}")
+                    html.Td("{{ row[1] }}")
+
+
+def lobe_card() -> None:
+    """Phong's and Blinn-Phong's specular lobes in the plane of incidence, live."""
+    with v3.VCard(variant="outlined", classes="insight", id="lobe-card"):
+        v3.VCardTitle("specular lobes", classes="text-subtitle-1 py-1")
+        with v3.VCardText():
+            html.Img(src=("lobe_plot",), v_if="lobe_plot", classes="insight-img", id="lobe-plot",
+                     alt="polar plot of the specular lobes")
+            html.Div("{{ lobe_text }}", classes="note")
+
+
+def formula_card() -> None:
+    """The integrated formula of the configuration, the live numbers substituted (rendered offline)."""
+    with v3.VCard(variant="outlined", classes="insight", id="formula-card"):
+        v3.VCardTitle("formula", classes="text-subtitle-1 py-1")
+        with v3.VCardText():
+            html.Img(src=("formula_img",), v_if="formula_img", classes="insight-img formula",
+                     id="formula-img", alt=("formula_text",))
+            html.Div("{{ formula_note }}", classes="note")

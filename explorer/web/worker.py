@@ -1,0 +1,149 @@
+"""Shading off the event loop, "latest wins": a fast slider drag never builds a backlog.
+
+One background thread does all rendering (VTK's off-screen context stays on that thread).  Two
+kinds of work reach it:
+
+- :meth:`Worker.submit` — a frame request.  At most one waits: a newer request *replaces* the
+  waiting one (it is counted in :attr:`Worker.dropped`), so when the current frame is done the
+  thread goes straight to the newest values.
+- :meth:`Worker.call` — a task that must run exactly once in order (load a mesh, compose a
+  screenshot); it returns a :class:`concurrent.futures.Future`.  Tasks go before frame requests.
+
+Results are handed to ``on_result(job, result)`` / ``on_error(job, exception)`` on the worker
+thread; the web app hops back to its event loop from there.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import deque
+from collections.abc import Callable
+from concurrent.futures import Future
+from typing import Any, Generic, TypeVar
+
+J = TypeVar("J")
+R = TypeVar("R")
+
+
+class Worker(Generic[J, R]):
+    """Run ``work(job)`` on one background thread; a newer job replaces a waiting one.
+
+    >>> import threading
+    >>> done = []
+    >>> w = Worker(lambda x: x * x, lambda job, result: done.append(result))
+    >>> w.call(lambda: 7).result(timeout=5)
+    7
+    >>> w.submit(3); w.wait_idle(timeout=5)
+    True
+    >>> done
+    [9]
+    >>> w.close()
+    """
+
+    def __init__(self, work: Callable[[J], R], on_result: Callable[[J, R], None],
+                 on_error: Callable[[J, BaseException], None] | None = None, *,
+                 name: str = "explorer-render") -> None:
+        self._work = work
+        self._on_result = on_result
+        self._on_error = on_error
+        self._lock = threading.Condition()
+        self._pending: tuple[J] | None = None          # the one waiting frame request
+        self._tasks: deque[tuple[Callable[[], Any], Future[Any]]] = deque()
+        self._busy = False
+        self._closed = False
+        self.submitted = 0   #: frame requests received
+        self.completed = 0   #: frame requests computed
+        self.dropped = 0     #: frame requests replaced by a newer one before they started
+        self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
+        self._thread.start()
+
+    # --- producer side (any thread) -------------------------------------------------------------
+
+    def submit(self, job: J) -> None:
+        """Ask for a frame; replaces a request that has not started yet."""
+        with self._lock:
+            if self._closed:
+                raise RuntimeError("the render worker is closed")
+            if self._pending is not None:
+                self.dropped += 1
+            self._pending = (job,)
+            self.submitted += 1
+            self._lock.notify()
+
+    def call(self, fn: Callable[[], R], /) -> Future[R]:
+        """Run ``fn()`` once on the worker thread (before any waiting frame request)."""
+        future: Future[R] = Future()
+        with self._lock:
+            if self._closed:
+                raise RuntimeError("the render worker is closed")
+            self._tasks.append((fn, future))
+            self._lock.notify()
+        return future
+
+    @property
+    def busy(self) -> bool:
+        """Whether something runs or waits."""
+        with self._lock:
+            return self._busy or self._pending is not None or bool(self._tasks)
+
+    @property
+    def pending(self) -> bool:
+        """Whether a frame request or a task waits (the current one excluded)."""
+        with self._lock:
+            return self._pending is not None or bool(self._tasks)
+
+    def wait_idle(self, timeout: float | None = None) -> bool:
+        """Block until nothing runs or waits (for tests and scripts); False on timeout."""
+        with self._lock:
+            return self._lock.wait_for(
+                lambda: not (self._busy or self._pending is not None or self._tasks), timeout)
+
+    def close(self, timeout: float | None = 5.0) -> None:
+        """Stop after the current job; waiting frame requests are dropped, tasks are cancelled."""
+        with self._lock:
+            self._closed = True
+            self._pending = None
+            for _, future in self._tasks:
+                future.cancel()
+            self._tasks.clear()
+            self._lock.notify_all()
+        if threading.current_thread() is not self._thread:
+            self._thread.join(timeout)
+
+    # --- the worker thread ----------------------------------------------------------------------
+
+    def _next(self) -> tuple[str, Any] | None:
+        with self._lock:
+            self._busy = False
+            self._lock.notify_all()
+            self._lock.wait_for(lambda: self._closed or self._tasks or self._pending is not None)
+            if self._closed:
+                return None
+            self._busy = True
+            if self._tasks:
+                return "task", self._tasks.popleft()
+            job, self._pending = self._pending, None
+            return "frame", job[0]  # type: ignore[index]
+
+    def _loop(self) -> None:
+        while (item := self._next()) is not None:
+            kind, payload = item
+            if kind == "task":
+                fn, future = payload
+                if future.set_running_or_notify_cancel():
+                    try:
+                        future.set_result(fn())
+                    except BaseException as exc:  # noqa: BLE001 - handed to the caller
+                        future.set_exception(exc)
+                continue
+            try:
+                result = self._work(payload)
+            except Exception as exc:  # noqa: BLE001 - reported, the thread keeps serving
+                if self._on_error is not None:
+                    self._on_error(payload, exc)
+            else:
+                self.completed += 1
+                self._on_result(payload, result)
+        with self._lock:
+            self._busy = False
+            self._lock.notify_all()
