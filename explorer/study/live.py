@@ -1,0 +1,216 @@
+"""The live "what accuracy costs" panel: time and error of each shading mode for the current scene.
+
+:func:`accuracy_panel` renders the scene flat, per vertex and per pixel at the scene's own mesh
+resolution, times each (median over a few frames, camera nudged between frames exactly as in
+``explorer bench``), and measures its error against a reference:
+
+- **analytic** where :mod:`explorer.reference` has one (sphere, icosphere, torus): exact
+  ray–surface intersection and exact normals per pixel centre, the same shading code;
+- otherwise **supersampled**: a per-pixel render of the finest version of the mesh (a built-in's
+  resolution raised, see :func:`reference_mesh`) at twice the window size, averaged 2×2 down to
+  the window; only pixels whose four sub-pixels are all covered are compared.
+
+It runs on its own :class:`~explorer.render.Renderer` (so it does not evict the UI's cached
+visibility buffers) and reports progress through a callback, which can also stop it: the web UI
+runs it off its event loop and shows a progress bar.
+
+>>> import explorer as ex
+>>> rows = accuracy_panel(ex.Scene(mesh=ex.MeshSpec("sphere", resolution=16),
+...                                lights=[ex.PointLight()]), window_size=(64, 64), repeats=1)
+>>> [(r["shading"], r["model"], r["reference"]) for r in rows][:2]
+[('flat', 'phong', 'analytic'), ('flat', 'blinn-phong', 'analytic')]
+>>> rows[-1]["err_mean"] < rows[0]["err_mean"]      # per-pixel is closer to the exact sphere
+True
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from ..scene import MODELS, SHADINGS, MeshSpec, Scene
+from ..validation import check_choice
+
+#: progress(fraction in [0, 1], what is being done) → return False to stop the computation.
+Progress = Callable[[float, str], "bool | None"]
+
+#: Mesh resolution of the supersampled reference, per built-in (see :mod:`explorer.meshes`).
+REFERENCE_RESOLUTION = {"sphere": 384, "icosphere": 7, "torus": 548, "plane": 256, "cylinder": 1024}
+
+#: Largest side of the supersampled reference render (the renderer accepts up to 4096).
+MAX_REFERENCE_SIDE = 4096
+
+SHADING_NAMES = {"flat": "flat", "vertex": "per-vertex", "pixel": "per-pixel"}
+
+
+class PanelCancelled(Exception):
+    """Raised by :func:`accuracy_panel` when the progress callback returned ``False``."""
+
+
+def accuracy_panel(scene: Scene, *, window_size: Sequence[int] | None = None,
+                   models: Sequence[str] | None = None, repeats: int = 3,
+                   progress: Progress | None = None, renderer: Any = None) -> list[dict[str, Any]]:
+    """One row per shading mode (flat, per-vertex, per-pixel) × model: time per frame and error.
+
+    Parameters
+    ----------
+    scene : Scene
+        The current scene (mesh at its current resolution, material, lights, camera, viewer).
+    window_size : (W, H), default: ``scene.view.size``
+    models : default: ``scene.view.models``
+    repeats : frames timed per row (median, min, max), 1…20; default: 3
+    progress : ``progress(fraction, message)``, called after every frame; returning ``False``
+        stops the work and raises :class:`PanelCancelled`.
+    renderer : a :class:`~explorer.render.Renderer`; default: the panel's own, kept between calls
+
+    Returns
+    -------
+    list of dict, each with ``shading`` ("flat" | "vertex" | "pixel"), ``shading_name``,
+    ``model``, ``frame_ms`` / ``frame_ms_min`` / ``frame_ms_max`` (a whole frame after a camera
+    move), ``shade_ms`` (… its shading stage), ``reshade_ms`` (… a frame after a slider move),
+    ``err_mean`` / ``err_p99`` / ``err_max`` (8-bit levels), ``reference`` ("analytic" or
+    "supersampled"), ``reference_note`` (one line for people), ``triangles``, ``covered_pixels``,
+    ``width``, ``height``, ``repeats``.
+    """
+    from ..render import check_window_size
+    from .runner import time_cases
+
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene must be an explorer.Scene, got {type(scene).__name__}")
+    size = check_window_size(scene.view.size if window_size is None else tuple(window_size))
+    models = tuple(scene.view.models if models is None else
+                   ((models,) if isinstance(models, str) else models))
+    if not models:
+        raise ValueError(f"models must name at least one of {MODELS!r}")
+    for m in models:
+        check_choice("model", m, MODELS)
+    if isinstance(repeats, bool) or not isinstance(repeats, int) or not 1 <= repeats <= 20:
+        raise ValueError(f"repeats must be a whole number in [1, 20], got {repeats!r}")
+    renderer = renderer if renderer is not None else panel_renderer()
+
+    cases = [(s, m) for s in SHADINGS for m in models]
+    steps = _Steps(len(models) + len(cases) * (2 * repeats + 1), progress)
+    references = {}
+    for m in models:
+        steps.check(f"reference for {m}")
+        references[m] = reference_frame(scene, m, size, renderer)
+        steps.done(f"reference for {m}: {references[m][1]}")
+    rows = []
+    triangles = _triangles(scene.mesh)
+    for shading, model in cases:
+        label = f"{SHADING_NAMES[shading]} {model}"
+        steps.check(label)
+        frame = renderer.render(scene, shading=shading, model=model, window_size=size)
+        ref, kind, note = references[model]
+        errors = error_levels(frame, ref)
+        steps.done(f"{label}: error")
+        timing = time_cases(renderer, {"case": (scene, shading, model)}, size, repeats,
+                            tick=lambda label=label: steps.done(f"{label}: timing"))["case"]
+        rows.append({"shading": shading, "shading_name": SHADING_NAMES[shading], "model": model,
+                     **timing, **errors, "reference": kind, "reference_note": note,
+                     "triangles": triangles, "covered_pixels": int(frame.mask.sum()),
+                     "width": size[0], "height": size[1], "repeats": repeats})
+    return rows
+
+
+def panel_text(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """The rows as short lines for people, e.g. ``per-pixel phong: 21.3 ms, error 0.12 / 0.9 levels``.
+
+    >>> panel_text([{"shading_name": "flat", "model": "phong", "frame_ms": 4.0, "err_mean": 3.2,
+    ...              "err_p99": 20.0}])
+    ['flat phong: 4.0 ms per frame, error mean 3.2 / p99 20 levels']
+    """
+    return [f"{r['shading_name']} {r['model']}: {r['frame_ms']:.1f} ms per frame, "
+            f"error mean {r['err_mean']:.2g} / p99 {r['err_p99']:.2g} levels" for r in rows]
+
+
+# --- the reference ----------------------------------------------------------------------------
+
+def reference_frame(scene: Scene, model: str, size: tuple[int, int],
+                    renderer: Any) -> tuple[Any, str, str]:
+    """(reference frame, "analytic" | "supersampled", a note for people)."""
+    from ..reference import analytic_surface, reference
+
+    try:
+        surface = analytic_surface(scene.mesh)
+    except ValueError:           # no exact surface for this mesh
+        return supersampled_reference(scene, model, size, renderer)
+    return (reference(scene, model=model, window_size=size), "analytic",
+            f"analytic: the exact {surface}, exact normals per pixel")
+
+
+def reference_mesh(mesh: Any) -> tuple[Any, str]:
+    """The finest version of ``mesh`` for the supersampled reference, and how it was made finer."""
+    if isinstance(mesh, MeshSpec) and mesh.path is None and mesh.name in REFERENCE_RESOLUTION:
+        finest = REFERENCE_RESOLUTION[mesh.name]
+        if mesh.resolution is None or mesh.resolution < finest:
+            return MeshSpec(mesh.name, resolution=finest), f"{mesh.name} at resolution {finest}"
+    return mesh, "the same mesh (no finer version exists)"
+
+
+def supersampled_reference(scene: Scene, model: str, size: tuple[int, int],
+                           renderer: Any) -> tuple[Any, str, str]:
+    """Per-pixel render of the finest mesh at 2× the window, averaged 2×2 (box filter)."""
+    from ..frame import Frame
+
+    mesh, how = reference_mesh(scene.mesh)
+    factor = 2 if 2 * max(size) <= MAX_REFERENCE_SIDE else 1
+    big = renderer.render(scene.with_(mesh=mesh), shading="pixel", model=model,
+                          window_size=(size[0] * factor, size[1] * factor))
+    w, h = size
+    rgb = big.rgb.reshape(h, factor, w, factor, 3).mean(axis=(1, 3))
+    mask = big.mask.reshape(h, factor, w, factor).all(axis=(1, 3))
+    frame = Frame(rgb=rgb, mask=mask, timings=dict(big.timings), plan=big.plan, scene=scene,
+                  shading="reference", model=model, window_size=size)
+    return frame, "supersampled", f"supersampled: per-pixel, {how}, {factor}×{factor} samples per pixel"
+
+
+def error_levels(frame: Any, ref: Any) -> dict[str, float]:
+    """Mean, p99 and max error in 8-bit levels over the pixels both frames cover."""
+    from ..compare import compare
+
+    stats = compare(frame, ref)
+    return {"err_mean": float(stats.mean_levels), "err_p99": float(stats.p99_levels),
+            "err_max": float(stats.max_levels)}
+
+
+# --- plumbing -----------------------------------------------------------------------------------
+
+class _Steps:
+    """Counts finished steps for the progress callback; :meth:`check` raises when told to stop."""
+
+    def __init__(self, total: int, progress: Progress | None) -> None:
+        self.total, self.count, self.progress = total, 0, progress
+
+    def check(self, message: str) -> None:
+        if self.progress is not None and self.progress(self.count / self.total, message) is False:
+            raise PanelCancelled(f"accuracy panel stopped before: {message}")
+
+    def done(self, message: str) -> None:
+        self.count = min(self.count + 1, self.total)
+        self.check(message)
+
+
+def _triangles(mesh: Any) -> int:
+    """Triangles the renderer draws for ``mesh`` (built-ins and files are cached by build_mesh)."""
+    from ..meshes import build_mesh
+
+    if isinstance(mesh, MeshSpec):
+        return int(build_mesh(mesh).n_cells)
+    return int(mesh.triangulate().n_cells) if hasattr(mesh, "triangulate") else 0
+
+
+_RENDERER: Any = None
+_RENDERER_LOCK = threading.Lock()
+
+
+def panel_renderer() -> Any:
+    """The panel's own Renderer (created on first use, kept for the next call)."""
+    global _RENDERER
+    from ..render import Renderer
+
+    with _RENDERER_LOCK:
+        if _RENDERER is None:
+            _RENDERER = Renderer()
+        return _RENDERER
