@@ -10,6 +10,7 @@ The same fields are stored in scene files (TOML), see :mod:`explorer.scenefile`.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
@@ -48,8 +49,10 @@ class MeshSpec:
 
     def __post_init__(self) -> None:
         if self.path is not None:
-            if not isinstance(self.path, str) or not self.path:
+            path = os.fspath(self.path) if isinstance(self.path, os.PathLike) else self.path
+            if not isinstance(path, str) or not path:
                 raise ValueError(f"mesh path must be a non-empty string, got {self.path!r}")
+            object.__setattr__(self, "path", path)
             object.__setattr__(self, "name", "file")
         else:
             check_choice("mesh name", self.name, BUILTIN_MESHES)
@@ -156,7 +159,9 @@ class ViewOptions:
 class Scene:
     """Everything needed to render: mesh, material, lights, ambient light, camera and viewer.
 
-    ``mesh`` is a :class:`MeshSpec` (kept in scene files) or a PyVista mesh (in code).
+    ``mesh`` is a :class:`MeshSpec` (kept in scene files) or a PyVista mesh (in code only: such a
+    scene renders but cannot be saved); a string is a built-in name (``"torus"``) or, if it
+    looks like one (``"bunny.stl"``), a file path.
     ``viewer="local"``: v points from each surface point to the camera position;
     ``viewer="infinite"``: v = −(direction of projection) everywhere (Blinn's observer at infinity).
     """
@@ -184,8 +189,7 @@ class Scene:
         check_choice("viewer", self.viewer, VIEWERS)
         if not isinstance(self.view, ViewOptions):
             raise ValueError(f"view must be an explorer.ViewOptions, got {self.view!r}")
-        if isinstance(self.mesh, str):
-            object.__setattr__(self, "mesh", MeshSpec(self.mesh))
+        object.__setattr__(self, "mesh", _check_mesh(self.mesh))
 
     def with_(self, **changes: object) -> Scene:
         """A copy with some fields changed (validated again)."""
@@ -196,3 +200,19 @@ class Scene:
         if self.viewer == "local":
             return {"eye": self.camera.position}
         return {"view_direction": self.camera.direction}
+
+
+def _check_mesh(mesh: Any) -> Any:
+    """A MeshSpec; a built-in name or a file path becomes one; a PyVista/VTK mesh stays as it is."""
+    if isinstance(mesh, MeshSpec):
+        return mesh
+    if isinstance(mesh, os.PathLike):
+        return MeshSpec(path=mesh)
+    if isinstance(mesh, str):
+        if mesh in BUILTIN_MESHES or not ("/" in mesh or os.sep in mesh or os.path.splitext(mesh)[1]):
+            return MeshSpec(mesh)
+        return MeshSpec(path=mesh)
+    if hasattr(mesh, "n_points") or hasattr(mesh, "GetNumberOfPoints"):
+        return mesh
+    raise ValueError("mesh must be a MeshSpec, a built-in name (" + ", ".join(BUILTIN_MESHES)
+                     + f"), a mesh file path or a PyVista mesh, got {mesh!r}")
