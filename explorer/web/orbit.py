@@ -34,7 +34,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def orbit(camera: Camera, azimuth: float, elevation: float) -> Camera:
-    """Turn the camera about its focal point by ``azimuth`` and ``elevation`` degrees.
+    """Turn the camera about its focal point by ``azimuth`` and ``elevation`` degrees (VTK's sense).
 
     >>> c = orbit(Camera(position=(0, 0, 5)), 90.0, 0.0)
     >>> [round(x, 9) + 0.0 for x in c.position]
@@ -46,17 +46,18 @@ def orbit(camera: Camera, azimuth: float, elevation: float) -> Camera:
     right = np.cross(-offset, up)
     right = _unit(right)
     up = _unit(np.cross(right, -offset))          # orthogonal view-up
-    offset = _rotate(offset, up, -azimuth)
-    right = _rotate(right, up, -azimuth)
-    offset = _rotate(offset, right, elevation)
-    up = _rotate(up, right, elevation)
+    offset = _rotate(offset, up, azimuth)          # VTK's Azimuth: right-handed about view-up
+    right = _rotate(right, up, azimuth)
+    offset = _rotate(offset, right, -elevation)    # VTK's Elevation: positive moves the camera up
+    up = _rotate(up, right, -elevation)
     return camera.with_(position=tuple(float(x) for x in focal + offset),
                         view_up=tuple(float(x) for x in up))
 
 
 def drag(camera: Camera, dx: float, dy: float) -> Camera:
-    """Orbit for a mouse drag of (dx, dy) pixels: right turns the scene right, up tilts it back."""
-    return orbit(camera, -dx * DEGREES_PER_PIXEL, -dy * DEGREES_PER_PIXEL)
+    """Orbit for a mouse drag of (dx, dy) pixels (browser y grows downwards), as VTK's trackball:
+    dragging right turns the object right, dragging down shows more of its top."""
+    return orbit(camera, -dx * DEGREES_PER_PIXEL, dy * DEGREES_PER_PIXEL)
 
 
 def zoom(camera: Camera, wheel_delta: float) -> Camera:

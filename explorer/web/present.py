@@ -99,9 +99,10 @@ def present(frames: Mapping[str, Any], *, display: str, mark_clipped: bool, show
         timings["encode"] = time.perf_counter() - t0
         out[f"time_{key}"] = timing_line(timings)
         out[f"plan_{key}"] = list(frame.plan.summary())
-        mask = np.asarray(frame.mask, bool)
-        out[f"clipped_{key}"] = (f"{int(np.count_nonzero(frame.clipped))} of {int(mask.sum())} "
-                                 "covered pixels clipped (some channel > 1)")
+        if mark_clipped:          # frame.clipped costs a few ms: only when it is shown
+            covered = int(np.count_nonzero(frame.mask))
+            out[f"clipped_{key}"] = (f"{int(np.count_nonzero(frame.clipped))} of {covered} "
+                                     "covered pixels clipped (some channel > 1)")
     if show_diff and len(frames) >= 2:
         out.update(diff_view(frames))
     else:

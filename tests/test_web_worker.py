@@ -1,0 +1,91 @@
+"""The render worker's "latest wins" coalescing (explorer.web.worker), with plain functions."""
+
+from __future__ import annotations
+
+import threading
+
+import pytest
+
+from explorer.web.worker import Worker
+
+
+def test_a_burst_of_requests_computes_only_the_first_and_the_last():
+    release = threading.Event()
+    started = threading.Event()
+    computed, delivered = [], []
+
+    def work(job):
+        computed.append(job)
+        if job == 0:
+            started.set()
+            assert release.wait(10)
+        return job * 10
+
+    w = Worker(work, lambda job, result: delivered.append(result))
+    try:
+        w.submit(0)
+        assert started.wait(10)
+        for job in range(1, 11):            # while frame 0 computes, ten newer values arrive
+            w.submit(job)
+        assert w.pending
+        release.set()
+        assert w.wait_idle(10)
+        assert computed == [0, 10] and delivered == [0, 100]
+        assert (w.submitted, w.completed, w.dropped) == (11, 2, 9)
+        assert not w.busy
+    finally:
+        w.close()
+
+
+def test_tasks_run_once_in_order_before_a_waiting_frame():
+    release, started = threading.Event(), threading.Event()
+    order = []
+
+    def work(job):
+        if job == "first":
+            started.set()
+            assert release.wait(10)
+        order.append(job)
+
+    w = Worker(work, lambda job, result: None)
+    try:
+        w.submit("first")
+        assert started.wait(10)
+        w.submit("frame")
+        a = w.call(lambda: order.append("task a") or 1)
+        b = w.call(lambda: order.append("task b") or 2)
+        release.set()
+        assert (a.result(10), b.result(10)) == (1, 2)
+        assert w.wait_idle(10)
+        assert order == ["first", "task a", "task b", "frame"]
+    finally:
+        w.close()
+
+
+def test_errors_are_reported_and_the_worker_keeps_serving():
+    errors, results = [], []
+
+    def work(job):
+        if job == "bad":
+            raise ValueError("bad scene")
+        return job
+
+    w = Worker(work, lambda job, result: results.append(result), lambda job, exc: errors.append(str(exc)))
+    try:
+        w.submit("bad")
+        assert w.wait_idle(10)
+        w.submit("good")
+        assert w.wait_idle(10)
+        assert errors == ["bad scene"] and results == ["good"]
+        future = w.call(lambda: 1 / 0)
+        with pytest.raises(ZeroDivisionError):
+            future.result(10)
+    finally:
+        w.close()
+
+
+def test_closed_worker_refuses_work():
+    w = Worker(lambda job: job, lambda job, result: None)
+    w.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        w.submit(1)
