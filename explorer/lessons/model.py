@@ -1,0 +1,188 @@
+"""What a lesson is: a :class:`Lesson` of :class:`Step` s, each with :class:`Task` s to check.
+
+These are plain frozen values built by :mod:`explorer.lessons.loader` from one lesson file; the
+web UI and the exporter only read them.  Every step knows its starting :class:`~explorer.Scene`
+(``step.scene``: the lesson's scene with the changes of this and every earlier step merged in),
+so "reset to lesson start" is ``lesson.scene`` and "next step" is ``lesson.steps[i + 1].scene``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from ..scene import Scene
+
+Table = dict[str, Any]
+TaskKind = Literal["state", "plan", "image"]
+Compare = Literal["value", "ratio", "relative_to"]
+
+
+class LessonError(ValueError):
+    """A lesson file that cannot be used: ``path`` names the file, ``field`` the field
+    (``steps[1].tasks[0].op``; None for the file as a whole), ``reason`` what is wrong and what
+    is allowed."""
+
+    def __init__(self, path: str, field: str | None, reason: str) -> None:
+        self.path, self.field, self.reason = path, field, reason
+        super().__init__(f"{path}: {field}: {reason}" if field else f"{path}: {reason}")
+
+
+@dataclass(frozen=True)
+class Task:
+    """A declarative check — never code.  ``kind``:
+
+    - ``"state"``: ``field`` of the scene (``material.ks``, ``lights[0].enabled``,
+      ``material.ka+kd+ks`` …) compared with ``value`` by ``op``;
+    - ``"plan"``: ``field`` of the shading plan :func:`explorer.plan` makes for ``model``
+      (``halfway_constant``, ``lights[0].attenuation`` …);
+    - ``"image"``: ``measure`` of the rendered frame of ``model`` in ``region``
+      (:mod:`explorer.lessons.measures`); with ``compare = "ratio"`` divided by the same measure
+      at the step's start, with ``compare = "relative_to"`` by the measure in ``region_b`` of
+      ``model_b``; the number is then compared with ``value`` by ``op``.
+
+    ``op`` ``"within"`` means |x − value| ≤ ``tolerance``.  ``solution`` is a partial scene table
+    that completes the task from the step's start (the tests check both).
+    """
+
+    id: str
+    text: str
+    kind: TaskKind
+    op: str
+    value: Any
+    solution: Table
+    field: str | None = None
+    model: str | None = None
+    measure: str | None = None
+    region: str = "all"
+    threshold: float = 0.9
+    compare: Compare = "value"
+    region_b: str | None = None
+    model_b: str | None = None
+    tolerance: float | None = None
+    hint: str = ""
+
+    @property
+    def needs_frames(self) -> bool:
+        """True for image tasks: they need rendered frames of the current state."""
+        return self.kind == "image"
+
+    @property
+    def needs_start_frames(self) -> bool:
+        """True when the task compares with the step's start (``compare = "ratio"``)."""
+        return self.kind == "image" and self.compare == "ratio"
+
+    @property
+    def models(self) -> tuple[str, ...]:
+        """The reflection models whose frames an image task reads."""
+        if self.kind != "image":
+            return ()
+        names = [self.model, self.model_b]
+        return tuple(dict.fromkeys(m for m in names if m))
+
+    def describe(self) -> str:
+        """The check in short symbols, e.g. ``material.ks == 0`` or
+        ``highlight_radius (phong) / start <= 0.5``."""
+        from .tasks import describe_task
+
+        return describe_task(self)
+
+
+@dataclass(frozen=True)
+class TaskStatus:
+    """The result of checking one task against a state.
+
+    ``done``: the task is complete.  ``value``: the quantity that was compared (a number, a
+    string or a bool; None if it could not be measured).  ``detail``: one line for people,
+    e.g. ``"now 0.3 — needs == 0"``.  ``error``: why the task could not be checked at all
+    (e.g. frames were needed but not given), else None.
+    """
+
+    task: Task
+    done: bool
+    value: Any
+    detail: str
+    error: str | None = None
+
+    @property
+    def state(self) -> Literal["done", "open"]:
+        """``"done"`` or ``"open"`` — what the UI shows next to the task."""
+        return "done" if self.done else "open"
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step: its text (Markdown), what to look at, the scene at its start, and its tasks."""
+
+    index: int
+    title: str
+    text: str
+    look: str
+    changes: Table
+    tasks: tuple[Task, ...]
+    table: Table = field(repr=False)     #: the full scene table at the step's start
+    scene: Scene = field(repr=False)     #: the scene at the step's start
+
+    def solution_scene(self, task: Task) -> Scene:
+        """The step's start with ``task.solution`` merged in (where the task must pass)."""
+        from .tables import merge, scene_from_table
+
+        return scene_from_table(merge(self.table, task.solution), f"solution of task {task.id}")
+
+
+@dataclass(frozen=True)
+class Lesson:
+    """One lesson file: title, learning goal, introduction (Markdown) and its steps."""
+
+    id: str
+    title: str
+    goal: str
+    intro: str
+    steps: tuple[Step, ...]
+    path: str
+    order: float
+
+    @property
+    def scene(self) -> Scene:
+        """The lesson's starting scene (the first step's start)."""
+        return self.steps[0].scene
+
+    @property
+    def tasks(self) -> tuple[Task, ...]:
+        """Every task of every step, in order."""
+        return tuple(t for s in self.steps for t in s.tasks)
+
+    def step_of(self, task: Task) -> Step:
+        """The step a task belongs to."""
+        for s in self.steps:
+            if any(t is task or t.id == task.id for t in s.tasks):
+                return s
+        raise ValueError(f"task {task.id!r} is not part of lesson {self.id!r}")
+
+
+@dataclass(frozen=True)
+class LessonSet:
+    """Lessons that loaded (in course order), the files that did not (``errors``), and
+    ``notes`` (e.g. a teacher's lesson replacing a built-in one with the same id)."""
+
+    lessons: tuple[Lesson, ...]
+    errors: tuple[LessonError, ...] = ()
+    notes: tuple[str, ...] = ()
+
+    def __iter__(self) -> Iterator[Lesson]:
+        return iter(self.lessons)
+
+    def __len__(self) -> int:
+        return len(self.lessons)
+
+    @property
+    def ids(self) -> tuple[str, ...]:
+        return tuple(lesson.id for lesson in self.lessons)
+
+    def get(self, lesson_id: str) -> Lesson:
+        """The lesson with this id; ValueError naming the ids there are."""
+        for lesson in self.lessons:
+            if lesson.id == lesson_id:
+                return lesson
+        raise ValueError(f"no lesson {lesson_id!r}; the lessons are {', '.join(self.ids) or 'none'}")
