@@ -187,11 +187,14 @@ def prepare(mesh: Any, *, what: str = "mesh") -> Any:
     if triangles.shape[0] == 0:
         raise ValueError(f"{what} has no surface cells (triangles, polygons or strips); "
                          "points and lines cannot be shaded")
-    points = np.asarray(surface.points, dtype=np.float64)
-    normals = surface.point_data.get("Normals") if "Normals" in surface.point_data else None
+    used, triangles = np.unique(triangles, return_inverse=True)    # drop points no triangle uses
+    triangles = triangles.reshape(-1, 3)
+    points = np.asarray(surface.points, dtype=np.float64)[used]
+    normals = (np.asarray(surface.point_data["Normals"])[used]
+               if "Normals" in surface.point_data else None)
     out = pv.PolyData(points, faces=np.column_stack([np.full(len(triangles), 3), triangles]).ravel())
-    if normals is not None and np.shape(normals) == (surface.n_points, 3) \
-            and np.isfinite(normals).all():
+    if normals is not None and normals.shape == (len(used), 3) and np.isfinite(normals).all() \
+            and (np.abs(normals).max(axis=1) > 0).all():
         out.point_data["Normals"] = _unit(np.asarray(normals, dtype=np.float64))
         return out
     out = out.compute_normals(cell_normals=False, point_normals=True, split_vertices=True,

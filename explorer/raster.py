@@ -112,14 +112,19 @@ class Rasterizer:
             window.SetSize(width, height)
         vtk_camera = renderer.GetActiveCamera()
         _set_camera(vtk_camera, camera)
-        renderer.ResetCameraClippingRange(*mesh.bounds)
-        window.Render()
-        t1 = time.perf_counter()
-        buffer = vtkUnsignedCharArray()
-        window.GetRGBACharPixelData(0, 0, width - 1, height - 1, 0, buffer, 0)
-        ids = decode_ids(vtk_to_numpy(buffer), width, height)
-        self.renders += 1
-        t2 = time.perf_counter()
+        if _depth_range(mesh.bounds, camera) <= 0.0:   # all of the mesh behind the camera:
+            vtk_camera.SetClippingRange(0.01, 1.0)      # nothing to draw (VTK's reset would give a
+            ids = np.full((height, width), -1, dtype=np.int32)    # degenerate range)
+            t1 = t2 = time.perf_counter()
+        else:
+            renderer.ResetCameraClippingRange(*mesh.bounds)
+            window.Render()
+            t1 = time.perf_counter()
+            buffer = vtkUnsignedCharArray()
+            window.GetRGBACharPixelData(0, 0, width - 1, height - 1, 0, buffer, 0)
+            ids = decode_ids(vtk_to_numpy(buffer), width, height)
+            self.renders += 1
+            t2 = time.perf_counter()
         return ids, _matrices(vtk_camera, camera, width / height), {"raster_render": t1 - t0,
                                                                   "readback": t2 - t1}
 
@@ -190,6 +195,13 @@ def _id_actor(mesh: Any) -> Any:
     prop.SetDiffuse(0.0)
     prop.SetSpecular(0.0)
     return actor
+
+
+def _depth_range(bounds: Any, camera: Camera) -> float:
+    """How far in front of the camera the farthest corner of the bounding box lies."""
+    b = np.asarray(bounds, dtype=np.float64).reshape(3, 2)
+    corners = np.array(np.meshgrid(b[0], b[1], b[2])).reshape(3, -1).T
+    return float(((corners - np.asarray(camera.position)) @ np.asarray(camera.direction)).max())
 
 
 def _set_camera(vtk_camera: Any, camera: Camera) -> None:

@@ -1,0 +1,110 @@
+"""The UI's slider path: what a Renderer reuses between two scenes, and calls from other threads."""
+
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+import pyvista as pv
+
+import explorer as ex
+from explorer.render import Renderer
+
+SIZE = (64, 48)
+
+
+@pytest.fixture
+def renderer():
+    r = Renderer(max_meshes=2, max_rasters=3)
+    yield r
+    r.close()
+
+
+def scene(**kw):
+    kw.setdefault("mesh", ex.MeshSpec("sphere", 24))
+    kw.setdefault("lights", (ex.PointLight((2, 3, 4)),))
+    return ex.Scene(**kw)
+
+
+@pytest.mark.parametrize("shading", ["flat", "vertex", "pixel"])
+def test_material_light_and_ambient_changes_only_reshade(renderer, shading):
+    s = scene()
+    first = renderer.render(s, shading=shading, window_size=SIZE)
+    assert first.timings["raster"] > 0
+    counts = dict(renderer.counters)
+    changed = [s.with_(material=s.material.with_(ks=0.9, shininess=5.0)),
+               s.with_(lights=(ex.PointLight((-2, 1, 4), color=(1, 0.5, 0.5)),)),
+               s.with_(ambient=ex.AmbientLight(intensity=0.3)),
+               s.with_(viewer="infinite")]
+    for other in changed:
+        frame = renderer.render(other, shading=shading, window_size=SIZE)
+        assert frame.timings["raster"] == 0.0 and frame.timings["reconstruct"] == 0.0
+        assert not np.array_equal(frame.rgb, first.rgb)       # it did re-shade
+    assert renderer.counters["raster"] == counts["raster"]
+    assert renderer.counters["reconstruct"] == counts["reconstruct"]
+    assert renderer.counters["mesh"] == counts["mesh"] == 1
+    assert renderer.counters["shade"] == counts["shade"] + len(changed)
+
+
+def test_a_re_rendered_scene_equals_a_fresh_render(renderer):
+    s = scene()
+    renderer.render(s, window_size=SIZE)
+    again = renderer.render(s.with_(material=s.material.with_(kd=0.2)), window_size=SIZE)
+    fresh = Renderer()
+    try:
+        np.testing.assert_array_equal(again.rgb, fresh.render(again.scene, window_size=SIZE).rgb)
+    finally:
+        fresh.close()
+
+
+def test_moving_the_camera_rasterizes_again_but_keeps_the_mesh(renderer):
+    s = scene()
+    renderer.render(s, window_size=SIZE)
+    moved = renderer.render(s.with_(camera=s.camera.with_(position=(1, 0, 5))), window_size=SIZE)
+    assert renderer.counters["raster"] == 2 and renderer.counters["mesh"] == 1
+    assert moved.timings["raster"] > 0
+    renderer.render(s, window_size=SIZE)                      # back to the first camera: cached
+    assert renderer.counters["raster"] == 2
+    renderer.render(s, window_size=(32, 32))                  # another size: a new buffer
+    assert renderer.counters["raster"] == 3
+
+
+def test_shading_frequencies_share_one_visibility_buffer(renderer):
+    s = scene()
+    for shading in ("pixel", "vertex", "flat"):
+        renderer.render(s, shading=shading, window_size=SIZE)
+    assert renderer.counters["raster"] == 1 and renderer.counters["reconstruct"] == 1
+
+
+def test_caches_are_bounded(renderer):
+    for res in (8, 12, 16, 20):
+        renderer.render(scene(mesh=ex.MeshSpec("sphere", res)), window_size=SIZE)
+    assert len(renderer._meshes) <= 2 and len(renderer._rasters) <= 3
+    renderer.render(scene(mesh=ex.MeshSpec("sphere", 8)), window_size=SIZE)   # evicted: built again
+    assert renderer.counters["mesh"] == 5
+
+
+def test_pyvista_meshes_are_cached_by_identity_and_modification(renderer):
+    mesh = pv.Sphere(theta_resolution=16, phi_resolution=16)
+    s = scene(mesh=mesh)
+    a = renderer.render(s, window_size=SIZE)
+    renderer.render(s.with_(material=s.material.with_(ks=0.0)), window_size=SIZE)
+    assert renderer.counters["mesh"] == 1 and renderer.counters["raster"] == 1
+    mesh.translate((0.3, 0, 0), inplace=True)                  # modified in place: rebuilt
+    b = renderer.render(s, window_size=SIZE)
+    assert renderer.counters["mesh"] == 2
+    assert not np.array_equal(a.mask, b.mask)
+
+
+def test_render_from_worker_threads(renderer):
+    s = scene()
+    main = renderer.render(s, window_size=SIZE)
+    variants = [s.with_(material=s.material.with_(kd=k)) for k in (0.1, 0.3, 0.5, 0.7)]
+    variants += [s.with_(camera=s.camera.with_(position=(x, 0.0, 5.0))) for x in (0.5, 1.0)]
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        frames = list(pool.map(lambda sc: renderer.render(sc, window_size=SIZE), variants))
+    for sc, frame in zip(variants, frames, strict=True):
+        assert frame.scene is sc and frame.mask.any()
+    np.testing.assert_array_equal(frames[0].mask, main.mask)
+    # the shared module-level renderer works from a thread too
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        assert pool.submit(ex.render, s, window_size=SIZE).result().mask.any()
