@@ -231,3 +231,12 @@ def test_bad_mathtext_and_arguments_are_refused():
 def test_docstring_examples():
     result = doctest.testmod(formula_module)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_rendering_from_worker_threads():
+    from concurrent.futures import ThreadPoolExecutor
+    jobs = [[rf"$E_{{d,{k}}} = {k}\cdot 0.5 = {k / 2}$"] for k in range(1, 9)]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        images = list(pool.map(lambda lines: formula_image(lines, fmt="png", dpi=60), jobs))
+    assert all(png[:8] == b"\x89PNG\r\n\x1a\n" for png in images)
+    assert len(set(images)) == len(jobs)

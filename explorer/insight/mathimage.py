@@ -12,6 +12,7 @@ import base64
 import functools
 import io
 import re
+import threading
 from collections.abc import Sequence
 
 import numpy as np
@@ -20,6 +21,10 @@ FORMATS = ("svg", "png")
 
 #: Vertical gap between two lines, in units of the font size.
 LINE_GAP = 0.35
+
+#: matplotlib's rcParams are global: one line at a time goes through mathtext (the web UI renders
+#: from worker threads).
+_MATHTEXT_LOCK = threading.Lock()
 
 
 def formula_image(lines: Sequence[str], *, fontsize: float = 14, dpi: int = 100, fmt: str = "svg",
@@ -55,8 +60,8 @@ def _math_to_image(line: str, fontsize: float, dpi: int, fmt: str, color: str) -
     from matplotlib.font_manager import FontProperties
 
     buf = io.BytesIO()
-    with matplotlib.rc_context({"svg.fonttype": "path", "svg.hashsalt": "explorer-formula",
-                                "mathtext.fontset": "dejavusans"}):
+    with _MATHTEXT_LOCK, matplotlib.rc_context({"svg.fonttype": "path", "svg.hashsalt": "explorer-formula",
+                                                "mathtext.fontset": "dejavusans"}):
         try:
             mathtext.math_to_image(line, buf, prop=FontProperties(size=fontsize), dpi=dpi,
                                    format=fmt, color=color)
