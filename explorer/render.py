@@ -22,12 +22,14 @@ rasterizes again (ids only).  The module-level :func:`render` uses one shared Re
 
 from __future__ import annotations
 
+import os
 import sys
 import threading
 import time
 import types
 from collections import OrderedDict
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -43,6 +45,15 @@ from .scene import MODELS, SHADINGS, MeshSpec, Scene
 from .shading import matched_blinn_exponent, shade_columns
 from .validation import check_choice
 from .vectors import dot_columns
+
+#: Two models are shaded in parallel threads when there are at least this many samples (and two
+#: cores): numpy releases the GIL inside its loops, so Phong and Blinn-Phong overlap.
+PARALLEL_MIN_SAMPLES = 20000
+_CORES = os.cpu_count() or 1
+
+#: Visibility buffers with their reconstructions take ~80 bytes per pixel; the cache keeps at
+#: most this many pixels (six 512² buffers, ~130 MB) besides the one in use.
+MAX_CACHED_PIXELS = 6 * 512 * 512
 
 __all__ = ["Frame", "PixelSample", "Renderer", "effective_material", "render", "render_models"]
 
@@ -115,6 +126,7 @@ class Renderer:
         self._rasters: OrderedDict[Any, _Raster] = OrderedDict()
         self._max_meshes, self._max_rasters = max_meshes, max_rasters
         self._rasterizer: Rasterizer | None = None
+        self._shade_pool: ThreadPoolExecutor | None = None
         self.counters = {"mesh": 0, "raster": 0, "reconstruct": 0, "shade": 0}
 
     def render(self, scene: Scene, shading: str | None = None, model: str | None = None,
@@ -146,24 +158,36 @@ class Renderer:
             raster, raster_time = self._raster(scene, size)
             samples, rec_time = raster.samples(shading, self.counters)
             shared = time.perf_counter() - t0
-            frames = {}
-            for m in models:
+            def shade_one(m: str) -> tuple[np.ndarray, float]:
                 t1 = time.perf_counter()
-                rgb = _image(raster, samples.compose(shade_columns(plans[m], samples.points,
-                                                                   samples.normals)))
-                self.counters["shade"] += 1
-                shade_time = time.perf_counter() - t1
+                e = shade_columns(plans[m], samples.points, samples.normals)
+                return _image(raster, samples.compose(e)), time.perf_counter() - t1
+
+            if len(models) > 1 and samples.points[0].size >= PARALLEL_MIN_SAMPLES and _CORES > 1:
+                results = list(self._pool().map(shade_one, models))   # numpy frees the GIL
+            else:
+                results = [shade_one(m) for m in models]
+            self.counters["shade"] += len(models)
+            frames = {}
+            for m, (rgb, shade_time) in zip(models, results, strict=True):
                 timings = {"raster": raster_time, "reconstruct": rec_time, "shade": shade_time,
-                           "total": shared + shade_time,
-                           **(raster.timings if raster_time else {})}
+                           "total": shared + shade_time, **(raster.timings if raster_time else {})}
                 frames[m] = Frame(rgb=rgb, mask=raster.mask, timings=timings, plan=plans[m],
                                   scene=scene, shading=shading, model=m, window_size=size,
                                   ids=raster.ids, sampler=_sampler(raster.cover, samples))
             return frames
 
+    def _pool(self) -> ThreadPoolExecutor:
+        if self._shade_pool is None:
+            self._shade_pool = ThreadPoolExecutor(max_workers=2, thread_name_prefix="explorer-shade")
+        return self._shade_pool
+
     def close(self) -> None:
-        """Free the VTK window and the caches."""
+        """Free the VTK window, the worker threads and the caches."""
         with self._lock:
+            if self._shade_pool is not None:
+                self._shade_pool.shutdown(wait=True)
+                self._shade_pool = None
             if self._rasterizer is not None:
                 self._rasterizer.close()
                 self._rasterizer = None
@@ -202,9 +226,12 @@ class Renderer:
             raster = _Raster(ids, matrices, table, timings)
             self.counters["raster"] += 1
             elapsed = time.perf_counter() - t0
-            while len(self._rasters) >= self._max_rasters:
-                self._rasters.popitem(last=False)
-        self._rasters[raster_key] = raster
+        self._rasters[raster_key] = raster                      # most recently used last
+        pixels = sum(r.ids.size for r in self._rasters.values())
+        while len(self._rasters) > 1 and (len(self._rasters) > self._max_rasters
+                                          or pixels > MAX_CACHED_PIXELS):
+            _, oldest = self._rasters.popitem(last=False)
+            pixels -= oldest.ids.size
         return raster, elapsed
 
 

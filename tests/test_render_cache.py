@@ -83,6 +83,20 @@ def test_caches_are_bounded(renderer):
     assert renderer.counters["mesh"] == 5
 
 
+def test_cached_visibility_buffers_are_bounded_in_pixels():
+    big = Renderer(max_rasters=10)
+    try:
+        s = scene()
+        for x in (0.0, 0.5, 1.0):                               # 1024² buffers: one at a time fits
+            big.render(s.with_(camera=s.camera.with_(position=(x, 0.0, 5.0))), window_size=(1024, 1024))
+        assert len(big._rasters) == 1
+        for x in (0.0, 0.5, 1.0):
+            big.render(s.with_(camera=s.camera.with_(position=(x, 0.0, 5.0))), window_size=SIZE)
+        assert len(big._rasters) == 4                           # small ones are kept
+    finally:
+        big.close()
+
+
 def test_pyvista_meshes_are_cached_by_identity_and_modification(renderer):
     mesh = pv.Sphere(theta_resolution=16, phi_resolution=16)
     s = scene(mesh=mesh)

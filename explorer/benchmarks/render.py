@@ -1,0 +1,113 @@
+"""Per-stage times of the renderer: 512² frames of a sphere at ~1k, ~20k and ~200k triangles.
+
+    python -m explorer.benchmarks.render [--repeat N] [--size W H]
+
+For every mesh and shading frequency (flat, vertex, pixel) the UI's two paths are timed:
+
+- **new camera** (orbiting): VTK draws the visibility buffer, the renderer reconstructs points
+  and normals and shades both models (Phong and Blinn-Phong) — ``Renderer.render_models``;
+- **slider** (material changed, camera unchanged): only shading, for both models.
+
+The scene: two point lights with distance compensation, a local viewer, the default material.
+Each repeat moves the camera a little (so nothing is cached on the camera path); the cases are
+interleaved round-robin so that load from other processes spreads evenly.  Stage columns are
+medians of ``Frame.timings``; "frame" is the median wall time of the whole call for both models.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+import explorer as ex
+from explorer.benchmarks.shade import machine
+from explorer.render import Renderer
+
+#: sphere resolution → triangles: 24 → 1 056, 100 → 19 600, 318 → 200 976
+RESOLUTIONS = (24, 100, 318)
+SHADINGS = ("flat", "vertex", "pixel")
+MODELS = ("phong", "blinn-phong")
+GOAL = "per-pixel frame, both models, 2 lights, ~20k triangles, 512²: <= 25 ms"
+
+
+def scene(resolution: int) -> ex.Scene:
+    lights = (ex.PointLight((3, 3, 5), attenuation=(1.0, 0.05, 0.01)),
+              ex.PointLight((-3, 1, 4), intensity=0.6, attenuation=(1.0, 0.05, 0.01)))
+    return ex.Scene(mesh=ex.MeshSpec("sphere", resolution), lights=lights,
+                    camera=ex.Camera(position=(0.5, 2.0, 4.5)))
+
+
+def orbit(base: ex.Scene, step: int) -> ex.Scene:
+    """The camera turned by ``step`` × 0.05° about the vertical axis (a new visibility buffer)."""
+    a = np.radians(0.05 * step)
+    x, y, z = base.camera.position
+    position = (x * np.cos(a) + z * np.sin(a), y, -x * np.sin(a) + z * np.cos(a))
+    return base.with_(camera=base.camera.with_(position=position))
+
+
+def measure(repeat: int, size: tuple[int, int]) -> dict[tuple[int, str], dict[str, list[float]]]:
+    renderer = Renderer()
+    scenes = {res: scene(res) for res in RESOLUTIONS}
+    results: dict[tuple[int, str], dict[str, list[float]]] = {}
+    cases = [(res, sh) for res in RESOLUTIONS for sh in SHADINGS]
+    for res, sh in cases:                                       # warm-up: meshes, tables, first frame
+        renderer.render_models(orbit(scenes[res], -1 - len(results)), MODELS, sh, size)
+        results[(res, sh)] = {k: [] for k in ("raster", "raster_render", "readback", "reconstruct",
+                                              "shade", "frame", "slider")}
+    for step in range(repeat):
+        for i, (res, sh) in enumerate(cases):
+            r = results[(res, sh)]
+            s = orbit(scenes[res], step * len(cases) + i)        # a camera no case has seen
+            t0 = time.perf_counter()
+            frames = renderer.render_models(s, MODELS, sh, size)
+            r["frame"].append(time.perf_counter() - t0)
+            first = frames[MODELS[0]].timings
+            for key in ("raster", "raster_render", "readback", "reconstruct"):
+                r[key].append(first.get(key, 0.0))
+            r["shade"].append(sum(f.timings["shade"] for f in frames.values()))
+            slider = s.with_(material=s.material.with_(ks=0.2 + 0.01 * (step % 10)))
+            t0 = time.perf_counter()
+            renderer.render_models(slider, MODELS, sh, size)
+            r["slider"].append(time.perf_counter() - t0)
+    renderer.close()
+    return results
+
+
+def table(results: dict[tuple[int, str], dict[str, list[float]]]) -> list[str]:
+    lines = ["| triangles | shading | raster (draw + readback) | reconstruct | shade (2 models) "
+             "| **frame, new camera** | slider (re-shade) |",
+             "|---:|---|---:|---:|---:|---:|---:|"]
+    for (res, sh), r in results.items():
+        ms = {k: 1e3 * float(np.median(v)) for k, v in r.items()}
+        triangles = 2 * res * (res - 2)
+        lines.append(f"| {triangles:,} | {sh} | {ms['raster']:.1f} ({ms['raster_render']:.1f} + "
+                     f"{ms['readback']:.1f}) | {ms['reconstruct']:.1f} | {ms['shade']:.1f} | "
+                     f"**{ms['frame']:.1f}** | {ms['slider']:.1f} |")
+    return lines
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m explorer.benchmarks.render",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=15, help="timed frames per case (default: 15)")
+    parser.add_argument("--size", type=int, nargs=2, default=(512, 512), metavar=("W", "H"),
+                        help="window size (default: 512 512)")
+    args = parser.parse_args(argv)
+    if args.repeat < 1 or min(args.size) < 16:
+        parser.error("--repeat must be >= 1 and the size at least 16 × 16")
+    results = measure(args.repeat, tuple(args.size))
+    print(f"renderer, {args.size[0]}×{args.size[1]}, sphere, 2 point lights, local viewer, "
+          f"Phong + Blinn-Phong, medians of {args.repeat} frames, milliseconds\n")
+    print("\n".join(table(results)))
+    pixel_20k = 1e3 * float(np.median(results[(100, "pixel")]["frame"]))
+    print(f"\ngoal: {GOAL} — measured {pixel_20k:.1f} ms")
+    print(f"machine: {machine()}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
