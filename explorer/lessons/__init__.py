@@ -5,6 +5,8 @@ in the repository) gives a title, a learning goal, an explanation, a starting sc
 change it, and **tasks**: declarative checks on the scene, on its shading plan or on rendered
 values, each with the solution that completes it.
 
+- :class:`LessonSession`: what the web UI's lesson panel needs (open, next/previous, reset,
+  live task checks, the HTML and JSON-ready state to show), no widgets;
 - :func:`load_lessons` → :class:`LessonSet` (``.lessons`` in course order, ``.errors`` for the
   files that could not be used, ``.notes``); :func:`course_dirs` = built-in folder + extra ones;
 - :class:`Lesson` → ``.steps`` (:class:`Step`: ``.title``, ``.text``, ``.look``, ``.scene``,
@@ -29,11 +31,12 @@ from .markdown import inline_to_html as inline_html
 from .markdown import markdown_to_html
 from .markdown import markdown_to_text as plain_text
 from .model import Lesson, LessonError, LessonSet, Step, Task, TaskStatus
+from .session import LessonSession
 from .tables import apply_changes, merge
 from .tasks import evaluate_task, evaluate_tasks
 from .text import LESSON_CSS, lesson_html, step_html, tasks_html
 
-__all__ = ["CHECK_SIZE", "LESSON_CSS", "Lesson", "LessonError", "LessonSet", "Step", "Task", "TaskChecker",
-           "TaskStatus", "apply_changes", "course_dirs", "default_lessons_dir", "evaluate_task",
-           "evaluate_tasks", "inline_html", "lesson_html", "load_lesson", "load_lessons", "markdown_to_html",
-           "merge", "plain_text", "step_html", "tasks_html", "verify_lesson"]
+__all__ = ["CHECK_SIZE", "LESSON_CSS", "Lesson", "LessonError", "LessonSession", "LessonSet", "Step",
+           "Task", "TaskChecker", "TaskStatus", "apply_changes", "course_dirs", "default_lessons_dir",
+           "evaluate_task", "evaluate_tasks", "inline_html", "lesson_html", "load_lesson", "load_lessons",
+           "markdown_to_html", "merge", "plain_text", "step_html", "tasks_html", "verify_lesson"]
