@@ -212,8 +212,7 @@ def lesson_from_string(text: str, source: str = "<lesson>") -> Lesson:
     steps: list[Step] = []
     table = scene_table
     for i, (data, (title, step_text)) in enumerate(zip(steps_data, sections, strict=True)):
-        step = _step(data, i, title, step_text, table, source, lesson_id,
-                     default_model=None)
+        step = _step(data, i, title, step_text, table, source, lesson_id)
         steps.append(step)
         table = step.table
     return Lesson(id=lesson_id, title=meta["title"].strip(), goal=meta["goal"].strip(), intro=intro,
@@ -239,8 +238,8 @@ def _scene(table: Table, source: str, where: str, changes: Table | None = None) 
         raise LessonError(source, where, str(exc)) from None
 
 
-def _step(data: Table, i: int, title: str, text: str, before: Table, source: str, lesson_id: str,
-          default_model: str | None) -> Step:
+def _step(data: Table, i: int, title: str, text: str, before: Table, source: str,
+          lesson_id: str) -> Step:
     where = f"steps[{i}]"
     for key in data:
         if key not in _STEP_KEYS:
@@ -264,7 +263,7 @@ def _step(data: Table, i: int, title: str, text: str, before: Table, source: str
     for j, item in enumerate(tasks_data):
         twhere = f"{where}.tasks[{j}]"
         try:
-            task = parse_task(item, f"{lesson_id}:{i + 1}.{j + 1}", default_model or scene.view.models[0])
+            task = parse_task(item, f"{lesson_id}:{i + 1}.{j + 1}", scene.view.models[0])
         except TaskSpecError as exc:
             raise LessonError(source, f"{twhere}.{exc.key}" if exc.key else twhere, exc.reason) from None
         try:
