@@ -212,10 +212,19 @@ class Reconstruction:
         """n = n₀ + w₁·(n₁ − n₀) + w₂·(n₂ − n₀), flipped where n·d > 0 (facing away from the camera)."""
         if "normal" not in self._cache:
             tri, w1, w2, tab = self.triangle, self.w1, self.w2, self.table
-            n = tuple(a[tri] + b[tri] * w1 + c[tri] * w2
-                      for a, b, c in zip(tab.n0, tab.dn1, tab.dn2, strict=True))
-            sign = np.where(dot_columns(n, self.direction) > 0.0, -1.0, 1.0)
-            self._cache["normal"] = (n[0] * sign, n[1] * sign, n[2] * sign)
+            n = []
+            for n0, dn1, dn2 in zip(tab.n0, tab.dn1, tab.dn2, strict=True):
+                c = dn1[tri]                          # in place: n₀ + w₁·(n₁ − n₀) + w₂·(n₂ − n₀)
+                c *= w1
+                c += n0[tri]
+                c2 = dn2[tri]
+                c2 *= w2
+                c += c2
+                n.append(c)
+            away = dot_columns(n, self.direction) > 0.0
+            for c in n:
+                np.negative(c, out=c, where=away)     # two-sided: turn it towards the camera
+            self._cache["normal"] = tuple(n)
         return self._cache["normal"]
 
 

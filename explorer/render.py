@@ -94,6 +94,14 @@ class _Raster:
         self.cover: Coverage = coverage(ids, table.n_triangles)
         self._reconstruction: Reconstruction | None = None
         self._samples: dict[str, Samples] = {}
+        self._channel_index: np.ndarray | None = None
+
+    @property
+    def channel_index(self) -> np.ndarray:
+        """Flat indices 3·pixel + channel of the covered pixels' R, G, B values."""
+        if self._channel_index is None:
+            self._channel_index = (self.cover.pixel[:, None] * 3 + np.arange(3)).reshape(-1)
+        return self._channel_index
 
     def samples(self, shading: str, counters: dict[str, int]) -> tuple[Samples, float]:
         """The samples for ``shading`` and the seconds spent making them now (0 when cached)."""
@@ -330,9 +338,10 @@ def _sampler(cover: Coverage, samples: Samples) -> Any:
 
 
 def _image(raster: _Raster, rgb: np.ndarray) -> np.ndarray:
+    """(H, W, 3) image: the covered pixels' colours, 0 elsewhere."""
     height, width = raster.ids.shape
-    image = np.zeros((height * width, 3))
-    image[raster.cover.pixel] = rgb
+    image = np.zeros(height * width * 3)
+    image[raster.channel_index] = rgb.reshape(-1)      # flat scatter: ~2× faster than by rows
     return image.reshape(height, width, 3)
 
 
