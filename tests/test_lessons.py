@@ -321,7 +321,7 @@ def test_measures_on_a_known_image():
     assert region_mask("center", (4, 4)).sum() == 4
 
 
-@pytest.mark.parametrize("name", ["markdown", "tables", "tasks", "measures", "loader"])
+@pytest.mark.parametrize("name", ["markdown", "tables", "tasks", "taskspec", "measures", "loader"])
 def test_docstring_examples(name):
     import doctest
     import importlib

@@ -46,7 +46,7 @@ from typing import Any
 from ..scenefile import SceneFileError
 from .model import Lesson, LessonError, LessonSet, Step, Table, Task
 from .tables import merge, scene_from_table
-from .tasks import TaskSpecError, parse_task
+from .taskspec import TaskSpecError, parse_task
 
 #: Largest lesson file read (a lesson is a few kilobytes).
 MAX_LESSON_BYTES = 1 << 20
