@@ -155,3 +155,13 @@ def test_zoom_dollies_or_scales_and_projection_keeps_the_size():
     assert zoom(par, -100).parallel_scale < par.parallel_scale
     back = with_projection(par, parallel=False)
     assert not back.parallel_projection and np.allclose(back.position, cam.position)
+
+
+@pytest.mark.parametrize("name", ["explorer.web.state", "explorer.web.orbit", "explorer.web.worker",
+                                  "explorer.web.present", "explorer.web.plots"])
+def test_docstring_examples_of_the_web_modules(name):
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0

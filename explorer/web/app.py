@@ -9,6 +9,7 @@ Hooks for other parts of the explorer (lessons, the accuracy panel):
 - :attr:`App.scene` the current scene; :meth:`App.apply_scene` sets every control from a Scene;
 - :meth:`App.add_frame_listener` ``fn(scene, frames)`` after each frame is shown;
 - :meth:`App.run_in_worker` long work off the event loop with the page's progress bar;
+- :meth:`App.publish` page-state updates from any thread (e.g. a plug-in's own worker);
 - panels: :mod:`explorer.web.panels` (``panels(app)`` in a plug-in module, or ``App(panels=…)``).
 """
 
@@ -42,7 +43,7 @@ INITIAL_STATE: dict[str, Any] = {
     "error": "", "busy": False, "busy_message": "", "projector": False, "drawer": True,
     "img_phong": "", "img_blinn": "", "img_diff": "", "diff_bar": "", "diff_scale": 0, "diff_max": 0,
     "time_phong": "", "time_blinn": "", "plan_phong": [], "plan_blinn": [],
-    "clipped_phong": "", "clipped_blinn": "", "frame_count": 0,
+    "clipped_phong": "", "clipped_blinn": "", "frame_count": 0, "shown_param": "",
     "probe": None, "lobe_plot": "", "lobe_text": "", "formula_img": "", "formula_text": "",
     "formula_note": "", "mesh_upload": None, "scene_upload": None, "mesh_items": mesh_items(),
     "open_panels": ["material", "lights"],
@@ -77,7 +78,7 @@ class App(TrameApp):
         self._early: list[dict[str, Any]] = []
         self._early_lock = threading.Lock()
         self._listeners: list[Callable[[Scene, dict[str, Any]], None]] = []
-        self.session = Session(scene, publish=self._publish)
+        self.session = Session(scene, publish=self.publish)
         self.state.update({**INITIAL_STATE, **self.session.state()})
         self.state.client_only("orbit_drag")
         self.panels = sorted([*builtin_panels(), *plugin_panels(self), *panels], key=lambda p: p.order)
@@ -117,7 +118,7 @@ class App(TrameApp):
         with self.state:
             self.state.update(updates)
 
-    def _publish(self, updates: dict[str, Any]) -> None:
+    def publish(self, updates: dict[str, Any]) -> None:
         """From any thread: apply ``updates`` on the event loop."""
         with self._early_lock:
             if self._loop is None:

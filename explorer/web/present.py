@@ -21,6 +21,8 @@ from PIL import Image
 JPEG_QUALITY = 90
 #: Order of the timing stages in the readout.
 STAGES = ("raster", "reconstruct", "shade", "encode", "total")
+#: Stages the renderer skips when it can reuse its cache (then their time is 0).
+CACHED = ("raster", "reconstruct")
 MODEL_NAMES = {"phong": "Phong", "blinn-phong": "Blinn-Phong"}
 
 
@@ -53,8 +55,17 @@ def view_pixels(frame: Any, display: str, mark_clipped: bool) -> np.ndarray:
 
 
 def timing_line(timings: Mapping[str, float]) -> str:
-    """``raster 3.1 · reconstruct 4.0 · shade 7.9 · encode 1.2 · total 16.2 ms``."""
-    parts = [f"{stage} {timings[stage] * 1e3:.1f}" for stage in STAGES if stage in timings]
+    """``raster 3.1 · reconstruct 4.0 · shade 7.9 · encode 1.2 · total 16.2 ms``; a stage the
+    renderer took from its cache (time 0) reads "cached".
+
+    >>> timing_line({"raster": 0.0, "shade": 0.0079, "total": 0.0081})
+    'raster cached · shade 7.9 · total 8.1 ms'
+    """
+    def value(stage: str) -> str:
+        t = timings[stage]
+        return "cached" if t == 0 and stage in CACHED else f"{t * 1e3:.1f}"
+
+    parts = [f"{stage} {value(stage)}" for stage in STAGES if stage in timings]
     return " · ".join(parts) + " ms"
 
 

@@ -281,6 +281,8 @@ class Session:
         updates = present.present(frames, display=scene.view.display, mark_clipped=job.show_clipped,
                                   show_diff=job.show_diff, keys=VIEW_KEYS)
         updates.update(self._attenuation_plots(scene))
+        from ..scenefile import scene_to_url_param
+        updates["shown_param"] = scene_to_url_param(scene)   # which scene the views show (= share_param)
         if job.probe_at is not None:
             updates["probe"] = self._probe(frames, *job.probe_at)
         return job, frames, updates
@@ -359,7 +361,9 @@ class Session:
         self.probe_at = (models[view], int(row), int(col))
         if self.frames is None:
             return {}
-        return {"probe": self._probe(self.frames, *self.probe_at), "error": ""}
+        frames, scene, at = self.frames, self.scene, self.probe_at
+        self.worker.call(lambda: self._publish_insight(scene, frames, at))   # formula with its numbers
+        return {"probe": self._probe(frames, *at), "error": ""}
 
     @staticmethod
     def _probe(frames: Mapping[str, Any], model: str, row: int, col: int) -> dict[str, Any] | None:
@@ -377,7 +381,11 @@ class Session:
         return out
 
     def clear_probe(self) -> dict[str, Any]:
+        """Forget the probed pixel (the formula goes back to symbols)."""
         self.probe_at = None
+        if self.frames is not None:
+            frames, scene = self.frames, self.scene
+            self.worker.call(lambda: self._publish_insight(scene, frames, None))
         return {"probe": None}
 
     def light_angles(self, i: int) -> tuple[float, float, float]:

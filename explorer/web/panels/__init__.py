@@ -22,7 +22,7 @@ from trame.widgets import html
 from trame.widgets import vuetify3 as v3
 
 #: Modules that may offer panels: ``panels(app) -> list[Panel]`` (missing modules are skipped).
-PLUGIN_MODULES = ("explorer.lessons.web", "explorer.study.web")
+PLUGIN_MODULES = ("explorer.web.panels.accuracy", "explorer.lessons.web", "explorer.study.web")
 
 
 @dataclass(frozen=True)
@@ -67,10 +67,10 @@ def tip(text: str) -> None:
 def slider(key: str, label: str, tooltip: str, low: float, high: float, step: float, *,
            digits: int = 2, **kwargs: Any) -> None:
     """A labelled slider bound to ``key`` with its value shown and a tooltip."""
-    with html.Div(classes="control", raw_attrs=attrs(data_tip=tooltip)):
+    with html.Div(classes="control", id=f"ctl-{key}", raw_attrs=attrs(data_tip=tooltip)):
         with v3.VSlider(v_model=(key,), label=label, min=low, max=high, step=step,
                         density="compact", hide_details=True, color="primary",
-                        id=f"ctl-{key}", raw_attrs=attrs(aria_label=f"{label}: {tooltip}"), **kwargs):
+                        raw_attrs=attrs(aria_label=f"{label}: {tooltip}"), **kwargs):
             with v3.Template(v_slot_append=True):
                 html.Span(f"{{{{ Number({key}).toFixed({digits}) }}}}", classes="value")
         tip(tooltip)
@@ -78,11 +78,11 @@ def slider(key: str, label: str, tooltip: str, low: float, high: float, step: fl
 
 def toggle(key: str, items: Sequence[tuple[str, str]], tooltip: str, *, label: str | None = None) -> None:
     """Exclusive buttons (value, text) bound to ``key``."""
-    with html.Div(classes="control", raw_attrs=attrs(data_tip=tooltip)):
+    with html.Div(classes="control", id=f"ctl-{key}", raw_attrs=attrs(data_tip=tooltip)):
         if label:
             html.Div(label, classes="control-label")
         with v3.VBtnToggle(v_model=(key,), mandatory=True, density="compact", divided=True,
-                           variant="outlined", color="primary", id=f"ctl-{key}", classes="flex-wrap"):
+                           variant="outlined", color="primary", classes="flex-wrap"):
             for value, text in items:
                 v3.VBtn(text, value=value, size="small", classes="text-none")
         tip(tooltip)
@@ -90,26 +90,23 @@ def toggle(key: str, items: Sequence[tuple[str, str]], tooltip: str, *, label: s
 
 def switch(key: str, label: str, tooltip: str) -> None:
     """An on/off switch bound to ``key``."""
-    with html.Div(classes="control", raw_attrs=attrs(data_tip=tooltip)):
-        v3.VSwitch(v_model=(key,), label=label, density="compact", hide_details=True, color="primary",
-                   id=f"ctl-{key}")
+    with html.Div(classes="control", id=f"ctl-{key}", raw_attrs=attrs(data_tip=tooltip)):
+        v3.VSwitch(v_model=(key,), label=label, density="compact", hide_details=True, color="primary")
         tip(tooltip)
 
 
 def colour(key: str, label: str, tooltip: str) -> None:
     """A native colour picker (keyboard operable, no extra assets) bound to '#rrggbb' ``key``."""
-    with html.Label(classes="control colour", raw_attrs=attrs(data_tip=tooltip)):
+    with html.Label(classes="control colour", id=f"ctl-{key}", raw_attrs=attrs(data_tip=tooltip)):
         html.Span(label, classes="control-label")
-        html.Input(type="color", v_model=(key,), id=f"ctl-{key}",
-                   raw_attrs=attrs(aria_label=f"{label}: {tooltip}"))
+        html.Input(type="color", v_model=(key,), raw_attrs=attrs(aria_label=f"{label}: {tooltip}"))
         tip(tooltip)
 
 
 def select(key: str, label: str, tooltip: str, items: Any, **kwargs: Any) -> None:
     """A drop-down bound to ``key``."""
-    with html.Div(classes="control", raw_attrs=attrs(data_tip=tooltip)):
-        v3.VSelect(v_model=(key,), label=label, items=items, density="compact", hide_details=True,
-                   id=f"ctl-{key}", **kwargs)
+    with html.Div(classes="control", id=f"ctl-{key}", raw_attrs=attrs(data_tip=tooltip)):
+        v3.VSelect(v_model=(key,), label=label, items=items, density="compact", hide_details=True, **kwargs)
         tip(tooltip)
 
 

@@ -30,14 +30,14 @@ def material_card() -> None:
 def exponent_control() -> None:
     """h on a log slider 1 … 1000 with the lecture's 5 … 500 marked, and the exact value."""
     text = "h — highlight/specularity exponent: (cos β)^h; lecture: 5 … 500 (larger h, smaller highlight)"
-    with html.Div(classes="control", raw_attrs=[f'data-tip="{text}"']):
+    with html.Div(classes="control", id="ctl-h", raw_attrs=[f'data-tip="{text}"']):
         with v3.VSlider(v_model=("h_log",), label="h", min=0, max=3, step=0.001, ticks=(H_TICKS,),
                         show_ticks="always", tick_size=3, density="compact", hide_details=True,
-                        color="primary", id="ctl-h", classes="h-slider lecture-range",
+                        color="primary", classes="h-slider lecture-range",
                         raw_attrs=['aria-label="h, highlight exponent, log scale 1 to 1000"']):
             with v3.Template(v_slot_append=True):
                 v3.VTextField(v_model_number=("h",), type="number", min=0, density="compact",
-                              hide_details=True, variant="outlined", classes="h-field", id="ctl-h-exact",
+                              hide_details=True, variant="outlined", classes="h-field ctl-h-exact",
                               raw_attrs=['aria-label="h exact value"'])
         tip(text)
     note("log scale 1 … 1000; the lecture's range 5 … 500 is shaded")

@@ -28,10 +28,10 @@ def mesh_card() -> None:
         slider("mesh_resolution", "resolution", "Mesh resolution: coarse meshes show Gouraud's artefacts "
                "(a highlight between vertices vanishes per-vertex)", ("res_min",), ("res_max",), 1,
                digits=0)
-    with html.Div(classes="control", raw_attrs=['data-tip="Upload a mesh file"']):
+    with html.Div(classes="control", id="mesh-upload", raw_attrs=['data-tip="Upload a mesh file"']):
         v3.VFileInput(v_model=("mesh_upload", None), label="upload mesh file", density="compact",
                       accept=",".join(MESH_EXTENSIONS), prepend_icon="mdi-upload", hide_details="auto",
-                      show_size=True, id="mesh-upload", clearable=True,
+                      show_size=True, clearable=True,
                       rules=(f"[f => !f || (Array.isArray(f) ? f : [f]).every(x => x.size <= "
                              f"{MAX_MESH_BYTES}) || 'at most {MAX_MESH_BYTES // 2**20} MB']",))
         tip(f"Upload a mesh ({', '.join(MESH_EXTENSIONS)}, up to {MAX_MESH_BYTES // 2**20} MB); "
@@ -79,10 +79,10 @@ def files_card() -> None:
         with v3.VBtn("save scene", prepend_icon="mdi-content-save", size="small", id="save-scene",
                      click="utils.download('scene.toml', trigger('scene_toml'), 'application/toml')"):
             tip("Download the scene as a TOML scene file")
-    with html.Div(classes="control", raw_attrs=['data-tip="Load a scene file"']):
+    with html.Div(classes="control", id="scene-upload", raw_attrs=['data-tip="Load a scene file"']):
         v3.VFileInput(v_model=("scene_upload", None), label="load scene (TOML or PNG)", density="compact",
                       accept=".toml,.png", prepend_icon="mdi-folder-open", hide_details=True,
-                      id="scene-upload", clearable=True)
+                      clearable=True)
         tip("Load a scene file (.toml) or a screenshot PNG that carries its scene")
     with html.Div(classes="d-flex align-center ga-1"):
         v3.VTextField(model_value=(LINK,),

@@ -1,0 +1,100 @@
+"""Shared fixtures: an ``explorer serve`` subprocess and headless Chromium (Debian's, via Playwright).
+
+``explorer_server`` starts ``python -m explorer serve --host 127.0.0.1 --port 0`` once per test
+session, reads the port from the line it prints, waits until the page is served and stops the
+server with SIGTERM (killing only that process if it does not stop).  ``browser`` is one
+Chromium for the session; tests open their own pages.  :func:`start_server` starts a server
+with extra options (e.g. for the lessons).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+import urllib.request
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+import pytest
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",
+                 "--no-first-run", "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync"]
+SERVING = re.compile(r"serving on (http://[\w.\-]+:(\d+)/)")
+ROOT = Path(__file__).resolve().parents[1]
+
+
+class Server:
+    """A running ``explorer serve`` process: its ``url`` and its output so far."""
+
+    def __init__(self, extra: Sequence[str] = (), timeout: float = 90.0) -> None:
+        cmd = [sys.executable, "-m", "explorer", "serve", "--host", "127.0.0.1", "--port", "0", *extra]
+        self.proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                     text=True, bufsize=1, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+        self.lines: list[str] = []
+        found = threading.Event()
+        self.url = ""
+
+        def read() -> None:
+            assert self.proc.stdout is not None
+            for line in self.proc.stdout:
+                self.lines.append(line)
+                match = SERVING.search(line)
+                if match and not found.is_set():
+                    self.url = match[1]
+                    found.set()
+
+        threading.Thread(target=read, daemon=True).start()
+        if not found.wait(timeout):
+            self.stop()
+            raise RuntimeError("explorer serve did not print its address:\n" + "".join(self.lines))
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                with urllib.request.urlopen(self.url, timeout=5) as response:
+                    if response.status == 200:
+                        break
+            except OSError:
+                if time.monotonic() > deadline:
+                    self.stop()
+                    raise
+                time.sleep(0.2)
+
+    def stop(self) -> int | None:
+        """SIGTERM, then (only if needed) kill this process; returns its exit code."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(15)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(5)
+        return self.proc.returncode
+
+
+def start_server(*extra: str) -> Server:
+    """Start ``explorer serve`` with extra command-line options (stop it with ``.stop()``)."""
+    return Server(extra)
+
+
+@pytest.fixture(scope="session")
+def explorer_server() -> Iterator[Server]:
+    server = Server()
+    yield server
+    server.stop()
+
+
+@pytest.fixture(scope="session")
+def browser() -> Iterator[object]:
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        chromium = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield chromium
+        chromium.close()

@@ -1,0 +1,239 @@
+"""The web explorer end to end: ``explorer serve`` in a subprocess, driven by headless Chromium.
+
+One server is shared by the tests (one trame process = one state for all tabs), so every test
+opens the page with a scene link (``?scene=…``) that sets every control, and waits until the
+views show exactly that scene (``shown_param == share_param``) before looking at pixels.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import explorer as ex
+from explorer.scenefile import scene_from_url_param, scene_to_url_param
+
+pytestmark = pytest.mark.browser
+
+BASE = ex.Scene(mesh=ex.MeshSpec("sphere", resolution=48),
+                lights=(ex.PointLight(position=(2.0, 2.0, 4.0)),),
+                view=ex.ViewOptions(size=(256, 256)))
+ALL_PANELS = "['material', 'lights', 'ambient', 'mesh', 'viewer', 'display', 'files']"
+
+SETTLED = """() => {
+  const s = window.trame && window.trame.state;
+  if (!s) return false;
+  const ok = (id, key) => { const i = document.querySelector(id);
+    return i && i.complete && i.naturalWidth > 0 && i.getAttribute('src') === s.get(key); };
+  return s.get('shown_param') && s.get('shown_param') === s.get('share_param') && !s.get('busy')
+         && ok('#img-phong', 'img_phong') && ok('#img-blinn', 'img_blinn');
+}"""
+
+
+def settle(page, until=None, timeout: float = 60.0) -> ex.Scene:
+    """Wait until the views show the page's current scene (and, if given, ``until(scene)`` holds)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        page.wait_for_function(SETTLED, timeout=timeout * 1000)
+        scene = shown_scene(page)
+        if until is None or until(scene):
+            return scene
+        if time.monotonic() > deadline:
+            raise AssertionError(f"the views never showed the expected scene; they show {scene}")
+        page.wait_for_timeout(100)
+
+
+def state(page, key: str):
+    return page.evaluate("key => window.trame.state.get(key)", key)
+
+
+def set_state(page, **values) -> None:
+    page.evaluate("values => window.trame.state.update(values)", values)
+
+
+def pixels(page, key: str = "img_phong") -> np.ndarray:
+    url = state(page, key)
+    assert url.startswith("data:image/jpeg;base64,")
+    image = Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1])))
+    return np.asarray(image.convert("RGB")).astype(int)
+
+
+def shown_scene(page) -> ex.Scene:
+    return scene_from_url_param(state(page, "shown_param"))
+
+
+@pytest.fixture
+def page(browser, explorer_server):
+    context = browser.new_context(viewport={"width": 1500, "height": 1100}, accept_downloads=True)
+    pg = context.new_page()
+    pg.goto(explorer_server.url + "?scene=" + scene_to_url_param(BASE))
+    pg.wait_for_function("() => window.trame && window.trame.state && window.trame.state.get('share_param')")
+    set_state(pg, lock="off", show_diff=False, show_clipped=False, open_panels=None)
+    pg.evaluate(f"window.trame.state.set('open_panels', {ALL_PANELS})")
+    pg.evaluate("window.trame.trigger('clear_probe')")
+    settle(pg, lambda scene: scene == BASE)
+    yield pg
+    context.close()
+
+
+def test_page_loads_with_both_views_painted(page):
+    for view in ("phong", "blinn"):
+        assert page.evaluate(f"document.querySelector('#img-{view}').naturalWidth") == 256
+        image = pixels(page, f"img_{view}")
+        assert image.shape == (256, 256, 3)
+        covered = image.sum(axis=2) > 30
+        assert 0.3 < covered.mean() < 0.9                      # the sphere, on a black background
+        assert page.inner_text(f"#time-{view}").endswith("ms")
+        assert "terms: E_a + E_d + E_s" in page.inner_text(f"#plan-{view}")
+    assert page.locator("[data-tip]").count() >= 30            # every control carries its tooltip
+    assert "k_s — specular coefficient, 0…1" in page.get_attribute("#ctl-ks", "data-tip")
+
+
+def test_keyboard_slider_changes_the_image(page):
+    before = pixels(page)
+    thumb = page.locator("#ctl-kd [role=slider]")
+    thumb.focus()
+    for _ in range(20):
+        page.keyboard.press("ArrowRight")
+    settle(page, lambda scene: scene.material.kd >= 0.8 - 1e-9)
+    assert shown_scene(page).material.kd == pytest.approx(0.8)
+    assert pixels(page).sum() > before.sum()                   # more diffuse light
+
+
+def test_ks_zero_removes_the_highlight(page):
+    # C_d = (0.8, 0.4, 0.2): blue comes (almost) only from the white highlight E_s
+    assert pixels(page)[..., 2].max() > 90
+    page.locator("#ctl-ks [role=slider]").focus()
+    page.keyboard.press("Home")
+    settle(page, lambda scene: scene.material.ks == 0.0)
+    for view in ("img_phong", "img_blinn"):
+        assert pixels(page, view)[..., 2].max() < 60
+    assert "E_s" not in page.inner_text("#plan-phong").split("\n")[0]
+
+
+def test_drag_rotates_both_views(page):
+    phong, blinn = pixels(page), pixels(page, "img_blinn")
+    box = page.locator("#img-phong").bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x + 80, y + 20, steps=8)
+    page.mouse.up()
+    camera = settle(page, lambda scene: scene.camera != BASE.camera).camera
+    assert camera != BASE.camera
+    assert np.linalg.norm(camera.position) == pytest.approx(np.linalg.norm(BASE.camera.position))
+    assert not np.array_equal(pixels(page), phong) and not np.array_equal(pixels(page, "img_blinn"), blinn)
+    assert state(page, "probe") is None                        # a drag is not a click
+
+
+def test_wheel_zooms_in(page):
+    covered = (pixels(page).sum(axis=2) > 30).sum()
+    page.locator("#img-blinn").hover()
+    page.mouse.wheel(0, -400)
+    distance = np.linalg.norm(settle(page, lambda scene: scene.camera != BASE.camera).camera.position)
+    assert distance < np.linalg.norm(BASE.camera.position)
+    assert (pixels(page).sum(axis=2) > 30).sum() > 1.3 * covered
+
+
+def test_adding_a_light_changes_the_image(page):
+    before = pixels(page)
+    page.click("#add-light")
+    page.wait_for_selector("#light-1")
+    settle(page, lambda scene: len(scene.lights) == 2)
+    assert pixels(page).sum() > before.sum()
+    page.click("#remove-light-1")
+    page.wait_for_selector("#light-1", state="detached")
+    settle(page, lambda scene: scene == BASE)
+
+
+def test_probe_numbers_match_the_core(page):
+    box = page.locator("#img-phong").bounding_box()
+    page.mouse.click(box["x"] + 0.55 * box["width"], box["y"] + 0.4 * box["height"])
+    page.wait_for_selector("#probe-table")
+    probe = state(page, "probe")
+    scene = shown_scene(page)
+    sample = probe["samples"][0]
+    expected = ex.shade(np.array([sample["point"]]), np.array([sample["normal"]]), scene.material,
+                        scene.lights, ambient=scene.ambient, **scene.view_kwargs(), model="phong")[0]
+    assert np.allclose(probe["total"], expected, rtol=1e-9)
+    assert np.allclose(probe["rendered"], expected, rtol=1e-9)
+    row, col = probe["row"], probe["col"]
+    assert (row, col) == (int(0.4 * 256), int(0.55 * 256))
+    shown = pixels(page)[row, col]
+    assert np.abs(shown - np.clip(expected, 0, 1) * 255).max() < 16  # the JPEG shows that value
+    table = page.inner_text("#probe-table")
+    for symbol in ("n·l", "r·v", "E_a", "E_d", "E_s"):
+        assert symbol in table
+
+
+def test_screenshot_png_has_the_scene_and_renders_again_identically(page, tmp_path):
+    with page.expect_download() as download:
+        page.click("#screenshot")
+    shot = tmp_path / "shot.png"
+    download.value.save_as(shot)
+    image = Image.open(shot)
+    image.load()
+    from explorer.export.pngmeta import read_scene
+
+    assert read_scene(shot) == BASE
+    again = tmp_path / "again.png"
+    subprocess.run([sys.executable, "-m", "explorer", "render", str(shot), "-o", str(again)], check=True,
+                   capture_output=True, timeout=120)
+    assert np.array_equal(np.asarray(image.convert("RGB")), np.asarray(Image.open(again).convert("RGB")))
+
+
+def test_bad_upload_shows_an_error_and_the_app_keeps_working(page, tmp_path):
+    bad = tmp_path / "broken.stl"
+    bad.write_bytes(b"solid nothing\nthis is not a mesh\n")
+    page.set_input_files("#mesh-upload input[type=file]", str(bad))
+    page.wait_for_selector("#error:has-text('cannot be used')")
+    assert "broken.stl" in page.inner_text("#error")
+    assert shown_scene(page) == BASE and state(page, "mesh_name") == "sphere"
+    before = pixels(page)
+    set_state(page, ka=0.5)
+    settle(page, lambda scene: scene.material.ka == 0.5)
+    assert pixels(page).sum() > before.sum()
+
+
+def test_garbage_state_is_refused_with_a_message(page):
+    set_state(page, ks="lots")
+    page.wait_for_selector("#error:has-text('k_s (specular coefficient) must be a number')")
+    page.wait_for_function("() => window.trame.state.get('ks') === 0.3")
+    set_state(page, l0_c1=0, l0_c2=0, l0_c3=0)
+    page.wait_for_selector("#error:has-text('must not all be zero')")
+    page.evaluate("window.trame.trigger('orbit', ['left', null])")
+    page.wait_for_selector("#error:has-text('dx must be a finite number')")
+    set_state(page, ks=0.5)
+    settle(page, lambda scene: scene.material.ks == 0.5)
+
+
+def test_projector_mode_folds_the_controls_and_widens_the_views(page):
+    width = page.locator("#img-phong").bounding_box()["width"]
+    page.click("#projector-toggle")
+    page.wait_for_function("() => window.trame.state.get('projector') === true")
+    page.wait_for_timeout(400)
+    assert page.locator("#img-phong").bounding_box()["width"] > 1.5 * width
+    assert page.locator(".view-title").first.evaluate("e => parseFloat(getComputedStyle(e).fontSize)") >= 32
+    page.click("#projector-toggle")
+    page.wait_for_function("() => window.trame.state.get('drawer') === true")
+
+
+def test_accuracy_panel_measures_with_progress_and_views_stay_live(page):
+    page.click("#accuracy-run")
+    page.wait_for_selector("#accuracy-progress")
+    set_state(page, ks=0.6)                                   # the views answer while it measures
+    settle(page, lambda scene: scene.material.ks == 0.6)
+    page.wait_for_selector("#accuracy-table", timeout=120_000)
+    rows = state(page, "acc_rows")
+    assert [r["shading"] for r in rows] == ["flat", "flat", "per-vertex", "per-vertex",
+                                            "per-pixel", "per-pixel"]
+    errors = [float(r["err"].split(" / ")[0]) for r in rows]
+    assert errors[4] < errors[2] and errors[5] < errors[3]    # per-pixel is closer to the exact sphere
+    assert all(r["reference"] == "analytic" for r in rows)
