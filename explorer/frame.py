@@ -39,7 +39,14 @@ class PixelSample:
 
 @dataclass(frozen=True, eq=False)
 class Frame:
-    """One rendered image; see the module docstring for the display mappings."""
+    """One rendered image; see the module docstring for the display mappings.
+
+    ``timings`` (seconds): "raster" (VTK draws and reads back the visibility buffer; 0 when it
+    came from the cache, then "raster_render" and "readback" are absent), "reconstruct" (rays,
+    barycentrics, the samples; 0 when cached), "shade" (this model's lighting and image),
+    "total" (raster + reconstruct + shade as spent for this frame).  Frames made together by
+    ``render_models`` share raster and reconstruct, and each reports them.
+    """
 
     rgb: np.ndarray                      # (H, W, 3) float64, linear HDR, background 0
     mask: np.ndarray                     # (H, W) bool, the surface covers the pixel centre

@@ -12,7 +12,12 @@ For every covered pixel we know *which* triangle is seen (:mod:`explorer.raster`
    (two-sided lighting: n·(−d) < 0 → n := −n).
 
 Everything is structure-of-arrays: per-triangle tables hold one float64 column per coordinate
-(x, y, z of p₀, e₁ = p₁ − p₀, e₂ = p₂ − p₀, n₀, n₁, n₂), gathered per pixel column by column.
+(x, y, z of p₀, e₁ = p₁ − p₀, e₂ = p₂ − p₀, n₀, n₁ − n₀, n₂ − n₀), gathered per pixel column
+by column; what is constant per triangle for one camera is computed once per visible triangle.
+
+Barycentrics are not clamped: where VTK's rasterizer and the exact ray disagree on a shared
+edge (a tie within its sub-pixel precision) a weight can be slightly negative, which
+extrapolates by a hair instead of jumping to the neighbour triangle.
 """
 
 from __future__ import annotations
