@@ -174,6 +174,8 @@ def prepare(mesh: Any, *, what: str = "mesh") -> Any:
     """Validate, extract the surface, triangulate and give unit point ``Normals``; a new mesh."""
     import pyvista as pv
 
+    if not isinstance(mesh, pv.DataSet) and hasattr(mesh, "GetNumberOfPoints"):
+        mesh = pv.wrap(mesh)                                       # a plain VTK data set
     if not isinstance(mesh, pv.DataSet):
         raise ValueError(f"{what} must be a PyVista mesh, a MeshSpec or a built-in name "
                          f"({', '.join(BUILTIN_MESHES)}), got {type(mesh).__name__}")

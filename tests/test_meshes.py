@@ -106,6 +106,14 @@ def test_volume_meshes_give_their_surface():
     assert r.min() > 0.45                   # only the outer surface, no interior points
 
 
+def test_plain_vtk_data_sets_are_accepted():
+    from vtkmodules.vtkFiltersSources import vtkSphereSource
+
+    source = vtkSphereSource()
+    source.Update()
+    _check_clean(build_mesh(source.GetOutput()))
+
+
 def test_carried_normals_are_kept():
     sphere = pv.Sphere(theta_resolution=12, phi_resolution=12)
     sphere.point_data["Normals"] = np.tile([0.0, 0.0, 2.0], (sphere.n_points, 1))
