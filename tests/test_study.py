@@ -25,7 +25,7 @@ from explorer.study.timing import Timing
 
 EXPECTED_FILES = ("report.md", "results.csv", "frontier.png", "models.png", "savings.png",
                   "growth.png", "vtk.png")
-NUMBER_COLUMNS = [c for c in COLUMNS if c not in ("section", "surface", "variant", "shading", "model")]
+NUMBER_COLUMNS = [c for c in COLUMNS if c not in ("section", "surface", "variant", "shading", "model", "vs")]
 
 
 # --- explorer bench --quick, run once as a real command ------------------------------------------
@@ -124,6 +124,64 @@ def test_bench_refuses_an_out_path_that_is_a_file(tmp_path):
     f = tmp_path / "taken"
     f.write_text("x")
     assert main(["bench", "--quick", "--out", str(f)]) == 2
+
+
+def test_bench_ratios_are_paired_against_the_named_base(bench):
+    for r in bench.rows:
+        if r["section"] == "frontier" and r["shading"] == "pixel":
+            assert r["vs"] == "pixel" and float(r["frame_ratio"]) == 1.0
+        if r["section"] == "savings" and r["variant"] == "full computation":
+            assert float(r["shade_ratio"]) == 1.0 and float(r["reshade_ratio"]) == 1.0
+    models = [r for r in bench.rows if r["section"] == "models"]
+    assert {r["vs"] for r in models} == {"phong"}
+    assert all(float(r["shade_ratio"]) == 1.0 for r in models if r["model"] == "phong")
+
+
+# --- how frames are timed ------------------------------------------------------------------------
+
+def test_a_timed_frame_must_rasterize_and_a_reshade_must_not(monkeypatch):
+    """The honesty checks of the timing: a 'frame after a camera move' that hit the renderer's
+    cache, or a 're-shade' that rasterized, would time the wrong thing — both raise."""
+    from explorer.render import Renderer
+    from explorer.study import timing
+
+    renderer = Renderer()
+    try:
+        scene = ex.Scene(mesh=ex.MeshSpec("sphere", resolution=8), lights=[ex.PointLight()])
+        wall, shade = timing.frame_sample(renderer, scene, "pixel", "phong", (48, 48))
+        assert wall >= shade > 0
+        monkeypatch.setattr(timing, "next_orbit_step", lambda: 5)     # the same camera twice
+        timing.frame_sample(renderer, scene, "pixel", "phong", (48, 48))
+        with pytest.raises(RuntimeError, match="cached"):
+            timing.frame_sample(renderer, scene, "pixel", "phong", (48, 48))
+        renderer.render(scene, shading="pixel", model="phong", window_size=(48, 48))
+        assert timing.reshade_sample(renderer, scene, "pixel", "phong", (48, 48), 0) > 0
+        moved = scene.with_(camera=timing.orbit(scene.camera, 30.0))
+        with pytest.raises(RuntimeError, match="rasterized"):
+            timing.reshade_sample(renderer, moved, "pixel", "phong", (48, 48), 0)
+    finally:
+        renderer.close()
+
+
+def test_paired_ratio_survives_a_slow_round():
+    from explorer.study.timing import paired_ratio
+
+    base = [10.0, 10.0, 50.0, 10.0, 10.0]     # round 3: the machine was busy for both
+    case = [5.0, 5.0, 25.0, 5.0, 5.0]
+    assert paired_ratio(case, base) == 0.5
+    with pytest.raises(ValueError):
+        paired_ratio([1.0], [1.0, 2.0])
+
+
+def test_orbit_keeps_distance_and_turns_about_view_up():
+    import numpy as np
+
+    from explorer.study.timing import orbit
+
+    cam = ex.Camera(position=(0, 0, 4), focal_point=(0, 0, 0), view_up=(0, 1, 0))
+    turned = orbit(cam, 90.0)
+    assert np.allclose(turned.position, (4, 0, 0), atol=1e-12)
+    assert turned.focal_point == cam.focal_point and turned.view_up == cam.view_up
 
 
 # --- the report writer, on records made up here ------------------------------------------------

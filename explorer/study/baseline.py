@@ -25,8 +25,8 @@ import numpy as np
 
 from ..lights import PointLight
 from ..scene import Scene
-from .runner import ORBIT_STEP_DEGREES, orbit, study_scene, time_cases
-from .timing import Timing
+from .runner import study_scene
+from .timing import CaseTimes, frame_sample, moved_camera
 
 DIFFERENCES = """\
 What still differs: VTK computes in 32-bit floats on Mesa's llvmpipe (we use float64);
@@ -100,40 +100,50 @@ def difference_levels(ours: np.ndarray, theirs: np.ndarray,
 
 
 def vtk_section(study: Any) -> None:
-    """Section 5: VTK's time per frame and its difference to our per-pixel Phong."""
+    """Section 5: VTK's time per frame and its difference to our per-pixel Phong.
+
+    Each round draws one VTK frame and one of ours, both from a fresh camera position; the
+    ratio VTK/ours is the median of the per-round ratios (see :mod:`explorer.study.timing`).
+    """
     from ..meshes import build_mesh
 
     config = study.config
     size, repeats = config.size, config.repeats
     for res in config.vtk_resolutions:
         scene = study_scene("sphere", res)
+        mesh = build_mesh(scene.mesh)
         ours = study.renderer.render(scene, shading="pixel", model="phong", window_size=size)
-        plotter = vtk_plotter(scene, build_mesh(scene.mesh), size)
+        plotter = vtk_plotter(scene, mesh, size)
+        vtk_times, mine = CaseTimes(), CaseTimes()
         try:
             theirs = vtk_frame(plotter)                       # first frame: untimed (set-up)
-            samples = []
-            for k in range(1, repeats + 1):
-                set_camera(plotter, scene.with_(camera=orbit(scene.camera, ORBIT_STEP_DEGREES * k)))
+            for _ in range(repeats):
+                set_camera(plotter, scene.with_(camera=moved_camera(scene.camera)))
                 t0 = time.perf_counter()
                 vtk_frame(plotter)
-                samples.append(time.perf_counter() - t0)
+                vtk_times.frame.append(time.perf_counter() - t0)
+                vtk_times.shade.append(vtk_times.frame[-1])   # VTK lights while it draws
+                wall, shade = frame_sample(study.renderer, scene, "pixel", "phong", size)
+                mine.frame.append(wall)
+                mine.shade.append(shade)
         finally:
             plotter.close()
         ours_u8 = ours.to_uint8("clamp")
         diff, compared = difference_levels(ours_u8, theirs, ours.mask)
         d = diff[compared]
-        counts = {"triangles": int(build_mesh(scene.mesh).n_cells),
-                  "vertices": int(build_mesh(scene.mesh).n_points),
-                  "covered_pixels": int(ours.mask.sum())}
-        common = dict(section="vtk", surface="sphere", model="phong", resolution=res, width=size[0],
-                      height=size[1], repeats=repeats, **counts)
-        study.add(variant="VTK's own lighting (per fragment, Phong)", shading="pixel", **common,
-                  **Timing.of(samples).as_columns("frame"),
+        common = dict(section="vtk", surface="sphere", model="phong", shading="pixel", resolution=res,
+                      width=size[0], height=size[1], repeats=repeats, triangles=int(mesh.n_cells),
+                      vertices=int(mesh.n_points), covered_pixels=int(ours.mask.sum()))
+        study.add(variant=VTK_LABEL, **common,
+                  **{k: v for k, v in vtk_times.columns().items() if k.startswith("frame")},
+                  **{k: v for k, v in vtk_times.ratios(mine, OURS_LABEL).items() if k != "shade_ratio"},
                   err_mean=float(d.mean()), err_p99=float(np.percentile(d, 99)), err_max=float(d.max()))
-        mine = time_cases(study.renderer, {"ours": (scene, "pixel", "phong")}, size, repeats,
-                          reshade=False)["ours"]
-        study.add(variant="ours, per-pixel Phong", shading="pixel", **common, **mine)
+        study.add(variant=OURS_LABEL, **common, **mine.columns())
         if res == config.mid_resolution or "vtk" not in study.result.images:
             study.result.images.update(vtk=theirs, ours=ours_u8, diff=diff)
         study.progress(f"VTK baseline r={res}")
     study.result.meta["vtk_notes"] = DIFFERENCES
+
+
+VTK_LABEL = "VTK's own lighting (per fragment, Phong)"
+OURS_LABEL = "ours, per-pixel Phong"

@@ -74,7 +74,7 @@ def accuracy_panel(scene: Scene, *, window_size: Sequence[int] | None = None,
     ``width``, ``height``, ``repeats``.
     """
     from ..render import check_window_size
-    from .runner import time_cases
+    from .timing import time_cases
 
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an explorer.Scene, got {type(scene).__name__}")
@@ -106,7 +106,7 @@ def accuracy_panel(scene: Scene, *, window_size: Sequence[int] | None = None,
         errors = error_levels(frame, ref)
         steps.done(f"{label}: error")
         timing = time_cases(renderer, {"case": (scene, shading, model)}, size, repeats,
-                            tick=lambda label=label: steps.done(f"{label}: timing"))["case"]
+                            tick=lambda label=label: steps.done(f"{label}: timing"))["case"].columns()
         rows.append({"shading": shading, "shading_name": SHADING_NAMES[shading], "model": model,
                      **timing, **errors, "reference": kind, "reference_note": note,
                      "triangles": triangles, "covered_pixels": int(frame.mask.sum()),

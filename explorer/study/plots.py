@@ -47,15 +47,19 @@ def _figure(width: float, height: float) -> Any:
     return Figure(figsize=(width, height), layout="constrained")
 
 
-def _log_axes(ax: Any, x: bool = True, y: bool = True) -> None:
-    """Log scales with plain tick labels (10, 20, 50 — not 10^1, 2×10^1)."""
+def _log_axes(ax: Any, x: bool = True, y: bool = True, wide_x: bool = False) -> None:
+    """Log scales with plain tick labels (10, 20, 50, 1k, 20k — not 10^1, 2×10^4).
+
+    ``wide_x``: the x axis spans many decades — label powers of ten only.
+    """
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
-    plain = FuncFormatter(lambda value, _: f"{value:,.4g}")
-    for on, axis, scale in ((x, ax.xaxis, ax.set_xscale), (y, ax.yaxis, ax.set_yscale)):
+    plain = FuncFormatter(lambda value, _: _short(value) if value >= 1000 else f"{value:.4g}")
+    for on, axis, scale, wide in ((x, ax.xaxis, ax.set_xscale, wide_x),
+                                  (y, ax.yaxis, ax.set_yscale, False)):
         if on:
             scale("log")
-            axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+            axis.set_major_locator(LogLocator(base=10, subs=(1.0,) if wide else (1.0, 2.0, 5.0)))
             axis.set_major_formatter(plain)
             axis.set_minor_formatter(NullFormatter())
 
@@ -131,8 +135,9 @@ def savings_plot(recs: Sequence[dict[str, Any]]) -> Any:
     y = np.arange(len(rows))[::-1]
     ax.barh(y, med, xerr=err, capsize=3,
             color=["#999999" if r is full else "#1b9e77" for r in rows])
-    for yy, m, above in zip(y, med, err[1], strict=True):
-        ax.text(m + above, yy, f"  {m / full['shade_ms']:.2f}× full", va="center", fontsize=8)
+    for yy, m, above, r in zip(y, med, err[1], rows, strict=True):
+        ratio = r.get("shade_ratio") or m / full["shade_ms"]
+        ax.text(m + above, yy, f"  {ratio:.2f}× full", va="center", fontsize=8)
     ax.set_yticks(y, [r["variant"] for r in rows], fontsize=8)
     ax.set_xlabel("shading stage, ms (median; bars: min–max)")
     ax.set_title("what each simplification saves (per-pixel Blinn-Phong)")
@@ -157,7 +162,7 @@ def growth_plot(recs: Sequence[dict[str, Any]]) -> Any:
         left.axvline(x, color="k", ls=":", lw=1)
         left.annotate(f"crossover ≈ {_short(x)}", (x, 0.9), xycoords=("data", "axes fraction"),
                       xytext=(4, 0), textcoords="offset points", fontsize=8)
-    _log_axes(left)
+    _log_axes(left, wide_x=True)
     left.set_xlabel("triangles (sphere)")
     left.set_ylabel("time per frame, ms")
     size = f"{front[0]['width']}×{front[0]['height']}" if front else ""
@@ -173,10 +178,10 @@ def growth_plot(recs: Sequence[dict[str, Any]]) -> Any:
         med, err = _spread(pixel, "shade_ms")
         right.errorbar([r["shaded_points"] for r in pixel], med, yerr=err, marker="s", ms=4,
                        capsize=2, color=COLORS["pixel"], label="per-pixel: vs covered pixels (window sweep)")
-    _log_axes(right)
-    right.set_xlabel("points shaded (vertices or covered pixels)")
+    _log_axes(right, wide_x=True)
+    right.set_xlabel("points lit (visible vertices, or covered pixels)")
     right.set_ylabel("shading stage, ms")
-    right.set_title("shading cost vs points shaded")
+    right.set_title("shading stage vs points lit")
     right.legend(fontsize=8)
     for ax in (left, right):
         ax.grid(True, which="both", alpha=0.25)
@@ -210,13 +215,13 @@ def vtk_plot(recs: Sequence[dict[str, Any]], images: dict[str, np.ndarray]) -> A
 
 
 def _short(n: float) -> str:
-    """12345 → '12k', 300000 → '300k', 48 → '48'."""
+    """12345 → '12k', 300000 → '300k', 1000 → '1k', 1500 → '1.5k', 48 → '48'."""
     if n >= 1e6:
-        return f"{n / 1e6:.1f}M"
+        return f"{n / 1e6:.3g}M"
     if n >= 1e4:
         return f"{n / 1e3:.0f}k"
     if n >= 1e3:
-        return f"{n / 1e3:.1f}k"
+        return f"{n / 1e3:.2g}k"
     return f"{n:.0f}"
 
 

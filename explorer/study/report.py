@@ -27,7 +27,8 @@ COLUMNS: tuple[str, ...] = (
     "section", "surface", "variant", "shading", "model", "resolution", "triangles", "vertices",
     "width", "height", "covered_pixels", "shaded_points", "repeats",
     "frame_ms", "frame_ms_min", "frame_ms_max", "shade_ms", "shade_ms_min", "shade_ms_max",
-    "reshade_ms", "reshade_ms_min", "reshade_ms_max", "err_mean", "err_p99", "err_max")
+    "reshade_ms", "reshade_ms_min", "reshade_ms_max", "vs", "frame_ratio", "shade_ratio",
+    "reshade_ratio", "err_mean", "err_p99", "err_max")
 
 SHADING_NAMES = {"flat": "flat", "vertex": "per-vertex", "pixel": "per-pixel"}
 
@@ -84,7 +85,7 @@ def markdown(result: Any, files: Iterable[str] = ()) -> str:
     parts += _section("1. The accuracy–time frontier", "frontier.png", files, FRONTIER_TEXT,
                       frontier_table(recs))
     parts += _section("2. Phong vs Blinn-Phong, with and without Blinn's constant h", "models.png",
-                      files, MODELS_TEXT, models_table(recs))
+                      files, models_text(recs), models_table(recs))
     parts += _section("3. Simulate only what the scene calls for", "savings.png", files,
                       SAVINGS_TEXT, savings_table(recs))
     parts += _section("4. How the cost grows", "growth.png", files, growth_text(recs),
@@ -107,8 +108,17 @@ def header(meta: dict[str, Any]) -> str:
         f"({meta.get('platform', '?')})",
         f"- **Versions:** {versions}",
         f"- **Frames:** {meta.get('width', '?')}×{meta.get('height', '?')} pixels, median of "
-        f"{meta.get('repeats', '?')} frames per figure" + (" (`--quick`)" if meta.get("quick") else ""),
+        f"{meta.get('repeats', '?')} frames per figure, taken in {meta.get('passes', 1)} sweep(s) over "
+        "all cases" + (" (`--quick`)" if meta.get("quick") else ""),
+        f"- **Load:** 1-minute load average {_load(meta.get('load'))} (start, end of the study) "
+        "— other processes sharing the cores; ratios are paired per round to withstand it",
         f"- **Scene:** {meta.get('scene', '')}", ""])
+
+
+def _load(load: Any) -> str:
+    if not load or any(x is None for x in load):
+        return "unknown"
+    return f"{load[0]:.2f}, {load[1]:.2f}"
 
 
 def _section(title: str, image: str, files: set[str], text: str, table: str) -> list[str]:
@@ -126,16 +136,30 @@ along each curve.  A mode is worth using where its curve lies below and left of 
 
 MODELS_TEXT = """\
 Both models on the same per-pixel frame.  With point lights and a local viewer l, v and
-h = (l+v)/|l+v| change from pixel to pixel.  With directional lights and the viewer at infinity
-l and v are constant, so Blinn's h is computed **once per light** (Blinn 1977) — Phong's
-r = 2n(n·l) − l still changes with n at every pixel."""
+h = (l+v)/|l+v| change from pixel to pixel; with directional lights l is constant but v is not;
+with directional lights and the viewer at infinity l and v are constant, so Blinn's h is computed
+**once per light** (Blinn 1977) — Phong's r = 2n(n·l) − l still changes with n at every pixel.
+How our core evaluates the two: Phong's r is never formed, r·v = 2(n·l)(n·v) − l·v from dot
+products the diffuse term (n·l) and all lights (n·v) share; Blinn's n·h = (n·l + n·v)/√(2 + 2 l·v)
+per pixel, or one dot product n·h per light when h is constant.  Blinn's 1977 saving was the
+reflection vector r per pixel — which this formulation never computes."""
+
+
+def models_text(recs: Sequence[dict[str, Any]]) -> str:
+    """The section's text and, in words, what was measured."""
+    rows = [r for r in recs if r["section"] == "models" and r["model"] == "blinn-phong"]
+    said = [f"{_x(r.get('shade_ratio'))} with {r['variant']}" for r in rows]
+    return MODELS_TEXT + ("\n\n**Measured:** Blinn-Phong's shading stage relative to Phong's "
+                          "(paired ratios): " + "; ".join(said) + "." if said else "")
 
 SAVINGS_TEXT = """\
 The same per-pixel Blinn-Phong frame with one simplification at a time, against the full
 computation (two point lights with distance compensation 1/(c1 + c2·d + c3·d²), local viewer).
 The plan (`explorer.plan`) sees the simplification and skips the work: k_s = 0 → no E_s;
-attenuation (1, 0, 0) → no distance per pixel; a zero-intensity light → that light is skipped;
-constant h → directional lights, viewer at infinity, h once per light."""
+attenuation (1, 0, 0) → no 1/(c1 + c2·d + c3·d²) per pixel; a zero-intensity light → that
+light is skipped; directional lights → l constant, no distance; and with the viewer at infinity
+as well, Blinn's h is constant (computed once per light).  The two directional rows separate
+what the constant l saves from what the constant h adds."""
 
 VTK_TEXT = """\
 The same scene drawn by PyVista/VTK's own OpenGL lighting (Mesa's software rasterizer on this
@@ -166,61 +190,67 @@ def summary_section(recs: Sequence[dict[str, Any]]) -> str:
 
 
 def frontier_table(recs: Sequence[dict[str, Any]]) -> str:
-    head = ("| surface | triangles | vertices | shading | frame ms | shade ms | re-shade ms "
-            "| mean | p99 | max |\n|---|---:|---:|---|---|---|---|---:|---:|---:|")
+    head = ("| surface | triangles | vertices | shading | frame ms | frame vs per-pixel | shade ms "
+            "| re-shade ms | mean | p99 | max |\n|---|---:|---:|---|---|---:|---|---|---:|---:|---:|")
     body = [f"| {r['surface']} | {r['triangles']:,} | {r['vertices']:,} | {SHADING_NAMES[r['shading']]} "
-            f"| {_t(r, 'frame')} | {_t(r, 'shade')} | {_t(r, 'reshade')} | {_num(r['err_mean'])} "
-            f"| {_num(r['err_p99'])} | {_num(r['err_max'])} |"
+            f"| {_t(r, 'frame')} | {_x(r.get('frame_ratio'))} | {_t(r, 'shade')} | {_t(r, 'reshade')} "
+            f"| {_num(r['err_mean'])} | {_num(r['err_p99'])} | {_num(r['err_max'])} |"
             for r in recs if r["section"] == "frontier"]
-    return "\n".join([head, *body]) + "\n\nErrors in 8-bit levels."
+    return "\n".join([head, *body]) + ("\n\nErrors in 8-bit levels.  *frame vs per-pixel*: median of "
+                                        "the per-round ratios of frame times (the three shadings were "
+                                        "timed round-robin).")
 
 
 def models_table(recs: Sequence[dict[str, Any]]) -> str:
     rows = [r for r in recs if r["section"] == "models"]
-    head = ("| lights and viewer | model | frame ms | shade ms | re-shade ms | shade vs Phong |\n"
-            "|---|---|---|---|---|---:|")
-    body = []
-    for r in rows:
-        phong = next((x for x in rows if x["variant"] == r["variant"] and x["model"] == "phong"), r)
-        body.append(f"| {r['variant']} | {r['model']} | {_t(r, 'frame')} | {_t(r, 'shade')} "
-                    f"| {_t(r, 'reshade')} | {_ratio(r['shade_ms'], phong['shade_ms'])} |")
-    return "\n".join([head, *body])
+    head = ("| lights and viewer | model | frame ms | shade ms | re-shade ms | shade vs Phong "
+            "| re-shade vs Phong |\n|---|---|---|---|---|---:|---:|")
+    body = [f"| {r['variant']} | {r['model']} | {_t(r, 'frame')} | {_t(r, 'shade')} | {_t(r, 'reshade')} "
+            f"| {_x(r.get('shade_ratio'))} | {_x(r.get('reshade_ratio'))} |" for r in rows]
+    return "\n".join([head, *body]) + PAIRED
 
 
 def savings_table(recs: Sequence[dict[str, Any]]) -> str:
     rows = [r for r in recs if r["section"] == "savings"]
-    full = next((r for r in rows if r["variant"] == "full computation"), None)
-    head = ("| scene | frame ms | shade ms | re-shade ms | shade vs full | re-shade vs full |\n"
-            "|---|---|---|---|---:|---:|")
+    head = ("| scene | frame ms | shade ms | re-shade ms | shade vs full | re-shade vs full "
+            "| frame vs full |\n|---|---|---|---|---:|---:|---:|")
     body = [f"| {r['variant']} | {_t(r, 'frame')} | {_t(r, 'shade')} | {_t(r, 'reshade')} "
-            f"| {_ratio(r['shade_ms'], full['shade_ms']) if full else '—'} "
-            f"| {_ratio(r['reshade_ms'], full['reshade_ms']) if full else '—'} |" for r in rows]
-    return "\n".join([head, *body])
+            f"| {_x(r.get('shade_ratio'))} | {_x(r.get('reshade_ratio'))} | {_x(r.get('frame_ratio'))} |"
+            for r in rows]
+    return "\n".join([head, *body]) + PAIRED
 
 
 def crossover(recs: Sequence[dict[str, Any]], surface: str = "sphere",
-              key: str = "frame_ms") -> float | None:
-    """Triangles above which per-vertex costs more than per-pixel (log-interpolated), or None.
+              measure: str = "frame") -> float | None:
+    """Triangles above which per-vertex costs more than per-pixel, or None (never, in the range).
+
+    Uses the paired ratio per-vertex/per-pixel (``frame_ratio`` or ``shade_ratio``) where the rows
+    have it, else the ratio of the medians; the crossing of 1 is interpolated on log scales.
 
     >>> rows = [{"section": "frontier", "surface": "sphere", "shading": s, "triangles": t,
-    ...          "frame_ms": ms} for s, t, ms in [("vertex", 1000, 5), ("pixel", 1000, 10),
-    ...                                           ("vertex", 100000, 15), ("pixel", 100000, 10)]]
+    ...          "frame_ms": 1.0, "frame_ratio": r} for s, t, r in
+    ...         [("vertex", 1000, 0.5), ("pixel", 1000, 1.0), ("vertex", 100000, 2.0),
+    ...          ("pixel", 100000, 1.0)]]
     >>> round(crossover(rows))
     10000
     """
     rows = [r for r in recs if r["section"] == "frontier" and r["surface"] == surface]
-    pairs = []
+    logs = []
     for tri in sorted(_unique(r["triangles"] for r in rows)):
-        v = next((r[key] for r in rows if r["triangles"] == tri and r["shading"] == "vertex"), None)
-        p = next((r[key] for r in rows if r["triangles"] == tri and r["shading"] == "pixel"), None)
-        if v is not None and p is not None:
-            pairs.append((tri, v - p))
-    for (t0, d0), (t1, d1) in zip(pairs, pairs[1:], strict=False):
+        v = next((r for r in rows if r["triangles"] == tri and r["shading"] == "vertex"), None)
+        p = next((r for r in rows if r["triangles"] == tri and r["shading"] == "pixel"), None)
+        if v is None or p is None:
+            continue
+        ratio = v.get(f"{measure}_ratio")
+        if ratio in (None, ""):
+            ratio = v[f"{measure}_ms"] / p[f"{measure}_ms"]
+        logs.append((tri, math.log(ratio)))
+    for (t0, d0), (t1, d1) in zip(logs, logs[1:], strict=False):
         if d0 <= 0 < d1:
             a = d0 / (d0 - d1)
             return math.exp(math.log(t0) + a * (math.log(t1) - math.log(t0)))
-    if pairs and pairs[0][1] > 0:
-        return float(pairs[0][0])
+    if logs and logs[0][1] > 0:
+        return float(logs[0][0])
     return None
 
 
@@ -229,11 +259,12 @@ def growth_text(recs: Sequence[dict[str, Any]]) -> str:
     text = ("Left: time per frame against triangles for the sphere (from section 1).  Right: the "
             "shading stage alone against the number of points shaded — the visible vertices for "
             "per-vertex (mesh sweep of section 1), the covered pixels for per-pixel (window sizes "
-            "swept at a fixed mesh).  Per-vertex cost "
-            "grows with the mesh, per-pixel cost with the covered pixels.")
+            "swept at a fixed mesh).  Per-pixel cost grows with the covered pixels; per-vertex "
+            "cost with the mesh, above a floor: its shading stage also interpolates the vertex "
+            "colours at every covered pixel.")
     size = _frontier_size(recs)
-    for key, what in (("frame_ms", "a whole frame"), ("shade_ms", "the shading stage")):
-        x = crossover(recs, key=key)
+    for key, what in (("frame", "a whole frame"), ("shade", "the shading stage")):
+        x = crossover(recs, measure=key)
         text += (f"\n\n**Crossover ({what}, {size}):** " + (
             f"per-vertex becomes the more expensive mode above about **{x:,.0f} triangles**."
             if x is not None else "per-vertex stays cheaper than per-pixel over the whole range measured."))
@@ -241,21 +272,21 @@ def growth_text(recs: Sequence[dict[str, Any]]) -> str:
 
 
 def growth_table(recs: Sequence[dict[str, Any]]) -> str:
-    head = ("| shading | size | triangles | covered pixels | points shaded | frame ms | shade ms |\n"
-            "|---|---|---:|---:|---:|---|---|")
+    head = ("| shading | size | triangles | covered pixels | points shaded | frame ms | shade ms "
+            "| frame vs per-pixel |\n|---|---|---:|---:|---:|---|---|---:|")
     body = [f"| {SHADING_NAMES[r['shading']]} | {r['width']}×{r['height']} | {r['triangles']:,} "
-            f"| {r['covered_pixels']:,} | {r['shaded_points']:,} | {_t(r, 'frame')} | {_t(r, 'shade')} |"
-            for r in recs if r["section"] == "growth"]
-    return "\n".join([head, *body])
+            f"| {r['covered_pixels']:,} | {r['shaded_points']:,} | {_t(r, 'frame')} | {_t(r, 'shade')} "
+            f"| {_x(r.get('frame_ratio'))} |" for r in recs if r["section"] == "growth"]
+    return "\n".join([head, *body]) + PAIRED
 
 
 def vtk_table(recs: Sequence[dict[str, Any]]) -> str:
-    head = ("| renderer | triangles | frame ms | difference to ours: mean | p99 | max |\n"
-            "|---|---:|---|---:|---:|---:|")
-    body = [f"| {r['variant']} | {r['triangles']:,} | {_t(r, 'frame')} | {_num(r.get('err_mean'))} "
-            f"| {_num(r.get('err_p99'))} | {_num(r.get('err_max'))} |"
+    head = ("| renderer | triangles | frame ms | frame vs ours | difference to ours: mean | p99 | max |\n"
+            "|---|---:|---|---:|---:|---:|---:|")
+    body = [f"| {r['variant']} | {r['triangles']:,} | {_t(r, 'frame')} | {_x(r.get('frame_ratio'))} "
+            f"| {_num(r.get('err_mean'))} | {_num(r.get('err_p99'))} | {_num(r.get('err_max'))} |"
             for r in recs if r["section"] == "vtk"]
-    return "\n".join([head, *body])
+    return "\n".join([head, *body]) + PAIRED
 
 
 # --- formatting --------------------------------------------------------------------------------
@@ -273,10 +304,14 @@ def _num(x: Any) -> str:
     return f"{x:.3g}" if abs(x) < 100 else f"{x:.0f}"
 
 
-def _ratio(a: float | None, b: float | None) -> str:
-    if a in (None, "") or b in (None, "") or not b:
-        return "—"
-    return f"{a / b:.2f}×"
+def _x(ratio: float | None) -> str:
+    """A ratio as ``0.62×`` (— when missing)."""
+    return "—" if ratio in (None, "") else f"{ratio:.2f}×"
+
+
+PAIRED = ("\n\nRatios (×): median over rounds of the per-round ratio — the compared cases were "
+          "timed round-robin, one frame of each per round, so a burst of load from other "
+          "processes slows both sides of a ratio.")
 
 
 def _unique(values: Iterable[Any]) -> list[Any]:

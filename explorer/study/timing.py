@@ -1,15 +1,51 @@
-"""Timing repeated frames honestly: the median of several frames, with the fastest and slowest.
+"""Timing frames honestly: fresh cameras, medians with min and max, paired ratios.
 
 One frame is never enough on a shared machine — another process can steal a core for tens of
-milliseconds.  The median of ``repeats`` frames is the figure we report; min and max show the
-spread.  Times are kept in seconds and written in milliseconds.
+milliseconds.  So:
+
+- every figure is the median of ``repeats`` frames, with the fastest and slowest (:class:`Timing`);
+- cases that are compared are timed **round-robin** — one frame of each case per round — and a
+  comparison is the median over rounds of the *paired* ratio case/base (:func:`paired_ratio`):
+  a burst of load slows both frames of a round, so the ratio survives it far better than a ratio
+  of two medians taken minutes apart.
+
+What a "frame" is (the renderer caches per mesh, camera and window size):
+
+- *frame* (:func:`frame_sample`): one ``Renderer.render`` call after the camera moved to an orbit
+  position no recent frame used — it rasterizes, reconstructs and shades anew, as while the user
+  drags the view (checked: a frame that hit the cache raises);
+- *re-shade* (:func:`reshade_sample`): one ``render`` call with the camera unchanged and k_d
+  nudged, as after a slider move (visibility buffer and reconstruction reused; checked too);
+- *shade*: the renderer's own ``frame.timings["shade"]`` inside the timed frames.
+
+Times are kept in seconds and written in milliseconds.
 """
 
 from __future__ import annotations
 
+import math
 import statistics
-from collections.abc import Iterable
-from dataclasses import dataclass
+import threading
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..scene import Camera, Scene
+
+#: Degrees the camera orbits per step between two timed frames (the image barely changes).
+ORBIT_STEP_DEGREES = 0.1
+
+#: How many distinct orbit positions the timed frames cycle through (≫ the renderer's cache).
+ORBIT_POSITIONS = 97
+
+#: k_d changes by this relative amount between two re-shade frames.
+RESHADE_STEP = 1.0e-4
+
+#: Cases timed together at most (the renderer keeps 6 visibility buffers; re-shades need theirs).
+MAX_CASES = 6
 
 
 @dataclass(frozen=True)
@@ -39,3 +75,134 @@ class Timing:
         """``{name_ms, name_ms_min, name_ms_max}`` in milliseconds, for a table row."""
         return {f"{name}_ms": round(1e3 * self.median, 4), f"{name}_ms_min": round(1e3 * self.min, 4),
                 f"{name}_ms_max": round(1e3 * self.max, 4)}
+
+
+def paired_ratio(case: Sequence[float], base: Sequence[float]) -> float:
+    """Median over rounds of case[i]/base[i] (both measured in round i).
+
+    >>> paired_ratio([2.0, 9.0, 3.0], [1.0, 10.0, 2.0])    # round 2 was slowed for both
+    1.5
+    """
+    if len(case) != len(base) or not case:
+        raise ValueError(f"paired samples must be equally many and not none, got {len(case)} "
+                         f"and {len(base)}")
+    return statistics.median(a / b for a, b in zip(case, base, strict=True))
+
+
+@dataclass
+class CaseTimes:
+    """The samples of one case, one per round: frame wall time, its shade stage, re-shade time."""
+
+    frame: list[float] = field(default_factory=list)
+    shade: list[float] = field(default_factory=list)
+    reshade: list[float] = field(default_factory=list)
+
+    def extend(self, other: CaseTimes) -> None:
+        """Append the rounds of ``other`` (another sweep over the same case)."""
+        self.frame += other.frame
+        self.shade += other.shade
+        self.reshade += other.reshade
+
+    def columns(self) -> dict[str, float]:
+        """``frame_ms…``, ``shade_ms…`` and (if measured) ``reshade_ms…`` columns."""
+        cols = {**Timing.of(self.frame).as_columns("frame"), **Timing.of(self.shade).as_columns("shade")}
+        if self.reshade:
+            cols.update(Timing.of(self.reshade).as_columns("reshade"))
+        return cols
+
+    def ratios(self, base: CaseTimes, name: str) -> dict[str, Any]:
+        """``vs`` = ``name`` and the paired ratios ``frame_ratio``, ``shade_ratio``, ``reshade_ratio``."""
+        out: dict[str, Any] = {"vs": name,
+                               "frame_ratio": round(paired_ratio(self.frame, base.frame), 4),
+                               "shade_ratio": round(paired_ratio(self.shade, base.shade), 4)}
+        if self.reshade and base.reshade:
+            out["reshade_ratio"] = round(paired_ratio(self.reshade, base.reshade), 4)
+        return out
+
+
+def orbit(camera: Camera, degrees: float) -> Camera:
+    """``camera`` turned by ``degrees`` about the view-up axis through its focal point."""
+    f = np.asarray(camera.focal_point)
+    axis = np.asarray(camera.view_up) / np.linalg.norm(camera.view_up)
+    p = np.asarray(camera.position) - f
+    a = math.radians(degrees)
+    p = p * math.cos(a) + np.cross(axis, p) * math.sin(a) + axis * (axis @ p) * (1.0 - math.cos(a))
+    return camera.with_(position=tuple(float(x) for x in f + p))
+
+
+class _OrbitSteps:
+    """1, 2, …, :data:`ORBIT_POSITIONS`, 1, 2, … — one per timed frame, so two timed frames never
+    share a camera within the renderer's cache of recent visibility buffers."""
+
+    def __init__(self) -> None:
+        self._next = 0
+        self._lock = threading.Lock()
+
+    def __call__(self) -> int:
+        with self._lock:
+            self._next = self._next % ORBIT_POSITIONS + 1
+            return self._next
+
+
+next_orbit_step = _OrbitSteps()
+
+
+def moved_camera(camera: Camera) -> Camera:
+    """``camera`` at the next orbit position (see :data:`ORBIT_POSITIONS`)."""
+    return orbit(camera, ORBIT_STEP_DEGREES * next_orbit_step())
+
+
+def frame_sample(renderer: Any, scene: Scene, shading: str, model: str,
+                 size: tuple[int, int]) -> tuple[float, float]:
+    """(wall seconds, shade seconds) of one frame after the camera moved to a new orbit position."""
+    moved = scene.with_(camera=moved_camera(scene.camera))
+    t0 = time.perf_counter()
+    frame = renderer.render(moved, shading=shading, model=model, window_size=size)
+    wall = time.perf_counter() - t0
+    if frame.timings["raster"] <= 0.0:
+        raise RuntimeError("a frame after a camera move reused a cached visibility buffer; "
+                           "its time would not be a full frame")
+    return wall, frame.timings["shade"]
+
+
+def reshade_sample(renderer: Any, scene: Scene, shading: str, model: str, size: tuple[int, int],
+                   step: int) -> float:
+    """Wall seconds of one ``render`` with the camera unchanged and k_d nudged (a slider move)."""
+    m = scene.material
+    nudged = scene.with_(material=m.with_(kd=m.kd * (1.0 - RESHADE_STEP * (step % 7 + 1))))
+    t0 = time.perf_counter()
+    frame = renderer.render(nudged, shading=shading, model=model, window_size=size)
+    wall = time.perf_counter() - t0
+    if frame.timings["raster"] > 0.0:
+        raise RuntimeError("a re-shade frame rasterized again; its time would not be a re-shade")
+    return wall
+
+
+def time_cases(renderer: Any, cases: dict[Any, tuple[Scene, str, str]], size: tuple[int, int],
+               repeats: int, *, reshade: bool = True,
+               tick: Callable[[], None] = lambda: None) -> dict[Any, CaseTimes]:
+    """Time each case ``name → (scene, shading, model)`` round-robin; ``name → CaseTimes``.
+
+    One untimed frame per case first (mesh tables, VTK actor), and again before the re-shade
+    rounds (their visibility buffers).  ``tick`` runs after every round (the live panel reports
+    progress and may stop there).
+    """
+    if not 1 <= len(cases) <= MAX_CASES:
+        raise ValueError(f"time 1 to {MAX_CASES} cases together, got {len(cases)}")
+    for scene, shading, model in cases.values():
+        renderer.render(scene, shading=shading, model=model, window_size=size)
+    out = {name: CaseTimes() for name in cases}
+    for _ in range(repeats):
+        for name, (scene, shading, model) in cases.items():
+            wall, shade = frame_sample(renderer, scene, shading, model, size)
+            out[name].frame.append(wall)
+            out[name].shade.append(shade)
+        tick()
+    if reshade:
+        for scene, shading, model in cases.values():
+            renderer.render(scene, shading=shading, model=model, window_size=size)
+        for k in range(repeats):
+            for name, (scene, shading, model) in cases.items():
+                out[name].reshade.append(reshade_sample(renderer, scene, shading, model, size, k))
+            tick()
+    return out
