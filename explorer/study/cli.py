@@ -32,7 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
                         help=f"folder for report.md, results.csv and the plots (default: ./{DEFAULT_OUT}/)")
     parser.add_argument("--repeats", type=_repeats, default=None, metavar="N",
-                        help="frames per figure (default: 11, with --quick 3)")
+                        help="frames per figure (default: 12, with --quick 3)")
 
 
 def command_line(args: argparse.Namespace) -> str:
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
 
     config = QUICK if args.quick else FULL
     if args.repeats is not None:
-        config = replace(config, repeats=args.repeats)
+        config = replace(config, repeats=args.repeats, passes=min(config.passes, args.repeats))
     out = args.out
     if os.path.exists(out) and not os.path.isdir(out):
         print(f"explorer bench: --out {out!r} exists and is not a folder", file=sys.stderr)

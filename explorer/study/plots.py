@@ -36,9 +36,23 @@ def write_plots(result: Any, out_dir: str) -> list[str]:
             continue
         fig = draw(recs) if name != "vtk" else draw(recs, getattr(result, "images", {}))
         path = os.path.join(out_dir, f"{name}.png")
-        fig.savefig(path, dpi=DPI)
+        save_small_png(fig, path)
         paths.append(path)
     return paths
+
+
+def save_small_png(fig: Any, path: str, colors: int = 256) -> None:
+    """Save ``fig`` as a palette PNG (≤ ``colors`` colours): a third of the bytes of RGBA, the
+    same look — the study's plots are committed to the repository."""
+    import io
+
+    from PIL import Image
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, dpi=DPI, format="png")
+    buffer.seek(0)
+    with Image.open(buffer) as image:
+        image.convert("RGB").quantize(colors=colors).save(path, format="PNG", optimize=True)
 
 
 def _figure(width: float, height: float) -> Any:

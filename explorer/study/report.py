@@ -266,7 +266,8 @@ def growth_text(recs: Sequence[dict[str, Any]]) -> str:
     for key, what in (("frame", "a whole frame"), ("shade", "the shading stage")):
         x = crossover(recs, measure=key)
         text += (f"\n\n**Crossover ({what}, {size}):** " + (
-            f"per-vertex becomes the more expensive mode above about **{x:,.0f} triangles**."
+            f"per-vertex is no longer the cheaper mode above about **{x:,.0f} triangles** (the "
+            "paired per-vertex/per-pixel time ratio crosses 1 there)."
             if x is not None else "per-vertex stays cheaper than per-pixel over the whole range measured."))
     return text
 
