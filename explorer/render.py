@@ -166,6 +166,7 @@ class Renderer:
             raster, raster_time = self._raster(scene, size)
             samples, rec_time = raster.samples(shading, self.counters)
             shared = time.perf_counter() - t0
+
             def shade_one(m: str) -> tuple[np.ndarray, float]:
                 t1 = time.perf_counter()
                 e = shade_columns(plans[m], samples.points, samples.normals)

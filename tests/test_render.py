@@ -277,3 +277,20 @@ def test_to_uint8_clamp_tonemap_and_clipped():
     np.testing.assert_array_equal(dim.to_uint8("tonemap"), dim.to_uint8("clamp"))   # W = 1: identity
     with pytest.raises(ValueError, match="display"):
         frame.to_uint8("gamma")
+
+
+def test_closed_meshes_wound_either_way_render_alike():
+    from explorer.reconstruct import triangle_table
+
+    sphere = pv.Sphere(theta_resolution=24, phi_resolution=24)
+    faces = np.asarray(sphere.faces).reshape(-1, 4)[:, [0, 3, 2, 1]]     # every triangle reversed
+    inward = pv.PolyData(sphere.points, faces=faces.ravel())
+    inward.point_data["Normals"] = sphere.point_data["Normals"]          # the same (outward) normals
+    assert triangle_table(ex.build_mesh(sphere)).cull == "back"
+    assert triangle_table(ex.build_mesh(inward)).cull == "front"        # culling follows the winding
+    assert triangle_table(ex.build_mesh("plane")).cull == "none"        # open: never culled
+    scenes = [sphere_scene().with_(mesh=m) for m in (sphere, inward)]
+    for shading in SHADINGS:
+        a, b = (ex.render(s, shading=shading, window_size=(64, 64)) for s in scenes)
+        np.testing.assert_array_equal(a.mask, b.mask)
+        np.testing.assert_allclose(a.rgb, b.rgb, atol=1e-6)
