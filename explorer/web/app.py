@@ -229,6 +229,11 @@ class App(TrameApp):
             return None
         return await self.run_in_worker(lambda: files.screenshot_png(frames, **options), "composing PNG …")
 
+    @trigger("scene_link")
+    def _scene_link(self) -> str:
+        """The current scene as a link parameter (what the views will show once they settle)."""
+        return self.session.derived(self.session.scene)["share_param"]
+
     @trigger("scene_toml")
     def _scene_toml(self) -> str:
         return files.scene_toml(self.session.scene)

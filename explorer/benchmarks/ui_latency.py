@@ -1,0 +1,201 @@
+"""Latency of the web explorer as a user feels it: slider change → both views repainted in Chromium.
+
+    python -m explorer.benchmarks.ui_latency [--repeat N] [--size 512] [--drags N]
+
+Starts ``explorer serve --port 0`` (a subprocess), opens the page in headless Chromium (Debian's
+``/usr/bin/chromium`` through Playwright) on this machine, and measures, in the page's own clock:
+
+- **slider**: a key press on the k_s slider (the slider's own keyboard handling, ArrowRight /
+  ArrowLeft in turn) until *both* views' ``<img>`` show a new image, decoded and painted (the
+  next animation frame).  Per-pixel shading, both 512² views, a ~8k-triangle sphere, one light.
+- **drag**: a 1-second drag on a view at 60 Hz (pointer events every 16.7 ms, orbiting), from the
+  release until the views show the camera of the last pointer event (decoded and painted).
+
+Goal (issue 4): slider median ≤ 80 ms and p95 ≤ 150 ms; a 60 Hz drag settles ≤ 200 ms after
+release.  Prints medians, p95, min/max and the machine.  Never run as a test (timings on a shared
+machine are noisy); the test suite checks behaviour, this script measures speed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",
+                 "--no-first-run", "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync"]
+GOAL = "slider: median <= 80 ms, p95 <= 150 ms; 60 Hz drag settles <= 200 ms after release"
+
+# one key press on the k_s slider → ms until both views show a new, decoded, painted image
+SLIDER_JS = """async (key) => {
+  const a = document.querySelector('#img-phong'), b = document.querySelector('#img-blinn');
+  const thumb = document.querySelector('#ctl-ks [role=slider]');
+  const old = [a.getAttribute('src'), b.getAttribute('src')];
+  const changed = () => a.getAttribute('src') !== old[0] && b.getAttribute('src') !== old[1];
+  const t0 = performance.now();
+  const done = new Promise(resolve => {
+    const obs = new MutationObserver(() => { if (changed()) { obs.disconnect(); resolve(); } });
+    obs.observe(a, {attributes: true}); obs.observe(b, {attributes: true});
+  });
+  thumb.dispatchEvent(new KeyboardEvent('keydown', {key, code: key, bubbles: true, cancelable: true}));
+  await done;
+  await Promise.all([a.decode(), b.decode()]);
+  await new Promise(r => requestAnimationFrame(() => r()));
+  return performance.now() - t0;
+}"""
+
+# a 60 Hz drag of `moves` pointer events; → ms from release until the last camera is painted
+DRAG_JS = """async (moves) => {
+  const a = document.querySelector('#img-phong'), b = document.querySelector('#img-blinn');
+  const s = window.trame.state, box = a.getBoundingClientRect();
+  const at = (i) => ({clientX: box.left + box.width / 2 + 3 * i, clientY: box.top + box.height / 2 + i,
+                      pointerId: 1, bubbles: true, isPrimary: true, button: 0, buttons: 1});
+  a.dispatchEvent(new PointerEvent('pointerdown', at(0)));
+  for (let i = 1; i <= moves; i++) {
+    await new Promise(r => setTimeout(r, 1000 / 60));
+    a.dispatchEvent(new PointerEvent('pointermove', at(i)));
+  }
+  a.dispatchEvent(new PointerEvent('pointerup', at(moves)));
+  const released = performance.now();
+  // the camera of the last pointer event: ask until the answer no longer changes (page events
+  // sent just before may reach the server after the question); time the first paint of it
+  let target = await window.trame.trigger('scene_link');
+  for (let k = 1; ; k++) {
+    if (s.get('shown_param') === target && a.getAttribute('src') === s.get('img_phong')
+        && b.getAttribute('src') === s.get('img_blinn')) {
+      await Promise.all([a.decode(), b.decode()]);
+      await new Promise(r => requestAnimationFrame(() => r()));
+      const painted = performance.now();
+      const again = await window.trame.trigger('scene_link');
+      if (again === target) return painted - released;
+      target = again;
+    } else {
+      await new Promise(r => setTimeout(r, 2));
+      if (k % 20 === 0) target = await window.trame.trigger('scene_link');
+    }
+  }
+}"""
+
+SETTLED_JS = """() => { const s = window.trame && window.trame.state;
+  return s && s.get('shown_param') && s.get('shown_param') === s.get('share_param') && !s.get('busy'); }"""
+
+
+def start_server(extra: Sequence[str] = ()) -> tuple[subprocess.Popen[str], str]:
+    """``explorer serve --port 0``; (process, url) once it printed its address."""
+    proc = subprocess.Popen([sys.executable, "-m", "explorer", "serve", "--host", "127.0.0.1", "--port", "0",
+                             *extra], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    found: list[str] = []
+    ready = threading.Event()
+
+    def read() -> None:
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            match = re.search(r"serving on (http://\S+/)", line)
+            if match and not found:
+                found.append(match[1])
+                ready.set()
+
+    threading.Thread(target=read, daemon=True).start()
+    if not ready.wait(120):
+        stop_server(proc)
+        raise RuntimeError("explorer serve did not print its address")
+    return proc, found[0]
+
+
+def stop_server(proc: subprocess.Popen[str]) -> None:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
+def summary(name: str, ms: Sequence[float]) -> str:
+    a = np.asarray(ms)
+    return (f"{name:<34} median {np.median(a):6.1f} ms   p95 {np.percentile(a, 95):6.1f} ms   "
+            f"min {a.min():6.1f}   max {a.max():6.1f}   (n = {a.size})")
+
+
+def machine_line(browser_version: str) -> str:
+    from importlib import metadata
+
+    from .shade import machine
+
+    return f"{machine()}, Chromium {browser_version}, trame {metadata.version('trame')}"
+
+
+def run(repeat: int, size: int, drags: int, warmup: int = 5) -> dict[str, list[float]]:
+    """Measure; returns {"slider": [ms…], "drag": [ms…]} and prints the table."""
+    from playwright.sync_api import sync_playwright
+
+    import explorer as ex
+    from explorer.scenefile import scene_to_url_param
+
+    scene = ex.Scene(lights=(ex.PointLight(position=(3.0, 3.0, 3.0)),),
+                     view=ex.ViewOptions(shading="pixel", size=(size, size)))
+    proc, url = start_server()
+    results: dict[str, list[float]] = {"slider": [], "drag": []}
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+            page = browser.new_page(viewport={"width": 2 * size + 520, "height": size + 500})
+            page.goto(url + "?scene=" + scene_to_url_param(scene))
+            page.wait_for_function(SETTLED_JS, timeout=120_000)
+            page.wait_for_selector("#ctl-ks [role=slider]")
+            for i in range(warmup + repeat):
+                ms = page.evaluate(SLIDER_JS, "ArrowRight" if i % 2 == 0 else "ArrowLeft")
+                if i >= warmup:
+                    results["slider"].append(ms)
+                page.wait_for_function(SETTLED_JS, timeout=60_000)
+                page.wait_for_timeout(60)
+            frames0 = page.evaluate("window.trame.state.get('frame_count')")
+            for _ in range(drags):
+                results["drag"].append(page.evaluate(DRAG_JS, 60))
+                page.wait_for_function(SETTLED_JS, timeout=60_000)
+                page.wait_for_timeout(200)
+            frames = page.evaluate("window.trame.state.get('frame_count')") - frames0
+            version = browser.version
+            browser.close()
+    finally:
+        stop_server(proc)
+    print(f"Lighting Explorer UI latency — {size}² per-pixel views, Phong | Blinn-Phong, "
+          f"{scene.mesh.name} (default resolution), 1 point light")
+    print(summary("slider → both views painted", results["slider"]))
+    print(summary("60 Hz drag: release → settled", results["drag"]))
+    print(f"{'frames shown per 1 s drag (of 60 moves)':<34} {frames / max(drags, 1):.1f} "
+          "(latest wins: moves that arrive while a frame computes replace each other)")
+    print(f"goal: {GOAL}")
+    print(f"machine: {machine_line(version)}")
+    return results
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m explorer.benchmarks.ui_latency", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeat", type=int, default=40, help="slider changes measured (default 40)")
+    parser.add_argument("--size", type=int, default=512, help="pixels per side of each view (default 512)")
+    parser.add_argument("--drags", type=int, default=5, help="60 Hz drags measured (default 5)")
+    args = parser.parse_args(argv)
+    if not 1 <= args.repeat <= 1000 or args.size not in (256, 384, 512, 640, 768) \
+            or not 1 <= args.drags <= 50:
+        parser.error("--repeat in 1…1000, --size one of 256 384 512 640 768, --drags in 1…50")
+    t0 = time.perf_counter()
+    run(args.repeat, args.size, args.drags)
+    print(f"({time.perf_counter() - t0:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
