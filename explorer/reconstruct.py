@@ -31,8 +31,8 @@ import numpy as np
 from .raster import CameraMatrices
 from .vectors import Columns, dot_columns
 
-#: |det| below this (relative to |e₁||e₂||d|) means the ray runs along the triangle's plane;
-#: such pixels (the triangle seen exactly edge-on) take the triangle's centroid.
+#: |d·N| below this fraction of max|N|·max|d| means the ray runs along the triangle's plane;
+#: such pixels (a triangle seen exactly edge-on, or degenerate) take the triangle's centroid.
 PARALLEL_EPS = 1.0e-12
 
 
@@ -115,11 +115,11 @@ def _cross(a: Columns, b: Columns) -> Columns:
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-def pixel_ndc(pixel: np.ndarray, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
-    """NDC (x, y) of pixel centres: x = 2(col + ½)/W − 1, y = 1 − 2(row + ½)/H (row 0 at the top)."""
-    row, col = np.divmod(pixel, width)
-    x = (col + 0.5) * (2.0 / width) - 1.0
-    y = 1.0 - (row + 0.5) * (2.0 / height)
+def ndc_axes(width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """NDC of the pixel centres per column and per row: x = 2(col + ½)/W − 1, y = 1 − 2(row + ½)/H
+    (row 0 at the top, y up)."""
+    x = (np.arange(width) + 0.5) * (2.0 / width) - 1.0
+    y = 1.0 - (np.arange(height) + 0.5) * (2.0 / height)
     return x, y
 
 
@@ -133,10 +133,11 @@ def pixel_rays(matrices: CameraMatrices, pixel: np.ndarray, width: int,
     Parallel: d is the constant direction of projection; the origin is the near-plane point
     M⁻¹(x, y, −1, 1), also affine in x and y.
     """
-    x, y = pixel_ndc(pixel, width, height)
     inv = matrices.inverse
-    if matrices.parallel:
-        h = [inv[i, 0] * x + inv[i, 1] * y + (inv[i, 3] - inv[i, 2]) for i in range(4)]
+    row, col = np.divmod(pixel, width)
+    xs, ys = ndc_axes(width, height)
+    if matrices.parallel:                          # o = M⁻¹(x, y, −1, 1); w = 1 for parallel
+        h = [(inv[i, 0] * xs + (inv[i, 3] - inv[i, 2]))[col] + (inv[i, 1] * ys)[row] for i in range(4)]
         return (h[0] / h[3], h[1] / h[3], h[2] / h[3]), matrices.direction
     eye = np.asarray(matrices.position)
     a = inv[:3, 0] - eye * inv[3, 0]                       # d = a·x + b·y + c (up to a scale)
@@ -144,7 +145,8 @@ def pixel_rays(matrices: CameraMatrices, pixel: np.ndarray, width: int,
     c = inv[:3, 2] + inv[:3, 3] - eye * (inv[3, 2] + inv[3, 3])
     if c @ np.asarray(matrices.direction) < 0:             # the centre ray must look forwards
         a, b, c = -a, -b, -c
-    return matrices.position, tuple(a[i] * x + b[i] * y + c[i] for i in range(3))
+    # x depends on the column only, y on the row only: one small table each, gathered per pixel
+    return matrices.position, tuple((a[i] * xs + c[i])[col] + (b[i] * ys)[row] for i in range(3))
 
 
 @dataclass(frozen=True, eq=False)
@@ -255,14 +257,15 @@ def reconstruct(cover: Coverage, matrices: CameraMatrices, table: TriangleTable)
         gather = [tuple(c[local] for c in v) for v in (n, r, q)]
         n_px, r_px, q_px = gather
         d_n = dot_columns(n_px, d)
-        ok = np.abs(d_n) > PARALLEL_EPS * n_len[local] * np.sqrt(dot_columns(d, d))
+        d_max = max(float(np.abs(c).max(initial=0.0)) for c in d)
+        ok = np.abs(d_n) > PARALLEL_EPS * float(n_len.max(initial=0.0)) * d_max
         inv_det = np.divide(-1.0, d_n, out=np.zeros_like(d_n), where=ok)
         w1 = dot_columns(r_px, d) * inv_det
         w2 = dot_columns(q_px, d) * inv_det
         t = s_n[local] * inv_det
     else:                                            # per triangle: the affine maps o ↦ w₁, w₂, t
         d_n = dot_columns(n, d)
-        ok_f = np.abs(d_n) > PARALLEL_EPS * n_len
+        ok_f = np.abs(d_n) > PARALLEL_EPS * float(n_len.max(initial=0.0))
         inv_det = np.divide(-1.0, d_n, out=np.zeros_like(d_n), where=ok_f)
         maps = []
         for vec in (_cross(d, e2), _cross(e1, d), n):   # w₁ = s·(d×e₂)/det, w₂ = s·(e₁×d)/det, t
