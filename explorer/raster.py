@@ -21,6 +21,8 @@ from __future__ import annotations
 import os
 import sys
 import threading
+import time
+import weakref
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
@@ -61,48 +63,97 @@ def decode_ids(rgba: np.ndarray, width: int, height: int) -> np.ndarray:
     return code.astype(np.int32) - 1
 
 
+class _GL:
+    """What lives on the VTK thread: the render window, its renderer, one actor per mesh."""
+
+    def __init__(self, max_meshes: int) -> None:
+        self.max_meshes = max_meshes
+        self.window: Any = None
+        self.renderer: Any = None
+        self.actors: dict[Any, Any] = {}      # mesh key → vtkActor (insertion order = LRU order)
+
+    def ensure_window(self) -> tuple[Any, Any]:
+        if self.window is None:
+            _prefer_egl_without_display()
+            import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (registers the OpenGL window)
+            from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow
+
+            window = vtkRenderWindow()
+            window.SetOffScreenRendering(True)
+            window.SetMultiSamples(0)                  # anti-aliasing off: ids must stay exact
+            window.SetAlphaBitPlanes(True)
+            renderer = vtkRenderer()
+            renderer.SetBackground(0.0, 0.0, 0.0)
+            renderer.SetUseFXAA(False)
+            window.AddRenderer(renderer)
+            self.window, self.renderer = window, renderer
+        return self.window, self.renderer
+
+    def actor(self, key: Any, mesh: Any) -> Any:
+        actor = self.actors.pop(key, None)
+        if actor is None:
+            actor = _id_actor(mesh)
+            self.renderer.AddActor(actor)
+            while len(self.actors) >= self.max_meshes:
+                oldest = next(iter(self.actors))
+                self.renderer.RemoveActor(self.actors.pop(oldest))
+        self.actors[key] = actor               # most recently used last
+        return actor
+
+    def release(self) -> None:
+        if self.window is None:
+            return
+        for actor in self.actors.values():
+            self.renderer.RemoveActor(actor)
+        self.actors.clear()
+        self.window.Finalize()
+        self.window = self.renderer = None
+
+
+def _release(executor: ThreadPoolExecutor, gl: _GL) -> None:
+    """Free the window on its own thread, then let the thread end (also when garbage-collected)."""
+    try:
+        executor.submit(gl.release)
+    except RuntimeError:                        # interpreter shutting down: nothing to schedule
+        pass
+    executor.shutdown(wait=False)
+
+
 class Rasterizer:
     """An off-screen VTK render window drawing visibility buffers; one actor per cached mesh."""
 
     def __init__(self, max_meshes: int = 4) -> None:
         self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="explorer-vtk")
         self._lock = threading.Lock()
-        self._max_meshes = max_meshes
-        self._actors: dict[Any, Any] = {}     # mesh key → vtkActor (insertion order = LRU order)
-        self._window: Any = None
+        self._gl = _GL(max_meshes)
+        self._finalizer = weakref.finalize(self, _release, self._executor, self._gl)
         self.renders = 0                       # how many visibility buffers VTK drew
-
-    # --- public, thread-safe ---------------------------------------------------------------
 
     def visibility(self, key: Any, mesh: Any, camera: Camera, window_size: tuple[int, int],
                    *, cull: str = "none") -> tuple[np.ndarray, CameraMatrices, dict[str, float]]:
         """Draw ``mesh`` (triangles only) seen by ``camera``: (ids (H, W), camera matrices, timings).
 
         ``cull``: "none", "back" or "front" — which faces VTK may skip (closed meshes only).
+        Thread-safe; the drawing itself happens on the VTK thread.
         """
         with self._lock:
             return self._executor.submit(self._draw, key, mesh, camera, window_size, cull).result()
 
     def close(self) -> None:
-        """Release the render window (the object can not be used afterwards)."""
+        """Release the render window and its thread (the object can not be used afterwards)."""
         with self._lock:
-            if self._window is not None:
-                self._executor.submit(self._finalize).result()
-            self._executor.shutdown(wait=True)
-
-    # --- the VTK thread ------------------------------------------------------------------------
+            self._finalizer()
 
     def _draw(self, key: Any, mesh: Any, camera: Camera, window_size: tuple[int, int],
               cull: str) -> tuple[np.ndarray, CameraMatrices, dict[str, float]]:
-        import time
-
+        """On the VTK thread: set up actor, culling, size and camera; draw; read the ids back."""
         from vtkmodules.util.numpy_support import vtk_to_numpy
         from vtkmodules.vtkCommonCore import vtkUnsignedCharArray
 
         t0 = time.perf_counter()
-        window, renderer = self._ensure_window()
-        actor = self._actor(key, mesh)
-        for other in self._actors.values():
+        window, renderer = self._gl.ensure_window()
+        actor = self._gl.actor(key, mesh)
+        for other in self._gl.actors.values():
             other.SetVisibility(other is actor)
         prop = actor.GetProperty()
         prop.SetBackfaceCulling(cull == "back")
@@ -127,41 +178,6 @@ class Rasterizer:
             t2 = time.perf_counter()
         return ids, _matrices(vtk_camera, camera, width / height), {"raster_render": t1 - t0,
                                                                   "readback": t2 - t1}
-
-    def _ensure_window(self) -> tuple[Any, Any]:
-        if self._window is None:
-            _prefer_egl_without_display()
-            import vtkmodules.vtkRenderingOpenGL2  # noqa: F401  (registers the OpenGL window)
-            from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow
-
-            window = vtkRenderWindow()
-            window.SetOffScreenRendering(True)
-            window.SetMultiSamples(0)                  # anti-aliasing off: ids must stay exact
-            window.SetAlphaBitPlanes(True)
-            renderer = vtkRenderer()
-            renderer.SetBackground(0.0, 0.0, 0.0)
-            renderer.SetUseFXAA(False)
-            window.AddRenderer(renderer)
-            self._window, self._renderer = window, renderer
-        return self._window, self._renderer
-
-    def _actor(self, key: Any, mesh: Any) -> Any:
-        actor = self._actors.pop(key, None)
-        if actor is None:
-            actor = _id_actor(mesh)
-            self._renderer.AddActor(actor)
-            while len(self._actors) >= self._max_meshes:
-                oldest = next(iter(self._actors))
-                self._renderer.RemoveActor(self._actors.pop(oldest))
-        self._actors[key] = actor              # most recently used last
-        return actor
-
-    def _finalize(self) -> None:
-        for actor in self._actors.values():
-            self._renderer.RemoveActor(actor)
-        self._actors.clear()
-        self._window.Finalize()
-        self._window = self._renderer = None
 
 
 def _prefer_egl_without_display() -> None:

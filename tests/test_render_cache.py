@@ -122,3 +122,25 @@ def test_render_from_worker_threads(renderer):
     # the shared module-level renderer works from a thread too
     with ThreadPoolExecutor(max_workers=1) as pool:
         assert pool.submit(ex.render, s, window_size=SIZE).result().mask.any()
+
+
+def test_renderers_dropped_without_close_release_their_threads():
+    import gc
+    import threading
+    import time
+
+    def vtk_threads():
+        return sum(t.name.startswith("explorer-vtk") for t in threading.enumerate())
+
+    before = vtk_threads()
+    for _ in range(3):
+        r = Renderer()
+        r.render(scene(), window_size=SIZE)
+        assert vtk_threads() == before + 1
+        del r
+        gc.collect()
+        for _ in range(50):                                    # the thread ends after freeing the window
+            if vtk_threads() == before:
+                break
+            time.sleep(0.02)
+        assert vtk_threads() == before
