@@ -13,9 +13,14 @@ from typing import Literal
 import numpy as np
 
 from .validation import MAX_COORDINATE, Vector3, check_color, check_real, check_vector
+from .vectors import unit_vector
 
 #: Largest light intensity accepted (keeps every sum finite in float64).
 MAX_INTENSITY = 1.0e6
+
+#: The attenuation denominator c1 + c2·d + c3·d² is floored here, so 1/att stays finite (at most
+#: 10¹²) when a light without constant term (c1 = 0) sits almost on the surface, or c1 is tiny.
+MIN_ATTENUATION_DENOMINATOR = 1.0e-12
 
 
 def _check_intensity(value: float) -> float:
@@ -109,10 +114,8 @@ class DirectionalLight:
     @property
     def to_light(self) -> Vector3:
         """The unit vector l from a surface point towards the light: −direction/|direction|."""
-        d = np.asarray(self.direction, dtype=np.float64)
-        d = d / np.max(np.abs(d))          # rescale first: |d|² cannot overflow or underflow
-        d = -d / np.sqrt(d @ d) + 0.0   # + 0.0 turns -0.0 into 0.0
-        return tuple(float(x) for x in d)  # type: ignore[return-value]
+        x, y, z = self.direction
+        return unit_vector((-x, -y, -z))
 
     def with_(self, **changes: object) -> DirectionalLight:
         """A copy with some fields changed (validated again)."""

@@ -21,11 +21,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
-import numpy as np
-
-from .lights import AmbientLight, DirectionalLight, Light, check_lights
+from .lights import MIN_ATTENUATION_DENOMINATOR, AmbientLight, DirectionalLight, Light, check_lights
 from .material import Material
 from .validation import MAX_COORDINATE, Vector3, check_choice, check_vector
+from .vectors import unit_vector
 
 MODELS: tuple[str, ...] = ("phong", "blinn-phong")
 Model = Literal["phong", "blinn-phong"]
@@ -148,9 +147,8 @@ def plan(material: Material, lights: Sequence[Light] | Light, *, ambient: Ambien
         eye = check_vector("eye", eye, max_abs=MAX_COORDINATE)
         viewer, view_vector = "local", None
     else:
-        d = np.asarray(check_vector("view_direction", view_direction, nonzero=True))
-        d = d / np.max(np.abs(d))
-        view_vector = tuple(float(x) for x in -d / np.sqrt(d @ d) + 0.0)
+        d = check_vector("view_direction", view_direction, nonzero=True)
+        view_vector = unit_vector((-d[0], -d[1], -d[2]))      # v = −view_direction/|view_direction|
         viewer = "infinite"
 
     has_color = any(c > 0 for c in material.color)
@@ -173,7 +171,7 @@ def plan(material: Material, lights: Sequence[Light] | Light, *, ambient: Ambien
             c1, c2, c3 = light.attenuation
             if c2 == 0 and c3 == 0:
                 att = "none" if c1 == 1 else "constant"
-                scale = 1.0 / c1
+                scale = 1.0 / max(c1, MIN_ATTENUATION_DENOMINATOR)   # as attenuation() floors it
             else:
                 att = "distance"
         constant_l = directional

@@ -34,15 +34,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .lights import AmbientLight, DirectionalLight, Light
+from .lights import MIN_ATTENUATION_DENOMINATOR, AmbientLight, DirectionalLight, Light
 from .material import Material
 from .plan import ShadingPlan, plan
 from .validation import MAX_COORDINATE, Vector3, check_point_rows
 from .vectors import Columns, dot_columns, length_columns, normalize_columns
-
-#: The attenuation denominator c1 + c2·d + c3·d² is floored here so 1/att stays finite when a
-#: light without constant term (c1 = 0) sits almost on the surface.
-MIN_ATTENUATION_DENOMINATOR = 1.0e-12
 
 #: |l + v|² at or below this (|l + v| <= 10⁻⁶) means "light opposite the viewer": h⃗ is undefined,
 #: Blinn's E_s = 0.  Per point |l + v|² = 2 + 2 l·v carries a rounding error near 10⁻¹⁵, so a
@@ -264,14 +260,15 @@ def _shade_blocks(p: ShadingPlan, n_pts: int, blocks: Iterable[Block]) -> np.nda
     everywhere — so the sum over the terms is one small matrix product per block.
     """
     rgb = np.empty((n_pts, 3))
-    colors = _term_colors(p)                                  # (terms, 3)
-    if not p.active_lights:                                   # E = E_a (or black)
-        rgb[...] = colors.sum(axis=0)
-        return rgb
-    weights = np.empty((colors.shape[0], min(CHUNK, n_pts)))  # (terms, points), reused
-    if p.ambient:
-        weights[0] = 1.0                                      # the weight of E_a
-    with np.errstate(under="ignore"):     # underflow to 0 is the right answer here (c^h, d², ...)
+    # underflow to 0 is the right answer everywhere here (c^h, d², tiny coefficients, ...)
+    with np.errstate(under="ignore"):
+        colors = _term_colors(p)                              # (terms, 3)
+        if not p.active_lights:                               # E = E_a (or black)
+            rgb[...] = colors.sum(axis=0)
+            return rgb
+        weights = np.empty((colors.shape[0], min(CHUNK, n_pts)))  # (terms, points), reused
+        if p.ambient:
+            weights[0] = 1.0                                  # the weight of E_a
         for block, position, normal in blocks:
             w = weights[:, :block.stop - block.start]
             _term_weights(p, position, normal, out=w[1:] if p.ambient else w)
@@ -400,9 +397,11 @@ def _n_dot_halfway(n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarray
     """n·h⃗ = (n·l + n·v)/|l + v| with |l + v|² = 2 + 2 l·v, into ``out``.
 
     Returns where h⃗ is defined, |l + v|² > :data:`MIN_HALFWAY_LENGTH2`; elsewhere the light is
-    opposite the viewer and ``out`` holds a finite value the caller masks.
+    opposite the viewer and ``out`` holds a finite value the caller masks.  As l → −v the sum
+    2 + 2 l·v cancels: n·h⃗ then carries a relative error of about 2ε/|l + v|² (ε = 2⁻⁵²) — only
+    at grazing highlights seen from behind the surface, where it does not show.
     """
-    len2 = l_dot_v * 2.0
+    len2 = np.multiply(l_dot_v, 2.0, out=np.empty_like(out))
     len2 += 2.0                                               # |l + v|²
     defined = len2 > MIN_HALFWAY_LENGTH2
     np.maximum(len2, MIN_HALFWAY_LENGTH2, out=len2)

@@ -119,7 +119,10 @@ def check_point_rows(name: str, value: Any, *, max_abs: float | None = None) -> 
     ...
     ValueError: points must have coordinates in [-1e+150, 1e+150], got 1e+200
     """
-    arr = np.asarray(value)
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError) as exc:           # ragged nested lists
+        raise ValueError(f"{name} must be an array of shape (N, 3) of real numbers ({exc})") from None
     if arr.ndim != 2 or arr.shape[1] != 3:
         raise ValueError(f"{name} must be an array of shape (N, 3), got shape {arr.shape}")
     if arr.dtype == np.bool_ or not np.issubdtype(arr.dtype, np.number) \
@@ -130,10 +133,13 @@ def check_point_rows(name: str, value: Any, *, max_abs: float | None = None) -> 
     if max_abs is None:
         # one pass without a temporary: the sum is finite exactly when every entry is (unless
         # it overflowed — then the exact test decides)
-        if not np.isfinite(arr.sum()) and not np.isfinite(arr).all():
+        with np.errstate(over="ignore", invalid="ignore"):
+            total = arr.sum()
+        if not np.isfinite(total) and not np.isfinite(arr).all():
             raise ValueError(f"{name} must be finite (no NaN or inf)")
         return arr
-    lo, hi = arr.min(), arr.max()          # NaN propagates into both, ±inf shows up in one
+    lo, hi = float(arr.min()), float(arr.max())   # NaN shows in both, ±inf in one (and a
+    # Python float compares without casting the bound to float32)
     if not (np.isfinite(lo) and np.isfinite(hi)):
         raise ValueError(f"{name} must be finite (no NaN or inf)")
     if lo < -max_abs or hi > max_abs:

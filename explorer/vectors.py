@@ -41,6 +41,21 @@ def normalize(a: np.ndarray) -> np.ndarray:
     return np.stack(cols, axis=-1)
 
 
+def unit_vector(a: tuple[float, float, float] | np.ndarray) -> tuple[float, float, float]:
+    """a/|a| for one non-zero vector of any finite size, as a tuple of floats (no -0.0).
+
+    Rescaled by its largest component first, so |a|² can neither overflow nor vanish.
+
+    >>> unit_vector((0.0, 0.0, -1e-300))
+    (0.0, 0.0, -1.0)
+    """
+    d = np.asarray(a, dtype=np.float64)
+    with np.errstate(under="ignore"):                  # tiny components may vanish: harmless
+        d = d / np.max(np.abs(d))                      # largest component ±1
+        d = d / np.sqrt(d @ d) + 0.0                   # + 0.0 turns -0.0 into 0.0
+    return (float(d[0]), float(d[1]), float(d[2]))
+
+
 def to_columns(a: np.ndarray) -> Columns:
     """(N, 3) array → three contiguous float64 columns."""
     t = np.ascontiguousarray(np.asarray(a, dtype=np.float64).T)
