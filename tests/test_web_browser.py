@@ -30,18 +30,28 @@ ALL_PANELS = "['material', 'lights', 'ambient', 'mesh', 'viewer', 'display', 'fi
 SETTLED = """() => {
   const s = window.trame && window.trame.state;
   if (!s) return false;
-  const ok = (id, key) => { const i = document.querySelector(id);
-    return i && i.complete && i.naturalWidth > 0 && i.getAttribute('src') === s.get(key); };
+  const ok = (id, key) => { const i = document.querySelector(id);   // a hidden view has no image
+    return i ? i.complete && i.naturalWidth > 0 && i.getAttribute('src') === s.get(key) : !s.get(key); };
   return s.get('shown_param') && s.get('shown_param') === s.get('share_param') && !s.get('busy')
          && ok('#img-phong', 'img_phong') && ok('#img-blinn', 'img_blinn');
 }"""
+
+
+FACTS = """() => { const s = window.trame.state, src = id => document.querySelector(id)?.getAttribute('src');
+  return {busy: s.get('busy'), error: s.get('error'), same: s.get('shown_param') === s.get('share_param'),
+          phong: src('#img-phong') === s.get('img_phong'), blinn: src('#img-blinn') === s.get('img_blinn'),
+          models: s.get('models')}; }"""
 
 
 def settle(page, until=None, timeout: float = 60.0) -> ex.Scene:
     """Wait until the views show the page's current scene (and, if given, ``until(scene)`` holds)."""
     deadline = time.monotonic() + timeout
     while True:
-        page.wait_for_function(SETTLED, timeout=timeout * 1000)
+        try:
+            page.wait_for_function(SETTLED, timeout=timeout * 1000)
+        except Exception as exc:
+            facts = page.evaluate(FACTS)
+            raise AssertionError(f"the views did not settle: {facts}") from exc
         scene = shown_scene(page)
         if until is None or until(scene):
             return scene
@@ -237,3 +247,22 @@ def test_accuracy_panel_measures_with_progress_and_views_stay_live(page):
     errors = [float(r["err"].split(" / ")[0]) for r in rows]
     assert errors[4] < errors[2] and errors[5] < errors[3]    # per-pixel is closer to the exact sphere
     assert all(r["reference"] == "analytic" for r in rows)
+
+
+def test_a_lesson_opens_and_its_task_is_marked_done_with_the_sliders(page):
+    page.evaluate("window.trame.trigger('lesson_close')")
+    page.locator("#lesson-picker .v-field").click()
+    page.locator(".v-overlay .v-list-item", has_text="Ambient light").click()
+    page.wait_for_selector(".lesson-task[data-state=open]")
+    start = settle(page, lambda scene: scene.material.kd == 0.0 and scene.material.ks == 0.0)
+    assert "Ambient light" in page.inner_text("#lesson")
+    thumb = page.locator("#ctl-ka [role=slider]")
+    thumb.focus()
+    for _ in range(round(start.material.ka / 0.01)):          # k_a doubled, with the keyboard
+        page.keyboard.press("ArrowRight")
+    settle(page, lambda scene: scene.material.ka == pytest.approx(2 * start.material.ka))
+    page.wait_for_selector(".lesson-task[data-state=done]", timeout=30_000)
+    page.click("#lesson-next")
+    page.wait_for_function("() => window.trame.state.get('lesson').step_index === 1")
+    page.click("#lesson-close")
+    page.wait_for_selector("#lesson", state="detached")

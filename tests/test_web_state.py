@@ -47,7 +47,8 @@ def test_each_control_reaches_the_scene():
     base = rich_scene()
     values = state_from_scene(base) | {"ks": 0.0, "h": 7.0, "color": "#ff0000", "viewer": "infinite",
                                        "l1_azimuth": 90.0, "l1_elevation": 0.0, "shading": "flat",
-                                       "mesh_resolution": 12, "n_lights": 2, "ambient_intensity": 0.0}
+                                       "mesh_resolution": 12, "n_lights": 2, "ambient_intensity": 0.0,
+                                       "models": "blinn-phong"}
     scene = scene_from_state(values, base)
     assert scene.material.ks == 0.0 and scene.material.shininess == 7.0
     assert scene.material.color == (1.0, 0.0, 0.0)
@@ -56,6 +57,7 @@ def test_each_control_reaches_the_scene():
     assert np.allclose(scene.lights[1].direction, (-1.0, 0.0, 0.0))
     assert scene.view.shading == "flat" and scene.mesh == ex.MeshSpec("torus", resolution=12)
     assert scene.ambient.intensity == 0.0
+    assert scene.view.models == ("blinn-phong",)
     assert scene.lights[0] == base.lights[0]                # untouched light kept exactly
 
 
@@ -88,7 +90,8 @@ GARBAGE = [
     ("n_lights", 5, "number of lights"), ("n_lights", 1.5, "number of lights"),
     ("mesh_name", "teapot2", "mesh"), ("mesh_resolution", 0, "mesh resolution"),
     ("mesh_resolution", 300, "mesh resolution"), ("shading", "phong", "shading"), ("viewer", "far", "viewer"),
-    ("display", "hdr", "display"), ("blinn_exponent", 2, "Blinn exponent"), ("size", 500, "view size"),
+    ("display", "hdr", "display"), ("models", "gouraud", "reflection models"),
+    ("blinn_exponent", 2, "Blinn exponent"), ("size", 500, "view size"),
     ("ambient_intensity", [1], "I_a"), ("ambient_color", {"r": 1}, "ambient colour"),
 ]
 

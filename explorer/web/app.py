@@ -44,6 +44,7 @@ INITIAL_STATE: dict[str, Any] = {
     "img_phong": "", "img_blinn": "", "img_diff": "", "diff_bar": "", "diff_scale": 0, "diff_max": 0,
     "time_phong": "", "time_blinn": "", "plan_phong": [], "plan_blinn": [],
     "clipped_phong": "", "clipped_blinn": "", "frame_count": 0, "shown_param": "",
+    "view_w": 512, "view_h": 512,
     "probe": None, "lobe_plot": "", "lobe_text": "", "formula_img": "", "formula_text": "",
     "formula_note": "", "mesh_upload": None, "scene_upload": None, "mesh_items": mesh_items(),
     "open_panels": ["material", "lights"],
@@ -72,8 +73,9 @@ class App(TrameApp):
     """The web explorer (``explorer serve``)."""
 
     def __init__(self, server: Any = None, *, scene: Scene | None = None,
-                 panels: Sequence[Panel] = ()) -> None:
+                 panels: Sequence[Panel] = (), lessons_dirs: Sequence[str] = ()) -> None:
         super().__init__(server)
+        self.lessons_dirs = tuple(lessons_dirs)       #: a teacher's lesson folders (``--lessons``)
         self._loop: asyncio.AbstractEventLoop | None = None
         self._early: list[dict[str, Any]] = []
         self._early_lock = threading.Lock()
@@ -110,7 +112,7 @@ class App(TrameApp):
         try:
             return await asyncio.wrap_future(self.session.worker.call(fn))
         finally:
-            self._set({"busy": self.session.worker.pending, "busy_message": ""})
+            self._set({"busy": self.session.worker.frame_pending, "busy_message": ""})
 
     # --- state plumbing ----------------------------------------------------------------------------
 

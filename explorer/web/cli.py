@@ -4,6 +4,7 @@
     explorer serve --port 0             # a free port; the line "serving on http://…" names it
     explorer serve --host 0.0.0.0       # reachable from other machines (an explicit choice)
     explorer serve --scene explorer/scenes/sphere.toml
+    explorer serve --lessons my-lessons/   # add a teacher's lessons to the picker
 
 The server runs until it is stopped (Ctrl-C or SIGTERM); it never opens a browser by itself and
 has no idle timeout.  One server process has one shared state: every tab shows the same scene.
@@ -38,6 +39,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="port to listen on (default 8080; 0 picks a free one and prints it)")
     parser.add_argument("--scene", metavar="SCENE",
                         help="open with this scene (a .toml scene file or a PNG with an embedded scene)")
+    parser.add_argument("--lessons", action="append", default=[], metavar="DIR",
+                        help="a folder of extra lesson files for the lesson picker (repeatable)")
     parser.add_argument("--no-browser", action="store_true",
                         help="accepted for compatibility: the explorer never opens a browser itself")
 
@@ -57,6 +60,10 @@ def run(args: argparse.Namespace) -> int:
         except ValueError as exc:
             print(f"explorer serve: {exc}", file=sys.stderr)
             return 2
+    for folder in args.lessons:
+        if not os.path.isdir(folder):
+            print(f"explorer serve: --lessons {folder!r} is not a folder", file=sys.stderr)
+            return 2
     # trame parses sys.argv itself unless TRAME_ARGS is set: keep our options to ourselves
     os.environ.setdefault("TRAME_ARGS", "")
     from trame.app import get_server
@@ -66,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
 
     server = get_server("lighting-explorer", client_type="vue3")
     try:
-        app = App(server, scene=scene)
+        app = App(server, scene=scene, lessons_dirs=args.lessons)
     except StateError as exc:
         print(f"explorer serve: {args.scene}: {exc}", file=sys.stderr)
         return 2

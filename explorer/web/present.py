@@ -101,7 +101,8 @@ def present(frames: Mapping[str, Any], *, display: str, mark_clipped: bool, show
 
     ``keys`` maps model → the state suffix of its view (``{"phong": "phong", "blinn-phong": "blinn"}``).
     """
-    out: dict[str, Any] = {}
+    first = next(iter(frames.values()))
+    out: dict[str, Any] = {"view_w": int(first.rgb.shape[1]), "view_h": int(first.rgb.shape[0])}
     for model, frame in frames.items():
         key = keys[model]
         t0 = time.perf_counter()
@@ -114,6 +115,9 @@ def present(frames: Mapping[str, Any], *, display: str, mark_clipped: bool, show
             covered = int(np.count_nonzero(frame.mask))
             out[f"clipped_{key}"] = (f"{int(np.count_nonzero(frame.clipped))} of {covered} "
                                      "covered pixels clipped (some channel > 1)")
+    for model, key in keys.items():
+        if model not in frames:                       # a view the scene does not show
+            out.update({f"img_{key}": "", f"time_{key}": "", f"plan_{key}": []})
     if show_diff and len(frames) >= 2:
         out.update(diff_view(frames))
     else:

@@ -290,10 +290,10 @@ class Session:
     def _rendered(self, job: FrameJob, result: tuple[FrameJob, dict[str, Any], dict[str, Any]]) -> None:
         _, frames, updates = result
         self.frames = frames
-        updates["busy"] = self.worker.pending
+        updates["busy"] = self.worker.frame_pending
         updates["frame_count"] = self.worker.completed
         self._publish(updates)
-        if not self.worker.pending:          # insight only when no newer frame waits
+        if not self.worker.frame_pending:          # insight only when no newer frame waits
             self._publish_insight(job.scene, frames, job.probe_at)
 
     def _publish_insight(self, scene: Scene, frames: Mapping[str, Any], probe_at: Any) -> None:
@@ -308,7 +308,7 @@ class Session:
                 self._publish({"formula_note": f"insight unavailable: {exc}"})
 
     def _failed(self, job: FrameJob, exc: BaseException) -> None:
-        self._publish({"error": f"could not render this scene: {exc}", "busy": self.worker.pending})
+        self._publish({"error": f"could not render this scene: {exc}", "busy": self.worker.frame_pending})
 
     def _attenuation_plots(self, scene: Scene) -> dict[str, Any]:
         """Per point light: the plot of 1/(c1 + c2·d + c3·d²) with the mesh's distance range."""

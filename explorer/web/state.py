@@ -38,6 +38,9 @@ RESOLUTION_RANGES: dict[str, tuple[int, int]] = {"sphere": (3, 256), "icosphere"
                                                  "torus": (3, 256), "plane": (1, 128),
                                                  "cylinder": (3, 256)}
 LIGHT_KINDS = ("point", "directional")
+#: Which reflection models are shown: both side by side, or one of them.
+MODEL_CHOICES: dict[str, tuple[str, ...]] = {"both": ("phong", "blinn-phong"), "phong": ("phong",),
+                                             "blinn-phong": ("blinn-phong",)}
 BLINN_EXPONENTS = ("same", "matched")
 #: Largest distance of a point light from the origin.
 MAX_DISTANCE = 1.0e4
@@ -50,7 +53,7 @@ LABELS: dict[str, str] = {
     "h": "h (highlight exponent)", "spec_color": "C_s (highlight colour)",
     "fresnel": "Fresnel W(α)", "display": "display", "blinn_exponent": "Blinn exponent",
     "viewer": "viewer", "ambient_color": "ambient colour", "ambient_intensity": "I_a (ambient intensity)",
-    "n_lights": "number of lights", "size": "view size",
+    "n_lights": "number of lights", "size": "view size", "models": "reflection models shown",
 }
 for _i in range(LIGHT_SLOTS):
     LABELS.update({
@@ -191,6 +194,7 @@ def state_from_scene(scene: Scene) -> dict[str, Any]:
         "mesh_name": scene.mesh.name,
         "mesh_resolution": default_resolution(scene.mesh),
         "shading": view.shading, "display": view.display, "blinn_exponent": view.blinn_exponent,
+        "models": "both" if len(view.models) == 2 else view.models[0],
         "size": view.size[0] if view.size[0] == view.size[1] and view.size[0] in SIZES else 512,
         "color": rgb_to_hex(m.color), "ka": m.ka, "kd": m.kd, "ks": m.ks, "h": m.shininess,
         "spec_color": rgb_to_hex(m.specular_color), "fresnel": m.fresnel,
@@ -281,7 +285,9 @@ def scene_from_state(values: Mapping[str, Any], base: Scene) -> Scene:
             else _color(values, "ambient_color"),
             intensity=_number(values, "ambient_intensity", 0.0, MAX_INTENSITY))
         size = _choice(values, "size", SIZES) if not _same(values, ref, "size") else base.view.size
-        view = ViewOptions(shading=_choice(values, "shading", SHADINGS), models=base.view.models,
+        models = base.view.models if _same(values, ref, "models") \
+            else MODEL_CHOICES[_choice(values, "models", tuple(MODEL_CHOICES))]
+        view = ViewOptions(shading=_choice(values, "shading", SHADINGS), models=models,
                            size=size if isinstance(size, tuple) else (size, size),
                            display=_choice(values, "display", DISPLAYS),
                            blinn_exponent=_choice(values, "blinn_exponent", BLINN_EXPONENTS))

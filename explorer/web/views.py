@@ -14,6 +14,7 @@ from .panels import attrs, tip
 
 VIEW_TITLES = {"phong": ("Phong", "reflection model (r·v)^h, r = 2n(n·l) − l"),
                "blinn": ("Blinn-Phong", "reflection model (n·h)^h, h = (l + v)/|l + v|")}
+VIEW_WIDTH = "{maxWidth: view_w + 'px'}"
 SHADING_TEXT = ("{{ {flat: 'flat shading (one normal per face)', vertex: 'per-vertex shading (Gouraud)', "
                 "pixel: 'per-pixel shading (Phong shading)'}[shading] }}")
 
@@ -40,7 +41,8 @@ def _events(view: str) -> list[str]:
 def model_view(view: str) -> None:
     """One view: title (model and shading), the image with the probe marker, timings, plan."""
     name, formula = VIEW_TITLES[view]
-    with html.Div(classes="view", id=f"view-{view}"):
+    hidden = "blinn-phong" if view == "phong" else "phong"
+    with html.Div(classes="view", id=f"view-{view}", v_if=f"models !== '{hidden}'", style=(VIEW_WIDTH,)):
         html.Div(f"{name}", classes="view-title")
         html.Div(formula, classes="view-formula")
         html.Div(SHADING_TEXT, classes="view-shading")
@@ -50,8 +52,8 @@ def model_view(view: str) -> None:
                      raw_attrs=[*attrs(aria_label=f"{name} view: drag or arrow keys to orbit, wheel or "
                                                   "+ and − to zoom, click to probe a pixel"), *_events(view)])
             html.Div(v_if=f"probe && probe.view === '{view}'", classes="probe-marker",
-                     style=("{left: (100 * (probe.col + 0.5) / size) + '%', "
-                            "top: (100 * (probe.row + 0.5) / size) + '%'}",))
+                     style=("{left: (100 * (probe.col + 0.5) / view_w) + '%', "
+                            "top: (100 * (probe.row + 0.5) / view_h) + '%'}",))
         html.Div(f"{{{{ time_{view} }}}}", classes="readout timing", id=f"time-{view}")
         with html.Div(classes="readout plan", id=f"plan-{view}"):
             html.Div("{{ line }}", v_for=f"line in plan_{view}", key="line")
@@ -60,7 +62,8 @@ def model_view(view: str) -> None:
 
 def diff_view() -> None:
     """|Phong − Blinn-Phong| per pixel, max over R, G, B, as a heat-map with its scale."""
-    with html.Div(classes="view", id="view-diff", v_if="show_diff && img_diff"):
+    with html.Div(classes="view", id="view-diff", v_if="show_diff && img_diff && models === 'both'",
+                  style=(VIEW_WIDTH,)):
         html.Div("|Phong − Blinn-Phong|", classes="view-title")
         html.Div("difference per pixel, largest over R, G, B (linear units)", classes="view-formula")
         html.Div("\u00a0", classes="view-shading")

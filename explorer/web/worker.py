@@ -92,6 +92,12 @@ class Worker(Generic[J, R]):
         with self._lock:
             return self._pending is not None or bool(self._tasks)
 
+    @property
+    def frame_pending(self) -> bool:
+        """Whether a frame request waits (tasks not counted)."""
+        with self._lock:
+            return self._pending is not None
+
     def wait_idle(self, timeout: float | None = None) -> bool:
         """Block until nothing runs or waits (for tests and scripts); False on timeout."""
         with self._lock:

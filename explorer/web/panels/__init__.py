@@ -22,7 +22,8 @@ from trame.widgets import html
 from trame.widgets import vuetify3 as v3
 
 #: Modules that may offer panels: ``panels(app) -> list[Panel]`` (missing modules are skipped).
-PLUGIN_MODULES = ("explorer.web.panels.accuracy", "explorer.lessons.web", "explorer.study.web")
+PLUGIN_MODULES = ("explorer.web.panels.lessons", "explorer.web.panels.accuracy", "explorer.lessons.web",
+                  "explorer.study.web")
 
 
 @dataclass(frozen=True)

@@ -65,8 +65,12 @@ def display_card() -> None:
            "Blinn-Phong exponent: the same h as Phong (its highlight is larger), or h′ fitted so the "
            "highlight has Phong's size", label="Blinn exponent")
     note("{{ blinn_factor }}", id="blinn-factor")
-    switch("show_diff", "difference view |Phong − Blinn-Phong|",
-           "a third view: the per-pixel difference (largest over R, G, B), with its scale")
+    toggle("models", [("both", "Phong | Blinn-Phong"), ("phong", "Phong"), ("blinn-phong", "Blinn-Phong")],
+           "Which reflection models are shown: both side by side on the same mesh, camera and lights, "
+           "or one of them", label="views")
+    with html.Div(v_if="models === 'both'"):
+        switch("show_diff", "difference view |Phong − Blinn-Phong|",
+               "a third view: the per-pixel difference (largest over R, G, B), with its scale")
 
 
 def files_card() -> None:

@@ -1,0 +1,146 @@
+"""The lessons card beside the views: pick a lesson, read the step, do the task, see it marked done.
+
+A plug-in panel (see :mod:`explorer.web.panels`) around :class:`explorer.lessons.session.LessonSession`,
+which knows the course, the open step and how to check its tasks; this module only binds it to
+widgets.  Opening a lesson or a step sets every control from the step's scene
+(:meth:`App.apply_scene`); after each new frame the step's tasks are checked again on the render
+thread (some tasks render small frames), so the status updates live while a student moves sliders.
+All lesson calls run on that one thread (``LessonSession`` is not thread-safe).
+
+State: ``lessons_catalogue`` (picker items), ``lesson_pick`` (the picker), ``lesson`` (the
+session's JSON-ready :meth:`~explorer.lessons.session.LessonSession.state`).
+"""
+
+from __future__ import annotations
+
+import asyncio
+from typing import Any
+
+from trame.widgets import html
+from trame.widgets import vuetify3 as v3
+
+from . import Panel, tip
+
+DONE_ICON, OPEN_ICON = "mdi-checkbox-marked-circle", "mdi-checkbox-blank-circle-outline"
+
+
+class LessonsPanel:
+    """The lesson session of one explorer and the page events that drive it."""
+
+    def __init__(self, app: Any) -> None:
+        from ...lessons.session import LessonSession
+
+        self.app = app
+        self.lessons = LessonSession(extra_dirs=getattr(app, "lessons_dirs", ()))
+        self._checked: Any = None
+        self._checking = False
+        app.state.update({"lessons_catalogue": [{"title": c["title"], "value": c["id"]}
+                                                for c in self.lessons.catalogue()],
+                          "lesson_pick": None, "lesson": self.lessons.state()})
+        app.state.change("lesson_pick")(self._on_pick)
+        for name, fn in (("lesson_next", self.lessons.next), ("lesson_previous", self.lessons.previous),
+                         ("lesson_reset", self.lessons.reset), ("lesson_restart", self.lessons.restart_step)):
+            app.server.trigger(name)(self._navigator(fn))
+        app.server.trigger("lesson_solution")(self._solution)
+        app.server.trigger("lesson_close")(self._close)
+        app.add_frame_listener(self._on_frame)
+
+    async def _on_thread(self, fn: Any) -> Any:
+        return await asyncio.wrap_future(self.app.session.worker.call(fn))
+
+    async def _show(self, fn: Any) -> None:
+        """Run a navigation ``fn() -> Scene`` on the render thread, then show its scene."""
+        try:
+            scene = await self._on_thread(fn)
+        except ValueError as exc:
+            self.app.publish({"error": f"lesson: {exc}"})
+            return
+        self._checked = None
+        self.app.apply_scene(scene)
+        self.app.publish({"lesson": await self._on_thread(self.lessons.state)})
+
+    async def _on_pick(self, lesson_pick: Any = None, **_: Any) -> None:
+        if not lesson_pick:
+            return
+        if not isinstance(lesson_pick, str):
+            self.app.publish({"error": f"lesson: a lesson id is text, got {lesson_pick!r}"})
+            return
+        await self._show(lambda: self.lessons.open(lesson_pick))
+
+    def _navigator(self, fn: Any) -> Any:
+        async def navigate() -> None:
+            await self._show(fn)
+        return navigate
+
+    async def _solution(self, task_id: Any = "") -> None:
+        scene = self.app.scene
+        await self._show(lambda: self.lessons.solution(str(task_id), scene))
+
+    async def _close(self) -> None:
+        await self._on_thread(self.lessons.close)
+        self.app.publish({"lesson": await self._on_thread(self.lessons.state), "lesson_pick": None})
+
+    def _on_frame(self, scene: Any, frames: Any) -> None:
+        """After a new frame: check the step's tasks for this scene (once per scene, off the loop)."""
+        if self._checking or scene == self._checked or self.lessons.lesson is None:
+            return
+        self._checking = True
+
+        def check() -> None:
+            try:
+                self.app.publish({"lesson": self.lessons.state(self.lessons.check(scene))})
+                self._checked = scene
+            except ValueError as exc:
+                self.app.publish({"error": f"lesson check: {exc}"})
+            finally:
+                self._checking = False
+
+        self.app.session.worker.call(check)
+
+
+def lessons_card(app: Any) -> None:
+    """Picker, lesson text, step navigation and the live task list."""
+    with html.Div(id="lesson-picker", classes="control"):
+        v3.VSelect(v_model=("lesson_pick",), items=("lessons_catalogue",), label="lesson", density="compact",
+                   hide_details=True, clearable=True)
+        tip("Open a lesson: the scene and sliders jump to its starting state")
+    html.Div("{{ e }}", v_for="e in lesson.errors", key="e", classes="note text-error")
+    with html.Div(v_if="lesson.lesson_id", classes="lesson", id="lesson"):
+        html.Div(v_html="lesson.intro_html", classes="lesson-text")
+        with html.Div(classes="d-flex align-center ga-1 my-1"):
+            with v3.VBtn(icon="mdi-chevron-left", size="small", variant="text", id="lesson-previous",
+                         disabled=("!lesson.has_previous",), click="trigger('lesson_previous')",
+                         raw_attrs=['aria-label="previous step"']):
+                tip("Previous step")
+            html.Span("step {{ lesson.step_index + 1 }} of {{ lesson.step_count }}", classes="note")
+            with v3.VBtn(icon="mdi-chevron-right", size="small", variant="text", id="lesson-next",
+                         disabled=("!lesson.has_next",), click="trigger('lesson_next')",
+                         raw_attrs=['aria-label="next step"']):
+                tip("Next step")
+            v3.VSpacer()
+            with v3.VBtn("restart step", size="x-small", variant="text", click="trigger('lesson_restart')",
+                         id="lesson-restart"):
+                tip("Back to this step's starting scene")
+            with v3.VBtn("lesson start", size="x-small", variant="text", click="trigger('lesson_reset')",
+                         id="lesson-reset"):
+                tip("Back to the lesson's first step")
+        html.Div(v_html="lesson.step_html", classes="lesson-text")
+        with html.Div(v_for="task in lesson.tasks", key="task.id", classes="lesson-task",
+                      raw_attrs=[':data-state="task.state"', ':data-task="task.id"']):
+            v3.VIcon((f"task.state === 'done' ? '{DONE_ICON}' : '{OPEN_ICON}'",),
+                     color=("task.state === 'done' ? 'success' : 'grey'",), size="small")
+            html.Span(v_html="task.text_html")
+            html.Div("{{ task.detail }}", classes="note")
+            with v3.VBtn("show me", size="x-small", variant="text", v_if="task.state !== 'done'",
+                         click="trigger('lesson_solution', [task.id])"):
+                v3.VTooltip(activator="parent", text=("task.hint || 'apply the solution'",), location="end")
+        v3.VAlert(v_if="lesson.all_done", text="Every task of this step is done.", type="success",
+                  density="compact", variant="tonal", id="lesson-done")
+        v3.VBtn("close lesson", size="x-small", variant="text", click="trigger('lesson_close')",
+                id="lesson-close")
+
+
+def panels(app: Any) -> list[Panel]:
+    """The lessons card, with its state and triggers registered on ``app``."""
+    LessonsPanel(app)
+    return [Panel("lessons", "Lessons", lessons_card, "mdi-school", where="side", order=5)]
