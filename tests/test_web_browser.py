@@ -150,6 +150,14 @@ def test_wheel_zooms_in(page):
     distance = np.linalg.norm(settle(page, lambda scene: scene.camera != BASE.camera).camera.position)
     assert distance < np.linalg.norm(BASE.camera.position)
     assert (pixels(page).sum(axis=2) > 30).sum() > 1.3 * covered
+    # keyboard alone: a focused view orbits with the arrow keys, 0 resets the camera
+    zoomed = shown_scene(page).camera
+    page.focus("#img-phong")
+    page.keyboard.press("ArrowLeft")
+    turned = settle(page, lambda scene: scene.camera != zoomed).camera
+    assert np.linalg.norm(turned.position) == pytest.approx(distance)
+    page.keyboard.press("0")
+    settle(page, lambda scene: scene.camera == BASE.camera)
 
 
 def test_adding_a_light_changes_the_image(page):
@@ -197,6 +205,12 @@ def test_screenshot_png_has_the_scene_and_renders_again_identically(page, tmp_pa
     subprocess.run([sys.executable, "-m", "explorer", "render", str(shot), "-o", str(again)], check=True,
                    capture_output=True, timeout=120)
     assert np.array_equal(np.asarray(image.convert("RGB")), np.asarray(Image.open(again).convert("RGB")))
+    # and loading the PNG as a scene file brings its scene back
+    set_state(page, ks=0.9)
+    settle(page, lambda scene: scene.material.ks == 0.9)
+    page.set_input_files("#scene-upload input[type=file]", str(shot))
+    settle(page, lambda scene: scene == BASE)
+    assert state(page, "ks") == BASE.material.ks
 
 
 def test_bad_upload_shows_an_error_and_the_app_keeps_working(page, tmp_path):
@@ -210,6 +224,15 @@ def test_bad_upload_shows_an_error_and_the_app_keeps_working(page, tmp_path):
     set_state(page, ka=0.5)
     settle(page, lambda scene: scene.material.ka == 0.5)
     assert pixels(page).sum() > before.sum()
+    # a good mesh file is shown
+    import pyvista as pv
+
+    good = tmp_path / "cube.stl"
+    pv.Cube().triangulate().save(good)
+    page.set_input_files("#mesh-upload input[type=file]", str(good))
+    settle(page, lambda scene: scene.mesh.path is not None)
+    assert state(page, "mesh_name") == "file" and state(page, "mesh_file_name") == "cube.stl"
+    assert state(page, "error") == ""
 
 
 def test_garbage_state_is_refused_with_a_message(page):
