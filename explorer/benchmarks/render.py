@@ -11,7 +11,10 @@ For every mesh and shading frequency (flat, vertex, pixel) the UI's two paths ar
 The scene: two point lights with distance compensation, a local viewer, the default material.
 Each repeat moves the camera a little (so nothing is cached on the camera path); the cases are
 interleaved round-robin so that load from other processes spreads evenly.  Stage columns are
-medians of ``Frame.timings``; "frame" is the median wall time of the whole call for both models.
+medians of ``Frame.timings`` ("shade" adds both models' times; they run in two threads, so on
+an idle two-core machine the frame takes less than the sum); "frame" is the median wall time
+of the whole call for both models, with the fastest repeat — on a shared machine the closest to
+the uncontended cost.
 """
 
 from __future__ import annotations
@@ -79,14 +82,14 @@ def measure(repeat: int, size: tuple[int, int]) -> dict[tuple[int, str], dict[st
 
 def table(results: dict[tuple[int, str], dict[str, list[float]]]) -> list[str]:
     lines = ["| triangles | shading | raster (draw + readback) | reconstruct | shade (2 models) "
-             "| **frame, new camera** | slider (re-shade) |",
+             "| **frame, new camera** (min) | slider (re-shade) |",
              "|---:|---|---:|---:|---:|---:|---:|"]
     for (res, sh), r in results.items():
         ms = {k: 1e3 * float(np.median(v)) for k, v in r.items()}
         triangles = 2 * res * (res - 2)
         lines.append(f"| {triangles:,} | {sh} | {ms['raster']:.1f} ({ms['raster_render']:.1f} + "
                      f"{ms['readback']:.1f}) | {ms['reconstruct']:.1f} | {ms['shade']:.1f} | "
-                     f"**{ms['frame']:.1f}** | {ms['slider']:.1f} |")
+                     f"**{ms['frame']:.1f}** ({1e3 * min(r['frame']):.1f}) | {ms['slider']:.1f} |")
     return lines
 
 
@@ -104,7 +107,8 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"Phong + Blinn-Phong, medians of {args.repeat} frames, milliseconds\n")
     print("\n".join(table(results)))
     pixel_20k = 1e3 * float(np.median(results[(100, "pixel")]["frame"]))
-    print(f"\ngoal: {GOAL} — measured {pixel_20k:.1f} ms")
+    best = 1e3 * min(results[(100, "pixel")]["frame"])
+    print(f"\ngoal: {GOAL} — measured median {pixel_20k:.1f} ms, fastest {best:.1f} ms")
     print(f"machine: {machine()}")
     return 0
 
