@@ -127,20 +127,16 @@ def test_render_from_worker_threads(renderer):
 def test_renderers_dropped_without_close_release_their_threads():
     import gc
     import threading
-    import time
 
     def vtk_threads():
-        return sum(t.name.startswith("explorer-vtk") for t in threading.enumerate())
+        return {t for t in threading.enumerate() if t.name.startswith("explorer-vtk")}
 
-    before = vtk_threads()
     for _ in range(3):
+        before = vtk_threads()
         r = Renderer()
         r.render(scene(), window_size=SIZE)
-        assert vtk_threads() == before + 1
+        (mine,) = vtk_threads() - before                       # this renderer's VTK thread
         del r
         gc.collect()
-        for _ in range(50):                                    # the thread ends after freeing the window
-            if vtk_threads() == before:
-                break
-            time.sleep(0.02)
-        assert vtk_threads() == before
+        mine.join(timeout=2.0)                                 # it ends after freeing the window
+        assert not mine.is_alive()
