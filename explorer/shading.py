@@ -21,15 +21,19 @@ Guards (each hard case of the lecture's model, and what we return):
   1.0000001^h, which grows without bound for large h);
 - h = 0: (cos β)^0 = 1 where cos β > 0 and 0 elsewhere — never pow(0, 0) = 1 behind the lobe;
 - large h (10⁴ and more) underflows cleanly to 0;
-- l + v = 0 (light exactly opposite the viewer): h⃗ is undefined → Blinn's E_s = 0;
+- l + v = 0 (light exactly opposite the viewer, |l + v| <= 10⁻⁶): h⃗ is undefined → Blinn's
+  E_s = 0;
 - d = 0 (point light at the shaded point): l is undefined → the light contributes nothing there;
 - zero-length normals (degenerate triangles): n = 0 → n·l = 0 → ambient only;
-- a viewer exactly at the shaded point: v is undefined → no E_s.
+- a viewer exactly at the shaded point: v is undefined → no E_s;
+- large coordinates: everything is computed in float64 (float32 input is widened first) from
+  differences L − p and E − p, so moving the scene changes only their rounding; |coordinates|
+  are bounded by 10¹⁵⁰, so no difference, d² or c3·d² can overflow.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -38,7 +42,16 @@ from .lights import MIN_ATTENUATION_DENOMINATOR, AmbientLight, DirectionalLight,
 from .material import Material
 from .plan import ShadingPlan, plan
 from .validation import MAX_COORDINATE, Vector3, check_point_rows
-from .vectors import Columns, dot_columns, length_columns, normalize_columns
+from .vectors import (
+    CHUNK,
+    Block,
+    Columns,
+    column_blocks,
+    dot_columns,
+    length_columns,
+    normalize_columns,
+    row_blocks,
+)
 
 #: |l + v|² at or below this (|l + v| <= 10⁻⁶) means "light opposite the viewer": h⃗ is undefined,
 #: Blinn's E_s = 0.  Per point |l + v|² = 2 + 2 l·v carries a rounding error near 10⁻¹⁵, so a
@@ -194,7 +207,8 @@ def shade(points: np.ndarray, normals: np.ndarray, material: Material,
     ambient : AmbientLight, default: white, intensity 1
 
     Everything is computed in float64 (float32 input is widened block by block), so float32
-    input adds no rounding of its own and the result does not depend on where the scene sits.
+    input adds no rounding of its own, and moving the whole scene changes only the rounding of
+    the differences L − p and E − p.
 
     Examples
     --------
@@ -211,7 +225,7 @@ def shade(points: np.ndarray, normals: np.ndarray, material: Material,
     if position.shape != normal.shape:
         raise ValueError("points and normals must have the same shape, "
                          f"got {position.shape} and {normal.shape}")
-    return _shade_blocks(p, position.shape[0], _row_blocks(position, normal))
+    return _shade_blocks(p, position.shape[0], row_blocks(position, normal))
 
 
 def shade_columns(p: ShadingPlan, position: Columns, normal: Columns) -> np.ndarray:
@@ -220,37 +234,7 @@ def shade_columns(p: ShadingPlan, position: Columns, normal: Columns) -> np.ndar
     ``position`` and ``normal`` are three float64 columns each; inputs are trusted (validated by
     the caller).  Returns (N, 3) linear RGB.
     """
-    n_pts = position[0].shape[0]
-    blocks = ((block, tuple(c[block] for c in position), tuple(c[block] for c in normal))
-              for block in _blocks(n_pts))
-    return _shade_blocks(p, n_pts, blocks)
-
-
-#: Points shaded per block: the temporaries of one block stay in the CPU's cache, which makes
-#: numpy's memory-bound element-wise arithmetic much faster than whole-array passes.
-CHUNK = 8192
-
-Block = tuple[slice, Columns, Columns]
-
-
-def _blocks(n_pts: int) -> list[slice]:
-    return [slice(start, min(start + CHUNK, n_pts)) for start in range(0, n_pts, CHUNK)]
-
-
-def _row_blocks(points: np.ndarray, normals: np.ndarray) -> Iterator[Block]:
-    """(N, 3) rows → blocks of three contiguous float64 columns x, y, z (structure of arrays).
-
-    Each block is transposed (and widened from float32) into the same small buffer while it is
-    in cache, instead of copying the whole (N, 3) arrays first.
-    """
-    n_pts = points.shape[0]
-    buffer = np.empty((2, 3, min(CHUNK, n_pts)))
-    for block in _blocks(n_pts):
-        k = block.stop - block.start
-        position, normal = buffer[0, :, :k], buffer[1, :, :k]
-        np.copyto(position, points[block].T)
-        np.copyto(normal, normals[block].T)
-        yield block, (position[0], position[1], position[2]), (normal[0], normal[1], normal[2])
+    return _shade_blocks(p, position[0].shape[0], column_blocks(position, normal))
 
 
 def _shade_blocks(p: ShadingPlan, n_pts: int, blocks: Iterable[Block]) -> np.ndarray:
@@ -309,7 +293,7 @@ def _term_weights(p: ShadingPlan, position: Columns, normal: Columns, out: np.nd
         if isinstance(light, DirectionalLight):
             l: Columns | Vector3 = light.to_light             # constant unit vector
             n_dot_l = dot_columns(n, l)
-            inv_d = None
+            d = inv_d = None                                  # no distance, no attenuation
         else:
             l, d, inv_d = _towards_light(light.position, position)   # l = (L − p)·inv_d
             n_dot_l = dot_columns(n, l)

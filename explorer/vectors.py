@@ -7,9 +7,17 @@ on an (N, 3) array.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 
 Columns = tuple[np.ndarray, np.ndarray, np.ndarray]
+Block = tuple[slice, Columns, Columns]   #: which rows, their positions and normals as columns
+
+#: Points per block: the temporaries of one block stay in the CPU's cache, which makes numpy's
+#: memory-bound element-wise arithmetic much faster than whole-array passes (8192 float64 =
+#: 64 KiB per temporary, below glibc's mmap threshold, so reused without page faults).
+CHUNK = 8192
 
 #: Squared lengths outside (TINY2, HUGE2) are recomputed after rescaling, so that normalizing
 #: neither underflows a short vector to zero nor overflows a long one to inf.
@@ -123,3 +131,32 @@ def _careful_length(x: np.ndarray, y: np.ndarray, z: np.ndarray, length: np.ndar
     sx, sy, sz = x / safe, y / safe, z / safe          # largest component ±1: no overflow
     with np.errstate(under="ignore"):                  # a tiny component's square may vanish
         return np.where(extreme, big * np.sqrt(sx * sx + sy * sy + sz * sz), length)
+
+
+def blocks(n_rows: int) -> list[slice]:
+    """Consecutive slices of at most :data:`CHUNK` rows covering ``range(n_rows)``."""
+    return [slice(start, min(start + CHUNK, n_rows)) for start in range(0, n_rows, CHUNK)]
+
+
+def column_blocks(position: Columns, normal: Columns) -> Iterator[Block]:
+    """Blocks of columns (views, no copy)."""
+    for block in blocks(position[0].shape[0]):
+        yield block, (position[0][block], position[1][block], position[2][block]), \
+            (normal[0][block], normal[1][block], normal[2][block])
+
+
+def row_blocks(points: np.ndarray, normals: np.ndarray) -> Iterator[Block]:
+    """(N, 3) rows → blocks of three contiguous float64 columns x, y, z (structure of arrays).
+
+    Each block is transposed (and widened from float32) into the same small buffer while it is
+    in cache, instead of copying the whole (N, 3) arrays first.  A block is valid until the
+    next one is produced.
+    """
+    n_rows = points.shape[0]
+    buffer = np.empty((2, 3, min(CHUNK, n_rows)))
+    for block in blocks(n_rows):
+        k = block.stop - block.start
+        position, normal = buffer[0, :, :k], buffer[1, :, :k]
+        np.copyto(position, points[block].T)
+        np.copyto(normal, normals[block].T)
+        yield block, (position[0], position[1], position[2]), (normal[0], normal[1], normal[2])
