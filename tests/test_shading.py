@@ -372,3 +372,15 @@ def test_reference_is_not_trivially_zero():
         lit += int((full > 0).sum())
         highlight += int((full - no_spec > 1e-3).sum())
     assert lit > 10000 and highlight > 500
+
+
+def test_benchmark_script_runs_and_prints_a_table(capsys):
+    # a smoke test of python -m explorer.benchmarks.shade (timings are never asserted)
+    from explorer.benchmarks import shade as bench
+
+    assert bench.main(["--repeat", "1", "--points", "64"]) == 0
+    out = capsys.readouterr().out
+    assert "| case | median ns/point/light | min | max |" in out
+    for row in ["phong, 2 point lights, local viewer", "blinn-phong, 2 point lights, local viewer",
+                "h constant", "marginal cost of one more point light", "machine:", "numpy"]:
+        assert row in out

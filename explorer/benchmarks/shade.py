@@ -116,6 +116,19 @@ def table(times: dict[str, list[float]], calls: dict[str, tuple[int, Callable[[]
     return lines
 
 
+def ratios(times: dict[str, list[float]]) -> list[str]:
+    """Ratios of medians (same number of lights in each pair)."""
+    med = {name: float(np.median(t)) for name, t in times.items()}
+    phong = med["phong, 2 point lights, local viewer"]
+    blinn = med["blinn-phong, 2 point lights, local viewer"]
+    constant = med["blinn-phong, 2 directional lights, viewer at infinity (h constant)"]
+    columns = med["phong via shade_columns (renderer path, no validation)"]
+    return [f"- blinn-phong / phong (2 point lights, local viewer): {blinn / phong:.2f}",
+            f"- blinn-phong with h constant / with h per point: {constant / blinn:.2f}",
+            f"- shade_columns / shade (what validation and the (N, 3) → columns transpose cost): "
+            f"{columns / phong:.2f}"]
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m explorer.benchmarks.shade",
                                      description=__doc__.splitlines()[0])
@@ -130,6 +143,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"`shade` throughput, {args.points} points, {args.repeat} repeats "
           f"(goal: <= 40 ns/point/light for 2 point lights)\n")
     print("\n".join(table(times, calls, args.points)))
+    print("\nratios of medians:")
+    print("\n".join(ratios(times)))
     print(f"\nmachine: {machine()}")
     print("note: OPENBLAS_NUM_THREADS only affects the small (terms × 3) colour product per block; "
           "set it to 1 on a busy shared machine to avoid BLAS threads competing for cores.")
