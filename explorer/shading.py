@@ -316,7 +316,7 @@ class _View(NamedTuple):
 
     v: Columns | Vector3          #: unit vector towards the viewer (constant at infinity)
     n_dot_v: np.ndarray
-    two_n_dot_v: np.ndarray
+    two_n_dot_v: np.ndarray | None   #: 2(n·v), for Phong's r·v
     defined: np.ndarray | None    #: |E − p| > 0 where the eye may sit on a point, else None
 
 
@@ -330,7 +330,7 @@ def _view(p: ShadingPlan, position: Columns, n: Columns) -> _View:
         v, v_len = normalize_columns((ex - position[0], ey - position[1], ez - position[2]))
         defined = None if v_len.min() > 0 else v_len > 0     # the eye exactly at a point
     n_dot_v = dot_columns(n, v)
-    return _View(v, n_dot_v, n_dot_v * 2.0, defined)
+    return _View(v, n_dot_v, n_dot_v * 2.0 if p.model == "phong" else None, defined)
 
 
 def _towards_light(light_position: Vector3, position: Columns) -> tuple[Columns, np.ndarray, np.ndarray]:
@@ -364,6 +364,8 @@ def _specular_weight(p: ShadingPlan, halfway_mode: str, n: Columns, n_dot_l: np.
         l_dot_v = dot_columns(view.v, l)
         if inv_d is not None:
             l_dot_v *= inv_d
+        elif np.ndim(l_dot_v) == 0:                           # l and v constant: only if asked
+            l_dot_v = np.full_like(out, l_dot_v)              # for h per point (tests do)
         if p.model == "phong":
             np.multiply(n_dot_l, view.two_n_dot_v, out=out)
             out -= l_dot_v                                    # r·v = 2(n·l)(n·v) − l·v
@@ -378,14 +380,15 @@ def _specular_weight(p: ShadingPlan, halfway_mode: str, n: Columns, n_dot_l: np.
 
 def _n_dot_halfway(n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarray,
                    out: np.ndarray) -> np.ndarray:
-    """n·h⃗ = (n·l + n·v)/|l + v| with |l + v|² = 2 + 2 l·v, into ``out``.
+    """n·h⃗ = (n·l + n·v)/|l + v| with |l + v|² = 2 + 2 l·v, into ``out`` (``l_dot_v`` is used up).
 
     Returns where h⃗ is defined, |l + v|² > :data:`MIN_HALFWAY_LENGTH2`; elsewhere the light is
     opposite the viewer and ``out`` holds a finite value the caller masks.  As l → −v the sum
     2 + 2 l·v cancels: n·h⃗ then carries a relative error of about 2ε/|l + v|² (ε = 2⁻⁵²) — only
     at grazing highlights seen from behind the surface, where it does not show.
     """
-    len2 = np.multiply(l_dot_v, 2.0, out=np.empty_like(out))
+    len2 = l_dot_v
+    len2 *= 2.0
     len2 += 2.0                                               # |l + v|²
     defined = len2 > MIN_HALFWAY_LENGTH2
     np.maximum(len2, MIN_HALFWAY_LENGTH2, out=len2)
