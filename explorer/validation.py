@@ -34,7 +34,10 @@ def check_real(name: str, value: Any, *, low: float | None = None, high: float |
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ValueError(f"{name} must be a number{_range_text(low, high, low_open)}, "
                          f"got {value!r}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:                 # an int beyond float range (e.g. 10**400)
+        x = math.inf
     bad = not math.isfinite(x)
     if low is not None and (x < low or (low_open and x <= low)):
         bad = True

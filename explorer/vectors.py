@@ -43,8 +43,12 @@ def normalize(a: np.ndarray) -> np.ndarray:
 
     >>> normalize(np.array([[3.0, 0.0, 4.0], [0.0, 0.0, 0.0]])).tolist()
     [[0.6, 0.0, 0.8], [0.0, 0.0, 0.0]]
+    >>> normalize(np.array([0.0, 3.0, 4.0])).tolist()
+    [0.0, 0.6, 0.8]
     """
     a = np.asarray(a, dtype=np.float64)
+    if a.ndim == 1:
+        return normalize(a[np.newaxis])[0]
     cols = normalize_columns((a[..., 0], a[..., 1], a[..., 2]))[0]
     return np.stack(cols, axis=-1)
 

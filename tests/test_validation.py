@@ -202,3 +202,11 @@ def test_check_helpers():
         assert check_point_rows("n", np.full((4, 3), 1e308)).shape == (4, 3)
         with pytest.raises(ValueError, match="finite"):
             check_point_rows("n", np.array([[INF, -INF, 0.0]]))
+
+
+def test_int_beyond_float_range_is_a_value_error_naming_the_field():
+    """10**400 cannot become a float: it must be refused like any out-of-range value."""
+    import explorer as ex
+
+    with pytest.raises(ValueError, match=r"ka must be a number in \[0, 1\]"):
+        ex.Material(ka=10**400)
