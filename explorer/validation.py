@@ -37,7 +37,8 @@ def check_real(name: str, value: Any, *, low: float | None = None, high: float |
     try:
         x = float(value)
     except OverflowError:                 # an int beyond float range (e.g. 10**400)
-        x = math.inf
+        raise ValueError(f"{name} must be a number{_range_text(low, high, low_open)}, "
+                         "got an integer too large for a float") from None
     bad = not math.isfinite(x)
     if low is not None and (x < low or (low_open and x <= low)):
         bad = True

@@ -208,5 +208,5 @@ def test_int_beyond_float_range_is_a_value_error_naming_the_field():
     """10**400 cannot become a float: it must be refused like any out-of-range value."""
     import explorer as ex
 
-    with pytest.raises(ValueError, match=r"ka must be a number in \[0, 1\]"):
+    with pytest.raises(ValueError, match=r"ka must be a number in \[0, 1\], got an integer too large"):
         ex.Material(ka=10**400)
