@@ -92,6 +92,7 @@ class Session:
         self.frames: dict[str, Any] | None = None
         self._publish = publish
         self._renderer = renderer
+        self._owns_renderer = renderer is None            # made here: closed by close()
         self._ranges: dict[Any, list[tuple[float, float] | None]] = {}
         self._insight_key: Any = None
         self.worker: Worker[FrameJob, tuple[FrameJob, dict[str, Any], dict[str, Any]]] = Worker(
@@ -395,4 +396,8 @@ class Session:
         return angles_from_vector(v)
 
     def close(self) -> None:
+        """Stop the worker and free the renderer's VTK window (if this session made it)."""
         self.worker.close()
+        if self._owns_renderer and self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

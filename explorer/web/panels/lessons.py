@@ -141,6 +141,15 @@ def lessons_card(app: Any) -> None:
 
 
 def panels(app: Any) -> list[Panel]:
-    """The lessons card, with its state and triggers registered on ``app``."""
-    LessonsPanel(app)
+    """The lessons card, with its state and triggers registered on ``app``.
+
+    A course that cannot be loaded (a missing or unreadable lessons folder) gives a card that says
+    so; the explorer itself still starts.
+    """
+    try:
+        LessonsPanel(app)
+    except ValueError as exc:
+        message = f"lessons unavailable: {exc}"
+        return [Panel("lessons", "Lessons", lambda app: html.Div(message, classes="note text-error"),
+                      "mdi-school", where="side", order=5)]
     return [Panel("lessons", "Lessons", lessons_card, "mdi-school", where="side", order=5)]
