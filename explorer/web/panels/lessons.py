@@ -107,12 +107,13 @@ def lessons_card(app: Any) -> None:
     html.Div("{{ e }}", v_for="e in lesson.errors", key="e", classes="note text-error")
     with html.Div(v_if="lesson.lesson_id", classes="lesson", id="lesson"):
         html.Div(v_html="lesson.intro_html", classes="lesson-text")
-        with html.Div(classes="d-flex align-center ga-1 my-1"):
+        with html.Div(classes="d-flex flex-wrap align-center ga-1 my-1"):
             with v3.VBtn(icon="mdi-chevron-left", size="small", variant="text", id="lesson-previous",
                          disabled=("!lesson.has_previous",), click="trigger('lesson_previous')",
                          raw_attrs=['aria-label="previous step"']):
                 tip("Previous step")
-            html.Span("step {{ lesson.step_index + 1 }} of {{ lesson.step_count }}", classes="note")
+            html.Span("step {{ lesson.step_index + 1 }} of {{ lesson.step_count }}",
+                      classes="note step-count")
             with v3.VBtn(icon="mdi-chevron-right", size="small", variant="text", id="lesson-next",
                          disabled=("!lesson.has_next",), click="trigger('lesson_next')",
                          raw_attrs=['aria-label="next step"']):
