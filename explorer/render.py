@@ -10,8 +10,8 @@ The data flow is the lecture's pipeline, one stage per module::
 - ``"pixel"`` (Phong shading): position and normal interpolated, the normal re-normalized, the
   lighting evaluated per pixel.
 
-All three use the same :func:`explorer.shading.shade_columns`, so they differ only where the
-lecture says they do.  Two-sided lighting: a surface seen from behind is shaded with its flipped
+All three use the same numpy core (:func:`explorer.shading.shade_columns_models`), so they
+differ only where the lecture says they do.  Two-sided lighting: a surface seen from behind is shaded with its flipped
 normal (flat: per face; vertex: per triangle; pixel: per pixel).
 
 A :class:`Renderer` caches what does not change between two scenes: the prepared mesh and its
@@ -22,14 +22,12 @@ rasterizes again (ids only).  The module-level :func:`render` uses one shared Re
 
 from __future__ import annotations
 
-import os
 import sys
 import threading
 import time
 import types
 from collections import OrderedDict
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -42,14 +40,9 @@ from .plan import ShadingPlan, plan
 from .raster import MAX_WINDOW_SIDE, CameraMatrices, Rasterizer
 from .reconstruct import Coverage, Reconstruction, TriangleTable, coverage, reconstruct, triangle_table
 from .scene import MODELS, SHADINGS, MeshSpec, Scene
-from .shading import matched_blinn_exponent, shade_columns
+from .shading import matched_blinn_exponent, shade_columns_models
 from .validation import check_choice
 from .vectors import dot_columns
-
-#: Two models are shaded in parallel threads when there are at least this many samples (and two
-#: cores): numpy releases the GIL inside its loops, so Phong and Blinn-Phong overlap.
-PARALLEL_MIN_SAMPLES = 20000
-_CORES = os.cpu_count() or 1
 
 #: Visibility buffers with their reconstructions take ~80 bytes per pixel; the cache keeps at
 #: most this many pixels (six 512² buffers, ~130 MB) besides the one in use.
@@ -134,7 +127,6 @@ class Renderer:
         self._rasters: OrderedDict[Any, _Raster] = OrderedDict()
         self._max_meshes, self._max_rasters = max_meshes, max_rasters
         self._rasterizer: Rasterizer | None = None
-        self._shade_pool: ThreadPoolExecutor | None = None
         self.counters = {"mesh": 0, "raster": 0, "reconstruct": 0, "shade": 0}
 
     def render(self, scene: Scene, shading: str | None = None, model: str | None = None,
@@ -167,15 +159,16 @@ class Renderer:
             samples, rec_time = raster.samples(shading, self.counters)
             shared = time.perf_counter() - t0
 
-            def shade_one(m: str) -> tuple[np.ndarray, float]:
-                t1 = time.perf_counter()
-                e = shade_columns(plans[m], samples.points, samples.normals)
-                return _image(raster, samples.compose(e)), time.perf_counter() - t1
-
-            if len(models) > 1 and samples.points[0].size >= PARALLEL_MIN_SAMPLES and _CORES > 1:
-                results = list(self._pool().map(shade_one, models))   # numpy frees the GIL
-            else:
-                results = [shade_one(m) for m in models]
+            # Both models in one pass: n, v, l, d, n·l, f_att and E_d are shared, only the
+            # specular lobes are evaluated per model.  (Two threads, one per model, were measured
+            # slower on 2 cores: the core works in L2-sized blocks, and the many short numpy calls
+            # of two threads fight over the GIL.)
+            t1 = time.perf_counter()
+            colours = shade_columns_models([plans[m] for m in models], samples.points,
+                                           samples.normals)
+            images = [_image(raster, samples.compose(e)) for e in colours]
+            shade_time = (time.perf_counter() - t1) / len(models)   # each model's share
+            results = [(rgb, shade_time) for rgb in images]
             self.counters["shade"] += len(models)
             frames = {}
             for m, (rgb, shade_time) in zip(models, results, strict=True):
@@ -186,17 +179,9 @@ class Renderer:
                                   ids=raster.ids, sampler=_sampler(raster.cover, samples))
             return frames
 
-    def _pool(self) -> ThreadPoolExecutor:
-        if self._shade_pool is None:
-            self._shade_pool = ThreadPoolExecutor(max_workers=2, thread_name_prefix="explorer-shade")
-        return self._shade_pool
-
     def close(self) -> None:
         """Free the VTK window, the worker threads and the caches."""
         with self._lock:
-            if self._shade_pool is not None:
-                self._shade_pool.shutdown(wait=True)
-                self._shade_pool = None
             if self._rasterizer is not None:
                 self._rasterizer.close()
                 self._rasterizer = None

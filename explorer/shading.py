@@ -237,27 +237,62 @@ def shade_columns(p: ShadingPlan, position: Columns, normal: Columns) -> np.ndar
     return _shade_blocks(p, position[0].shape[0], column_blocks(position, normal))
 
 
-def _shade_blocks(p: ShadingPlan, n_pts: int, blocks: Iterable[Block]) -> np.ndarray:
-    """E = E_a + Σ_i (E_d,i + E_s,i), block by block.
+def shade_columns_models(plans: Sequence[ShadingPlan], position: Columns,
+                         normal: Columns) -> list[np.ndarray]:
+    """:func:`shade_columns` for several plans of one scene (Phong and Blinn-Phong side by side).
+
+    The plans may differ only in the model and the exponent h (e.g. Blinn's matched h'); every
+    point's geometry — n, v, l, d, n·l, f_att and the diffuse terms — is computed once and shared,
+    only the specular lobes are evaluated per plan.  Returns one (N, 3) array per plan.
+    """
+    plans = list(plans)
+    first = plans[0]
+    for q in plans[1:]:
+        if not _same_geometry(first, q):
+            raise ValueError("shade_columns_models: the plans must share lights, ambient light "
+                             "and viewer; they may differ only in model and shininess")
+        if q.material.with_(shininess=first.material.shininess) != first.material:
+            raise ValueError("shade_columns_models: the plans' materials may differ only in shininess")
+    return _shade_blocks(plans, position[0].shape[0], column_blocks(position, normal))
+
+
+def _same_geometry(p: ShadingPlan, q: ShadingPlan) -> bool:
+    """Plans whose light table differs only in the halfway mode (Phong vs Blinn-Phong)."""
+    return (p.light_sources, p.ambient_light, p.viewer, p.eye, p.view_vector) == (
+        q.light_sources, q.ambient_light, q.viewer, q.eye, q.view_vector) and all(
+        (a.active, a.diffuse, a.specular, a.attenuation, a.scale)
+        == (b.active, b.diffuse, b.specular, b.attenuation, b.scale)
+        for a, b in zip(p.lights, q.lights, strict=True))
+
+
+def _shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
+                  blocks: Iterable[Block]) -> np.ndarray | list[np.ndarray]:
+    """E = E_a + Σ_i (E_d,i + E_s,i), block by block, for one plan (or several sharing geometry).
 
     Every term is a per-point weight times a constant colour — E_a is the term whose weight is 1
     everywhere — so the sum over the terms is one small matrix product per block.
     """
-    rgb = np.empty((n_pts, 3))
+    single = isinstance(plans, ShadingPlan)
+    plans = [plans] if single else list(plans)
+    p = plans[0]
+    rgbs = [np.empty((n_pts, 3)) for _ in plans]
     # underflow to 0 is the right answer everywhere here (c^h, d², tiny coefficients, ...)
     with np.errstate(under="ignore"):
-        colors = _term_colors(p)                              # (terms, 3)
+        colors = [_term_colors(q) for q in plans]             # (terms, 3) each
         if not p.active_lights:                               # E = E_a (or black)
-            rgb[...] = colors.sum(axis=0)
-            return rgb
-        weights = np.empty((colors.shape[0], min(CHUNK, n_pts)))  # (terms, points), reused
+            for rgb, c in zip(rgbs, colors, strict=True):
+                rgb[...] = c.sum(axis=0)
+            return rgbs[0] if single else rgbs
+        weights = [np.empty((c.shape[0], min(CHUNK, n_pts))) for c in colors]  # reused
         if p.ambient:
-            weights[0] = 1.0                                  # the weight of E_a
+            for w in weights:
+                w[0] = 1.0                                    # the weight of E_a
         for block, position, normal in blocks:
-            w = weights[:, :block.stop - block.start]
-            _term_weights(p, position, normal, out=w[1:] if p.ambient else w)
-            np.matmul(w.T, colors, out=rgb[block])            # E_a + Σ_i (E_d,i + E_s,i)
-    return rgb
+            ws = [w[:, :block.stop - block.start] for w in weights]
+            _term_weights(plans, position, normal, out=[w[1:] if p.ambient else w for w in ws])
+            for w, c, rgb in zip(ws, colors, rgbs, strict=True):
+                np.matmul(w.T, c, out=rgb[block])             # E_a + Σ_i (E_d,i + E_s,i)
+    return rgbs[0] if single else rgbs
 
 
 def _term_colors(p: ShadingPlan) -> np.ndarray:
@@ -275,20 +310,25 @@ def _term_colors(p: ShadingPlan) -> np.ndarray:
     return np.array(rows).reshape(-1, 3)
 
 
-def _term_weights(p: ShadingPlan, position: Columns, normal: Columns, out: np.ndarray) -> None:
-    """Per-point weights into the rows of ``out``: cos α·f_att for each diffuse term,
-    lobe·(W(α))·f_att for each specular term (vectors in world space, as given).
+def _term_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Columns,
+                  out: Sequence[np.ndarray]) -> None:
+    """Per-point weights into the rows of ``out[k]`` for plan k: cos α·f_att for each diffuse
+    term, lobe·(W(α))·f_att for each specular term (vectors in world space, as given).
 
     Only scalar products are formed per point.  With unit n, l, v:
 
     - l = (L − p)/d, so n·l = n·(L − p)/d and l·v = (L − p)·v/d  (l is never normalized)
     - r·v = (2n(n·l) − l)·v = 2(n·l)(n·v) − l·v            (r itself is never formed)
     - n·h⃗ = n·(l + v)/|l + v| = (n·l + n·v)/√(2 + 2 l·v)   (h⃗ itself is never formed)
+
+    The geometry (n, v, l, d, n·l, f_att, the diffuse weight) is the same for every plan; only
+    the specular lobe is evaluated per plan.
     """
-    rows = iter(out)
+    p = plans[0]
+    rows = [iter(o) for o in out]
     n, _ = normalize_columns(normal)                          # unit normals (zero stays zero)
-    view = _view(p, position, n) if p.specular else None
-    for lp in p.active_lights:
+    view = _view(plans, position, n) if p.specular else None
+    for i, lp in enumerate(p.active_lights):
         light = p.light_sources[lp.index]
         if isinstance(light, DirectionalLight):
             l: Columns | Vector3 = light.to_light             # constant unit vector
@@ -300,15 +340,19 @@ def _term_weights(p: ShadingPlan, position: Columns, normal: Columns, out: np.nd
             n_dot_l *= inv_d
         f_att = attenuation(d, light.attenuation) if lp.attenuation == "distance" else None
         if lp.diffuse:
-            w = next(rows)
+            w = next(rows[0])
             np.maximum(n_dot_l, 0.0, out=w)                   # cos α = max(0, n·l)
             if f_att is not None:
                 w *= f_att
+            for r in rows[1:]:
+                next(r)[...] = w                              # the same E_d for every model
         if lp.specular:
-            w = next(rows)
-            _specular_weight(p, lp.halfway, n, n_dot_l, l, inv_d, view, out=w)   # type: ignore[arg-type]
-            if f_att is not None:
-                w *= f_att
+            for q, r in zip(plans, rows, strict=True):
+                w = next(r)
+                _specular_weight(q, q.active_lights[i].halfway, n, n_dot_l, l, inv_d, view,
+                                 out=w)   # type: ignore[arg-type]
+                if f_att is not None:
+                    w *= f_att
 
 
 class _View(NamedTuple):
@@ -320,8 +364,9 @@ class _View(NamedTuple):
     defined: np.ndarray | None    #: |E − p| > 0 where the eye may sit on a point, else None
 
 
-def _view(p: ShadingPlan, position: Columns, n: Columns) -> _View:
+def _view(plans: Sequence[ShadingPlan], position: Columns, n: Columns) -> _View:
     """v per point towards the eye (local viewer), or one constant v (viewer at infinity)."""
+    p = plans[0]
     if p.viewer == "infinite":
         v: Columns | Vector3 = p.view_vector  # type: ignore[assignment]
         defined = None
@@ -330,7 +375,8 @@ def _view(p: ShadingPlan, position: Columns, n: Columns) -> _View:
         v, v_len = normalize_columns((ex - position[0], ey - position[1], ez - position[2]))
         defined = None if v_len.min() > 0 else v_len > 0     # the eye exactly at a point
     n_dot_v = dot_columns(n, v)
-    return _View(v, n_dot_v, n_dot_v * 2.0 if p.model == "phong" else None, defined)
+    phong = any(q.model == "phong" for q in plans)
+    return _View(v, n_dot_v, n_dot_v * 2.0 if phong else None, defined)
 
 
 def _towards_light(light_position: Vector3, position: Columns) -> tuple[Columns, np.ndarray, np.ndarray]:

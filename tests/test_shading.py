@@ -384,3 +384,39 @@ def test_benchmark_script_runs_and_prints_a_table(capsys):
     for row in ["phong, 2 point lights, local viewer", "blinn-phong, 2 point lights, local viewer",
                 "h constant", "marginal cost of one more point light", "machine:", "numpy"]:
         assert row in out
+
+
+def test_models_side_by_side_share_geometry_and_equal_separate_shading():
+    """shade_columns_models (the renderer's path for Phong | Blinn-Phong) must give exactly what
+    shading each plan alone gives — also with a matched Blinn exponent, Fresnel and attenuation."""
+    from explorer.shading import matched_blinn_exponent, shade_columns, shade_columns_models
+
+    rng = np.random.default_rng(7)
+    points = rng.normal(size=(20000, 3))
+    normals = rng.normal(size=(20000, 3))
+    normals[:5] = 0.0                                           # degenerate normals too
+    cols_p, cols_n = tuple(np.ascontiguousarray(points.T)), tuple(np.ascontiguousarray(normals.T))
+    lights = [ex.PointLight(position=(2, 3, 4), attenuation=(1, 0.2, 0.05)),
+              ex.DirectionalLight(direction=(1, -1, -1), intensity=0.5)]
+    for fresnel in (False, True):
+        mat = ex.Material(shininess=30.0, fresnel=fresnel)
+        for view in ({"eye": (0, 0, 6)}, {"view_direction": (0, 0, -1)}):
+            phong = ex.plan(mat, lights, model="phong", **view)
+            blinn = ex.plan(mat.with_(shininess=matched_blinn_exponent(30.0)), lights,
+                            model="blinn-phong", **view)
+            together = shade_columns_models([phong, blinn], cols_p, cols_n)
+            assert np.array_equal(together[0], shade_columns(phong, cols_p, cols_n))
+            assert np.array_equal(together[1], shade_columns(blinn, cols_p, cols_n))
+
+
+def test_models_side_by_side_refuse_plans_of_different_scenes():
+    from explorer.shading import shade_columns_models
+
+    cols = tuple(np.ones((3, 4)))
+    a = ex.plan(ex.Material(), [ex.PointLight()], eye=(0, 0, 5))
+    b = ex.plan(ex.Material(), [ex.PointLight(position=(1, 1, 1))], eye=(0, 0, 5))
+    with pytest.raises(ValueError, match="must share lights"):
+        shade_columns_models([a, b], cols, cols)
+    c = ex.plan(ex.Material(kd=0.2), [ex.PointLight()], eye=(0, 0, 5))
+    with pytest.raises(ValueError, match="differ only in shininess"):
+        shade_columns_models([a, c], cols, cols)
