@@ -11,8 +11,8 @@ The data flow is the lecture's pipeline, one stage per module::
   lighting evaluated per pixel.
 
 All three use the same numpy core (:func:`explorer.shading.shade_columns_models`), so they
-differ only where the lecture says they do.  Two-sided lighting: a surface seen from behind is shaded with its flipped
-normal (flat: per face; vertex: per triangle; pixel: per pixel).
+differ only where the lecture says they do.  Two-sided lighting: a surface seen from behind is
+shaded with its flipped normal (flat: per face; vertex: per triangle; pixel: per pixel).
 
 A :class:`Renderer` caches what does not change between two scenes: the prepared mesh and its
 triangle tables, the VTK actor, and per (mesh, camera, window size) the visibility buffer and its
