@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import functools
 import os
+import warnings
 from typing import Any
 
 import numpy as np
@@ -159,9 +160,14 @@ def read_mesh_file(path: str) -> Any:
     if not os.path.isfile(path):
         raise ValueError(f"mesh file {path!r} does not exist (or is not a file)")
     try:
-        data = pv.read(path)
+        with warnings.catch_warnings():
+            # a VTK reader that fails says so in a UserWarning (with a dump of VTK's request);
+            # raise it as the error instead of printing it
+            warnings.simplefilter("error", UserWarning)
+            data = pv.read(path)
     except Exception as error:   # PyVista raises many types for unreadable files
-        raise ValueError(f"cannot read mesh file {path!r}: {error}; PyVista reads STL, PLY, OBJ, "
+        reason = str(error).split("\n", 1)[0].strip().rstrip(".")
+        raise ValueError(f"cannot read mesh file {path!r}: {reason}; PyVista reads STL, PLY, OBJ, "
                          "VTK, VTP, VTU and more") from error
     if isinstance(data, pv.MultiBlock):
         data = data.combine()
