@@ -257,7 +257,7 @@ def reconstruct(cover: Coverage, matrices: CameraMatrices, table: TriangleTable)
         gather = [tuple(c[local] for c in v) for v in (n, r, q)]
         n_px, r_px, q_px = gather
         d_n = dot_columns(n_px, d)
-        d_max = max(float(np.abs(c).max(initial=0.0)) for c in d)
+        d_max = max(max(float(c.max(initial=0.0)), -float(c.min(initial=0.0))) for c in d)   # max |d|
         ok = np.abs(d_n) > PARALLEL_EPS * float(n_len.max(initial=0.0)) * d_max
         inv_det = np.divide(-1.0, d_n, out=np.zeros_like(d_n), where=ok)
         w1 = dot_columns(r_px, d) * inv_det

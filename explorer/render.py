@@ -42,7 +42,7 @@ from .reconstruct import Coverage, Reconstruction, TriangleTable, coverage, reco
 from .scene import MODELS, SHADINGS, MeshSpec, Scene
 from .shading import matched_blinn_exponent, shade_columns_models
 from .validation import check_choice
-from .vectors import dot_columns
+from .vectors import dot_columns, scatter_rows
 
 #: Visibility buffers with their reconstructions take ~80 bytes per pixel; the cache keeps at
 #: most this many pixels (six 512² buffers, ~130 MB) besides the one in use.
@@ -87,14 +87,6 @@ class _Raster:
         self.cover: Coverage = coverage(ids, table.n_triangles)
         self._reconstruction: Reconstruction | None = None
         self._samples: dict[str, Samples] = {}
-        self._channel_index: np.ndarray | None = None
-
-    @property
-    def channel_index(self) -> np.ndarray:
-        """Flat indices 3·pixel + channel of the covered pixels' R, G, B values."""
-        if self._channel_index is None:
-            self._channel_index = (self.cover.pixel[:, None] * 3 + np.arange(3)).reshape(-1)
-        return self._channel_index
 
     def samples(self, shading: str, counters: dict[str, int]) -> tuple[Samples, float]:
         """The samples for ``shading`` and the seconds spent making them now (0 when cached)."""
@@ -164,9 +156,14 @@ class Renderer:
             # slower on 2 cores: the core works in L2-sized blocks, and the many short numpy calls
             # of two threads fight over the GIL.)
             t1 = time.perf_counter()
-            colours = shade_columns_models([plans[m] for m in models], samples.points,
-                                           samples.normals)
-            images = [_image(raster, samples.compose(e)) for e in colours]
+            model_plans = [plans[m] for m in models]
+            if samples.index is None:           # a sample per pixel: shade straight into the image
+                images = _images(raster, len(models))
+                shade_columns_models(model_plans, samples.points, samples.normals,
+                                     into=(raster.cover.pixel, [i.reshape(-1, 3) for i in images]))
+            else:
+                colours = shade_columns_models(model_plans, samples.points, samples.normals)
+                images = [_image(raster, samples.compose(e)) for e in colours]
             shade_time = (time.perf_counter() - t1) / len(models)   # each model's share
             results = [(rgb, shade_time) for rgb in images]
             self.counters["shade"] += len(models)
@@ -323,11 +320,17 @@ def _sampler(cover: Coverage, samples: Samples) -> Any:
     return sample
 
 
+def _images(raster: _Raster, count: int) -> list[np.ndarray]:
+    """``count`` black (H, W, 3) images, for the covered pixels' colours to be scattered into."""
+    height, width = raster.ids.shape
+    return [np.zeros((height, width, 3)) for _ in range(count)]
+
+
 def _image(raster: _Raster, rgb: np.ndarray) -> np.ndarray:
     """(H, W, 3) image: the covered pixels' colours, 0 elsewhere."""
     height, width = raster.ids.shape
-    image = np.zeros(height * width * 3)
-    image[raster.channel_index] = rgb.reshape(-1)      # flat scatter: ~2× faster than by rows
+    image = np.zeros((height * width, 3))
+    scatter_rows(image, raster.cover.pixel, rgb)       # each pixel's RGB as one 24-byte item
     return image.reshape(height, width, 3)
 
 

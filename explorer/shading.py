@@ -51,6 +51,7 @@ from .vectors import (
     length_columns,
     normalize_columns,
     row_blocks,
+    scatter_rows,
 )
 
 #: |l + v|² at or below this (|l + v| <= 10⁻⁶) means "light opposite the viewer": h⃗ is undefined,
@@ -238,12 +239,18 @@ def shade_columns(p: ShadingPlan, position: Columns, normal: Columns) -> np.ndar
 
 
 def shade_columns_models(plans: Sequence[ShadingPlan], position: Columns,
-                         normal: Columns) -> list[np.ndarray]:
+                         normal: Columns, *,
+                         into: tuple[np.ndarray, Sequence[np.ndarray]] | None = None
+                         ) -> list[np.ndarray]:
     """:func:`shade_columns` for several plans of one scene (Phong and Blinn-Phong side by side).
 
     The plans may differ only in the model and the exponent h (e.g. Blinn's matched h'); every
     point's geometry — n, v, l, d, n·l, f_att and the diffuse terms — is computed once and shared,
     only the specular lobes are evaluated per plan.  Returns one (N, 3) array per plan.
+
+    ``into=(index, images)``: instead, scatter point i's R, G, B straight into row ``index[i]``
+    of the (P, 3) arrays ``images[k]`` block by block, while the block is in cache (the
+    renderer's image assembly); then ``images`` is returned.
     """
     plans = list(plans)
     first = plans[0]
@@ -253,7 +260,7 @@ def shade_columns_models(plans: Sequence[ShadingPlan], position: Columns,
                              "and viewer; they may differ only in model and shininess")
         if q.material.with_(shininess=first.material.shininess) != first.material:
             raise ValueError("shade_columns_models: the plans' materials may differ only in shininess")
-    return _shade_blocks(plans, position[0].shape[0], column_blocks(position, normal))
+    return _shade_blocks(plans, position[0].shape[0], column_blocks(position, normal), into)
 
 
 def _same_geometry(p: ShadingPlan, q: ShadingPlan) -> bool:
@@ -266,16 +273,27 @@ def _same_geometry(p: ShadingPlan, q: ShadingPlan) -> bool:
 
 
 def _shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
-                  blocks: Iterable[Block]) -> np.ndarray | list[np.ndarray]:
+                  blocks: Iterable[Block],
+                  into: tuple[np.ndarray, Sequence[np.ndarray]] | None = None
+                  ) -> np.ndarray | list[np.ndarray]:
     """E = E_a + Σ_i (E_d,i + E_s,i), block by block, for one plan (or several sharing geometry).
 
     Every term is a per-point weight times a constant colour — E_a is the term whose weight is 1
-    everywhere — so the sum over the terms is one small matrix product per block.
+    everywhere — so the sum over the terms is one small matrix product per block.  With
+    ``into`` (see :func:`shade_columns_models`) each block is scattered into the images.
     """
     single = isinstance(plans, ShadingPlan)
     plans = [plans] if single else list(plans)
     p = plans[0]
-    rgbs = [np.empty((n_pts, 3)) for _ in plans]
+    if into is not None:
+        index, images = into
+        rgbs = [np.empty((min(CHUNK, n_pts), 3)) for _ in plans]   # one block each, reused
+        if not p.active_lights:
+            for image, c in zip(images, _shade_blocks(plans, n_pts, [], None), strict=True):
+                scatter_rows(image, index, c)
+            return list(images)
+    else:
+        rgbs = [np.empty((n_pts, 3)) for _ in plans]
     # underflow to 0 is the right answer everywhere here (c^h, d², tiny coefficients, ...)
     with np.errstate(under="ignore"):
         colors = [_term_colors(q) for q in plans]             # (terms, 3) each
@@ -290,8 +308,17 @@ def _shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
         for block, position, normal in blocks:
             ws = [w[:, :block.stop - block.start] for w in weights]
             _term_weights(plans, position, normal, out=[w[1:] if p.ambient else w for w in ws])
-            for w, c, rgb in zip(ws, colors, rgbs, strict=True):
-                np.matmul(w.T, c, out=rgb[block])             # E_a + Σ_i (E_d,i + E_s,i)
+            if into is None:
+                for w, c, rgb in zip(ws, colors, rgbs, strict=True):
+                    np.matmul(w.T, c, out=rgb[block])         # E_a + Σ_i (E_d,i + E_s,i)
+                continue
+            k = block.stop - block.start
+            rows = index[block]
+            for w, c, rgb, image in zip(ws, colors, rgbs, images, strict=True):
+                np.matmul(w.T, c, out=rgb[:k])
+                scatter_rows(image, rows, rgb[:k])
+    if into is not None:
+        return list(into[1])
     return rgbs[0] if single else rgbs
 
 
@@ -347,10 +374,18 @@ def _term_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Colum
             for r in rows[1:]:
                 next(r)[...] = w                              # the same E_d for every model
         if lp.specular:
-            for q, r in zip(plans, rows, strict=True):
+            inside = n_dot_l > 0                              # light behind the surface: no highlight
+            per_point = [q.active_lights[i].halfway != "constant" for q in plans]
+            l_dot_v = _l_dot_v(l, inv_d, view, n_dot_l) if any(per_point) else None
+            last = max((k for k, pp in enumerate(per_point) if pp), default=-1)
+            for k, (q, r) in enumerate(zip(plans, rows, strict=True)):
                 w = next(r)
+                # the last plan that needs l·v may use it up; the ones before get a copy
+                lv = None if l_dot_v is None or not per_point[k] else (
+                    l_dot_v if k == last else l_dot_v.copy())
                 _specular_weight(q, q.active_lights[i].halfway, n, n_dot_l, l, inv_d, view,
-                                 out=w)   # type: ignore[arg-type]
+                                 out=w, inside=inside.copy() if k < len(plans) - 1 else inside,
+                                 l_dot_v=lv)   # type: ignore[arg-type]
                 if f_att is not None:
                     w *= f_att
 
@@ -393,25 +428,37 @@ def _towards_light(light_position: Vector3, position: Columns) -> tuple[Columns,
     return to_light, d, inv_d
 
 
+def _l_dot_v(l: Columns | Vector3, inv_d: np.ndarray | None, view: _View,
+             n_dot_l: np.ndarray) -> np.ndarray:
+    """l·v per point (``l`` = L − p with ``inv_d`` = 1/d, or a constant unit l), shared by the models."""
+    l_dot_v = dot_columns(view.v, l)
+    if inv_d is not None:
+        l_dot_v *= inv_d
+    elif np.ndim(l_dot_v) == 0:                               # l and v constant: only if asked
+        l_dot_v = np.full_like(n_dot_l, l_dot_v)              # for h per point (tests do)
+    return l_dot_v
+
+
 def _specular_weight(p: ShadingPlan, halfway_mode: str, n: Columns, n_dot_l: np.ndarray,
                      l: Columns | Vector3, inv_d: np.ndarray | None, view: _View,
-                     out: np.ndarray) -> None:
+                     out: np.ndarray, inside: np.ndarray | None = None,
+                     l_dot_v: np.ndarray | None = None) -> None:
     """lobe = (cos β)^h, times W(α) with Fresnel, into ``out``; cos β = r·v or n·h⃗.
 
     ``l`` is the constant unit l of a directional light (``inv_d`` None) or L − p (``inv_d`` = 1/d).
+    ``inside`` (n·l > 0, overwritten) and ``l_dot_v`` (l·v, may be used up) can be passed in
+    when several models share them; else they are computed here.
     """
-    inside = n_dot_l > 0                                      # light behind the surface: no highlight
+    if inside is None:
+        inside = n_dot_l > 0                                  # light behind the surface: no highlight
     if halfway_mode == "constant":                            # Blinn 1977: h⃗ once per light
         hx, hy, hz = halfway(np.asarray(l), np.asarray(view.v))
         np.multiply(n[0], hx, out=out)
         out += n[1] * hy
         out += n[2] * hz                                      # n·h⃗
     else:
-        l_dot_v = dot_columns(view.v, l)
-        if inv_d is not None:
-            l_dot_v *= inv_d
-        elif np.ndim(l_dot_v) == 0:                           # l and v constant: only if asked
-            l_dot_v = np.full_like(out, l_dot_v)              # for h per point (tests do)
+        if l_dot_v is None:
+            l_dot_v = _l_dot_v(l, inv_d, view, n_dot_l)
         if p.model == "phong":
             np.multiply(n_dot_l, view.two_n_dot_v, out=out)
             out -= l_dot_v                                    # r·v = 2(n·l)(n·v) − l·v
@@ -454,8 +501,7 @@ def _lobe_inplace(c: np.ndarray, shininess: float, inside: np.ndarray) -> np.nda
     """
     cutoff = 2.0 ** (-1021.0 / shininess) if shininess > 0 else 0.0
     inside &= c > cutoff
-    np.maximum(c, cutoff, out=c)
-    np.minimum(c, 1.0, out=c)                         # rounding must not give 1.0000001^h
+    np.clip(c, cutoff, 1.0, out=c)                    # rounding must not give 1.0000001^h
     np.power(c, shininess, out=c)
     c *= inside
     return c
