@@ -23,7 +23,7 @@ import sys
 import threading
 import time
 import weakref
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -136,8 +136,14 @@ class Rasterizer:
         ``cull``: "none", "back" or "front" — which faces VTK may skip (closed meshes only).
         Thread-safe; the drawing itself happens on the VTK thread.
         """
+        return self.submit(key, mesh, camera, window_size, cull=cull).result()
+
+    def submit(self, key: Any, mesh: Any, camera: Camera, window_size: tuple[int, int],
+               *, cull: str = "none") -> Future[tuple[np.ndarray, CameraMatrices, dict[str, float]]]:
+        """:meth:`visibility` without waiting: a Future of its result.  VTK releases the GIL while
+        it draws, so the caller can do other work meanwhile."""
         with self._lock:
-            return self._executor.submit(self._draw, key, mesh, camera, window_size, cull).result()
+            return self._executor.submit(self._draw, key, mesh, camera, window_size, cull)
 
     def close(self) -> None:
         """Release the render window and its thread (the object can not be used afterwards)."""

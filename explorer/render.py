@@ -27,7 +27,7 @@ import threading
 import time
 import types
 from collections import OrderedDict
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -147,7 +147,9 @@ class Renderer:
         plans = {m: shading_plan(scene, m) for m in models}     # validate before any work
         with self._lock:
             t0 = time.perf_counter()
-            raster, raster_time = self._raster(scene, size)
+            # the black images are made while VTK draws (it releases the GIL), off the critical path
+            raster, raster_time, images = self._raster(
+                scene, size, meanwhile=lambda drawing: _black_images(size, len(models), touch=drawing))
             samples, rec_time = raster.samples(shading, self.counters)
             shared = time.perf_counter() - t0
 
@@ -158,12 +160,12 @@ class Renderer:
             t1 = time.perf_counter()
             model_plans = [plans[m] for m in models]
             if samples.index is None:           # a sample per pixel: shade straight into the image
-                images = _images(raster, len(models))
                 shade_columns_models(model_plans, samples.points, samples.normals,
                                      into=(raster.cover.pixel, [i.reshape(-1, 3) for i in images]))
             else:
                 colours = shade_columns_models(model_plans, samples.points, samples.normals)
-                images = [_image(raster, samples.compose(e)) for e in colours]
+                for image, e in zip(images, colours, strict=True):
+                    scatter_rows(image.reshape(-1, 3), raster.cover.pixel, samples.compose(e))
             shade_time = (time.perf_counter() - t1) / len(models)   # each model's share
             results = [(rgb, shade_time) for rgb in images]
             self.counters["shade"] += len(models)
@@ -203,7 +205,11 @@ class Renderer:
         self._meshes[key] = entry
         return key, entry[1], entry[2]
 
-    def _raster(self, scene: Scene, size: tuple[int, int]) -> tuple[_Raster, float]:
+    def _raster(self, scene: Scene, size: tuple[int, int],
+                meanwhile: Callable[[bool], Any]) -> tuple[_Raster, float, Any]:
+        """(visibility buffer, seconds spent drawing it now (0 when cached), ``meanwhile(drawing)``):
+        ``meanwhile(True)`` runs on this thread while VTK draws, ``meanwhile(False)`` after a
+        cache hit."""
         key, prepared, table = self._mesh(scene.mesh)
         raster_key = (key, scene.camera, size)
         raster = self._rasters.pop(raster_key, None)
@@ -212,18 +218,21 @@ class Renderer:
             t0 = time.perf_counter()
             if self._rasterizer is None:
                 self._rasterizer = Rasterizer(max_meshes=self._max_meshes)
-            ids, matrices, timings = self._rasterizer.visibility(key, prepared, scene.camera, size,
-                                                                 cull=table.cull)
+            drawing = self._rasterizer.submit(key, prepared, scene.camera, size, cull=table.cull)
+            extra = meanwhile(True)
+            ids, matrices, timings = drawing.result()
             raster = _Raster(ids, matrices, table, timings)
             self.counters["raster"] += 1
             elapsed = time.perf_counter() - t0
+        else:
+            extra = meanwhile(False)
         self._rasters[raster_key] = raster                      # most recently used last
         pixels = sum(r.ids.size for r in self._rasters.values())
         while len(self._rasters) > 1 and (len(self._rasters) > self._max_rasters
                                           or pixels > MAX_CACHED_PIXELS):
             _, oldest = self._rasters.popitem(last=False)
             pixels -= oldest.ids.size
-        return raster, elapsed
+        return raster, elapsed, extra
 
 
 # --- the three shading frequencies ----------------------------------------------------------
@@ -320,18 +329,18 @@ def _sampler(cover: Coverage, samples: Samples) -> Any:
     return sample
 
 
-def _images(raster: _Raster, count: int) -> list[np.ndarray]:
-    """``count`` black (H, W, 3) images, for the covered pixels' colours to be scattered into."""
-    height, width = raster.ids.shape
-    return [np.zeros((height, width, 3)) for _ in range(count)]
-
-
-def _image(raster: _Raster, rgb: np.ndarray) -> np.ndarray:
-    """(H, W, 3) image: the covered pixels' colours, 0 elsewhere."""
-    height, width = raster.ids.shape
-    image = np.zeros((height * width, 3))
-    scatter_rows(image, raster.cover.pixel, rgb)       # each pixel's RGB as one 24-byte item
-    return image.reshape(height, width, 3)
+def _black_images(size: tuple[int, int], count: int, *, touch: bool) -> list[np.ndarray]:
+    """``count`` black (H, W, 3) images of ``size`` = (W, H), for the covered pixels' colours to
+    be scattered into.  ``touch``: write the zeros now (while VTK draws), so that the memory is
+    ready before the scatter; else leave zeroing to the allocator (pages untouched by the
+    scatter may never need it)."""
+    width, height = size
+    if not touch:
+        return [np.zeros((height, width, 3)) for _ in range(count)]
+    images = [np.empty((height, width, 3)) for _ in range(count)]
+    for image in images:
+        image.fill(0.0)
+    return images
 
 
 # --- the shared renderer --------------------------------------------------------------------
