@@ -42,7 +42,7 @@ from .reconstruct import Coverage, Reconstruction, TriangleTable, coverage, reco
 from .scene import MODELS, SHADINGS, MeshSpec, Scene
 from .shading import matched_blinn_exponent, shade_columns_models
 from .validation import check_choice
-from .vectors import dot_columns, scatter_rows
+from .vectors import dot_columns
 
 #: Visibility buffers with their reconstructions take ~80 bytes per pixel; the cache keeps at
 #: most this many pixels (six 512² buffers, ~130 MB) besides the one in use.
@@ -87,6 +87,18 @@ class _Raster:
         self.cover: Coverage = coverage(ids, table.n_triangles)
         self._reconstruction: Reconstruction | None = None
         self._samples: dict[str, Samples] = {}
+        self._channel_index: np.ndarray | None = None
+
+    @property
+    def channel_index(self) -> np.ndarray:
+        """Flat indices 3·pixel + channel of the covered pixels' R, G, B values."""
+        if self._channel_index is None:
+            first = self.cover.pixel * 3
+            index = np.empty((first.size, 3), dtype=np.intp)
+            for channel in range(3):            # column by column: long loops, not rows of 3
+                np.add(first, channel, out=index[:, channel])
+            self._channel_index = index.reshape(-1)
+        return self._channel_index
 
     def samples(self, shading: str, counters: dict[str, int]) -> tuple[Samples, float]:
         """The samples for ``shading`` and the seconds spent making them now (0 when cached)."""
@@ -164,8 +176,9 @@ class Renderer:
                                      into=(raster.cover.pixel, [i.reshape(-1, 3) for i in images]))
             else:
                 colours = shade_columns_models(model_plans, samples.points, samples.normals)
-                for image, e in zip(images, colours, strict=True):
-                    scatter_rows(image.reshape(-1, 3), raster.cover.pixel, samples.compose(e))
+                for image, e in zip(images, colours, strict=True):   # a flat scatter through
+                    # the cached channel index: faster than by rows when re-shading a raster
+                    image.reshape(-1)[raster.channel_index] = samples.compose(e).reshape(-1)
             shade_time = (time.perf_counter() - t1) / len(models)   # each model's share
             results = [(rgb, shade_time) for rgb in images]
             self.counters["shade"] += len(models)
