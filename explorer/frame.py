@@ -44,7 +44,8 @@ class Frame:
     ``timings`` (seconds): "raster" (VTK draws and reads back the visibility buffer; 0 when it
     came from the cache, then "raster_render" and "readback" are absent), "reconstruct" (rays,
     barycentrics, the samples; 0 when cached), "shade" (this model's lighting and image; models
-    shaded together share the geometry and each reports an equal share of the time),
+    shaded together share the geometry and each reports an equal share of the time; after a
+    camera move the black image is made while VTK draws, so it counts in "raster"),
     "total" (raster + reconstruct + shade as spent for this frame).  Frames made together by
     ``render_models`` share raster and reconstruct, and each reports them.
     """
