@@ -4,16 +4,18 @@ For every covered pixel we know *which* triangle is seen (:mod:`explorer.raster`
 *where* on it, exactly:
 
 1. the ray through the pixel centre (col + ½, row + ½) comes from the inverse of VTK's composite
-   projection matrix, so it is the ray VTK rasterized;
+   projection matrix, so it is the ray VTK rasterized (:mod:`explorer.rays`);
 2. Möller–Trumbore intersects it with the triangle: p = o + t·d = w₀·p₀ + w₁·p₁ + w₂·p₂ with
    barycentric weights w₀ = 1 − w₁ − w₂;
 3. the normal is interpolated, n = w₀·n₀ + w₁·n₁ + w₂·n₂ (Phong shading re-normalizes it in
    :func:`explorer.shading.shade_columns`), and flipped where it faces away from the camera
    (two-sided lighting: n·(−d) < 0 → n := −n).
 
-Everything is structure-of-arrays: per-triangle tables hold one float64 column per coordinate
-(x, y, z of p₀, e₁ = p₁ − p₀, e₂ = p₂ − p₀, n₀, n₁ − n₀, n₂ − n₀), gathered per pixel column
-by column; what is constant per triangle for one camera is computed once per visible triangle.
+The ray is affine in the pixel's NDC (x, y), so per triangle Möller–Trumbore's determinant and
+numerators are affine maps of (x, y) (:class:`TriangleMaps`): they are set up once per visible
+triangle, and per pixel only their three coefficients are gathered and evaluated.  Everything is
+structure-of-arrays — one float64 column per coordinate — and the per-pixel work runs block by
+block, in bands over the cores (:mod:`explorer.bands`).
 
 Barycentrics are not clamped: where VTK's rasterizer and the exact ray disagree on a shared
 edge (a tie within its sub-pixel precision) a weight can be slightly negative, which
@@ -22,17 +24,21 @@ extrapolates by a hair instead of jumping to the neighbour triangle.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
 import numpy as np
 
+from .bands import serial
 from .raster import CameraMatrices
+from .rays import Rays, camera_rays, ndc_axes
 from .vectors import Columns, dot_columns
 
-#: |d·N| below this fraction of max|N|·max|d| means the ray runs along the triangle's plane;
-#: such pixels (a triangle seen exactly edge-on, or degenerate) take the triangle's centroid.
+#: |d·N̂| below this fraction of max|d| (the ray within ~1e-12 rad of the triangle's plane) means
+#: the ray runs along it: such pixels (a triangle seen exactly edge-on, or a degenerate one, N = 0)
+#: take the triangle's centroid.
 PARALLEL_EPS = 1.0e-12
 
 
@@ -115,40 +121,6 @@ def _cross(a: Columns, b: Columns) -> Columns:
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-def ndc_axes(width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
-    """NDC of the pixel centres per column and per row: x = 2(col + ½)/W − 1, y = 1 − 2(row + ½)/H
-    (row 0 at the top, y up)."""
-    x = (np.arange(width) + 0.5) * (2.0 / width) - 1.0
-    y = 1.0 - (np.arange(height) + 0.5) * (2.0 / height)
-    return x, y
-
-
-def pixel_rays(matrices: CameraMatrices, pixel: np.ndarray, width: int,
-               height: int) -> tuple[Columns | tuple[float, ...], Columns | tuple[float, ...]]:
-    """(origin, direction) of the rays through the pixel centres ``pixel`` (flat row·W + col).
-
-    The inverse composite projection M⁻¹ maps NDC (x, y, z, 1) back to the world.
-    Perspective: every ray starts at the eye; d = F(x, y) − eye for the far-plane point F —
-    written homogeneously, h = M⁻¹(x, y, 1, 1), d ∝ (h_xyz − eye·h_w), which is affine in x and y.
-    Parallel: d is the constant direction of projection; the origin is the near-plane point
-    M⁻¹(x, y, −1, 1), also affine in x and y.
-    """
-    inv = matrices.inverse
-    row, col = np.divmod(pixel, width)
-    xs, ys = ndc_axes(width, height)
-    if matrices.parallel:                          # o = M⁻¹(x, y, −1, 1); w = 1 for parallel
-        h = [(inv[i, 0] * xs + (inv[i, 3] - inv[i, 2]))[col] + (inv[i, 1] * ys)[row] for i in range(4)]
-        return (h[0] / h[3], h[1] / h[3], h[2] / h[3]), matrices.direction
-    eye = np.asarray(matrices.position)
-    a = inv[:3, 0] - eye * inv[3, 0]                       # d = a·x + b·y + c (up to a scale)
-    b = inv[:3, 1] - eye * inv[3, 1]
-    c = inv[:3, 2] + inv[:3, 3] - eye * (inv[3, 2] + inv[3, 3])
-    if c @ np.asarray(matrices.direction) < 0:             # the centre ray must look forwards
-        a, b, c = -a, -b, -c
-    # x depends on the column only, y on the row only: one small table each, gathered per pixel
-    return matrices.position, tuple((a[i] * xs + c[i])[col] + (b[i] * ys)[row] for i in range(3))
-
-
 @dataclass(frozen=True, eq=False)
 class Coverage:
     """Which pixels the mesh covers and by which triangles (from the visibility buffer alone).
@@ -178,18 +150,110 @@ def coverage(ids: np.ndarray, n_triangles: int) -> Coverage:
                     local=slot[triangle])
 
 
+#: Runs ``job(block)`` over blocks covering ``range(n)``: :class:`explorer.bands.Bands` or ``serial``.
+BandRunner = Callable[..., None]
+
+MaybeZero = np.ndarray | None           #: a coefficient column, or None for zero
+Map = tuple[MaybeZero, MaybeZero, np.ndarray]   #: u(x, y) = u_x·x + u_y·y + u_1 per triangle
+
+
+@dataclass(frozen=True, eq=False)
+class TriangleMaps:
+    """Möller–Trumbore for each visible triangle, as functions of the pixel's NDC (x, y).
+
+    With s = o − p₀ and N = e₁ × e₂ the ray o + t·d meets the triangle where
+    det = −d·N, w₁ = d·(e₂ × s)/det, w₂ = d·(s × e₁)/det, t = s·N/det.  For a perspective camera
+    s is constant per triangle and d affine in (x, y); for a parallel one d is constant and s
+    affine — either way ``det`` and the numerators ``w1``, ``w2``, ``t`` are affine in (x, y):
+    barycentrics are ratios of affine functions (perspective-correct interpolation).  So is the
+    interpolated normal: n₀ + w₁·(n₁ − n₀) + w₂·(n₂ − n₀) = [n₀·det + (n₁ − n₀)·w₁num +
+    (n₂ − n₀)·w₂num]/det, and the numerator ``normal`` (one affine map per component) has n's
+    direction up to the sign of det, which the two-sided flip settles anyway.
+
+    All maps of a triangle are scaled by the same 1/|N| (ratios unchanged), so det = −d·N̂.
+    """
+
+    det: Map
+    w1: Map
+    w2: Map
+    t: Map
+    normal: tuple[Map, Map, Map]
+
+
+def _dot_vector(a: Columns, v: np.ndarray) -> np.ndarray:
+    """a·v per row, for columns ``a`` and one constant 3-vector ``v``."""
+    return a[0] * v[0] + a[1] * v[1] + a[2] * v[2]
+
+
+def triangle_maps(rays: Rays, p0: Columns, e1: Columns, e2: Columns, n0: Columns,
+                  dn1: Columns, dn2: Columns) -> TriangleMaps:
+    """The :class:`TriangleMaps` of triangles given column-wise by p₀, e₁, e₂, n₀, n₁ − n₀, n₂ − n₀."""
+    n = _cross(e1, e2)
+    n_len = np.sqrt(dot_columns(n, n))
+    k = np.divide(1.0, n_len, out=np.ones_like(n_len), where=n_len > 0)   # degenerate: any scale
+    ux, uy, u1 = rays.varying
+    if not rays.parallel:                          # s = eye − p₀ per triangle, d = ux·x + uy·y + u1
+        s = tuple(e - p for e, p in zip(rays.constant, p0, strict=True))
+
+        def map_of(f: Columns) -> Map:             # f·d(x, y)·k
+            return _dot_vector(f, ux) * k, _dot_vector(f, uy) * k, _dot_vector(f, u1) * k
+        nx, ny, n1 = map_of(n)
+        det: Map = (-nx, -ny, -n1)                 # type: ignore[operator]
+        w1, w2 = map_of(_cross(e2, s)), map_of(_cross(s, e1))
+        t: Map = (None, None, dot_columns(s, n) * k)
+    else:                                          # d constant, s = ux·x + uy·y + (u1 − p₀)
+        d = rays.constant
+        s1 = tuple(c - p for c, p in zip(u1, p0, strict=True))
+
+        def map_of(f: Columns) -> Map:             # f·s(x, y)·k
+            return _dot_vector(f, ux) * k, _dot_vector(f, uy) * k, dot_columns(f, s1) * k
+        det = (None, None, -dot_columns(n, d) * k)
+        w1, w2, t = map_of(_cross(d, e2)), map_of(_cross(e1, d)), map_of(n)
+
+    def normal_map(i: int) -> Map:                 # n₀·det + (n₁ − n₀)·w₁ + (n₂ − n₀)·w₂, per coefficient
+        out = []
+        for j in range(3):
+            c = dn1[i] * w1[j] + dn2[i] * w2[j]    # type: ignore[operator]
+            if det[j] is not None:
+                c += n0[i] * det[j]
+            out.append(c)
+        return tuple(out)                          # type: ignore[return-value]
+    return TriangleMaps(det=det, w1=w1, w2=w2, t=t, normal=(normal_map(0), normal_map(1), normal_map(2)))
+
+
+def _evaluate(u: Map, local: np.ndarray, x: np.ndarray, y: np.ndarray,
+              out: np.ndarray | None = None) -> np.ndarray:
+    """u(x, y) = u_x·x + u_y·y + u_1 per pixel, the coefficients of its triangle (``local``)."""
+    ux, uy, u1 = u
+    out = np.take(u1, local, out=out)
+    if ux is not None:
+        term = ux[local]
+        term *= x
+        out += term
+        np.take(uy, local, out=term)
+        term *= y
+        out += term
+    return out
+
+
 @dataclass(eq=False)
 class Reconstruction:
-    """What each covered pixel sees: barycentric weights w₀, w₁, w₂ on its triangle, the ray
-    parameter t, and (on first use) the position p and two-sided normal n (unnormalized)."""
+    """What each covered pixel sees: on first use, its barycentric weights w₀, w₁, w₂, its
+    position p and its two-sided normal n (unnormalized) — each computed band by band.
+
+    Kept per pixel: NDC x, y, and 1/det of its triangle's ray (0 where the ray runs along the
+    triangle: those pixels, listed in ``along``, take their triangle's centroid).
+    """
 
     cover: Coverage
-    origin: Columns | tuple[float, ...]
-    direction: Columns | tuple[float, ...]
-    w1: np.ndarray
-    w2: np.ndarray
-    t: np.ndarray
     table: TriangleTable
+    rays: Rays
+    maps: TriangleMaps
+    x: np.ndarray
+    y: np.ndarray
+    inv_det: np.ndarray
+    along: np.ndarray
+    run: BandRunner = serial
     _cache: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -207,78 +271,116 @@ class Reconstruction:
         return self._cache["w0"]
 
     @property
+    def w1(self) -> np.ndarray:
+        return self._weights()[0]
+
+    @property
+    def w2(self) -> np.ndarray:
+        return self._weights()[1]
+
+    @property
     def position(self) -> Columns:
         """p = o + t·d, the ray's hit on the triangle."""
-        if "position" not in self._cache:
-            self._cache["position"] = tuple(o + self.t * d for o, d in
-                                            zip(self.origin, self.direction, strict=True))
-        return self._cache["position"]
+        return self._surface()[0]
 
     @property
     def normal(self) -> Columns:
-        """n = n₀ + w₁·(n₁ − n₀) + w₂·(n₂ − n₀), flipped where n·d > 0 (facing away from the camera)."""
-        if "normal" not in self._cache:
-            tri, w1, w2, tab = self.triangle, self.w1, self.w2, self.table
-            n = []
-            for n0, dn1, dn2 in zip(tab.n0, tab.dn1, tab.dn2, strict=True):
-                c = dn1[tri]                          # in place: n₀ + w₁·(n₁ − n₀) + w₂·(n₂ − n₀)
-                c *= w1
-                c += n0[tri]
-                c2 = dn2[tri]
-                c2 *= w2
-                c += c2
-                n.append(c)
-            away = dot_columns(n, self.direction) > 0.0
+        """n ∝ n₀ + w₁·(n₁ − n₀) + w₂·(n₂ − n₀), turned towards the camera (n·d ≤ 0): two-sided."""
+        return self._surface()[1]
+
+    def _weights(self) -> tuple[np.ndarray, np.ndarray]:
+        if "w" not in self._cache:
+            n = self.pixel.size
+            w1, w2 = np.empty(n), np.empty(n)
+            local, maps = self.cover.local, self.maps
+
+            def band(b: slice) -> None:
+                for w, m in ((w1, maps.w1), (w2, maps.w2)):
+                    np.multiply(_evaluate(m, local[b], self.x[b], self.y[b]), self.inv_det[b], out=w[b])
+            self.run(n, band)
+            w1[self.along] = w2[self.along] = 1.0 / 3.0
+            self._cache["w"] = (w1, w2)
+        return self._cache["w"]
+
+    def _surface(self) -> tuple[Columns, Columns]:
+        if "surface" not in self._cache:
+            self._cache["surface"] = self._compute_surface()
+        return self._cache["surface"]
+
+    def _compute_surface(self) -> tuple[Columns, Columns]:
+        n_px = self.pixel.size
+        p, nrm = tuple(np.empty(n_px) for _ in range(3)), tuple(np.empty(n_px) for _ in range(3))
+        rays, maps, local = self.rays, self.maps, self.cover.local
+        height, width = self.cover.shape
+        tables = rays.tables(width, height)
+
+        def band(b: slice) -> None:
+            lb, xb, yb = local[b], self.x[b], self.y[b]
+            row, col = np.divmod(self.pixel[b], width)
+            varying = [by_col[col] + by_row[row] for by_col, by_row in tables]
+            d = rays.constant if rays.parallel else varying
+            t = _evaluate(maps.t, lb, xb, yb)
+            t *= self.inv_det[b]
+            for i in range(3):                       # p = o + t·d
+                np.multiply(t, d[i], out=p[i][b])
+                p[i][b] += varying[i] if rays.parallel else rays.constant[i]
+            n = [_evaluate(maps.normal[i], lb, xb, yb, out=nrm[i][b]) for i in range(3)]
+            away = dot_columns(n, d) > 0.0           # facing away from the camera: flip
             for c in n:
-                np.negative(c, out=c, where=away)     # two-sided: turn it towards the camera
-            self._cache["normal"] = tuple(n)
-        return self._cache["normal"]
+                np.negative(c, out=c, where=away)
+        self.run(n_px, band)
+        if self.along.size:
+            self._centroids(p, nrm)
+        return p, nrm
+
+    def _centroids(self, p: Columns, nrm: Columns) -> None:
+        """Pixels whose ray runs along the triangle: the ray's point nearest the centroid, and
+        the normal at the centroid, n₀ + (n₁ − n₀ + n₂ − n₀)/3 (towards the camera)."""
+        bad = self.along
+        tri = self.cover.triangle[bad]
+        centre = tuple(c[tri] for c in self.table.centroid)
+        rows, cols = np.divmod(self.pixel[bad], self.cover.shape[1])
+        tables = self.rays.tables(self.cover.shape[1], self.cover.shape[0])
+        varying = tuple(by_col[cols] + by_row[rows] for by_col, by_row in tables)
+        o, d = (varying, self.rays.constant) if self.rays.parallel else (self.rays.constant, varying)
+        d_b = tuple(np.broadcast_to(c, tri.shape) for c in d)
+        t = dot_columns(tuple(c - oo for c, oo in zip(centre, o, strict=True)), d_b) / dot_columns(d_b, d_b)
+        n = [n0[tri] + (dn1[tri] + dn2[tri]) / 3.0 for n0, dn1, dn2 in
+             zip(self.table.n0, self.table.dn1, self.table.dn2, strict=True)]
+        sign = np.where(dot_columns(n, d_b) > 0.0, -1.0, 1.0)
+        for i in range(3):
+            p[i][bad] = o[i] + t * d_b[i]
+            nrm[i][bad] = n[i] * sign
 
 
-def reconstruct(cover: Coverage, matrices: CameraMatrices, table: TriangleTable) -> Reconstruction:
-    """Intersect each covered pixel's ray with its triangle (Möller–Trumbore, vectorized).
-
-    Möller–Trumbore with edges e₁, e₂ from p₀, s = o − p₀ and N = e₁ × e₂ reads
-    det = −d·N, w₁ = d·(e₂ × s)/det, w₂ = d·(s × e₁)/det, t = s·N/det.  Whatever is constant per
-    triangle is computed once per visible triangle: with a perspective camera s (o = eye) is, so
-    only d varies per pixel; with a parallel camera d is constant and o varies.
-    """
+def reconstruct(cover: Coverage, matrices: CameraMatrices, table: TriangleTable,
+                run: BandRunner = serial) -> Reconstruction:
+    """Where each covered pixel's ray meets its triangle: the :class:`TriangleMaps` of the visible
+    triangles, then per pixel NDC x, y and 1/det (band by band through ``run``); barycentrics,
+    positions and normals follow on first use."""
     height, width = cover.shape
-    origin, d = pixel_rays(matrices, cover.pixel, width, height)
-    f, local = cover.faces, cover.local
-    p0 = tuple(c[f] for c in table.p0)
-    e1 = tuple(c[f] for c in table.e1)
-    e2 = tuple(c[f] for c in table.e2)
-    n = _cross(e1, e2)
-    n_len = np.sqrt(dot_columns(n, n))
-    if not matrices.parallel:                        # per triangle: s, e₂ × s, s × e₁, s·N
-        s = tuple(o - p for o, p in zip(origin, p0, strict=True))
-        r, q, s_n = _cross(e2, s), _cross(s, e1), dot_columns(s, n)
-        gather = [tuple(c[local] for c in v) for v in (n, r, q)]
-        n_px, r_px, q_px = gather
-        d_n = dot_columns(n_px, d)
-        d_max = max(max(float(c.max(initial=0.0)), -float(c.min(initial=0.0))) for c in d)   # max |d|
-        ok = np.abs(d_n) > PARALLEL_EPS * float(n_len.max(initial=0.0)) * d_max
-        inv_det = np.divide(-1.0, d_n, out=np.zeros_like(d_n), where=ok)
-        w1 = dot_columns(r_px, d) * inv_det
-        w2 = dot_columns(q_px, d) * inv_det
-        t = s_n[local] * inv_det
-    else:                                            # per triangle: the affine maps o ↦ w₁, w₂, t
-        d_n = dot_columns(n, d)
-        ok_f = np.abs(d_n) > PARALLEL_EPS * float(n_len.max(initial=0.0))
-        inv_det = np.divide(-1.0, d_n, out=np.zeros_like(d_n), where=ok_f)
-        maps = []
-        for vec in (_cross(d, e2), _cross(e1, d), n):   # w₁ = s·(d×e₂)/det, w₂ = s·(e₁×d)/det, t
-            a = tuple(c * inv_det for c in vec)
-            maps.append((tuple(c[local] for c in a), (-dot_columns(a, p0))[local]))
-        w1, w2, t = (dot_columns(a, origin) + b for a, b in maps)
-        ok = ok_f[local]
-    if not ok.all():                                 # edge-on triangles: take the centroid
-        bad = ~ok
-        w1[bad] = w2[bad] = 1.0 / 3.0
-        centre = tuple(col[cover.triangle[bad]] for col in table.centroid)
-        o_bad = tuple(np.broadcast_to(c, ok.shape)[bad] for c in origin)
-        d_bad = tuple(np.broadcast_to(c, ok.shape)[bad] for c in d)
-        t[bad] = dot_columns(tuple(c - o for c, o in zip(centre, o_bad, strict=True)), d_bad) \
-            / dot_columns(d_bad, d_bad)
-    return Reconstruction(cover=cover, origin=origin, direction=d, w1=w1, w2=w2, t=t, table=table)
+    rays = camera_rays(matrices)
+    f = cover.faces
+    maps = triangle_maps(rays, *(tuple(c[f] for c in cols) for cols in
+                                 (table.p0, table.e1, table.e2, table.n0, table.dn1, table.dn2)))
+    # |d| bounds: the direction is affine in (x, y), so its components peak at the screen's corners
+    corner = np.array([[sx, sy, 1.0] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)])
+    d_max = (float(np.abs(corner @ np.array(rays.varying)).max()) if not rays.parallel
+             else float(np.abs(rays.constant).max()))
+    n = cover.pixel.size
+    x, y, inv_det = np.empty(n), np.empty(n), np.empty(n)
+    xs, ys = ndc_axes(width, height)
+    local = cover.local
+
+    def band(b: slice) -> None:
+        row, col = np.divmod(cover.pixel[b], width)
+        np.take(xs, col, out=x[b])
+        np.take(ys, row, out=y[b])
+        det = _evaluate(maps.det, local[b], x[b], y[b])
+        ok = np.abs(det) > PARALLEL_EPS * d_max      # not along the triangle's plane
+        np.divide(1.0, det, out=inv_det[b], where=ok)
+        inv_det[b][~ok] = 0.0
+    run(n, band)
+    along = np.flatnonzero(inv_det == 0.0)
+    return Reconstruction(cover=cover, table=table, rays=rays, maps=maps, x=x, y=y,
+                          inv_det=inv_det, along=along, run=run)

@@ -28,7 +28,7 @@ import numpy as np
 from .frame import Frame, PixelSample
 from .meshes import SPHERE_RADIUS, TORUS_RING_RADIUS, TORUS_TUBE_RADIUS, sphere_normals, torus_normals
 from .raster import CameraMatrices, camera_matrices
-from .reconstruct import pixel_rays
+from .rays import pixel_rays
 from .render import check_window_size, shading_plan
 from .scene import MODELS, MeshSpec, Scene
 from .shading import shade_columns

@@ -1,0 +1,121 @@
+"""Reconstruction: the per-triangle affine maps give Möller–Trumbore's answer at every pixel."""
+
+import numpy as np
+import pytest
+import pyvista as pv
+
+import explorer as ex
+from explorer.raster import camera_matrices
+from explorer.rays import camera_rays, ndc_axes, pixel_rays
+from explorer.reconstruct import Coverage, coverage, reconstruct, triangle_table
+
+CAMERAS = {
+    "perspective": ex.Camera(position=(0.7, 1.9, 4.2), focal_point=(0.1, -0.2, 0.0), view_angle=40.0),
+    "parallel": ex.Camera(position=(0.7, 1.9, 4.2), parallel_projection=True, parallel_scale=1.5),
+}
+
+
+def moller_trumbore(o, d, p0, p1, p2):
+    """Textbook Möller–Trumbore, one ray per row: (t, u, v) with hit = o + t·d = (1−u−v)p0 + u·p1 + v·p2."""
+    e1, e2 = p1 - p0, p2 - p0
+    p = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, p)
+    s = o - p0
+    u = np.einsum("ij,ij->i", s, p) / det
+    q = np.cross(s, e1)
+    v = np.einsum("ij,ij->i", d, q) / det
+    t = np.einsum("ij,ij->i", e2, q) / det
+    return t, u, v
+
+
+def random_mesh(rng, n_triangles):
+    """Separate random triangles near the origin with random unit vertex normals."""
+    points = rng.uniform(-1, 1, (3 * n_triangles, 3))
+    normals = rng.normal(size=points.shape)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    faces = np.hstack([np.full((n_triangles, 1), 3), np.arange(3 * n_triangles).reshape(-1, 3)])
+    mesh = pv.PolyData(points, faces=faces.ravel())
+    mesh.point_data["Normals"] = normals
+    return mesh
+
+
+@pytest.mark.parametrize("kind", sorted(CAMERAS))
+def test_affine_maps_match_moller_trumbore(kind):
+    rng = np.random.default_rng(7)
+    mesh = random_mesh(rng, 50)
+    table = triangle_table(mesh)
+    width, height = 64, 48
+    ids = rng.integers(0, 50, (height, width)).astype(np.int32)   # any triangle behind any pixel
+    ids[rng.random(ids.shape) < 0.2] = -1
+    cover = coverage(ids, 50)
+    matrices = camera_matrices(CAMERAS[kind], width / height)
+    rec = reconstruct(cover, matrices, table)
+
+    origin, direction = pixel_rays(matrices, cover.pixel, width, height)
+    n = cover.pixel.size
+    o = np.stack([np.broadcast_to(c, (n,)) for c in origin], 1)
+    d = np.stack([np.broadcast_to(c, (n,)) for c in direction], 1)
+    corners = table.corners[cover.triangle]
+    p = [np.asarray(mesh.points, dtype=np.float64)[corners[:, i]] for i in range(3)]
+    t, u, v = moller_trumbore(o, d, *p)
+    np.testing.assert_allclose(rec.w1, u, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(rec.w2, v, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(rec.w0, 1 - u - v, rtol=1e-9, atol=1e-9)
+    hit = o + t[:, None] * d
+    np.testing.assert_allclose(np.stack(rec.position, 1), hit, rtol=1e-9, atol=1e-9)
+    # the normal: interpolated with the barycentrics, turned towards the camera, any length
+    nv = np.asarray(mesh.point_data["Normals"])[corners]
+    expected = (1 - u - v)[:, None] * nv[:, 0] + u[:, None] * nv[:, 1] + v[:, None] * nv[:, 2]
+    expected *= np.where(np.einsum("ij,ij->i", expected, d) > 0, -1.0, 1.0)[:, None]
+    got = np.stack(rec.normal, 1)
+    unit = np.linalg.norm(expected, axis=1) > 1e-3                # well-defined directions only
+    np.testing.assert_allclose((got / np.linalg.norm(got, axis=1, keepdims=True))[unit],
+                               (expected / np.linalg.norm(expected, axis=1, keepdims=True))[unit],
+                               atol=1e-9)
+
+
+def test_rays_are_affine_in_ndc():
+    matrices = camera_matrices(CAMERAS["perspective"], 4 / 3)
+    rays = camera_rays(matrices)
+    xs, ys = ndc_axes(8, 6)
+    ux, uy, u1 = rays.varying
+    pixel = np.arange(48)
+    _, d = pixel_rays(matrices, pixel, 8, 6)
+    row, col = np.divmod(pixel, 8)
+    for i in range(3):
+        np.testing.assert_allclose(d[i], ux[i] * xs[col] + uy[i] * ys[row] + u1[i], rtol=1e-12)
+    # the ray through NDC (x, y) really projects to (x, y)
+    for x, y in ((0.3, -0.7), (-1.0, 1.0)):
+        point = np.asarray(rays.constant) + 2.5 * (ux * x + uy * y + u1)
+        h = matrices.projection @ np.append(point, 1.0)
+        np.testing.assert_allclose(h[:2] / h[3], (x, y), atol=1e-12)
+
+
+def test_a_ray_along_the_triangle_takes_its_centroid():
+    """The eye in the triangle's plane: no intersection to solve; the pixel shows the centroid's
+    normal (towards the camera) at the ray's point nearest the centroid, weights ⅓ each."""
+    points = np.array([[0.0, -1.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]])   # in the plane x = 0
+    mesh = pv.PolyData(points, faces=[3, 0, 1, 2])
+    mesh.point_data["Normals"] = np.array([[1.0, 0.0, 0.0], [1.0, 0.2, 0.0], [1.0, 0.0, 0.2]])
+    table = triangle_table(mesh)
+    width = height = 5
+    ids = np.full((height, width), -1, dtype=np.int32)
+    ids[2, 2] = 0                                              # the centre pixel: ray along −z in x = 0
+    camera = ex.Camera(position=(0.0, 0.0, 5.0))
+    rec = reconstruct(coverage(ids, 1), camera_matrices(camera, 1.0), table)
+    assert rec.along.tolist() == [0]
+    np.testing.assert_allclose([rec.w0[0], rec.w1[0], rec.w2[0]], [1 / 3] * 3)
+    centroid = points.mean(axis=0)
+    np.testing.assert_allclose([c[0] for c in rec.position], [0.0, 0.0, centroid[2]], atol=1e-12)
+    n = np.array([c[0] for c in rec.normal])
+    mean = np.array([3.0, 0.2, 0.2])                          # ∝ n₀ + n₁ + n₂
+    np.testing.assert_allclose(n / np.linalg.norm(n), mean / np.linalg.norm(mean))
+    assert all(np.isfinite(c).all() for c in (*rec.position, *rec.normal))
+
+
+def test_no_covered_pixels():
+    mesh = random_mesh(np.random.default_rng(1), 3)
+    empty = Coverage(shape=(4, 4), pixel=np.array([], dtype=np.intp), triangle=np.array([], dtype=np.intp),
+                     faces=np.array([], dtype=np.intp), local=np.array([], dtype=np.intp))
+    rec = reconstruct(empty, camera_matrices(CAMERAS["perspective"], 1.0), triangle_table(mesh))
+    assert rec.w1.size == 0 and rec.position[0].size == 0 and rec.normal[2].size == 0
