@@ -33,16 +33,25 @@ from typing import Any
 
 import numpy as np
 
+from .bands import Bands, serial
 from .frame import Frame, PixelSample
 from .material import Material
 from .meshes import build_mesh
 from .plan import ShadingPlan, plan
 from .raster import MAX_WINDOW_SIDE, CameraMatrices, Rasterizer
-from .reconstruct import Coverage, Reconstruction, TriangleTable, coverage, reconstruct, triangle_table
+from .reconstruct import (
+    BandRunner,
+    Coverage,
+    Reconstruction,
+    TriangleTable,
+    coverage,
+    reconstruct,
+    triangle_table,
+)
 from .scene import MODELS, SHADINGS, MeshSpec, Scene
 from .shading import matched_blinn_exponent, shade_columns_models
 from .validation import check_choice
-from .vectors import dot_columns
+from .vectors import dot_columns, scatter_rows
 
 #: Visibility buffers with their reconstructions take ~80 bytes per pixel; the cache keeps at
 #: most this many pixels (six 512² buffers, ~130 MB) besides the one in use.
@@ -87,20 +96,9 @@ class _Raster:
         self.cover: Coverage = coverage(ids, table.n_triangles)
         self._reconstruction: Reconstruction | None = None
         self._samples: dict[str, Samples] = {}
-        self._channel_index: np.ndarray | None = None
 
-    @property
-    def channel_index(self) -> np.ndarray:
-        """Flat indices 3·pixel + channel of the covered pixels' R, G, B values."""
-        if self._channel_index is None:
-            first = self.cover.pixel * 3
-            index = np.empty((first.size, 3), dtype=np.intp)
-            for channel in range(3):            # column by column: long loops, not rows of 3
-                np.add(first, channel, out=index[:, channel])
-            self._channel_index = index.reshape(-1)
-        return self._channel_index
-
-    def samples(self, shading: str, counters: dict[str, int]) -> tuple[Samples, float]:
+    def samples(self, shading: str, counters: dict[str, int],
+                bands: BandRunner = serial) -> tuple[Samples, float]:
         """The samples for ``shading`` and the seconds spent making them now (0 when cached)."""
         if shading in self._samples:
             return self._samples[shading], 0.0
@@ -109,7 +107,7 @@ class _Raster:
             samples = flat_samples(self)
         else:
             if self._reconstruction is None:
-                self._reconstruction = reconstruct(self.cover, self.matrices, self.table)
+                self._reconstruction = reconstruct(self.cover, self.matrices, self.table, bands)
                 counters["reconstruct"] += 1
             maker = vertex_samples if shading == "vertex" else pixel_samples
             samples = maker(self, self._reconstruction)
@@ -125,8 +123,9 @@ class Renderer:
     "shade") — re-rendering after a material change leaves "raster" unchanged.
     """
 
-    def __init__(self, *, max_meshes: int = 4, max_rasters: int = 6) -> None:
+    def __init__(self, *, max_meshes: int = 4, max_rasters: int = 6, workers: int | None = None) -> None:
         self._lock = threading.RLock()
+        self.bands = Bands(workers)             # per-pixel stages: one band of the image per core
         self._meshes: OrderedDict[Any, tuple[Any, Any, TriangleTable]] = OrderedDict()
         self._rasters: OrderedDict[Any, _Raster] = OrderedDict()
         self._max_meshes, self._max_rasters = max_meshes, max_rasters
@@ -162,28 +161,17 @@ class Renderer:
             # the black images are made while VTK draws (it releases the GIL), off the critical path
             raster, raster_time, images = self._raster(
                 scene, size, meanwhile=lambda drawing: _black_images(size, len(models), touch=drawing))
-            samples, rec_time = raster.samples(shading, self.counters)
+            samples, rec_time = raster.samples(shading, self.counters, self.bands)
             shared = time.perf_counter() - t0
 
             # Both models in one pass: n, v, l, d, n·l, f_att and E_d are shared, only the
-            # specular lobes are evaluated per model.  (Two threads, one per model, were measured
-            # slower on 2 cores: the core works in L2-sized blocks, and the many short numpy calls
-            # of two threads fight over the GIL.)
+            # specular lobes are evaluated per model; the covered pixels in bands, one per core.
             t1 = time.perf_counter()
-            model_plans = [plans[m] for m in models]
-            if samples.index is None:           # a sample per pixel: shade straight into the image
-                shade_columns_models(model_plans, samples.points, samples.normals,
-                                     into=(raster.cover.pixel, [i.reshape(-1, 3) for i in images]))
-            else:
-                colours = shade_columns_models(model_plans, samples.points, samples.normals)
-                for image, e in zip(images, colours, strict=True):   # a flat scatter through
-                    # the cached channel index: faster than by rows when re-shading a raster
-                    image.reshape(-1)[raster.channel_index] = samples.compose(e).reshape(-1)
+            self._shade(raster, samples, [plans[m] for m in models], [i.reshape(-1, 3) for i in images])
             shade_time = (time.perf_counter() - t1) / len(models)   # each model's share
-            results = [(rgb, shade_time) for rgb in images]
             self.counters["shade"] += len(models)
             frames = {}
-            for m, (rgb, shade_time) in zip(models, results, strict=True):
+            for m, rgb in zip(models, images, strict=True):
                 timings = {"raster": raster_time, "reconstruct": rec_time, "shade": shade_time,
                            "total": shared + shade_time, **(raster.timings if raster_time else {})}
                 frames[m] = Frame(rgb=rgb, mask=raster.mask, timings=timings, plan=plans[m],
@@ -194,11 +182,29 @@ class Renderer:
     def close(self) -> None:
         """Free the VTK window, the worker threads and the caches."""
         with self._lock:
+            self.bands.close()
             if self._rasterizer is not None:
                 self._rasterizer.close()
                 self._rasterizer = None
             self._meshes.clear()
             self._rasters.clear()
+
+    def _shade(self, raster: _Raster, samples: Samples, plans: list[ShadingPlan],
+               images: list[np.ndarray]) -> None:
+        """Every covered pixel's colour into the (P, 3) ``images``, one per plan, band by band."""
+        pixel = raster.cover.pixel
+        if samples.index is None:               # a sample per pixel: shade straight into the images
+            points, normals = samples.points, samples.normals
+            self.bands(pixel.size, lambda b: shade_columns_models(
+                plans, tuple(c[b] for c in points), tuple(c[b] for c in normals),
+                into=(pixel[b], images), chunk=b.stop - b.start))     # the band's block at once
+            return
+        colours = shade_columns_models(plans, samples.points, samples.normals)   # per vertex/face
+
+        def compose(b: slice) -> None:
+            for image, e in zip(images, colours, strict=True):
+                scatter_rows(image, pixel[b], samples.compose(e, b))
+        self.bands(pixel.size, compose)
 
     # --- caches -----------------------------------------------------------------------------
 
@@ -263,20 +269,22 @@ class Samples:
     index: tuple[np.ndarray, ...] | None     # k columns of sample ids; None: sample i is pixel i
     weights: tuple[np.ndarray, ...] | None   # k columns of weights; None: all 1
 
-    def compose(self, e: np.ndarray) -> np.ndarray:
-        """(N, 3) pixel colours from the (S, 3) colours E of the samples (channel by channel)."""
+    def compose(self, e: np.ndarray, block: slice = slice(None)) -> np.ndarray:
+        """(N, 3) colours of the covered pixels ``block`` from the (S, 3) colours E of the samples."""
         if self.index is None:
-            return e
+            return e[block]
+        index = [i[block] for i in self.index]
         if self.weights is None:
-            return e[self.index[0]]
-        out = np.empty((3, self.index[0].size))
-        for c in range(3):
-            e_c = np.ascontiguousarray(e[:, c])
-            o = out[c]
-            np.multiply(e_c[self.index[0]], self.weights[0], out=o)
-            for i, w in zip(self.index[1:], self.weights[1:], strict=True):
+            return e[index[0]]
+        weights = [w[block] for w in self.weights]
+        out = np.empty((index[0].size, 3))
+        for c in range(3):                      # channel by channel: Σ_j w_j·E_c(sample j)
+            e_c = e[:, c]
+            o = np.multiply(e_c[index[0]], weights[0])
+            for i, w in zip(index[1:], weights[1:], strict=True):
                 o += e_c[i] * w
-        return out.T
+            out[:, c] = o
+        return out
 
     def pixel_sample(self, i: int, triangle: int) -> PixelSample:
         """The samples of covered pixel number i (unit normals)."""

@@ -240,8 +240,8 @@ def shade_columns(p: ShadingPlan, position: Columns, normal: Columns) -> np.ndar
 
 def shade_columns_models(plans: Sequence[ShadingPlan], position: Columns,
                          normal: Columns, *,
-                         into: tuple[np.ndarray, Sequence[np.ndarray]] | None = None
-                         ) -> list[np.ndarray]:
+                         into: tuple[np.ndarray, Sequence[np.ndarray]] | None = None,
+                         chunk: int | None = None) -> list[np.ndarray]:
     """:func:`shade_columns` for several plans of one scene (Phong and Blinn-Phong side by side).
 
     The plans may differ only in the model and the exponent h (e.g. Blinn's matched h'); every
@@ -250,7 +250,8 @@ def shade_columns_models(plans: Sequence[ShadingPlan], position: Columns,
 
     ``into=(index, images)``: instead, scatter point i's R, G, B straight into row ``index[i]``
     of the (P, 3) arrays ``images[k]`` block by block, while the block is in cache (the
-    renderer's image assembly); then ``images`` is returned.
+    renderer's image assembly); then ``images`` is returned.  ``chunk``: points per block
+    (default :data:`~explorer.vectors.CHUNK`; threads sharing the GIL want larger blocks).
     """
     plans = list(plans)
     first = plans[0]
@@ -260,7 +261,9 @@ def shade_columns_models(plans: Sequence[ShadingPlan], position: Columns,
                              "and viewer; they may differ only in model and shininess")
         if q.material.with_(shininess=first.material.shininess) != first.material:
             raise ValueError("shade_columns_models: the plans' materials may differ only in shininess")
-    return _shade_blocks(plans, position[0].shape[0], column_blocks(position, normal), into)
+    n_pts = position[0].shape[0]
+    return _shade_blocks(plans, n_pts, column_blocks(position, normal, chunk), into,
+                         CHUNK if chunk is None else chunk)
 
 
 def _same_geometry(p: ShadingPlan, q: ShadingPlan) -> bool:
@@ -274,8 +277,8 @@ def _same_geometry(p: ShadingPlan, q: ShadingPlan) -> bool:
 
 def _shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
                   blocks: Iterable[Block],
-                  into: tuple[np.ndarray, Sequence[np.ndarray]] | None = None
-                  ) -> np.ndarray | list[np.ndarray]:
+                  into: tuple[np.ndarray, Sequence[np.ndarray]] | None = None,
+                  chunk: int = CHUNK) -> np.ndarray | list[np.ndarray]:
     """E = E_a + Σ_i (E_d,i + E_s,i), block by block, for one plan (or several sharing geometry).
 
     Every term is a per-point weight times a constant colour — E_a is the term whose weight is 1
@@ -287,7 +290,7 @@ def _shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
     p = plans[0]
     if into is not None:
         index, images = into
-        rgbs = [np.empty((min(CHUNK, n_pts), 3)) for _ in plans]   # one block each, reused
+        rgbs = [np.empty((min(chunk, n_pts), 3)) for _ in plans]   # one block each, reused
         if not p.active_lights:
             for image, c in zip(images, _shade_blocks(plans, n_pts, [], None), strict=True):
                 scatter_rows(image, index, c)
@@ -301,7 +304,7 @@ def _shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
             for rgb, c in zip(rgbs, colors, strict=True):
                 rgb[...] = c.sum(axis=0)
             return rgbs[0] if single else rgbs
-        weights = [np.empty((c.shape[0], min(CHUNK, n_pts))) for c in colors]  # reused
+        weights = [np.empty((c.shape[0], min(chunk, n_pts))) for c in colors]  # reused
         if p.ambient:
             for w in weights:
                 w[0] = 1.0                                    # the weight of E_a

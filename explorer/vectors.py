@@ -154,14 +154,15 @@ def _careful_length(x: np.ndarray, y: np.ndarray, z: np.ndarray, length: np.ndar
         return np.where(extreme, big * np.sqrt(sx * sx + sy * sy + sz * sz), length)
 
 
-def blocks(n_rows: int) -> list[slice]:
-    """Consecutive slices of at most :data:`CHUNK` rows covering ``range(n_rows)``."""
-    return [slice(start, min(start + CHUNK, n_rows)) for start in range(0, n_rows, CHUNK)]
+def blocks(n_rows: int, chunk: int | None = None) -> list[slice]:
+    """Consecutive slices of at most ``chunk`` (default :data:`CHUNK`) rows covering ``range(n_rows)``."""
+    chunk = CHUNK if chunk is None else chunk
+    return [slice(start, min(start + chunk, n_rows)) for start in range(0, n_rows, chunk)]
 
 
-def column_blocks(position: Columns, normal: Columns) -> Iterator[Block]:
-    """Blocks of columns (views, no copy)."""
-    for block in blocks(position[0].shape[0]):
+def column_blocks(position: Columns, normal: Columns, chunk: int | None = None) -> Iterator[Block]:
+    """Blocks of at most ``chunk`` rows of columns (views, no copy)."""
+    for block in blocks(position[0].shape[0], chunk):
         yield block, (position[0][block], position[1][block], position[2][block]), \
             (normal[0][block], normal[1][block], normal[2][block])
 

@@ -11,10 +11,10 @@ For every mesh and shading frequency (flat, vertex, pixel) the UI's two paths ar
 The scene: two point lights with distance compensation, a local viewer, the default material.
 Each repeat moves the camera a little (so nothing is cached on the camera path); the cases are
 interleaved round-robin so that load from other processes spreads evenly.  Stage columns are
-medians of ``Frame.timings`` ("shade" adds both models' times; they run in two threads, so on
-an idle two-core machine the frame takes less than the sum); "frame" is the median wall time
+medians of ``Frame.timings`` ("shade" adds both models' shares); "frame" is the median wall time
 of the whole call for both models, with the fastest repeat — on a shared machine the closest to
-the uncontended cost.
+the uncontended cost.  The per-pixel stages run in bands, one per core (``--workers``); the last
+table compares one worker with all of them on the goal's case, interleaved.
 """
 
 from __future__ import annotations
@@ -52,8 +52,9 @@ def orbit(base: ex.Scene, step: int) -> ex.Scene:
     return base.with_(camera=base.camera.with_(position=position))
 
 
-def measure(repeat: int, size: tuple[int, int]) -> dict[tuple[int, str], dict[str, list[float]]]:
-    renderer = Renderer()
+def measure(repeat: int, size: tuple[int, int],
+            workers: int | None = None) -> dict[tuple[int, str], dict[str, list[float]]]:
+    renderer = Renderer(workers=workers)
     scenes = {res: scene(res) for res in RESOLUTIONS}
     results: dict[tuple[int, str], dict[str, list[float]]] = {}
     cases = [(res, sh) for res in RESOLUTIONS for sh in SHADINGS]
@@ -80,6 +81,32 @@ def measure(repeat: int, size: tuple[int, int]) -> dict[tuple[int, str], dict[st
     return results
 
 
+def threads(repeat: int, size: tuple[int, int], workers: int | None) -> list[str]:
+    """The goal's case (per-pixel, ~20k triangles) with 1 worker and with ``workers``, interleaved."""
+    renderers = {1: Renderer(workers=1), "all": Renderer(workers=workers)}
+    base = scene(100)
+    times: dict[object, dict[str, list[float]]] = {k: {"frame": [], "slider": []} for k in renderers}
+    for r in renderers.values():
+        r.render_models(orbit(base, -1), MODELS, "pixel", size)
+    for step in range(repeat):
+        for k, r in renderers.items():
+            s = orbit(base, 1000 + step)
+            t0 = time.perf_counter()
+            r.render_models(s, MODELS, "pixel", size)
+            times[k]["frame"].append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            r.render_models(s.with_(material=s.material.with_(ks=0.2 + 0.01 * (step % 10))), MODELS,
+                            "pixel", size)
+            times[k]["slider"].append(time.perf_counter() - t0)
+    n = renderers["all"].bands.workers
+    for r in renderers.values():
+        r.close()
+    med = {k: {m: 1e3 * float(np.median(v)) for m, v in t.items()} for k, t in times.items()}
+    return [f"| per-pixel, ~20k triangles | 1 worker | {n} workers | ratio |", "|---|---:|---:|---:|",
+            *(f"| {m} | {med[1][m]:.1f} | {med['all'][m]:.1f} | {med['all'][m] / med[1][m]:.2f} |"
+              for m in ("frame", "slider"))]
+
+
 def table(results: dict[tuple[int, str], dict[str, list[float]]]) -> list[str]:
     lines = ["| triangles | shading | raster (draw + readback) | reconstruct | shade (2 models) "
              "| **frame, new camera** (min) | slider (re-shade) |",
@@ -97,18 +124,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m explorer.benchmarks.render",
                                      description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=15, help="timed frames per case (default: 15)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="threads for the per-pixel stages (default: every available core)")
     parser.add_argument("--size", type=int, nargs=2, default=(512, 512), metavar=("W", "H"),
                         help="window size (default: 512 512)")
     args = parser.parse_args(argv)
-    if args.repeat < 1 or min(args.size) < 16:
-        parser.error("--repeat must be >= 1 and the size at least 16 × 16")
-    results = measure(args.repeat, tuple(args.size))
+    if args.repeat < 1 or min(args.size) < 16 or (args.workers is not None and args.workers < 1):
+        parser.error("--repeat and --workers must be >= 1 and the size at least 16 × 16")
+    results = measure(args.repeat, tuple(args.size), args.workers)
     print(f"renderer, {args.size[0]}×{args.size[1]}, sphere, 2 point lights, local viewer, "
           f"Phong + Blinn-Phong, medians of {args.repeat} frames, milliseconds\n")
     print("\n".join(table(results)))
     pixel_20k = 1e3 * float(np.median(results[(100, "pixel")]["frame"]))
     best = 1e3 * min(results[(100, "pixel")]["frame"])
     print(f"\ngoal: {GOAL} — measured median {pixel_20k:.1f} ms, fastest {best:.1f} ms")
+    print("\nthreads (medians, ms):\n")
+    print("\n".join(threads(args.repeat, tuple(args.size), args.workers)))
     print(f"machine: {machine()}")
     return 0
 
