@@ -36,7 +36,9 @@ def test_every_item_is_visited_once_in_blocks(workers):
         bands(n, job, block=4096, min_band=1000)
     assert (hits == 1).all()
     assert max(sizes) <= 4096
-    assert len(threads) == workers               # one band per thread, the caller's included
+    # the caller works on the first band; the pool's threads take the others (an idle one may
+    # take two)
+    assert len(threads) == 1 if workers == 1 else 2 <= len(threads) <= workers
 
 
 def test_small_work_stays_on_the_calling_thread():
