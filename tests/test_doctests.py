@@ -7,7 +7,7 @@ import pytest
 
 CORE_MODULES = ["explorer", "explorer.validation", "explorer.vectors", "explorer.material",
                 "explorer.lights", "explorer.scene", "explorer.plan", "explorer.shading",
-                "explorer.balance"]
+                "explorer.balance", "explorer.bands"]
 
 
 @pytest.mark.parametrize("name", CORE_MODULES)
