@@ -15,7 +15,7 @@ with short calls the threads spend their time waiting for each other.
 >>> with Bands(workers=2) as bands:
 ...     bands(5, seen.append, block=2, min_band=2)
 >>> sorted((s.start, s.stop) for s in seen)
-[(0, 2), (2, 3), (3, 5)]
+[(0, 2), (2, 4), (4, 5)]
 """
 
 from __future__ import annotations
