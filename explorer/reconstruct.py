@@ -180,11 +180,6 @@ class TriangleMaps:
     normal: tuple[Map, Map, Map]
 
 
-def _dot_vector(a: Columns, v: np.ndarray) -> np.ndarray:
-    """a·v per row, for columns ``a`` and one constant 3-vector ``v``."""
-    return a[0] * v[0] + a[1] * v[1] + a[2] * v[2]
-
-
 def triangle_maps(rays: Rays, p0: Columns, e1: Columns, e2: Columns, n0: Columns,
                   dn1: Columns, dn2: Columns) -> TriangleMaps:
     """The :class:`TriangleMaps` of triangles given column-wise by p₀, e₁, e₂, n₀, n₁ − n₀, n₂ − n₀."""
@@ -196,7 +191,7 @@ def triangle_maps(rays: Rays, p0: Columns, e1: Columns, e2: Columns, n0: Columns
         s = tuple(e - p for e, p in zip(rays.constant, p0, strict=True))
 
         def map_of(f: Columns) -> Map:             # f·d(x, y)·k
-            return _dot_vector(f, ux) * k, _dot_vector(f, uy) * k, _dot_vector(f, u1) * k
+            return dot_columns(f, ux) * k, dot_columns(f, uy) * k, dot_columns(f, u1) * k
         nx, ny, n1 = map_of(n)
         det: Map = (-nx, -ny, -n1)                 # type: ignore[operator]
         w1, w2 = map_of(_cross(e2, s)), map_of(_cross(s, e1))
@@ -206,7 +201,7 @@ def triangle_maps(rays: Rays, p0: Columns, e1: Columns, e2: Columns, n0: Columns
         s1 = tuple(c - p for c, p in zip(u1, p0, strict=True))
 
         def map_of(f: Columns) -> Map:             # f·s(x, y)·k
-            return _dot_vector(f, ux) * k, _dot_vector(f, uy) * k, dot_columns(f, s1) * k
+            return dot_columns(f, ux) * k, dot_columns(f, uy) * k, dot_columns(f, s1) * k
         det = (None, None, -dot_columns(n, d) * k)
         w1, w2, t = map_of(_cross(d, e2)), map_of(_cross(e1, d)), map_of(n)
 
