@@ -50,6 +50,16 @@ class Rays:
         ux, uy, u1 = self.varying
         return [(ux[i] * xs + u1[i], uy[i] * ys) for i in range(3)]
 
+    def at(self, pixel: np.ndarray, width: int, tables: list[tuple[np.ndarray, np.ndarray]]
+           ) -> tuple[Columns | tuple[float, ...], Columns | tuple[float, ...]]:
+        """(origin, direction) of the rays through the pixel centres ``pixel`` (flat row·W + col):
+        the varying one as three columns, the constant one as three floats.  ``tables``: from
+        :meth:`tables` — x depends on the column only, y on the row only, so each component is
+        one small table per axis, gathered per pixel."""
+        row, col = np.divmod(pixel, width)
+        varying = tuple(by_col[col] + by_row[row] for by_col, by_row in tables)
+        return (varying, self.constant) if self.parallel else (self.constant, varying)
+
 
 def camera_rays(matrices: CameraMatrices) -> Rays:
     """The rays VTK rasterized with the camera ``matrices`` (see :class:`Rays`)."""
@@ -72,7 +82,4 @@ def pixel_rays(matrices: CameraMatrices, pixel: np.ndarray, width: int,
     """(origin, direction) of the rays through the pixel centres ``pixel`` (flat row·W + col);
     the varying one as three columns, the constant one as three floats (see :class:`Rays`)."""
     rays = camera_rays(matrices)
-    row, col = np.divmod(pixel, width)
-    # x depends on the column only, y on the row only: one small table each, gathered per pixel
-    varying = tuple(by_col[col] + by_row[row] for by_col, by_row in rays.tables(width, height))
-    return (rays.constant, varying) if not rays.parallel else (varying, rays.constant)
+    return rays.at(pixel, width, rays.tables(width, height))

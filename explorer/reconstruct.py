@@ -311,14 +311,12 @@ class Reconstruction:
 
         def band(b: slice) -> None:
             lb, xb, yb = local[b], self.x[b], self.y[b]
-            row, col = np.divmod(self.pixel[b], width)
-            varying = [by_col[col] + by_row[row] for by_col, by_row in tables]
-            d = rays.constant if rays.parallel else varying
+            o, d = rays.at(self.pixel[b], width, tables)
             t = _evaluate(maps.t, lb, xb, yb)
             t *= self.inv_det[b]
             for i in range(3):                       # p = o + t·d
                 np.multiply(t, d[i], out=p[i][b])
-                p[i][b] += varying[i] if rays.parallel else rays.constant[i]
+                p[i][b] += o[i]
             n = [_evaluate(maps.normal[i], lb, xb, yb, out=nrm[i][b]) for i in range(3)]
             away = dot_columns(n, d) > 0.0           # facing away from the camera: flip
             for c in n:
@@ -334,10 +332,8 @@ class Reconstruction:
         bad = self.along
         tri = self.cover.triangle[bad]
         centre = tuple(c[tri] for c in self.table.centroid)
-        rows, cols = np.divmod(self.pixel[bad], self.cover.shape[1])
-        tables = self.rays.tables(self.cover.shape[1], self.cover.shape[0])
-        varying = tuple(by_col[cols] + by_row[rows] for by_col, by_row in tables)
-        o, d = (varying, self.rays.constant) if self.rays.parallel else (self.rays.constant, varying)
+        height, width = self.cover.shape
+        o, d = self.rays.at(self.pixel[bad], width, self.rays.tables(width, height))
         d_b = tuple(np.broadcast_to(c, tri.shape) for c in d)
         t = dot_columns(tuple(c - oo for c, oo in zip(centre, o, strict=True)), d_b) / dot_columns(d_b, d_b)
         n = [n0[tri] + (dn1[tri] + dn2[tri]) / 3.0 for n0, dn1, dn2 in
