@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from . import kernels
 from .bands import serial
 from .raster import CameraMatrices
 from .rays import Rays, camera_rays, ndc_axes
@@ -216,38 +217,28 @@ def triangle_maps(rays: Rays, p0: Columns, e1: Columns, e2: Columns, n0: Columns
     return TriangleMaps(det=det, w1=w1, w2=w2, t=t, normal=(normal_map(0), normal_map(1), normal_map(2)))
 
 
-def _evaluate(u: Map, local: np.ndarray, x: np.ndarray, y: np.ndarray,
-              out: np.ndarray | None = None) -> np.ndarray:
-    """u(x, y) = u_x·x + u_y·y + u_1 per pixel, the coefficients of its triangle (``local``)."""
-    ux, uy, u1 = u
-    out = np.take(u1, local, out=out)
-    if ux is not None:
-        term = ux[local]
-        term *= x
-        out += term
-        np.take(uy, local, out=term)
-        term *= y
-        out += term
-    return out
+def _packed(maps: tuple[Map, ...]) -> np.ndarray:
+    """The maps as one (F, 3·k) table for :mod:`explorer.kernels`: per triangle u_x, u_y, u_1 of
+    each map in turn (a missing coefficient is 0)."""
+    columns = [np.zeros_like(m[2]) if c is None else c for m in maps for c in m]
+    return np.stack(columns, axis=1)                  # C-contiguous: one row per triangle
 
 
 @dataclass(eq=False)
 class Reconstruction:
     """What each covered pixel sees: on first use, its barycentric weights w₀, w₁, w₂, its
-    position p and its two-sided normal n (unnormalized) — each computed band by band.
+    position p and its two-sided normal n (unnormalized) — each computed band by band by the
+    loops of :mod:`explorer.kernels`.
 
-    Kept per pixel: NDC x, y, and 1/det of its triangle's ray (0 where the ray runs along the
-    triangle: those pixels, listed in ``along``, take their triangle's centroid).
+    ``inv_det``: 1/det of each pixel's ray and triangle, 0 where the ray runs along the triangle
+    (|det| <= ``min_det``): those pixels, listed in ``along``, take their triangle's centroid.
     """
 
     cover: Coverage
     table: TriangleTable
     rays: Rays
     maps: TriangleMaps
-    x: np.ndarray
-    y: np.ndarray
-    inv_det: np.ndarray
-    along: np.ndarray
+    min_det: float
     run: BandRunner = serial
     _cache: dict[str, Any] = field(default_factory=dict)
 
@@ -258,6 +249,16 @@ class Reconstruction:
     @property
     def triangle(self) -> np.ndarray:
         return self.cover.triangle
+
+    @property
+    def inv_det(self) -> np.ndarray:
+        if "inv_det" not in self._cache:
+            self._weights()
+        return self._cache["inv_det"]
+
+    @property
+    def along(self) -> np.ndarray:
+        return np.flatnonzero(self.inv_det == 0.0)
 
     @property
     def w0(self) -> np.ndarray:
@@ -283,18 +284,28 @@ class Reconstruction:
         """n ∝ n₀ + w₁·(n₁ − n₀) + w₂·(n₂ − n₀), turned towards the camera (n·d ≤ 0): two-sided."""
         return self._surface()[1]
 
+    def _per_pixel(self, kernel: Callable[..., None], inputs: tuple[Any, ...],
+                   outputs: tuple[np.ndarray, ...]) -> np.ndarray:
+        """Run ``kernel(start, stop, pixel, local, width, xs, ys, *inputs, min_det, inv_det,
+        *outputs)`` over the covered pixels, one call per band; returns 1/det (and keeps it)."""
+        n = self.pixel.size
+        inv_det = np.empty(n)
+        height, width = self.cover.shape
+        xs, ys = ndc_axes(width, height)
+        common = (self.pixel, self.cover.local, width, xs, ys)
+        if n:
+            self.run(n, lambda b: kernel(b.start, b.stop, *common, *inputs, self.min_det,
+                                         inv_det, *outputs), block=n)
+        self._cache.setdefault("inv_det", inv_det)
+        return inv_det
+
     def _weights(self) -> tuple[np.ndarray, np.ndarray]:
         if "w" not in self._cache:
-            n = self.pixel.size
-            w1, w2 = np.empty(n), np.empty(n)
-            local, maps = self.cover.local, self.maps
-
-            def band(b: slice) -> None:
-                for w, m in ((w1, maps.w1), (w2, maps.w2)):
-                    np.multiply(_evaluate(m, local[b], self.x[b], self.y[b]), self.inv_det[b], out=w[b])
-            self.run(n, band)
-            w1[self.along] = w2[self.along] = 1.0 / 3.0
-            self._cache["w"] = (w1, w2)
+            w = np.empty((2, self.pixel.size))
+            m = self.maps
+            inv_det = self._per_pixel(kernels.weights, (_packed((m.det, m.w1, m.w2)),), (w,))
+            w[:, inv_det == 0.0] = 1.0 / 3.0
+            self._cache["w"] = (w[0], w[1])
         return self._cache["w"]
 
     def _surface(self) -> tuple[Columns, Columns]:
@@ -304,32 +315,20 @@ class Reconstruction:
 
     def _compute_surface(self) -> tuple[Columns, Columns]:
         n_px = self.pixel.size
-        p, nrm = tuple(np.empty(n_px) for _ in range(3)), tuple(np.empty(n_px) for _ in range(3))
-        rays, maps, local = self.rays, self.maps, self.cover.local
-        height, width = self.cover.shape
-        tables = rays.tables(width, height)
+        p, nrm = np.empty((3, n_px)), np.empty((3, n_px))
+        m, rays = self.maps, self.rays
+        table = _packed((m.det, m.t, *m.normal))
+        inputs = (table, rays.parallel, np.array(rays.varying), np.array(rays.constant, dtype=np.float64))
+        inv_det = self._per_pixel(kernels.surface, inputs, (p, nrm))
+        position, normal = (p[0], p[1], p[2]), (nrm[0], nrm[1], nrm[2])
+        along = np.flatnonzero(inv_det == 0.0)
+        if along.size:
+            self._centroids(along, position, normal)
+        return position, normal
 
-        def band(b: slice) -> None:
-            lb, xb, yb = local[b], self.x[b], self.y[b]
-            o, d = rays.at(self.pixel[b], width, tables)
-            t = _evaluate(maps.t, lb, xb, yb)
-            t *= self.inv_det[b]
-            for i in range(3):                       # p = o + t·d
-                np.multiply(t, d[i], out=p[i][b])
-                p[i][b] += o[i]
-            n = [_evaluate(maps.normal[i], lb, xb, yb, out=nrm[i][b]) for i in range(3)]
-            away = dot_columns(n, d) > 0.0           # facing away from the camera: flip
-            for c in n:
-                np.negative(c, out=c, where=away)
-        self.run(n_px, band)
-        if self.along.size:
-            self._centroids(p, nrm)
-        return p, nrm
-
-    def _centroids(self, p: Columns, nrm: Columns) -> None:
+    def _centroids(self, bad: np.ndarray, p: Columns, nrm: Columns) -> None:
         """Pixels whose ray runs along the triangle: the ray's point nearest the centroid, and
         the normal at the centroid, n₀ + (n₁ − n₀ + n₂ − n₀)/3 (towards the camera)."""
-        bad = self.along
         tri = self.cover.triangle[bad]
         centre = tuple(c[tri] for c in self.table.centroid)
         height, width = self.cover.shape
@@ -347,9 +346,8 @@ class Reconstruction:
 def reconstruct(cover: Coverage, matrices: CameraMatrices, table: TriangleTable,
                 run: BandRunner = serial) -> Reconstruction:
     """Where each covered pixel's ray meets its triangle: the :class:`TriangleMaps` of the visible
-    triangles, then per pixel NDC x, y and 1/det (band by band through ``run``); barycentrics,
-    positions and normals follow on first use."""
-    height, width = cover.shape
+    triangles; per pixel, 1/det, the barycentrics, positions and normals follow on first use
+    (band by band through ``run``)."""
     rays = camera_rays(matrices)
     f = cover.faces
     maps = triangle_maps(rays, *(tuple(c[f] for c in cols) for cols in
@@ -358,20 +356,5 @@ def reconstruct(cover: Coverage, matrices: CameraMatrices, table: TriangleTable,
     corner = np.array([[sx, sy, 1.0] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)])
     d_max = (float(np.abs(corner @ np.array(rays.varying)).max()) if not rays.parallel
              else float(np.abs(rays.constant).max()))
-    n = cover.pixel.size
-    x, y, inv_det = np.empty(n), np.empty(n), np.empty(n)
-    xs, ys = ndc_axes(width, height)
-    local = cover.local
-
-    def band(b: slice) -> None:
-        row, col = np.divmod(cover.pixel[b], width)
-        np.take(xs, col, out=x[b])
-        np.take(ys, row, out=y[b])
-        det = _evaluate(maps.det, local[b], x[b], y[b])
-        ok = np.abs(det) > PARALLEL_EPS * d_max      # not along the triangle's plane
-        np.divide(1.0, det, out=inv_det[b], where=ok)
-        inv_det[b][~ok] = 0.0
-    run(n, band)
-    along = np.flatnonzero(inv_det == 0.0)
-    return Reconstruction(cover=cover, table=table, rays=rays, maps=maps, x=x, y=y,
-                          inv_det=inv_det, along=along, run=run)
+    return Reconstruction(cover=cover, table=table, rays=rays, maps=maps,
+                          min_det=PARALLEL_EPS * d_max, run=run)

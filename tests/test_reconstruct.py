@@ -1,5 +1,7 @@
 """Reconstruction: the per-triangle affine maps give Möller–Trumbore's answer at every pixel."""
 
+import itertools
+
 import numpy as np
 import pytest
 import pyvista as pv
@@ -119,3 +121,76 @@ def test_no_covered_pixels():
                      faces=np.array([], dtype=np.intp), local=np.array([], dtype=np.intp))
     rec = reconstruct(empty, camera_matrices(CAMERAS["perspective"], 1.0), triangle_table(mesh))
     assert rec.w1.size == 0 and rec.position[0].size == 0 and rec.normal[2].size == 0
+
+
+def sparse_ids(rng, width, height, n_triangles):
+    """Random ids with ~30 % background and whole rows uncovered (the row search must skip them)."""
+    ids = rng.integers(0, n_triangles, (height, width)).astype(np.int32)
+    ids[rng.random(ids.shape) < 0.3] = -1
+    ids[[0, 5, 6, 7, height - 1]] = -1
+    return ids
+
+
+def numpy_evaluation(rec, width, height):
+    """The maps evaluated with whole-array numpy in the order the kernels document:
+    u = (u_1 + u_x·x) + u_y·y per map, ray part (u_x·x + u_1) + u_y·y, p = t·d + o."""
+    row, col = np.divmod(rec.pixel, width)
+    xs, ys = ndc_axes(width, height)
+    x, y, local = xs[col], ys[row], rec.cover.local
+
+    def at(m):
+        ux, uy, u1 = (np.zeros_like(m[2]) if c is None else c for c in m)
+        return (u1[local] + ux[local] * x) + uy[local] * y
+    det = at(rec.maps.det)
+    ok = np.abs(det) > rec.min_det
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    ux, uy, u1 = rec.rays.varying
+    moving = [(ux[j] * x + u1[j]) + uy[j] * y for j in range(3)]
+    fixed = [np.full_like(x, c) for c in rec.rays.constant]
+    o, d = (moving, fixed) if rec.rays.parallel else (fixed, moving)
+    t = at(rec.maps.t) * inv
+    p = [t * d[j] + o[j] for j in range(3)]
+    n = [at(rec.maps.normal[j]) for j in range(3)]
+    away = (n[0] * d[0] + n[1] * d[1]) + n[2] * d[2] > 0.0
+    n = [np.where(away, -c, c) for c in n]
+    return inv, at(rec.maps.w1) * inv, at(rec.maps.w2) * inv, p, n
+
+
+@pytest.mark.parametrize("kind", sorted(CAMERAS))
+def test_compiled_loops_compute_the_numpy_formulas_bit_for_bit(kind):
+    """explorer.kernels promises the same arithmetic in the same order as whole-array numpy
+    (no fast-math, no fused multiply-add): equal to the last bit, not just close."""
+    rng = np.random.default_rng(11)
+    mesh = random_mesh(rng, 40)
+    width, height = 37, 23                                   # rows not a power of two
+    cover = coverage(sparse_ids(rng, width, height, 40), 40)
+    rec = reconstruct(cover, camera_matrices(CAMERAS[kind], width / height), triangle_table(mesh))
+    inv, w1, w2, p, n = numpy_evaluation(rec, width, height)
+    assert rec.along.size == 0                               # random triangles: no edge-on ray
+    assert np.array_equal(rec.inv_det, inv)
+    assert np.array_equal(rec.w1, w1) and np.array_equal(rec.w2, w2)
+    for got, expected in zip((*rec.position, *rec.normal), (*p, *n), strict=True):
+        assert np.array_equal(got, expected)
+
+
+def uneven_bands(n, job, *, block=None, min_band=None):
+    """A band runner that cuts ``range(n)`` at awkward places: mid-row, one pixel, the rest."""
+    cuts = sorted({0, 1, 2, n // 3, n // 3 + 1, n - 1, n})
+    for start, stop in itertools.pairwise(cuts):
+        if start < stop:
+            job(slice(start, stop))
+
+
+@pytest.mark.parametrize("kind", sorted(CAMERAS))
+def test_bands_may_start_anywhere(kind):
+    """Each band finds its first pixel's row by itself; any cut gives the serial result."""
+    rng = np.random.default_rng(5)
+    mesh = random_mesh(rng, 30)
+    table = triangle_table(mesh)
+    width, height = 29, 17
+    cover = coverage(sparse_ids(rng, width, height, 30), 30)
+    matrices = camera_matrices(CAMERAS[kind], width / height)
+    whole, cut = reconstruct(cover, matrices, table), reconstruct(cover, matrices, table, uneven_bands)
+    for a, b in zip((whole.w1, whole.w2, *whole.position, *whole.normal),
+                    (cut.w1, cut.w2, *cut.position, *cut.normal), strict=True):
+        assert np.array_equal(a, b)
