@@ -1,6 +1,6 @@
 """Rasterization by VTK: a *visibility buffer* — which triangle covers each pixel centre.
 
-VTK draws the triangle mesh unlit, every triangle in its own flat colour RGB = id + 1 (24 bits,
+VTK draws the triangle mesh unlit, every triangle in its own colour RGB = id + 1 (24 bits,
 so up to 16 777 214 triangles), on a black background, with **anti-aliasing off** (multisampling
 or FXAA would blend two ids into a third).  Reading the pixels back and decoding the colours gives
 the triangle id per pixel (−1 = background); nothing else is taken from VTK — the lighting is
@@ -194,16 +194,33 @@ def _prefer_egl_without_display() -> None:
         os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
 
 
+def id_surface(mesh: Any) -> Any:
+    """The triangles of ``mesh`` with unshared corners, each corner coloured with its triangle's
+    id colour (point data "explorer_id"): three equal colours interpolate to exactly that colour.
+
+    Why not cell colours: VTK draws cell scalars by looking each fragment's primitive up in a
+    texture buffer, which made llvmpipe's draw 14 % slower at 20k triangles and 25 % at 200k
+    (measured here) than per-vertex colours, although this surface has three times the vertices.
+    """
+    import pyvista as pv
+
+    corners = np.asarray(mesh.faces, dtype=np.int64).reshape(-1, 4)[:, 1:]
+    n = corners.shape[0]
+    faces = np.empty((n, 4), dtype=np.int64)
+    faces[:, 0] = 3
+    faces[:, 1:] = np.arange(3 * n).reshape(n, 3)
+    surface = pv.PolyData(np.asarray(mesh.points)[corners.reshape(-1)], faces=faces.reshape(-1))
+    surface.point_data["explorer_id"] = np.repeat(id_colors(n), 3, axis=0)
+    return surface
+
+
 def _id_actor(mesh: Any) -> Any:
     """A VTK actor drawing each triangle unlit in its id colour."""
-    import pyvista as pv
     from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
 
-    surface = pv.PolyData(mesh.points, faces=mesh.faces)     # geometry only, no point data
-    surface.cell_data["explorer_id"] = id_colors(mesh.n_cells)
     mapper = vtkPolyDataMapper()
-    mapper.SetInputData(surface)
-    mapper.SetScalarModeToUseCellFieldData()
+    mapper.SetInputData(id_surface(mesh))
+    mapper.SetScalarModeToUsePointFieldData()
     mapper.SelectColorArray("explorer_id")
     mapper.SetColorModeToDirectScalars()       # uint8 RGB used as is, no lookup table
     mapper.ScalarVisibilityOn()
