@@ -99,3 +99,38 @@ def weights(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: 
         inv_det[i] = r
         w[0, i] = _affine(c, 1, x, y) * r
         w[1, i] = _affine(c, 2, x, y) * r
+
+
+@njit(nogil=True, cache=True)
+def coverage(ids: np.ndarray, n_triangles: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The covered pixels of the flat visibility buffer ``ids`` (−1 = background) in two passes:
+    (pixel, triangle, faces, local) as :class:`explorer.reconstruct.Coverage` defines them."""
+    seen = np.zeros(n_triangles, dtype=np.bool_)
+    covered = 0
+    for i in range(ids.size):
+        t = ids[i]
+        if t >= 0:
+            if t >= n_triangles:                     # never index outside the tables
+                raise ValueError("visibility buffer: a triangle id beyond the mesh's triangles")
+            seen[t] = True
+            covered += 1
+    slot = np.empty(n_triangles, dtype=np.intp)
+    visible = 0
+    for t in range(n_triangles):
+        if seen[t]:
+            slot[t] = visible
+            visible += 1
+    faces = np.empty(visible, dtype=np.intp)
+    for t in range(n_triangles):
+        if seen[t]:
+            faces[slot[t]] = t
+    pixel = np.empty(covered, dtype=np.intp)
+    triangle = np.empty(covered, dtype=np.intp)
+    local = np.empty(covered, dtype=np.intp)
+    j = 0
+    for i in range(ids.size):
+        t = ids[i]
+        if t >= 0:
+            pixel[j], triangle[j], local[j] = i, t, slot[t]
+            j += 1
+    return pixel, triangle, faces, local

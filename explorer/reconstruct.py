@@ -138,17 +138,10 @@ class Coverage:
 
 
 def coverage(ids: np.ndarray, n_triangles: int) -> Coverage:
-    """Covered pixels and visible triangles of a visibility buffer (−1 = background)."""
-    flat = ids.reshape(-1)
-    pixel = np.flatnonzero(flat >= 0)
-    triangle = flat[pixel].astype(np.intp)
-    seen = np.zeros(n_triangles, dtype=bool)
-    seen[triangle] = True
-    faces = np.flatnonzero(seen)
-    slot = np.zeros(n_triangles, dtype=np.intp)
-    slot[faces] = np.arange(faces.size)
-    return Coverage(shape=ids.shape, pixel=pixel, triangle=triangle, faces=faces,
-                    local=slot[triangle])
+    """Covered pixels and visible triangles of a visibility buffer (−1 = background); an id
+    outside ``range(n_triangles)`` raises ``ValueError``."""
+    pixel, triangle, faces, local = kernels.coverage(np.ascontiguousarray(ids).reshape(-1), n_triangles)
+    return Coverage(shape=ids.shape, pixel=pixel, triangle=triangle, faces=faces, local=local)
 
 
 #: Runs ``job(block)`` over blocks covering ``range(n)``: :class:`explorer.bands.Bands` or ``serial``.

@@ -194,3 +194,23 @@ def test_bands_may_start_anywhere(kind):
     for a, b in zip((whole.w1, whole.w2, *whole.position, *whole.normal),
                     (cut.w1, cut.w2, *cut.position, *cut.normal), strict=True):
         assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("background", [0.0, 0.4, 1.0])
+def test_coverage_lists_pixels_and_visible_triangles(background):
+    rng = np.random.default_rng(3)
+    ids = rng.integers(0, 25, (13, 17)).astype(np.int32)
+    ids[rng.random(ids.shape) < background] = -1
+    cover = coverage(ids, 30)                                  # triangles 25..29 never seen
+    flat = ids.reshape(-1)
+    assert cover.shape == (13, 17)
+    np.testing.assert_array_equal(cover.pixel, np.flatnonzero(flat >= 0))
+    np.testing.assert_array_equal(cover.triangle, flat[flat >= 0])
+    np.testing.assert_array_equal(cover.faces, np.unique(flat[flat >= 0]))
+    np.testing.assert_array_equal(cover.faces[cover.local], cover.triangle)
+
+
+def test_coverage_refuses_an_id_beyond_the_mesh():
+    ids = np.array([[0, 1], [-1, 7]], dtype=np.int32)
+    with pytest.raises(ValueError, match="beyond the mesh"):
+        coverage(ids, 5)
