@@ -1,4 +1,4 @@
-"""Compiled per-pixel loops of the reconstruction (numba): the ray, its hit and the normal.
+"""Compiled per-pixel loops of the renderer (numba): coverage, the ray's hit and normal, blending.
 
 Per covered pixel the reconstruction evaluates a handful of per-triangle affine maps of the
 pixel's NDC (x, y) (:class:`explorer.reconstruct.TriangleMaps`).  Written with numpy that is about
@@ -7,10 +7,13 @@ columns; here it is one loop that reads a triangle's coefficients once (one row 
 table) and keeps every intermediate value in registers — the same arithmetic in the same order,
 so the results are the numpy formulation's bit for bit (no fast-math, no fused multiply-add).
 
+The same holds for the other per-pixel steps a GPU's rasterizer would do: listing the covered
+pixels (:func:`coverage`) and, for flat and per-vertex shading, spreading the colours of the
+faces or corners over the pixels (:func:`face_colours`, :func:`blend_corners`).
+
 The loops release the GIL (``nogil``), so :mod:`explorer.bands` runs one band of pixels per core.
 Nothing of the lecture's shading is here: the lighting stays in the numpy core
-(:mod:`explorer.shading`); these loops do the per-pixel geometry a GPU's rasterizer would
-interpolate.
+(:mod:`explorer.shading`).
 
 The coefficient tables are (F, 3·k) float64, one row per visible triangle, each affine map
 u(x, y) = u_x·x + u_y·y + u_1 stored as its three coefficients (u_x, u_y, u_1), evaluated as
@@ -134,3 +137,28 @@ def coverage(ids: np.ndarray, n_triangles: int) -> tuple[np.ndarray, np.ndarray,
             pixel[j], triangle[j], local[j] = i, t, slot[t]
             j += 1
     return pixel, triangle, faces, local
+
+
+@njit(nogil=True, cache=True)
+def face_colours(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, corners: np.ndarray,
+                 e: np.ndarray, image: np.ndarray) -> None:
+    """Flat: pixels ``start:stop`` take the colour E of their triangle's one sample
+    (``corners[local[i], 0]``), written into row ``pixel[i]`` of the (H·W, 3) ``image``."""
+    for i in range(start, stop):
+        s, row = corners[local[i], 0], pixel[i]
+        for c in range(3):
+            image[row, c] = e[s, c]
+
+
+@njit(nogil=True, cache=True)
+def blend_corners(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, corners: np.ndarray,
+                  w1: np.ndarray, w2: np.ndarray, e: np.ndarray, image: np.ndarray) -> None:
+    """Gouraud: pixels ``start:stop`` blend their triangle's corner colours,
+    (w₀·E₀ + w₁·E₁) + w₂·E₂ with w₀ = (1 − w₁) − w₂, into row ``pixel[i]`` of ``image``."""
+    for i in range(start, stop):
+        f, row = local[i], pixel[i]
+        s0, s1, s2 = corners[f, 0], corners[f, 1], corners[f, 2]
+        b1, b2 = w1[i], w2[i]
+        b0 = (1.0 - b1) - b2
+        for c in range(3):
+            image[row, c] = (e[s0, c] * b0 + e[s1, c] * b1) + e[s2, c] * b2

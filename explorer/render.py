@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from . import kernels
 from .bands import Bands, serial
 from .frame import Frame, PixelSample
 from .material import Material
@@ -51,7 +52,7 @@ from .reconstruct import (
 from .scene import MODELS, SHADINGS, MeshSpec, Scene
 from .shading import matched_blinn_exponent, shade_columns_models
 from .validation import check_choice
-from .vectors import dot_columns, scatter_rows
+from .vectors import dot_columns
 
 #: Visibility buffers with their reconstructions take ~80 bytes per pixel; the cache keeps at
 #: most this many pixels (six 512² buffers, ~130 MB) besides the one in use.
@@ -193,7 +194,7 @@ class Renderer:
                images: list[np.ndarray]) -> None:
         """Every covered pixel's colour into the (P, 3) ``images``, one per plan, band by band."""
         pixel = raster.cover.pixel
-        if samples.index is None:               # a sample per pixel: shade straight into the images
+        if samples.corners is None:             # a sample per pixel: shade straight into the images
             points, normals = samples.points, samples.normals
             self.bands(pixel.size, lambda b: shade_columns_models(
                 plans, tuple(c[b] for c in points), tuple(c[b] for c in normals),
@@ -203,8 +204,8 @@ class Renderer:
 
         def compose(b: slice) -> None:
             for image, e in zip(images, colours, strict=True):
-                scatter_rows(image, pixel[b], samples.compose(e, b))
-        self.bands(pixel.size, compose)
+                samples.compose_into(image, e, raster.cover, b)
+        self.bands(pixel.size, compose, block=max(pixel.size, 1))   # one call per band
 
     # --- caches -----------------------------------------------------------------------------
 
@@ -260,37 +261,36 @@ class Renderer:
 class Samples:
     """Where the lighting is evaluated, and how each covered pixel's colour is made from it.
 
-    ``points``/``normals``: the sample points (SoA; normals two-sided, unnormalized);
-    pixel i's colour is Σ_j ``weights[i, j]``·E(sample ``index[i, j]``), j < k (k = 1 or 3).
+    ``points``/``normals``: the sample points (SoA; normals two-sided, unnormalized).
+    ``corners``: per visible triangle, the k sample ids its pixels blend (k = 1, flat: the face's
+    own sample; k = 3, vertex: its corners), or None when sample i is covered pixel i (pixel).
+    ``weights``: per pixel the barycentric w₁, w₂ for k = 3 (w₀ = 1 − w₁ − w₂), else None.
+    Pixel i on visible triangle f shows Σ_j w_j·E(sample ``corners[f, j]``).
     """
 
     points: tuple[np.ndarray, ...]
     normals: tuple[np.ndarray, ...]
-    index: tuple[np.ndarray, ...] | None     # k columns of sample ids; None: sample i is pixel i
-    weights: tuple[np.ndarray, ...] | None   # k columns of weights; None: all 1
+    corners: np.ndarray | None                       # (F, k) sample ids
+    weights: tuple[np.ndarray, np.ndarray] | None    # w₁, w₂ per pixel
 
-    def compose(self, e: np.ndarray, block: slice = slice(None)) -> np.ndarray:
-        """(N, 3) colours of the covered pixels ``block`` from the (S, 3) colours E of the samples."""
-        if self.index is None:
-            return e[block]
-        index = [i[block] for i in self.index]
+    def compose_into(self, image: np.ndarray, e: np.ndarray, cover: Coverage, block: slice) -> None:
+        """The colours of the covered pixels ``block`` from the (S, 3) colours E of the samples,
+        written into their rows of the (H·W, 3) ``image`` (compiled: :mod:`explorer.kernels`)."""
+        args = (block.start, block.stop, cover.pixel, cover.local, self.corners)
         if self.weights is None:
-            return e[index[0]]
-        weights = [w[block] for w in self.weights]
-        out = np.empty((index[0].size, 3))
-        for c in range(3):                      # channel by channel: Σ_j w_j·E_c(sample j)
-            e_c = e[:, c]
-            o = np.multiply(e_c[index[0]], weights[0])
-            for i, w in zip(index[1:], weights[1:], strict=True):
-                o += e_c[i] * w
-            out[:, c] = o
-        return out
+            kernels.face_colours(*args, e, image)
+        else:
+            kernels.blend_corners(*args, *self.weights, e, image)
 
-    def pixel_sample(self, i: int, triangle: int) -> PixelSample:
-        """The samples of covered pixel number i (unit normals)."""
-        ids = [i] if self.index is None else [int(col[i]) for col in self.index]
+    def pixel_sample(self, i: int, triangle: int, face: int) -> PixelSample:
+        """The samples of covered pixel number i on visible triangle number ``face`` (unit normals)."""
+        ids = [i] if self.corners is None else [int(j) for j in self.corners[face]]
         n = np.array([[c[j] for c in self.normals] for j in ids])
-        weights = [1.0] * len(ids) if self.weights is None else [float(w[i]) for w in self.weights]
+        if self.weights is None:
+            weights = [1.0] * len(ids)
+        else:
+            w1, w2 = float(self.weights[0][i]), float(self.weights[1][i])
+            weights = [(1.0 - w1) - w2, w1, w2]
         return PixelSample(points=np.array([[c[j] for c in self.points] for j in ids]),
                            normals=n / np.linalg.norm(n, axis=1, keepdims=True),
                            weights=np.array(weights), triangle=triangle)
@@ -309,7 +309,7 @@ def flat_samples(raster: _Raster) -> Samples:
     centroid = tuple(c[cover.faces] for c in table.centroid)
     normal = tuple(c[cover.faces] for c in table.face_normal)
     sign = np.where(dot_columns(normal, _towards_camera(raster.matrices, centroid)) < 0, -1.0, 1.0)
-    return Samples(centroid, tuple(c * sign for c in normal), (cover.local,), None)
+    return Samples(centroid, tuple(c * sign for c in normal), np.arange(cover.faces.size)[:, None], None)
 
 
 def vertex_samples(raster: _Raster, rec: Reconstruction) -> Samples:
@@ -332,11 +332,9 @@ def vertex_samples(raster: _Raster, rec: Reconstruction) -> Samples:
     slot = np.cumsum(used) - 1                                       # key → sample number
     vertex = needed % n_v
     side = np.where(needed >= n_v, -1.0, 1.0)
-    corner_slot = slot[key][raster.cover.local]                      # (N, 3) per pixel
     return Samples(tuple(c[vertex] for c in table.points),
                    tuple(c[vertex] * side for c in table.normals),
-                   tuple(np.ascontiguousarray(corner_slot[:, j]) for j in range(3)),
-                   (rec.w0, rec.w1, rec.w2))
+                   slot[key], (rec.w1, rec.w2))
 
 
 def pixel_samples(raster: _Raster, rec: Reconstruction) -> Samples:
@@ -346,7 +344,8 @@ def pixel_samples(raster: _Raster, rec: Reconstruction) -> Samples:
 
 def _sampler(cover: Coverage, samples: Samples) -> Any:
     def sample(pixel_index: int, triangle: int) -> PixelSample:
-        return samples.pixel_sample(int(np.searchsorted(cover.pixel, pixel_index)), triangle)
+        i = int(np.searchsorted(cover.pixel, pixel_index))
+        return samples.pixel_sample(i, triangle, int(cover.local[i]))
     return sample
 
 

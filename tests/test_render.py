@@ -93,6 +93,35 @@ def test_flat_shading_is_constant_per_triangle():
     assert np.ptp(vertex.rgb[frame.mask][ids == big], axis=0).max() > 0   # Gouraud varies inside
 
 
+@pytest.mark.parametrize("shading", ["flat", "vertex"])
+def test_every_pixel_blends_its_samples_as_documented(shading):
+    """The compiled blending equals numpy's Σ_j w_j·E_j, (w₀E₀ + w₁E₁) + w₂E₂, bit for bit at
+    every covered pixel (flat: the face's colour); the background stays exactly 0."""
+    from explorer.render import shading_plan
+    from explorer.shading import shade_columns_models
+
+    renderer = Renderer(workers=2)
+    try:
+        scene = sphere_scene(20)
+        frame = renderer.render(scene, shading=shading, window_size=(120, 90))
+        (raster,) = renderer._rasters.values()
+        samples, cover = raster._samples[shading], raster.cover
+        (e,) = shade_columns_models([shading_plan(scene, "phong")], samples.points, samples.normals)
+        corners = samples.corners[cover.local]
+        if shading == "flat":
+            expected = e[corners[:, 0]]
+        else:
+            w1, w2 = samples.weights
+            w0 = (1.0 - w1) - w2
+            expected = (e[corners[:, 0]] * w0[:, None] + e[corners[:, 1]] * w1[:, None]) \
+                + e[corners[:, 2]] * w2[:, None]
+        rgb = frame.rgb.reshape(-1, 3)
+        assert np.array_equal(rgb[cover.pixel], expected)
+        assert (np.delete(rgb, cover.pixel, axis=0) == 0).all()
+    finally:
+        renderer.close()
+
+
 def coarse_plane_scene(**kw):
     # the classic: 2 triangles, a point light close above the middle, the highlight between vertices
     kw.setdefault("lights", (ex.PointLight((0.0, 0.0, 0.6)),))
