@@ -1,26 +1,30 @@
-"""Compiled per-pixel loops of the renderer (numba): coverage, the ray's hit and normal, blending.
+"""Compiled per-pixel loops of the renderer (numba): the work a GPU's rasterizer would do.
 
-Per covered pixel the reconstruction evaluates a handful of per-triangle affine maps of the
-pixel's NDC (x, y) (:class:`explorer.reconstruct.TriangleMaps`).  Written with numpy that is about
-forty whole-array passes, most of them gathers of one coefficient per pixel from per-triangle
-columns; here it is one loop that reads a triangle's coefficients once (one row of a packed
-table) and keeps every intermediate value in registers — the same arithmetic in the same order,
-so the results are the numpy formulation's bit for bit (no fast-math, no fused multiply-add).
+- :func:`coverage` lists the covered pixels and the visible triangles of a visibility buffer;
+- :func:`triangle_maps` sets up Möller–Trumbore once per visible triangle, as affine maps of the
+  pixel's NDC (x, y);
+- :func:`surface` and :func:`weights` evaluate those maps per pixel: the ray's hit, the
+  interpolated two-sided normal, the barycentric weights;
+- :func:`face_colours` and :func:`blend_corners` spread the colours of faces (flat) or corners
+  (per vertex) over the pixels.
 
-The same holds for the other per-pixel steps a GPU's rasterizer would do: listing the covered
-pixels (:func:`coverage`) and, for flat and per-vertex shading, spreading the colours of the
-faces or corners over the pixels (:func:`face_colours`, :func:`blend_corners`).
+Why compiled: per pixel these steps are short formulas on a few gathered values.  In numpy each
+formula became a dozen whole-array passes and every coefficient a separate fancy-index gather —
+about forty passes per pixel, most of the reconstruction's time.  Here a loop reads a
+triangle's row of a packed table once and keeps every intermediate value in registers.  The
+arithmetic is the numpy formulation's, in the same order, with no fast-math (so no fused
+multiply-add): the images are bit-identical to the numpy version's.
 
-The loops release the GIL (``nogil``), so :mod:`explorer.bands` runs one band of pixels per core.
 Nothing of the lecture's shading is here: the lighting stays in the numpy core
-(:mod:`explorer.shading`).
+(:mod:`explorer.shading`).  The loops release the GIL (``nogil``), so :mod:`explorer.bands`
+runs one band of pixels per core.
 
-The coefficient tables are (F, 3·k) float64, one row per visible triangle, each affine map
-u(x, y) = u_x·x + u_y·y + u_1 stored as its three coefficients (u_x, u_y, u_1), evaluated as
-(u_1 + u_x·x) + u_y·y.  A pixel's position in ``pixel`` (row·W + col) gives its NDC through
-the tables ``xs`` (per column) and ``ys`` (per row) of :func:`explorer.rays.ndc_axes`; the
-pixels must be in ascending order (as :func:`explorer.reconstruct.coverage` lists them), so that
-the row is found by stepping forwards instead of by an integer division per pixel.
+Conventions: a coefficient table is (F, 3·k) float64, one row per visible triangle, each affine
+map u(x, y) = u_x·x + u_y·y + u_1 stored as (u_x, u_y, u_1) and evaluated as (u_1 + u_x·x) + u_y·y.
+A pixel's index in ``pixel`` (row·W + col) gives its NDC through the tables ``xs`` (per column)
+and ``ys`` (per row) of :func:`explorer.rays.ndc_axes`; the pixels must ascend (as
+:func:`coverage` lists them), so that the row is found by stepping forwards instead of by an
+integer division per pixel.  ``local`` is each pixel's row in the tables of visible triangles.
 """
 
 from __future__ import annotations
@@ -32,6 +36,94 @@ from numba import njit
 SURFACE_MAPS = ("det", "t", "normal_x", "normal_y", "normal_z")
 #: The columns of the weights table: the maps det, w₁ and w₂ numerators.
 WEIGHT_MAPS = ("det", "w1", "w2")
+
+
+Vector = tuple[float, float, float]
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _dot(a: Vector, b: Vector) -> float:
+    return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _cross(a: Vector, b: Vector) -> Vector:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _map(f: Vector, ux: Vector, uy: Vector, u1: Vector, k: float) -> Vector:
+    """f·u(x, y)·k as a map's coefficients, u(x, y) = u_x·x + u_y·y + u_1."""
+    return (_dot(f, ux) * k, _dot(f, uy) * k, _dot(f, u1) * k)
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _row(a: np.ndarray, t: int) -> Vector:
+    return (a[0, t], a[1, t], a[2, t])
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _put(out: np.ndarray, f: int, k: int, m: Vector) -> None:
+    """Map number k of row f: its coefficients u_x, u_y, u_1."""
+    out[f, 3 * k], out[f, 3 * k + 1], out[f, 3 * k + 2] = m
+
+
+@njit(nogil=True, cache=True)
+def triangle_maps(faces: np.ndarray, frames: np.ndarray, parallel: bool, varying: np.ndarray,
+                  constant: np.ndarray, surface: bool) -> np.ndarray:
+    """Möller–Trumbore for each triangle of ``faces``, as affine maps of the pixel's NDC (x, y).
+
+    With s = o − p₀ and N = e₁ × e₂ the ray o + t·d meets the triangle where
+    det = −d·N, w₁ = d·(e₂ × s)/det, w₂ = d·(s × e₁)/det, t = s·N/det.  For a perspective camera
+    s is constant per triangle and d affine in (x, y); for a parallel one d is constant and s
+    affine — either way det and the numerators of w₁, w₂ and t are affine in (x, y):
+    barycentrics are ratios of affine functions (perspective-correct interpolation).  So is the
+    interpolated normal: n₀ + w₁·(n₁ − n₀) + w₂·(n₂ − n₀) = [n₀·det + (n₁ − n₀)·w₁num +
+    (n₂ − n₀)·w₂num]/det, whose numerator has n's direction up to the sign of det (which the
+    two-sided flip settles anyway).  All maps of a triangle are scaled by the same 1/|N|
+    (ratios unchanged), so det = −d·N̂; a degenerate triangle (N = 0) keeps the scale 1.
+
+    ``frames`` (6, 3, T): p₀, e₁, e₂, n₀, n₁ − n₀, n₂ − n₀ of every triangle; ``varying`` and
+    ``constant`` as for :func:`surface`.  Returns the :data:`SURFACE_MAPS` (``surface``) or the
+    :data:`WEIGHT_MAPS` table, one row per triangle of ``faces``.
+    """
+    ux = (varying[0, 0], varying[0, 1], varying[0, 2])
+    uy = (varying[1, 0], varying[1, 1], varying[1, 2])
+    u1 = (varying[2, 0], varying[2, 1], varying[2, 2])
+    fixed = (constant[0], constant[1], constant[2])
+    out = np.empty((faces.size, 15 if surface else 9))
+    for f in range(faces.size):
+        t = faces[f]
+        p0, e1, e2 = _row(frames[0], t), _row(frames[1], t), _row(frames[2], t)
+        n = _cross(e1, e2)
+        n_len = np.sqrt(_dot(n, n))
+        k = 1.0 / n_len if n_len > 0.0 else 1.0
+        if parallel:                                 # d constant, s = u_x·x + u_y·y + (u_1 − p₀)
+            d = fixed
+            s1 = (u1[0] - p0[0], u1[1] - p0[1], u1[2] - p0[2])
+            det = (0.0, 0.0, -_dot(n, d) * k)
+            w1, w2 = _map(_cross(d, e2), ux, uy, s1, k), _map(_cross(e1, d), ux, uy, s1, k)
+            t_map = _map(n, ux, uy, s1, k)
+        else:                                        # s = eye − p₀ constant, d = u_x·x + u_y·y + u_1
+            s = (fixed[0] - p0[0], fixed[1] - p0[1], fixed[2] - p0[2])
+            m = _map(n, ux, uy, u1, k)
+            det = (-m[0], -m[1], -m[2])
+            w1, w2 = _map(_cross(e2, s), ux, uy, u1, k), _map(_cross(s, e1), ux, uy, u1, k)
+            t_map = (0.0, 0.0, _dot(s, n) * k)
+        _put(out, f, 0, det)
+        if not surface:
+            _put(out, f, 1, w1)
+            _put(out, f, 2, w2)
+            continue
+        _put(out, f, 1, t_map)
+        n0, dn1, dn2 = _row(frames[3], t), _row(frames[4], t), _row(frames[5], t)
+        for i in range(3):                           # n₀·det + (n₁ − n₀)·w₁ + (n₂ − n₀)·w₂
+            for j in range(3):
+                c = dn1[i] * w1[j] + dn2[i] * w2[j]
+                if j == 2 or not parallel:           # a parallel camera's det has no x, y terms
+                    c += n0[i] * det[j]
+                out[f, 6 + 3 * i + j] = c
+    return out
 
 
 @njit(nogil=True, cache=True, inline="always")

@@ -12,10 +12,11 @@ For every covered pixel we know *which* triangle is seen (:mod:`explorer.raster`
    (two-sided lighting: n·(−d) < 0 → n := −n).
 
 The ray is affine in the pixel's NDC (x, y), so per triangle Möller–Trumbore's determinant and
-numerators are affine maps of (x, y) (:class:`TriangleMaps`): they are set up once per visible
-triangle, and per pixel only their three coefficients are gathered and evaluated.  Everything is
-structure-of-arrays — one float64 column per coordinate — and the per-pixel work runs block by
-block, in bands over the cores (:mod:`explorer.bands`).
+numerators are affine maps of (x, y) (:func:`explorer.kernels.triangle_maps`): they are set up
+once per visible triangle, and per pixel only their three coefficients are read and evaluated.
+Both steps are compiled loops (:mod:`explorer.kernels`); the results are kept structure-of-arrays
+— one float64 column per coordinate — and the per-pixel work runs in bands over the cores
+(:mod:`explorer.bands`).
 
 Barycentrics are not clamped: where VTK's rasterizer and the exact ray disagree on a shared
 edge (a tie within its sub-pixel precision) a weight can be slightly negative, which
@@ -61,6 +62,7 @@ class TriangleTable:
     n0: Columns
     dn1: Columns                     # n₁ − n₀
     dn2: Columns                     # n₂ − n₀
+    frames: np.ndarray               # (6, 3, T): the six columns above, the rows of one array
     cull: str = "none"               # "back"/"front" for closed, consistently wound meshes
 
     @property
@@ -85,9 +87,11 @@ def triangle_table(mesh: Any) -> TriangleTable:
     normals = np.asarray(mesh.point_data["Normals"], dtype=np.float64)
     p = [points[corners[:, i]] for i in range(3)]
     n = [normals[corners[:, i]] for i in range(3)]
+    frames = np.ascontiguousarray(np.stack([p[0], p[1] - p[0], p[2] - p[0],
+                                            n[0], n[1] - n[0], n[2] - n[0]]).transpose(0, 2, 1))
+    p0, e1, e2, n0, dn1, dn2 = (tuple(f) for f in frames)
     return TriangleTable(corners=corners, points=_columns(points), normals=_columns(normals),
-                         p0=_columns(p[0]), e1=_columns(p[1] - p[0]), e2=_columns(p[2] - p[0]),
-                         n0=_columns(n[0]), dn1=_columns(n[1] - n[0]), dn2=_columns(n[2] - n[0]),
+                         p0=p0, e1=e1, e2=e2, n0=n0, dn1=dn1, dn2=dn2, frames=frames,
                          cull=culling(points, corners))
 
 
@@ -147,76 +151,6 @@ def coverage(ids: np.ndarray, n_triangles: int) -> Coverage:
 #: Runs ``job(block)`` over blocks covering ``range(n)``: :class:`explorer.bands.Bands` or ``serial``.
 BandRunner = Callable[..., None]
 
-MaybeZero = np.ndarray | None           #: a coefficient column, or None for zero
-Map = tuple[MaybeZero, MaybeZero, np.ndarray]   #: u(x, y) = u_x·x + u_y·y + u_1 per triangle
-
-
-@dataclass(frozen=True, eq=False)
-class TriangleMaps:
-    """Möller–Trumbore for each visible triangle, as functions of the pixel's NDC (x, y).
-
-    With s = o − p₀ and N = e₁ × e₂ the ray o + t·d meets the triangle where
-    det = −d·N, w₁ = d·(e₂ × s)/det, w₂ = d·(s × e₁)/det, t = s·N/det.  For a perspective camera
-    s is constant per triangle and d affine in (x, y); for a parallel one d is constant and s
-    affine — either way ``det`` and the numerators ``w1``, ``w2``, ``t`` are affine in (x, y):
-    barycentrics are ratios of affine functions (perspective-correct interpolation).  So is the
-    interpolated normal: n₀ + w₁·(n₁ − n₀) + w₂·(n₂ − n₀) = [n₀·det + (n₁ − n₀)·w₁num +
-    (n₂ − n₀)·w₂num]/det, and the numerator ``normal`` (one affine map per component) has n's
-    direction up to the sign of det, which the two-sided flip settles anyway.
-
-    All maps of a triangle are scaled by the same 1/|N| (ratios unchanged), so det = −d·N̂.
-    """
-
-    det: Map
-    w1: Map
-    w2: Map
-    t: Map
-    normal: tuple[Map, Map, Map]
-
-
-def triangle_maps(rays: Rays, p0: Columns, e1: Columns, e2: Columns, n0: Columns,
-                  dn1: Columns, dn2: Columns) -> TriangleMaps:
-    """The :class:`TriangleMaps` of triangles given column-wise by p₀, e₁, e₂, n₀, n₁ − n₀, n₂ − n₀."""
-    n = _cross(e1, e2)
-    n_len = np.sqrt(dot_columns(n, n))
-    k = np.divide(1.0, n_len, out=np.ones_like(n_len), where=n_len > 0)   # degenerate: any scale
-    ux, uy, u1 = rays.varying
-    if not rays.parallel:                          # s = eye − p₀ per triangle, d = ux·x + uy·y + u1
-        s = tuple(e - p for e, p in zip(rays.constant, p0, strict=True))
-
-        def map_of(f: Columns) -> Map:             # f·d(x, y)·k
-            return dot_columns(f, ux) * k, dot_columns(f, uy) * k, dot_columns(f, u1) * k
-        nx, ny, n1 = map_of(n)
-        det: Map = (-nx, -ny, -n1)                 # type: ignore[operator]
-        w1, w2 = map_of(_cross(e2, s)), map_of(_cross(s, e1))
-        t: Map = (None, None, dot_columns(s, n) * k)
-    else:                                          # d constant, s = ux·x + uy·y + (u1 − p₀)
-        d = rays.constant
-        s1 = tuple(c - p for c, p in zip(u1, p0, strict=True))
-
-        def map_of(f: Columns) -> Map:             # f·s(x, y)·k
-            return dot_columns(f, ux) * k, dot_columns(f, uy) * k, dot_columns(f, s1) * k
-        det = (None, None, -dot_columns(n, d) * k)
-        w1, w2, t = map_of(_cross(d, e2)), map_of(_cross(e1, d)), map_of(n)
-
-    def normal_map(i: int) -> Map:                 # n₀·det + (n₁ − n₀)·w₁ + (n₂ − n₀)·w₂, per coefficient
-        out = []
-        for j in range(3):
-            c = dn1[i] * w1[j] + dn2[i] * w2[j]    # type: ignore[operator]
-            if det[j] is not None:
-                c += n0[i] * det[j]
-            out.append(c)
-        return tuple(out)                          # type: ignore[return-value]
-    return TriangleMaps(det=det, w1=w1, w2=w2, t=t, normal=(normal_map(0), normal_map(1), normal_map(2)))
-
-
-def _packed(maps: tuple[Map, ...]) -> np.ndarray:
-    """The maps as one (F, 3·k) table for :mod:`explorer.kernels`: per triangle u_x, u_y, u_1 of
-    each map in turn (a missing coefficient is 0)."""
-    columns = [np.zeros_like(m[2]) if c is None else c for m in maps for c in m]
-    return np.stack(columns, axis=1)                  # C-contiguous: one row per triangle
-
-
 @dataclass(eq=False)
 class Reconstruction:
     """What each covered pixel sees: on first use, its barycentric weights w₀, w₁, w₂, its
@@ -230,7 +164,6 @@ class Reconstruction:
     cover: Coverage
     table: TriangleTable
     rays: Rays
-    maps: TriangleMaps
     min_det: float
     run: BandRunner = serial
     _cache: dict[str, Any] = field(default_factory=dict)
@@ -277,6 +210,19 @@ class Reconstruction:
         """n ∝ n₀ + w₁·(n₁ − n₀) + w₂·(n₂ − n₀), turned towards the camera (n·d ≤ 0): two-sided."""
         return self._surface()[1]
 
+    def maps(self, *, surface: bool) -> np.ndarray:
+        """The per-triangle affine maps of the visible triangles (:func:`explorer.kernels.triangle_maps`):
+        the :data:`~explorer.kernels.SURFACE_MAPS` or the :data:`~explorer.kernels.WEIGHT_MAPS`."""
+        key = "surface maps" if surface else "weight maps"
+        if key not in self._cache:
+            self._cache[key] = kernels.triangle_maps(self.cover.faces, self.table.frames,
+                                                     self.rays.parallel, *self._ray_arrays(), surface)
+        return self._cache[key]
+
+    def _ray_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """The rays' affine part (3, 3) (rows u_x, u_y, u_1) and constant vector (3,)."""
+        return np.array(self.rays.varying, dtype=np.float64), np.array(self.rays.constant, dtype=np.float64)
+
     def _per_pixel(self, kernel: Callable[..., None], inputs: tuple[Any, ...],
                    outputs: tuple[np.ndarray, ...]) -> np.ndarray:
         """Run ``kernel(start, stop, pixel, local, width, xs, ys, *inputs, min_det, inv_det,
@@ -295,8 +241,7 @@ class Reconstruction:
     def _weights(self) -> tuple[np.ndarray, np.ndarray]:
         if "w" not in self._cache:
             w = np.empty((2, self.pixel.size))
-            m = self.maps
-            inv_det = self._per_pixel(kernels.weights, (_packed((m.det, m.w1, m.w2)),), (w,))
+            inv_det = self._per_pixel(kernels.weights, (self.maps(surface=False),), (w,))
             w[:, inv_det == 0.0] = 1.0 / 3.0
             self._cache["w"] = (w[0], w[1])
         return self._cache["w"]
@@ -309,9 +254,8 @@ class Reconstruction:
     def _compute_surface(self) -> tuple[Columns, Columns]:
         n_px = self.pixel.size
         p, nrm = np.empty((3, n_px)), np.empty((3, n_px))
-        m, rays = self.maps, self.rays
-        table = _packed((m.det, m.t, *m.normal))
-        inputs = (table, rays.parallel, np.array(rays.varying), np.array(rays.constant, dtype=np.float64))
+        rays = self.rays
+        inputs = (self.maps(surface=True), rays.parallel, *self._ray_arrays())
         inv_det = self._per_pixel(kernels.surface, inputs, (p, nrm))
         position, normal = (p[0], p[1], p[2]), (nrm[0], nrm[1], nrm[2])
         along = np.flatnonzero(inv_det == 0.0)
@@ -338,16 +282,12 @@ class Reconstruction:
 
 def reconstruct(cover: Coverage, matrices: CameraMatrices, table: TriangleTable,
                 run: BandRunner = serial) -> Reconstruction:
-    """Where each covered pixel's ray meets its triangle: the :class:`TriangleMaps` of the visible
-    triangles; per pixel, 1/det, the barycentrics, positions and normals follow on first use
-    (band by band through ``run``)."""
+    """Where each covered pixel's ray meets its triangle.  Computed on first use: the affine maps
+    of the visible triangles, then per pixel 1/det, the barycentrics, positions and normals (band
+    by band through ``run``)."""
     rays = camera_rays(matrices)
-    f = cover.faces
-    maps = triangle_maps(rays, *(tuple(c[f] for c in cols) for cols in
-                                 (table.p0, table.e1, table.e2, table.n0, table.dn1, table.dn2)))
     # |d| bounds: the direction is affine in (x, y), so its components peak at the screen's corners
     corner = np.array([[sx, sy, 1.0] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)])
     d_max = (float(np.abs(corner @ np.array(rays.varying)).max()) if not rays.parallel
              else float(np.abs(rays.constant).max()))
-    return Reconstruction(cover=cover, table=table, rays=rays, maps=maps,
-                          min_det=PARALLEL_EPS * d_max, run=run)
+    return Reconstruction(cover=cover, table=table, rays=rays, min_det=PARALLEL_EPS * d_max, run=run)

@@ -132,34 +132,36 @@ def sparse_ids(rng, width, height, n_triangles):
 
 
 def numpy_evaluation(rec, width, height):
-    """The maps evaluated with whole-array numpy in the order the kernels document:
+    """The per-triangle maps evaluated with whole-array numpy in the order the kernels document:
     u = (u_1 + u_x·x) + u_y·y per map, ray part (u_x·x + u_1) + u_y·y, p = t·d + o."""
     row, col = np.divmod(rec.pixel, width)
     xs, ys = ndc_axes(width, height)
     x, y, local = xs[col], ys[row], rec.cover.local
+    surface, weights = rec.maps(surface=True), rec.maps(surface=False)
 
-    def at(m):
-        ux, uy, u1 = (np.zeros_like(m[2]) if c is None else c for c in m)
-        return (u1[local] + ux[local] * x) + uy[local] * y
-    det = at(rec.maps.det)
+    def at(table, k):
+        ux, uy, u1 = (table[local, 3 * k + j] for j in range(3))
+        return (u1 + ux * x) + uy * y
+    det = at(surface, 0)
+    assert np.array_equal(det, at(weights, 0))
     ok = np.abs(det) > rec.min_det
     inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
     ux, uy, u1 = rec.rays.varying
     moving = [(ux[j] * x + u1[j]) + uy[j] * y for j in range(3)]
     fixed = [np.full_like(x, c) for c in rec.rays.constant]
     o, d = (moving, fixed) if rec.rays.parallel else (fixed, moving)
-    t = at(rec.maps.t) * inv
+    t = at(surface, 1) * inv
     p = [t * d[j] + o[j] for j in range(3)]
-    n = [at(rec.maps.normal[j]) for j in range(3)]
+    n = [at(surface, 2 + j) for j in range(3)]
     away = (n[0] * d[0] + n[1] * d[1]) + n[2] * d[2] > 0.0
     n = [np.where(away, -c, c) for c in n]
-    return inv, at(rec.maps.w1) * inv, at(rec.maps.w2) * inv, p, n
+    return inv, at(weights, 1) * inv, at(weights, 2) * inv, p, n
 
 
 @pytest.mark.parametrize("kind", sorted(CAMERAS))
 def test_compiled_loops_compute_the_numpy_formulas_bit_for_bit(kind):
-    """explorer.kernels promises the same arithmetic in the same order as whole-array numpy
-    (no fast-math, no fused multiply-add): equal to the last bit, not just close."""
+    """The per-pixel loops of explorer.kernels promise the same arithmetic in the same order as
+    whole-array numpy (no fast-math, no fused multiply-add): equal to the last bit, not just close."""
     rng = np.random.default_rng(11)
     mesh = random_mesh(rng, 40)
     width, height = 37, 23                                   # rows not a power of two
@@ -214,3 +216,18 @@ def test_coverage_refuses_an_id_beyond_the_mesh():
     ids = np.array([[0, 1], [-1, 7]], dtype=np.int32)
     with pytest.raises(ValueError, match="beyond the mesh"):
         coverage(ids, 5)
+
+
+def test_a_degenerate_triangle_takes_its_centroid():
+    """Zero area (N = e₁ × e₂ = 0): no plane to intersect, det = 0 for every ray; such pixels
+    take the centroid like rays along a plane, with finite numbers throughout."""
+    points = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]])    # on a line
+    mesh = pv.PolyData(points, faces=[3, 0, 1, 2])
+    mesh.point_data["Normals"] = np.tile([0.0, 0.0, 1.0], (3, 1))
+    ids = np.full((4, 4), -1, dtype=np.int32)
+    ids[1, 1:3] = 0
+    rec = reconstruct(coverage(ids, 1), camera_matrices(CAMERAS["perspective"], 1.0), triangle_table(mesh))
+    assert rec.along.tolist() == [0, 1]
+    np.testing.assert_allclose(np.stack([rec.w0, rec.w1, rec.w2]), 1 / 3)
+    assert all(np.isfinite(c).all() for c in (*rec.position, *rec.normal))
+    np.testing.assert_allclose([c[0] for c in rec.normal], [0.0, 0.0, 1.0])   # towards the camera
