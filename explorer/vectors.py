@@ -141,7 +141,32 @@ def normalize_columns(a: Columns) -> tuple[Columns, np.ndarray]:
     # (even a subnormal one) is >= SMALLEST and divides as usual
     safe = np.maximum(length, SMALLEST)
     x, y, z = a
-    return (x / safe, y / safe, z / safe), length
+    unit = (x / safe, y / safe, z / safe)
+    if length.min(initial=np.inf) < NORMAL_MIN:
+        _renormalize_subnormal(a, length, unit)
+    return unit, length
+
+
+#: The smallest positive normal float64: below it a length keeps fewer than 52 bits.
+NORMAL_MIN = float(np.finfo(np.float64).tiny)
+
+
+def _renormalize_subnormal(a: Columns, length: np.ndarray, unit: Columns) -> None:
+    """Rows of ``unit`` whose |a| is subnormal, redone from the rescaled components.
+
+    A subnormal |a| is rounded to a multiple of 2⁻¹⁰⁷⁴, so a/|a| can be far from unit length:
+    a = (0, 5e-324, 5e-324) has |a| = 5e-324 after rounding, and a/|a| = (0, 1, 1) — longer
+    than 1, so n·l could exceed 1.  Divided by its largest component, a becomes s with
+    max |s_i| = 1, whose length is a normal number in [1, √3], and s/|s| is a unit vector again.
+    """
+    rows = np.flatnonzero((length > 0) & (length < NORMAL_MIN))
+    parts = [c[rows] for c in a]
+    big = np.maximum(np.maximum(np.abs(parts[0]), np.abs(parts[1])), np.abs(parts[2]))
+    scaled = [c / big for c in parts]
+    with np.errstate(under="ignore"):                  # a component far below the largest may vanish
+        s_len = np.sqrt(scaled[0] * scaled[0] + scaled[1] * scaled[1] + scaled[2] * scaled[2])
+    for u, c in zip(unit, scaled, strict=True):
+        u[rows] = c / s_len
 
 
 def _careful_length(x: np.ndarray, y: np.ndarray, z: np.ndarray, length: np.ndarray) -> np.ndarray:

@@ -293,6 +293,20 @@ def test_mixed_tiny_and_huge_normals_in_one_array():
     assert rgb[:, 0].tolist() == [1.0, 1.0, 1.0, 1.0, 0.0]
 
 
+@pytest.mark.parametrize("normal", [(0.0, 5e-324, 5e-324), (5e-324, 1e-323, -1.5e-323),
+                                    (-3e-310, 2e-310, 1e-323), (1e-309, 0.0, 0.0)])
+def test_a_subnormal_normal_is_normalized_to_unit_length(normal):
+    """|n| subnormal is rounded to a multiple of 2⁻¹⁰⁷⁴, so n/|n| may be far from unit length
+    ((0, 5e-324, 5e-324)/5e-324 = (0, 1, 1)); the normal must still become a unit vector in the
+    direction the numbers represent, or n·l > 1 breaks the energy bound (found by hypothesis)."""
+    n = np.array(normal)
+    direction = tuple(n / np.abs(n).max() / np.linalg.norm(n / np.abs(n).max()))
+    mat = ex.Material(color=(1, 1, 1), ka=0.0, kd=1.0, ks=0.0)
+    lit = shade(np.zeros((1, 3)), n[None], mat, [ex.DirectionalLight(direction=tuple(-c for c in direction))],
+                view_direction=(0, 0, -1))
+    assert lit[0, 0] == pytest.approx(1.0, abs=1e-15)        # n·l = 1 exactly along n, not more
+
+
 # --- the viewer exactly at a point ------------------------------------------------------------
 
 @pytest.mark.parametrize("model", MODELS)
