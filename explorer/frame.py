@@ -85,7 +85,9 @@ class Frame:
             if not w >= 1.0 or not np.isfinite(w):
                 raise ValueError(f"white must be a finite number >= 1, got {white!r}")
             e = tonemap(e, w)
-        return np.rint(np.clip(e, 0.0, 1.0) * 255.0).astype(np.uint8)
+        levels = np.clip(e, 0.0, 1.0)                   # one temporary, then in place
+        levels *= 255.0
+        return np.rint(levels, out=levels).astype(np.uint8)
 
     def sample(self, row: int, col: int) -> PixelSample | None:
         """What pixel (row, col) was computed from (row 0 at the top); None on the background."""
