@@ -89,3 +89,41 @@ def test_closed_worker_refuses_work():
     w.close()
     with pytest.raises(RuntimeError, match="closed"):
         w.submit(1)
+
+
+def test_an_idle_job_waits_for_a_pause_and_the_newest_one_wins():
+    """when_idle work (the insight cards) runs only once nothing arrived for its delay: frames
+    that keep coming postpone it, a newer idle job replaces the older one, and it never runs
+    while a frame waits."""
+    import time
+
+    order = []
+    w = Worker(lambda job: order.append(f"frame {job}"), lambda job, result: None)
+    try:
+        w.when_idle(lambda: order.append("idle old"), 1.0)
+        for job in range(5):                        # a frame every 0.05 s: never quiet for 1 s
+            w.submit(job)
+            w.when_idle(lambda job=job: order.append(f"idle after {job}"), 1.0)
+            time.sleep(0.05)
+        assert not any(o.startswith("idle") for o in order)
+        assert w.busy                               # the idle job still waits
+        assert w.wait_idle(10)
+        assert order == [f"frame {j}" for j in range(5)] + ["idle after 4"]
+    finally:
+        w.close()
+
+
+def test_an_idle_job_that_fails_does_not_stop_the_worker():
+    results = []
+    w = Worker(lambda job: job, lambda job, result: results.append(result))
+    try:
+        w.when_idle(lambda: 1 / 0, 0.0)
+        assert w.wait_idle(10)
+        w.submit("still serving")
+        assert w.wait_idle(10)
+        assert results == ["still serving"]
+        w.close()
+        w.when_idle(lambda: results.append("after close"), 0.0)   # dropped, no error
+        assert results == ["still serving"]
+    finally:
+        w.close()

@@ -36,8 +36,18 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--
                  "--disable-sync"]
 GOAL = "slider: median <= 80 ms, p95 <= 150 ms; 60 Hz drag settles <= 200 ms after release"
 
+# both images decoded; img.decode() rejects when a newer src replaces the one being decoded (a
+# newer frame arrived meanwhile, as when frames come quickly): then wait for that one instead
+DECODED_JS = """const decoded = async (a, b) => {
+    for (let tries = 0; ; tries++) {
+      try { await Promise.all([a.decode(), b.decode()]); return; }
+      catch (e) { if (tries > 100) throw e; }
+    }
+  };"""
+
 # one key press on the k_s slider → ms until both views show a new, decoded, painted image
 SLIDER_JS = """async (key) => {
+  """ + DECODED_JS + """
   const a = document.querySelector('#img-phong'), b = document.querySelector('#img-blinn');
   const thumb = document.querySelector('#ctl-ks [role=slider]');
   const old = [a.getAttribute('src'), b.getAttribute('src')];
@@ -49,13 +59,14 @@ SLIDER_JS = """async (key) => {
   });
   thumb.dispatchEvent(new KeyboardEvent('keydown', {key, code: key, bubbles: true, cancelable: true}));
   await done;
-  await Promise.all([a.decode(), b.decode()]);
+  await decoded(a, b);
   await new Promise(r => requestAnimationFrame(() => r()));
   return performance.now() - t0;
 }"""
 
 # a 60 Hz drag of `moves` pointer events; → ms from release until the last camera is painted
 DRAG_JS = """async (moves) => {
+  """ + DECODED_JS + """
   const a = document.querySelector('#img-phong'), b = document.querySelector('#img-blinn');
   const s = window.trame.state, box = a.getBoundingClientRect();
   const at = (i) => ({clientX: box.left + box.width / 2 + 3 * i, clientY: box.top + box.height / 2 + i,
@@ -73,7 +84,7 @@ DRAG_JS = """async (moves) => {
   for (let k = 1; ; k++) {
     if (s.get('shown_param') === target && a.getAttribute('src') === s.get('img_phong')
         && b.getAttribute('src') === s.get('img_blinn')) {
-      await Promise.all([a.decode(), b.decode()]);
+      await decoded(a, b);
       await new Promise(r => requestAnimationFrame(() => r()));
       const painted = performance.now();
       const again = await window.trame.trigger('scene_link');

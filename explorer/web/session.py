@@ -39,6 +39,9 @@ from .worker import Worker
 VIEW_KEYS = {"phong": "phong", "blinn-phong": "blinn"}
 #: Page keys the session listens to besides the scene's own (see :data:`state.SCENE_KEYS`).
 OPTION_KEYS = ("h_log", "lock", "show_clipped", "show_diff")
+#: Seconds without a new frame before the insight cards (lobe, formula) are brought up to date:
+#: longer than the gap between two slider steps, so that dragging never waits for them.
+INSIGHT_DELAY = 0.15
 #: Colours given to new lights, one per slot.
 NEW_LIGHT_COLORS = ((1.0, 1.0, 1.0), (1.0, 0.85, 0.7), (0.7, 0.85, 1.0), (0.85, 1.0, 0.75))
 NEW_LIGHT_PLACES = ((40.0, 35.0, 5.0), (-50.0, 20.0, 4.0), (150.0, 40.0, 5.0), (-140.0, -20.0, 5.0))
@@ -294,8 +297,8 @@ class Session:
         updates["busy"] = self.worker.frame_pending
         updates["frame_count"] = self.worker.completed
         self._publish(updates)
-        if not self.worker.frame_pending:          # insight only when no newer frame waits
-            self._publish_insight(job.scene, frames, job.probe_at)
+        # the insight cards (a mathtext formula: ~0.1 s) once the user pauses: never before a frame
+        self.worker.when_idle(lambda: self._publish_insight(job.scene, frames, job.probe_at), INSIGHT_DELAY)
 
     def _publish_insight(self, scene: Scene, frames: Mapping[str, Any], probe_at: Any) -> None:
         from .insights import insight_updates

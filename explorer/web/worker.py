@@ -1,6 +1,6 @@
 """Shading off the event loop, "latest wins": a fast slider drag never builds a backlog.
 
-One background thread does all rendering (VTK's off-screen context stays on that thread).  Two
+One background thread does all rendering (VTK's off-screen context stays on that thread).  Three
 kinds of work reach it:
 
 - :meth:`Worker.submit` — a frame request.  At most one waits: a newer request *replaces* the
@@ -8,6 +8,10 @@ kinds of work reach it:
   thread goes straight to the newest values.
 - :meth:`Worker.call` — a task that must run exactly once in order (load a mesh, compose a
   screenshot); it returns a :class:`concurrent.futures.Future`.  Tasks go before frame requests.
+- :meth:`Worker.when_idle` — work that can wait until the user pauses (the insight cards): it
+  runs once nothing else has arrived for its delay; a newer one replaces it.  While a slider is
+  dragged it never runs, so it never makes a frame wait; it runs on this same thread because in
+  a second thread its pure-Python work would hold the GIL against every numpy call of a frame.
 
 Results are handed to ``on_result(job, result)`` / ``on_error(job, exception)`` on the worker
 thread; the web app hops back to its event loop from there.
@@ -15,7 +19,9 @@ thread; the web app hops back to its event loop from there.
 
 from __future__ import annotations
 
+import logging
 import threading
+import time
 from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future
@@ -49,6 +55,8 @@ class Worker(Generic[J, R]):
         self._lock = threading.Condition()
         self._pending: tuple[J] | None = None          # the one waiting frame request
         self._tasks: deque[tuple[Callable[[], Any], Future[Any]]] = deque()
+        self._idle: tuple[Callable[[], Any], float] | None = None   # (work, delay in s)
+        self._quiet_since = time.monotonic()    # when the last frame or task ended
         self._busy = False
         self._closed = False
         self.submitted = 0   #: frame requests received
@@ -80,11 +88,21 @@ class Worker(Generic[J, R]):
             self._lock.notify()
         return future
 
+    def when_idle(self, fn: Callable[[], Any], delay: float) -> None:
+        """Run ``fn()`` on the worker thread once no frame or task has run for ``delay`` seconds;
+        replaces an idle job that has not started.  After :meth:`close` it is dropped (a frame
+        finishing during shutdown may still ask).  An error in ``fn`` is logged."""
+        with self._lock:
+            if self._closed:
+                return
+            self._idle = (fn, delay)
+            self._lock.notify()
+
     @property
     def busy(self) -> bool:
-        """Whether something runs or waits."""
+        """Whether something runs or waits (an idle job included)."""
         with self._lock:
-            return self._busy or self._pending is not None or bool(self._tasks)
+            return self._busy or self._pending is not None or bool(self._tasks) or self._idle is not None
 
     @property
     def pending(self) -> bool:
@@ -99,16 +117,17 @@ class Worker(Generic[J, R]):
             return self._pending is not None
 
     def wait_idle(self, timeout: float | None = None) -> bool:
-        """Block until nothing runs or waits (for tests and scripts); False on timeout."""
+        """Block until nothing runs or waits, an idle job included (for tests and scripts);
+        False on timeout."""
         with self._lock:
             return self._lock.wait_for(
-                lambda: not (self._busy or self._pending is not None or self._tasks), timeout)
+                lambda: not (self._busy or self._pending is not None or self._tasks or self._idle), timeout)
 
     def close(self, timeout: float | None = 5.0) -> None:
         """Stop after the current job; waiting frame requests are dropped, tasks are cancelled."""
         with self._lock:
             self._closed = True
-            self._pending = None
+            self._pending = self._idle = None
             for _, future in self._tasks:
                 future.cancel()
             self._tasks.clear()
@@ -120,9 +139,21 @@ class Worker(Generic[J, R]):
 
     def _next(self) -> tuple[str, Any] | None:
         with self._lock:
+            if self._busy:                      # a frame or task just ended
+                self._quiet_since = time.monotonic()
             self._busy = False
             self._lock.notify_all()
-            self._lock.wait_for(lambda: self._closed or self._tasks or self._pending is not None)
+            while not (self._closed or self._tasks or self._pending is not None):
+                if self._idle is None:
+                    self._lock.wait()
+                    continue
+                fn, delay = self._idle
+                left = self._quiet_since + delay - time.monotonic()
+                if left <= 0:                   # quiet long enough: the idle job's turn
+                    self._idle = None
+                    self._busy = True
+                    return "idle", fn
+                self._lock.wait(left)
             if self._closed:
                 return None
             self._busy = True
@@ -134,6 +165,12 @@ class Worker(Generic[J, R]):
     def _loop(self) -> None:
         while (item := self._next()) is not None:
             kind, payload = item
+            if kind == "idle":
+                try:
+                    payload()
+                except Exception:  # noqa: BLE001 - a bug there must not stop the frames
+                    logging.getLogger(__name__).exception("idle job failed")
+                continue
             if kind == "task":
                 fn, future = payload
                 if future.set_running_or_notify_cancel():
