@@ -41,7 +41,7 @@ VIEW_KEYS = {"phong": "phong", "blinn-phong": "blinn"}
 OPTION_KEYS = ("h_log", "lock", "show_clipped", "show_diff")
 #: Seconds without a new frame before the insight cards (lobe, formula) are brought up to date:
 #: longer than the gap between two slider steps, so that dragging never waits for them.
-INSIGHT_DELAY = 0.15
+INSIGHT_DELAY = 0.3
 #: Colours given to new lights, one per slot.
 NEW_LIGHT_COLORS = ((1.0, 1.0, 1.0), (1.0, 0.85, 0.7), (0.7, 0.85, 1.0), (0.85, 1.0, 0.75))
 NEW_LIGHT_PLACES = ((40.0, 35.0, 5.0), (-50.0, 20.0, 4.0), (150.0, 40.0, 5.0), (-140.0, -20.0, 5.0))
