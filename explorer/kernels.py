@@ -58,8 +58,9 @@ def _map(f: Vector, ux: Vector, uy: Vector, u1: Vector, k: float) -> Vector:
 
 
 @njit(nogil=True, cache=True, inline="always")
-def _row(a: np.ndarray, t: int) -> Vector:
-    return (a[0, t], a[1, t], a[2, t])
+def _row(a: np.ndarray, i: int) -> Vector:
+    """Column i of a (3, T) array as a vector."""
+    return (a[0, i], a[1, i], a[2, i])
 
 
 @njit(nogil=True, cache=True, inline="always")
@@ -93,8 +94,8 @@ def triangle_maps(faces: np.ndarray, frames: np.ndarray, parallel: bool, varying
     fixed = (constant[0], constant[1], constant[2])
     out = np.empty((faces.size, 15 if surface else 9))
     for f in range(faces.size):
-        t = faces[f]
-        p0, e1, e2 = _row(frames[0], t), _row(frames[1], t), _row(frames[2], t)
+        tri = faces[f]
+        p0, e1, e2 = _row(frames[0], tri), _row(frames[1], tri), _row(frames[2], tri)
         n = _cross(e1, e2)
         n_len = np.sqrt(_dot(n, n))
         k = 1.0 / n_len if n_len > 0.0 else 1.0
@@ -116,7 +117,7 @@ def triangle_maps(faces: np.ndarray, frames: np.ndarray, parallel: bool, varying
             _put(out, f, 2, w2)
             continue
         _put(out, f, 1, t_map)
-        n0, dn1, dn2 = _row(frames[3], t), _row(frames[4], t), _row(frames[5], t)
+        n0, dn1, dn2 = _row(frames[3], tri), _row(frames[4], tri), _row(frames[5], tri)
         for i in range(3):                           # n₀·det + (n₁ − n₀)·w₁ + (n₂ − n₀)·w₂
             for j in range(3):
                 c = dn1[i] * w1[j] + dn2[i] * w2[j]

@@ -151,6 +151,7 @@ def coverage(ids: np.ndarray, n_triangles: int) -> Coverage:
 #: Runs ``job(block)`` over blocks covering ``range(n)``: :class:`explorer.bands.Bands` or ``serial``.
 BandRunner = Callable[..., None]
 
+
 @dataclass(eq=False)
 class Reconstruction:
     """What each covered pixel sees: on first use, its barycentric weights w₀, w₁, w₂, its
