@@ -29,8 +29,23 @@ integer division per pixel.  ``local`` is each pixel's row in the tables of visi
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
-from numba import njit
+from numba import njit as _numba_njit
+
+
+def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
+    """numba's ``njit(cache=True, **options)``; where numba finds no writable place for its
+    cache (a read-only install and no writable home directory), the loops are compiled anew in
+    each process instead of failing on import."""
+    def compile_(fn: Callable[..., Any]) -> Any:
+        try:
+            return _numba_njit(cache=True, **options)(fn)
+        except RuntimeError:                   # "cannot cache function …: no locator available"
+            return _numba_njit(**options)(fn)
+    return compile_
 
 #: The columns of the surface table: the maps det, t and the normal's x, y, z numerators.
 SURFACE_MAPS = ("det", "t", "normal_x", "normal_y", "normal_z")
@@ -41,35 +56,35 @@ WEIGHT_MAPS = ("det", "w1", "w2")
 Vector = tuple[float, float, float]
 
 
-@njit(nogil=True, cache=True, inline="always")
+@njit(nogil=True, inline="always")
 def _dot(a: Vector, b: Vector) -> float:
     return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]
 
 
-@njit(nogil=True, cache=True, inline="always")
+@njit(nogil=True, inline="always")
 def _cross(a: Vector, b: Vector) -> Vector:
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@njit(nogil=True, cache=True, inline="always")
+@njit(nogil=True, inline="always")
 def _map(f: Vector, ux: Vector, uy: Vector, u1: Vector, k: float) -> Vector:
     """f·u(x, y)·k as a map's coefficients, u(x, y) = u_x·x + u_y·y + u_1."""
     return (_dot(f, ux) * k, _dot(f, uy) * k, _dot(f, u1) * k)
 
 
-@njit(nogil=True, cache=True, inline="always")
+@njit(nogil=True, inline="always")
 def _row(a: np.ndarray, i: int) -> Vector:
     """Column i of a (3, T) array as a vector."""
     return (a[0, i], a[1, i], a[2, i])
 
 
-@njit(nogil=True, cache=True, inline="always")
+@njit(nogil=True, inline="always")
 def _put(out: np.ndarray, f: int, k: int, m: Vector) -> None:
     """Map number k of row f: its coefficients u_x, u_y, u_1."""
     out[f, 3 * k], out[f, 3 * k + 1], out[f, 3 * k + 2] = m
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True)
 def triangle_maps(faces: np.ndarray, frames: np.ndarray, parallel: bool, varying: np.ndarray,
                   constant: np.ndarray, surface: bool) -> np.ndarray:
     """Möller–Trumbore for each triangle of ``faces``, as affine maps of the pixel's NDC (x, y).
@@ -127,27 +142,27 @@ def triangle_maps(faces: np.ndarray, frames: np.ndarray, parallel: bool, varying
     return out
 
 
-@njit(nogil=True, cache=True, inline="always")
+@njit(nogil=True, inline="always")
 def _affine(c: np.ndarray, k: int, x: float, y: float) -> float:
     """The k-th map of coefficient row ``c`` at (x, y): (u_1 + u_x·x) + u_y·y."""
     return (c[3 * k + 2] + c[3 * k] * x) + c[3 * k + 1] * y
 
 
-@njit(nogil=True, cache=True, inline="always")
+@njit(nogil=True, inline="always")
 def _inv_det(c: np.ndarray, x: float, y: float, min_det: float) -> float:
     """1/det of the pixel's ray and triangle; 0 where |det| <= ``min_det`` (ray along the plane)."""
     det = _affine(c, 0, x, y)
     return 1.0 / det if abs(det) > min_det else 0.0
 
 
-@njit(nogil=True, cache=True, inline="always")
+@njit(nogil=True, inline="always")
 def _ray(varying: np.ndarray, j: int, x: float, y: float) -> float:
     """Component j of the ray's varying part at (x, y): (u_x·x + u_1) + u_y·y (as
     :meth:`explorer.rays.Rays.tables` splits it: a per-column and a per-row term)."""
     return (varying[0, j] * x + varying[2, j]) + varying[1, j] * y
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True)
 def surface(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: int,
             xs: np.ndarray, ys: np.ndarray, table: np.ndarray, parallel: bool,
             varying: np.ndarray, constant: np.ndarray, min_det: float,
@@ -179,7 +194,7 @@ def surface(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: 
         n[0, i], n[1, i], n[2, i] = nx, ny, nz
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True)
 def weights(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: int,
             xs: np.ndarray, ys: np.ndarray, table: np.ndarray, min_det: float,
             inv_det: np.ndarray, w: np.ndarray) -> None:
@@ -197,7 +212,7 @@ def weights(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: 
         w[1, i] = _affine(c, 2, x, y) * r
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True)
 def coverage(ids: np.ndarray, n_triangles: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The covered pixels of the flat visibility buffer ``ids`` (−1 = background) in two passes:
     (pixel, triangle, faces, local) as :class:`explorer.reconstruct.Coverage` defines them."""
@@ -232,7 +247,7 @@ def coverage(ids: np.ndarray, n_triangles: int) -> tuple[np.ndarray, np.ndarray,
     return pixel, triangle, faces, local
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True)
 def face_colours(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, corners: np.ndarray,
                  e: np.ndarray, image: np.ndarray) -> None:
     """Flat: pixels ``start:stop`` take the colour E of their triangle's one sample
@@ -243,7 +258,7 @@ def face_colours(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, co
             image[row, c] = e[s, c]
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True)
 def blend_corners(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, corners: np.ndarray,
                   w1: np.ndarray, w2: np.ndarray, e: np.ndarray, image: np.ndarray) -> None:
     """Gouraud: pixels ``start:stop`` blend their triangle's corner colours,
