@@ -86,17 +86,21 @@ def test_log_slider_of_h_and_blinn_factor(page):
 
 
 def test_consistency_lock_sum_to_one_and_kd_ks_constant(page):
+    """The rules hold exactly, not just to display precision: with k_a + k_d + k_s = 1.0000005
+    a fully lit pixel would overflow by a hair and be marked clipped."""
     page.change(lock="sum-to-one")
     m = page.session.scene.material
-    assert m.ka + m.kd + m.ks == pytest.approx(1.0)
-    page.change(kd=0.8)
-    m = page.session.scene.material
-    assert m.kd == 0.8 and m.ka + m.kd + m.ks == pytest.approx(1.0)
+    assert m.ka + m.kd + m.ks == 1.0
+    for kd in (0.8, 1 / 3, 0.123456789):
+        page.change(kd=kd)
+        m = page.session.scene.material
+        assert m.kd == kd and m.ka + m.kd + m.ks == 1.0
     page.change(lock="kd+ks-constant")
     total = m.kd + m.ks
-    page.change(ks=0.05)
-    m = page.session.scene.material
-    assert m.ks == 0.05 and m.kd + m.ks == pytest.approx(total)
+    for ks in (0.05, 2 / 7):
+        page.change(ks=ks)
+        m = page.session.scene.material
+        assert m.ks == ks and m.kd + m.ks == total
 
 
 def test_orbit_zoom_reset_move_the_camera(page):

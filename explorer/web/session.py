@@ -181,8 +181,8 @@ class Session:
             except ValueError as exc:
                 raise StateError(str(exc)) from exc
             for key, value in (("ka", ka), ("kd", kd), ("ks", ks)):
-                if key != changed[0]:
-                    values[key] = updates[key] = round(value, 6)
+                if key != changed[0]:           # unrounded: the rule holds exactly (the page
+                    values[key] = updates[key] = value   # shows two decimals anyway)
         updates["lock_total"] = round(self.lock_total, 4)
 
     def apply_scene(self, scene: Scene) -> dict[str, Any]:
