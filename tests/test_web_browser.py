@@ -254,6 +254,8 @@ def test_projector_mode_folds_the_controls_and_widens_the_views(page):
     page.wait_for_timeout(400)
     assert page.locator("#img-phong").bounding_box()["width"] > 1.5 * width
     assert page.locator(".view-title").first.evaluate("e => parseFloat(getComputedStyle(e).fontSize)") >= 32
+    side, views = page.locator("#content-side").bounding_box(), page.locator("#img-phong").bounding_box()
+    assert side is not None and side["y"] >= views["y"] + views["height"]   # the lesson column: below
     page.click("#projector-toggle")
     page.wait_for_function("() => window.trame.state.get('drawer') === true")
 
@@ -287,5 +289,13 @@ def test_a_lesson_opens_and_its_task_is_marked_done_with_the_sliders(page):
     page.wait_for_selector(".lesson-task[data-state=done]", timeout=30_000)
     page.click("#lesson-next")
     page.wait_for_function("() => window.trame.state.get('lesson').step_index === 1")
+    page.click("#projector-toggle")                           # the class sees the lesson too
+    page.wait_for_function("() => window.trame.state.get('projector') === true")
+    page.wait_for_timeout(400)
+    lesson, views = page.locator("#lesson").bounding_box(), page.locator("#img-phong").bounding_box()
+    assert lesson is not None and lesson["y"] >= views["y"] + views["height"]
+    assert page.locator(".lesson-text").first.evaluate("e => parseFloat(getComputedStyle(e).fontSize)") >= 20
+    page.click("#projector-toggle")
+    page.wait_for_function("() => window.trame.state.get('drawer') === true")
     page.click("#lesson-close")
     page.wait_for_selector("#lesson", state="detached")

@@ -261,7 +261,8 @@ class App(TrameApp):
                             views.formula_card()
                         self._panels("below")
                     if any(p.where == "side" for p in self.panels):
-                        with html.Div(classes="content-side", v_if="!projector"):
+                        # beside the views; in projector mode below them, full width (the lesson)
+                        with html.Div(classes="content-side", id="content-side"):
                             self._panels("side")
             client.ClientTriggers(mounted="trigger('open_link', [window.location.search])")
 
