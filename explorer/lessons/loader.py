@@ -57,10 +57,11 @@ _FENCE = "+++"
 
 
 def default_lessons_dir() -> Path:
-    """The course shipped with the explorer: the repository's top-level ``lessons/`` folder."""
+    """The course shipped with the explorer: ``explorer/course``, in a checkout a link to the
+    repository's top-level ``lessons/`` folder (resolved to it), in a wheel a copy of its files."""
     import explorer
 
-    return Path(explorer.__file__).resolve().parents[1] / "lessons"
+    return (Path(explorer.__file__).resolve().parent / "course").resolve()
 
 
 def course_dirs(extra: Iterable[str | os.PathLike[str]] = ()) -> list[Path]:
@@ -72,9 +73,8 @@ def lesson_files(folder: str | os.PathLike[str]) -> list[Path]:
     """The lesson files of a folder, sorted by name; ValueError if the folder does not exist."""
     path = Path(folder)
     if not path.is_dir():
-        where = " (the built-in course: the repository's lessons/ folder is missing — is the " \
-                "explorer installed from a checkout with `pip install -e .`?)" \
-            if path == default_lessons_dir() else ""
+        where = " (the built-in course: explorer/course, a link to the repository's lessons/ " \
+                "folder, is missing)" if path == default_lessons_dir() else ""
         raise ValueError(f"lessons folder {os.fspath(path)!r} does not exist{where}")
     return sorted(p for p in path.iterdir() if p.suffix == ".md" and p.is_file()
                   and p.name.lower() != "readme.md" and not p.name.startswith(("_", ".")))
