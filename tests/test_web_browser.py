@@ -299,3 +299,17 @@ def test_a_lesson_opens_and_its_task_is_marked_done_with_the_sliders(page):
     page.wait_for_function("() => window.trame.state.get('drawer') === true")
     page.click("#lesson-close")
     page.wait_for_selector("#lesson", state="detached")
+
+
+def test_the_share_link_opens_the_same_scene(page, browser):
+    set_state(page, ks=0.42)
+    shown = settle(page, lambda scene: scene.material.ks == 0.42)
+    link = page.locator("#share-link").input_value()
+    assert "?scene=" in link and "index.html" not in link        # trame serves /index.html
+    other = browser.new_context(viewport={"width": 1500, "height": 1100})
+    try:
+        pg = other.new_page()
+        pg.goto(link)
+        assert settle(pg, lambda scene: scene == shown) == shown
+    finally:
+        other.close()

@@ -10,7 +10,9 @@ from ..files import MAX_MESH_BYTES, MESH_EXTENSIONS
 from ..state import SIZES
 from . import note, select, slider, switch, tip, toggle
 
-LINK = "window.location.origin + window.location.pathname + '?scene=' + share_param"
+#: The page's address with the scene; trame serves the page as /index.html, the link says "/"
+LINK = ("window.location.origin + window.location.pathname.replace(/index\\.html$/, '') "
+        "+ '?scene=' + share_param")
 SHADING_ITEMS = [("flat", "flat"), ("vertex", "per-vertex (Gouraud)"), ("pixel", "per-pixel (Phong shading)")]
 
 
