@@ -143,6 +143,15 @@ def triangle_maps(faces: np.ndarray, frames: np.ndarray, parallel: bool, varying
 
 
 @njit(nogil=True, inline="always")
+def _ndc(p: int, row: int, width: int, xs: np.ndarray, ys: np.ndarray) -> tuple[int, float, float]:
+    """(row, x, y) of flat pixel index ``p``, searching forwards from ``row`` (pixels ascend, so
+    the row only grows: no integer division per pixel)."""
+    while p >= (row + 1) * width:
+        row += 1
+    return row, xs[p - row * width], ys[row]
+
+
+@njit(nogil=True, inline="always")
 def _affine(c: np.ndarray, k: int, x: float, y: float) -> float:
     """The k-th map of coefficient row ``c`` at (x, y): (u_1 + u_x·x) + u_y·y."""
     return (c[3 * k + 2] + c[3 * k] * x) + c[3 * k + 1] * y
@@ -177,9 +186,7 @@ def surface(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: 
     fixed = (constant[0], constant[1], constant[2])
     row = pixel[start] // width if start < stop else 0
     for i in range(start, stop):
-        while pixel[i] >= (row + 1) * width:         # pixels ascend: the row only grows
-            row += 1
-        x, y = xs[pixel[i] - row * width], ys[row]
+        row, x, y = _ndc(pixel[i], row, width, xs, ys)
         c = table[local[i]]
         r = _inv_det(c, x, y, min_det)
         inv_det[i] = r
@@ -202,9 +209,7 @@ def weights(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: 
     rows of the (2, N) ``w``; ``table``: the :data:`WEIGHT_MAPS` per visible triangle."""
     row = pixel[start] // width if start < stop else 0
     for i in range(start, stop):
-        while pixel[i] >= (row + 1) * width:         # pixels ascend: the row only grows
-            row += 1
-        x, y = xs[pixel[i] - row * width], ys[row]
+        row, x, y = _ndc(pixel[i], row, width, xs, ys)
         c = table[local[i]]
         r = _inv_det(c, x, y, min_det)
         inv_det[i] = r
