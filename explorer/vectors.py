@@ -160,11 +160,7 @@ def _renormalize_subnormal(a: Columns, length: np.ndarray, unit: Columns) -> Non
     max |s_i| = 1, whose length is a normal number in [1, √3], and s/|s| is a unit vector again.
     """
     rows = np.flatnonzero((length > 0) & (length < NORMAL_MIN))
-    parts = [c[rows] for c in a]
-    big = np.maximum(np.maximum(np.abs(parts[0]), np.abs(parts[1])), np.abs(parts[2]))
-    scaled = [c / big for c in parts]
-    with np.errstate(under="ignore"):                  # a component far below the largest may vanish
-        s_len = np.sqrt(scaled[0] * scaled[0] + scaled[1] * scaled[1] + scaled[2] * scaled[2])
+    _, scaled, s_len = _by_largest(*(c[rows] for c in a))
     for u, c in zip(unit, scaled, strict=True):
         u[rows] = c / s_len
 
@@ -172,11 +168,19 @@ def _renormalize_subnormal(a: Columns, length: np.ndarray, unit: Columns) -> Non
 def _careful_length(x: np.ndarray, y: np.ndarray, z: np.ndarray, length: np.ndarray) -> np.ndarray:
     """|a| for rows whose squared length under- or overflowed: rescale by max |component|."""
     extreme = ~((length > TINY) & (length < HUGE))
+    big, _, s_len = _by_largest(x, y, z)
+    return np.where(extreme, big * s_len, length)
+
+
+def _by_largest(x: np.ndarray, y: np.ndarray,
+                z: np.ndarray) -> tuple[np.ndarray, Columns, np.ndarray]:
+    """(m, s, |s|) per row with m = max |component| and s = a/m (a zero row keeps s = 0): the
+    largest component of s is ±1, so |s|² neither overflows nor loses the small ones' digits."""
     big = np.maximum(np.maximum(np.abs(x), np.abs(y)), np.abs(z))
     safe = np.where(big > 0, big, 1.0)
     sx, sy, sz = x / safe, y / safe, z / safe          # largest component ±1: no overflow
     with np.errstate(under="ignore"):                  # a tiny component's square may vanish
-        return np.where(extreme, big * np.sqrt(sx * sx + sy * sy + sz * sz), length)
+        return big, (sx, sy, sz), np.sqrt(sx * sx + sy * sy + sz * sz)
 
 
 def blocks(n_rows: int, chunk: int | None = None) -> list[slice]:
