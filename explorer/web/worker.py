@@ -102,7 +102,11 @@ class Worker(Generic[J, R]):
     def busy(self) -> bool:
         """Whether something runs or waits (an idle job included)."""
         with self._lock:
-            return self._busy or self._pending is not None or bool(self._tasks) or self._idle is not None
+            return self._has_work()
+
+    def _has_work(self) -> bool:
+        """(Lock held.) Something runs, or a frame, a task or an idle job waits."""
+        return self._busy or self._pending is not None or bool(self._tasks) or self._idle is not None
 
     @property
     def pending(self) -> bool:
@@ -120,8 +124,7 @@ class Worker(Generic[J, R]):
         """Block until nothing runs or waits, an idle job included (for tests and scripts);
         False on timeout."""
         with self._lock:
-            return self._lock.wait_for(
-                lambda: not (self._busy or self._pending is not None or self._tasks or self._idle), timeout)
+            return self._lock.wait_for(lambda: not self._has_work(), timeout)
 
     def close(self, timeout: float | None = 5.0) -> None:
         """Stop after the current job; waiting frame requests are dropped, tasks are cancelled."""
