@@ -51,6 +51,8 @@ def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
 SURFACE_MAPS = ("det", "t", "normal_x", "normal_y", "normal_z")
 #: The columns of the weights table: the maps det, w₁ and w₂ numerators.
 WEIGHT_MAPS = ("det", "w1", "w2")
+#: Their widths: three coefficients (u_x, u_y, u_1) per map.
+SURFACE_COLUMNS, WEIGHT_COLUMNS = 3 * len(SURFACE_MAPS), 3 * len(WEIGHT_MAPS)
 
 
 Vector = tuple[float, float, float]
@@ -107,7 +109,7 @@ def triangle_maps(faces: np.ndarray, frames: np.ndarray, parallel: bool, varying
     uy = (varying[1, 0], varying[1, 1], varying[1, 2])
     u1 = (varying[2, 0], varying[2, 1], varying[2, 2])
     fixed = (constant[0], constant[1], constant[2])
-    out = np.empty((faces.size, 15 if surface else 9))
+    out = np.empty((faces.size, SURFACE_COLUMNS if surface else WEIGHT_COLUMNS))
     for f in range(faces.size):
         tri = faces[f]
         p0, e1, e2 = _row(frames[0], tri), _row(frames[1], tri), _row(frames[2], tri)
