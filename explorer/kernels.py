@@ -6,7 +6,8 @@
 - :func:`surface` and :func:`weights` evaluate those maps per pixel: the ray's hit, the
   interpolated two-sided normal, the barycentric weights;
 - :func:`face_colours` and :func:`blend_corners` spread the colours of faces (flat) or corners
-  (per vertex) over the pixels.
+  (per vertex) over the pixels; :func:`put_rows` writes the per-pixel colours (Phong shading)
+  into the image.
 
 Why compiled: per pixel these steps are short formulas on a few gathered values.  In numpy each
 formula became a dozen whole-array passes and every coefficient a separate fancy-index gather —
@@ -277,3 +278,13 @@ def blend_corners(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, c
         b0 = (1.0 - b1) - b2
         for c in range(3):
             image[row, c] = (e[s0, c] * b0 + e[s1, c] * b1) + e[s2, c] * b2
+
+
+@njit(nogil=True)
+def put_rows(rows: np.ndarray, e: np.ndarray, image: np.ndarray) -> None:
+    """Phong shading: pixel i's colour E (row i of the (k, 3) ``e``) into row ``rows[i]`` of the
+    (H·W, 3) ``image`` — numpy's ``image[rows] = e``, without its per-element index arithmetic."""
+    for i in range(rows.size):
+        row = rows[i]
+        for c in range(3):
+            image[row, c] = e[i, c]

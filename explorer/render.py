@@ -196,9 +196,15 @@ class Renderer:
         pixel = raster.cover.pixel
         if samples.corners is None:             # a sample per pixel: shade straight into the images
             points, normals = samples.points, samples.normals
-            self.bands(pixel.size, lambda b: shade_columns_models(
-                plans, tuple(c[b] for c in points), tuple(c[b] for c in normals),
-                into=(pixel[b], images), chunk=b.stop - b.start))     # the band's block at once
+
+            def shade_band(b: slice) -> None:
+                def put(block: slice, colours: Sequence[np.ndarray]) -> None:
+                    rows = pixel[b.start + block.start:b.start + block.stop]
+                    for image, e in zip(images, colours, strict=True):
+                        kernels.put_rows(rows, e, image)
+                shade_columns_models(plans, tuple(c[b] for c in points), tuple(c[b] for c in normals),
+                                     sink=put, chunk=b.stop - b.start)   # the band's block at once
+            self.bands(pixel.size, shade_band)
             return
         colours = shade_columns_models(plans, samples.points, samples.normals)   # per vertex/face
 

@@ -33,7 +33,7 @@ Guards (each hard case of the lecture's model, and what we return):
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -51,13 +51,15 @@ from .vectors import (
     length_columns,
     normalize_columns,
     row_blocks,
-    scatter_rows,
 )
 
 #: |l + v|² at or below this (|l + v| <= 10⁻⁶) means "light opposite the viewer": h⃗ is undefined,
 #: Blinn's E_s = 0.  Per point |l + v|² = 2 + 2 l·v carries a rounding error near 10⁻¹⁵, so a
 #: smaller threshold could not be told apart from 0; :func:`halfway` uses the same one.
 MIN_HALFWAY_LENGTH2 = 1.0e-12
+
+#: Where :func:`shade_columns_models` hands each block's colours: ``sink(block, colours)``.
+Sink = Callable[[slice, Sequence[np.ndarray]], None]
 
 #: The smallest positive normal float64; 1/TINY is finite.
 TINY = float(np.finfo(np.float64).tiny)
@@ -239,8 +241,7 @@ def shade_columns(p: ShadingPlan, position: Columns, normal: Columns) -> np.ndar
 
 
 def shade_columns_models(plans: Sequence[ShadingPlan], position: Columns,
-                         normal: Columns, *,
-                         into: tuple[np.ndarray, Sequence[np.ndarray]] | None = None,
+                         normal: Columns, *, sink: Sink | None = None,
                          chunk: int | None = None) -> list[np.ndarray]:
     """:func:`shade_columns` for several plans of one scene (Phong and Blinn-Phong side by side).
 
@@ -248,10 +249,11 @@ def shade_columns_models(plans: Sequence[ShadingPlan], position: Columns,
     point's geometry — n, v, l, d, n·l, f_att and the diffuse terms — is computed once and shared,
     only the specular lobes are evaluated per plan.  Returns one (N, 3) array per plan.
 
-    ``into=(index, images)``: instead, scatter point i's R, G, B straight into row ``index[i]``
-    of the (P, 3) arrays ``images[k]`` block by block, while the block is in cache (the
-    renderer's image assembly); then ``images`` is returned.  ``chunk``: points per block
-    (default :data:`~explorer.vectors.CHUNK`; threads sharing the GIL want larger blocks).
+    ``sink(block, colours)``: instead of collecting the colours, hand each block's (k, 3)
+    colours, one array per plan, to ``sink`` while they are in cache (the renderer writes them
+    into its images); the arrays are reused for the next block, and an empty list is returned.
+    ``chunk``: points per block (default :data:`~explorer.vectors.CHUNK`; threads sharing the
+    GIL want larger blocks).
     """
     plans = list(plans)
     first = plans[0]
@@ -262,7 +264,7 @@ def shade_columns_models(plans: Sequence[ShadingPlan], position: Columns,
         if q.material.with_(shininess=first.material.shininess) != first.material:
             raise ValueError("shade_columns_models: the plans' materials may differ only in shininess")
     n_pts = position[0].shape[0]
-    return _shade_blocks(plans, n_pts, column_blocks(position, normal, chunk), into,
+    return _shade_blocks(plans, n_pts, column_blocks(position, normal, chunk), sink,
                          CHUNK if chunk is None else chunk)
 
 
@@ -276,27 +278,22 @@ def _same_geometry(p: ShadingPlan, q: ShadingPlan) -> bool:
 
 
 def _shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
-                  blocks: Iterable[Block],
-                  into: tuple[np.ndarray, Sequence[np.ndarray]] | None = None,
+                  blocks: Iterable[Block], sink: Sink | None = None,
                   chunk: int = CHUNK) -> np.ndarray | list[np.ndarray]:
     """E = E_a + Σ_i (E_d,i + E_s,i), block by block, for one plan (or several sharing geometry).
 
     Every term is a per-point weight times a constant colour — E_a is the term whose weight is 1
     everywhere — so the sum over the terms is one small matrix product per block.  With
-    ``into`` (see :func:`shade_columns_models`) each block is scattered into the images.
+    ``sink`` (see :func:`shade_columns_models`) each block's colours go to ``sink``.
     """
     single = isinstance(plans, ShadingPlan)
     plans = [plans] if single else list(plans)
     p = plans[0]
-    if into is not None:
-        index, images = into
-        rgbs = [np.empty((min(chunk, n_pts), 3)) for _ in plans]   # one block each, reused
-        if not p.active_lights:
-            for image, c in zip(images, _shade_blocks(plans, n_pts, [], None), strict=True):
-                scatter_rows(image, index, c)
-            return list(images)
-    else:
-        rgbs = [np.empty((n_pts, 3)) for _ in plans]
+    if sink is not None and not p.active_lights:              # E = E_a everywhere: one block
+        sink(slice(0, n_pts), _shade_blocks(plans, n_pts, [], None))
+        return []
+    size = n_pts if sink is None else min(chunk, n_pts)       # all points, or one block reused
+    rgbs = [np.empty((size, 3)) for _ in plans]
     # underflow to 0 is the right answer everywhere here (c^h, d², tiny coefficients, ...)
     with np.errstate(under="ignore"):
         colors = [_term_colors(q) for q in plans]             # (terms, 3) each
@@ -309,19 +306,16 @@ def _shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
             for w in weights:
                 w[0] = 1.0                                    # the weight of E_a
         for block, position, normal in blocks:
-            ws = [w[:, :block.stop - block.start] for w in weights]
-            _term_weights(plans, position, normal, out=[w[1:] if p.ambient else w for w in ws])
-            if into is None:
-                for w, c, rgb in zip(ws, colors, rgbs, strict=True):
-                    np.matmul(w.T, c, out=rgb[block])         # E_a + Σ_i (E_d,i + E_s,i)
-                continue
             k = block.stop - block.start
-            rows = index[block]
-            for w, c, rgb, image in zip(ws, colors, rgbs, images, strict=True):
-                np.matmul(w.T, c, out=rgb[:k])
-                scatter_rows(image, rows, rgb[:k])
-    if into is not None:
-        return list(into[1])
+            ws = [w[:, :k] for w in weights]
+            _term_weights(plans, position, normal, out=[w[1:] if p.ambient else w for w in ws])
+            out = [rgb[block] for rgb in rgbs] if sink is None else [rgb[:k] for rgb in rgbs]
+            for w, c, e in zip(ws, colors, out, strict=True):
+                np.matmul(w.T, c, out=e)                      # E_a + Σ_i (E_d,i + E_s,i)
+            if sink is not None:
+                sink(block, out)
+    if sink is not None:
+        return []
     return rgbs[0] if single else rgbs
 
 

@@ -82,23 +82,6 @@ def dot_columns(a: Columns, b: Columns | tuple[float, float, float]) -> np.ndarr
     return out
 
 
-#: One row of three float64 (an RGB or xyz triple) as a single opaque 24-byte item.
-_ROW = np.dtype((np.void, 24))
-
-
-def scatter_rows(out: np.ndarray, rows: np.ndarray, values: np.ndarray) -> None:
-    """out[rows] = values for C-contiguous (M, 3) ``out`` and (N, 3) ``values`` (float64).
-
-    Each row is copied as one 24-byte item — one indexed copy per row instead of three per
-    element — which makes assembling an image from its covered pixels about twice as fast.
-
-    >>> out = np.zeros((3, 3)); scatter_rows(out, np.array([2]), np.array([[1.0, 2.0, 3.0]]))
-    >>> out.tolist()
-    [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, 2.0, 3.0]]
-    """
-    out.view(_ROW)[rows] = np.ascontiguousarray(values, dtype=np.float64).view(_ROW)
-
-
 def squared_length_columns(a: Columns) -> np.ndarray:
     """|a|² = ax² + ay² + az² per row (may under- or overflow: see :func:`length_columns`)."""
     x, y, z = a

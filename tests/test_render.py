@@ -5,6 +5,7 @@ import pytest
 import pyvista as pv
 
 import explorer as ex
+from explorer import bands
 from explorer.render import Frame, PixelSample, Renderer, effective_material
 
 SHADINGS = ("flat", "vertex", "pixel")
@@ -93,24 +94,31 @@ def test_flat_shading_is_constant_per_triangle():
     assert np.ptp(vertex.rgb[frame.mask][ids == big], axis=0).max() > 0   # Gouraud varies inside
 
 
-@pytest.mark.parametrize("shading", ["flat", "vertex"])
+@pytest.mark.parametrize("shading", ["flat", "vertex", "pixel"])
 def test_every_pixel_blends_its_samples_as_documented(shading):
     """The compiled blending equals numpy's Σ_j w_j·E_j, (w₀E₀ + w₁E₁) + w₂E₂, bit for bit at
-    every covered pixel (flat: the face's colour); the background stays exactly 0."""
+    every covered pixel (flat: the face's colour; pixel: its own sample's colour, shaded in
+    bands and written block by block); the background stays exactly 0."""
     from explorer.render import shading_plan
     from explorer.shading import shade_columns_models
 
     renderer = Renderer(workers=2)
     try:
         scene = sphere_scene(20)
-        frame = renderer.render(scene, shading=shading, window_size=(120, 90))
+        # per pixel at 512²: ~120k covered pixels, two bands of two blocks each
+        size = (512, 512) if shading == "pixel" else (120, 90)
+        frame = renderer.render(scene, shading=shading, window_size=size)
         (raster,) = renderer._rasters.values()
+        if shading == "pixel":
+            assert raster.cover.pixel.size > 2 * bands.BAND_BLOCK   # each band has 2 blocks
         samples, cover = raster._samples[shading], raster.cover
         (e,) = shade_columns_models([shading_plan(scene, "phong")], samples.points, samples.normals)
-        corners = samples.corners[cover.local]
-        if shading == "flat":
-            expected = e[corners[:, 0]]
+        if shading == "pixel":
+            expected = e
+        elif shading == "flat":
+            expected = e[samples.corners[cover.local][:, 0]]
         else:
+            corners = samples.corners[cover.local]
             w1, w2 = samples.weights
             w0 = (1.0 - w1) - w2
             expected = (e[corners[:, 0]] * w0[:, None] + e[corners[:, 1]] * w1[:, None]) \
