@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import explorer as ex
+import explorer.evaluate as evaluate
 import explorer.shading as shading
 
 MAT = ex.Material()
@@ -224,7 +225,7 @@ def test_str_plan_is_a_readable_report():
 def _forbid(monkeypatch, name):
     def forbidden(*args, **kwargs):
         raise AssertionError(f"{name} was computed although the plan skips it")
-    monkeypatch.setattr(shading, name, forbidden)
+    monkeypatch.setattr(evaluate, name, forbidden)
 
 
 def _scene(n=300):
@@ -236,7 +237,7 @@ def test_no_specular_work_when_the_plan_skips_it(monkeypatch):
     points, normals = _scene()
     lights = [ex.PointLight(position=(2, 2, 2)), ex.DirectionalLight()]
     full = ex.shade(points, normals, MAT.with_(ks=0.0), lights, eye=(0, 0, 5))
-    for name in ["_specular_weight", "_lobe_inplace", "_view", "fresnel"]:
+    for name in ["_specular_weight", "lobe_inplace", "_view", "fresnel"]:
         _forbid(monkeypatch, name)
     assert (ex.shade(points, normals, MAT.with_(ks=0.0), lights, eye=(0, 0, 5)) == full).all()
 
@@ -264,8 +265,8 @@ def test_no_per_point_halfway_when_it_is_constant(monkeypatch):
 def test_skipped_lights_do_no_work(monkeypatch):
     points, normals = _scene()
     calls = []
-    real = shading._towards_light
-    monkeypatch.setattr(shading, "_towards_light", lambda *a: calls.append(a[0]) or real(*a))
+    real = evaluate._towards_light
+    monkeypatch.setattr(evaluate, "_towards_light", lambda *a: calls.append(a[0]) or real(*a))
     lights = [ex.PointLight(position=(1, 1, 1)), ex.PointLight(position=(2, 2, 2), enabled=False),
               ex.PointLight(position=(3, 3, 3), intensity=0.0)]
     ex.shade(points, normals, MAT, lights, eye=(0, 0, 5))

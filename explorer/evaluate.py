@@ -1,0 +1,245 @@
+"""The integrated model evaluated on many points, block by block — the core's hot path.
+
+E = E_a + Σ_i (E_d,i + E_s,i)·f_att,i (:func:`explorer.shading.shade`) is a sum of terms, each a
+per-point **weight** times a constant **colour**:
+
+=========================  =====================================  ===========================
+term                       weight per point                       colour (constant)
+=========================  =====================================  ===========================
+E_a                        1                                      I_a·C_d·k_a
+E_d,i (Lambert)            cos α·f_att = max(0, n·l)·f_att         I·C_d·k_d
+E_s,i (Phong or Blinn)     lobe·(W(α))·f_att                      I·C_s·k_s (I·C_s with W(α))
+=========================  =====================================  ===========================
+
+so a block of points is a (terms, k) weight matrix times the (terms, 3) colours.  The weights
+are formed from scalar products only — r and h⃗ are never built (see :func:`_term_weights`) —
+in float64, following a :class:`~explorer.plan.ShadingPlan`: a term the plan skips is not
+computed.  Every formula and guard comes from :mod:`explorer.shading`, which documents them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from .lights import DirectionalLight
+from .plan import ShadingPlan
+from .shading import MIN_HALFWAY_LENGTH2, TINY, ambient, attenuation, fresnel, halfway, lobe_inplace
+from .validation import Vector3
+from .vectors import CHUNK, Block, Columns, dot_columns, length_columns, normalize_columns
+
+#: Where :func:`shade_blocks` hands each block's colours: ``sink(block, colours)``.
+Sink = Callable[[slice, Sequence[np.ndarray]], None]
+
+
+def shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
+                  blocks: Iterable[Block], sink: Sink | None = None,
+                  chunk: int = CHUNK) -> np.ndarray | list[np.ndarray]:
+    """E = E_a + Σ_i (E_d,i + E_s,i), block by block, for one plan (or several sharing geometry).
+
+    Every term is a per-point weight times a constant colour — E_a is the term whose weight is 1
+    everywhere — so the sum over the terms is one small matrix product per block.  With
+    ``sink`` (see :func:`shade_columns_models`) each block's colours go to ``sink``.
+    """
+    single = isinstance(plans, ShadingPlan)
+    plans = [plans] if single else list(plans)
+    p = plans[0]
+    if sink is not None and not p.active_lights:              # E = E_a everywhere: one block
+        sink(slice(0, n_pts), shade_blocks(plans, n_pts, [], None))
+        return []
+    size = n_pts if sink is None else min(chunk, n_pts)       # all points, or one block reused
+    rgbs = [np.empty((size, 3)) for _ in plans]
+    # underflow to 0 is the right answer everywhere here (c^h, d², tiny coefficients, ...)
+    with np.errstate(under="ignore"):
+        colors = [_term_colors(q) for q in plans]             # (terms, 3) each
+        if not p.active_lights:                               # E = E_a (or black)
+            for rgb, c in zip(rgbs, colors, strict=True):
+                rgb[...] = c.sum(axis=0)
+            return rgbs[0] if single else rgbs
+        weights = [np.empty((c.shape[0], min(chunk, n_pts))) for c in colors]  # reused
+        if p.ambient:
+            for w in weights:
+                w[0] = 1.0                                    # the weight of E_a
+        for block, position, normal in blocks:
+            k = block.stop - block.start
+            ws = [w[:, :k] for w in weights]
+            _term_weights(plans, position, normal, out=[w[1:] if p.ambient else w for w in ws])
+            out = [rgb[block] for rgb in rgbs] if sink is None else [rgb[:k] for rgb in rgbs]
+            for w, c, e in zip(ws, colors, out, strict=True):
+                np.matmul(w.T, c, out=e)                      # E_a + Σ_i (E_d,i + E_s,i)
+            if sink is not None:
+                sink(block, out)
+    if sink is not None:
+        return []
+    return rgbs[0] if single else rgbs
+
+
+def _term_colors(p: ShadingPlan) -> np.ndarray:
+    """The constant RGB factor of each per-point weight, in the order :func:`_shade_blocks` and
+    :func:`_term_weights` use: E_a = I_a·C_d·k_a first (if the plan has it), then per light
+    I·C_d·k_d for a diffuse term and I·C_s·k_s (or I·C_s with Fresnel's W(α)) for a specular one."""
+    mat = p.material
+    rows = [ambient(p.ambient_light, mat)] if p.ambient else []
+    for lp in p.active_lights:
+        radiance = p.light_sources[lp.index].radiance * lp.scale
+        if lp.diffuse:
+            rows.append(radiance * np.asarray(mat.color) * mat.kd)
+        if lp.specular:
+            rows.append(radiance * np.asarray(mat.specular_color) * (1.0 if mat.fresnel else mat.ks))
+    return np.array(rows).reshape(-1, 3)
+
+
+def _term_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Columns,
+                  out: Sequence[np.ndarray]) -> None:
+    """Per-point weights into the rows of ``out[k]`` for plan k: cos α·f_att for each diffuse
+    term, lobe·(W(α))·f_att for each specular term (vectors in world space, as given).
+
+    Only scalar products are formed per point.  With unit n, l, v:
+
+    - l = (L − p)/d, so n·l = n·(L − p)/d and l·v = (L − p)·v/d  (l is never normalized)
+    - r·v = (2n(n·l) − l)·v = 2(n·l)(n·v) − l·v            (r itself is never formed)
+    - n·h⃗ = n·(l + v)/|l + v| = (n·l + n·v)/√(2 + 2 l·v)   (h⃗ itself is never formed)
+
+    The geometry (n, v, l, d, n·l, f_att, the diffuse weight) is the same for every plan; only
+    the specular lobe is evaluated per plan.
+    """
+    p = plans[0]
+    rows = [iter(o) for o in out]
+    n, _ = normalize_columns(normal)                          # unit normals (zero stays zero)
+    view = _view(plans, position, n) if p.specular else None
+    for i, lp in enumerate(p.active_lights):
+        light = p.light_sources[lp.index]
+        if isinstance(light, DirectionalLight):
+            l: Columns | Vector3 = light.to_light             # constant unit vector
+            n_dot_l = dot_columns(n, l)
+            d = inv_d = None                                  # no distance, no attenuation
+        else:
+            l, d, inv_d = _towards_light(light.position, position)   # l = (L − p)·inv_d
+            n_dot_l = dot_columns(n, l)
+            n_dot_l *= inv_d
+        f_att = attenuation(d, light.attenuation) if lp.attenuation == "distance" else None
+        if lp.diffuse:
+            w = next(rows[0])
+            np.maximum(n_dot_l, 0.0, out=w)                   # cos α = max(0, n·l)
+            if f_att is not None:
+                w *= f_att
+            for r in rows[1:]:
+                next(r)[...] = w                              # the same E_d for every model
+        if lp.specular:
+            inside = n_dot_l > 0                              # light behind the surface: no highlight
+            per_point = [q.active_lights[i].halfway != "constant" for q in plans]
+            l_dot_v = _l_dot_v(l, inv_d, view, n_dot_l) if any(per_point) else None
+            last = max((k for k, pp in enumerate(per_point) if pp), default=-1)
+            for k, (q, r) in enumerate(zip(plans, rows, strict=True)):
+                w = next(r)
+                # the last plan that needs l·v may use it up; the ones before get a copy
+                lv = None if l_dot_v is None or not per_point[k] else (
+                    l_dot_v if k == last else l_dot_v.copy())
+                _specular_weight(q, q.active_lights[i].halfway, n, n_dot_l, l, inv_d, view,
+                                 out=w, inside=inside.copy() if k < len(plans) - 1 else inside,
+                                 l_dot_v=lv)   # type: ignore[arg-type]
+                if f_att is not None:
+                    w *= f_att
+
+
+class _View(NamedTuple):
+    """The viewer, seen from the points of one block."""
+
+    v: Columns | Vector3          #: unit vector towards the viewer (constant at infinity)
+    n_dot_v: np.ndarray
+    two_n_dot_v: np.ndarray | None   #: 2(n·v), for Phong's r·v
+    defined: np.ndarray | None    #: |E − p| > 0 where the eye may sit on a point, else None
+
+
+def _view(plans: Sequence[ShadingPlan], position: Columns, n: Columns) -> _View:
+    """v per point towards the eye (local viewer), or one constant v (viewer at infinity)."""
+    p = plans[0]
+    if p.viewer == "infinite":
+        v: Columns | Vector3 = p.view_vector  # type: ignore[assignment]
+        defined = None
+    else:
+        ex, ey, ez = p.eye  # type: ignore[misc]
+        v, v_len = normalize_columns((ex - position[0], ey - position[1], ez - position[2]))
+        defined = None if v_len.min() > 0 else v_len > 0     # the eye exactly at a point
+    n_dot_v = dot_columns(n, v)
+    phong = any(q.model == "phong" for q in plans)
+    return _View(v, n_dot_v, n_dot_v * 2.0 if phong else None, defined)
+
+
+def _towards_light(light_position: Vector3, position: Columns) -> tuple[Columns, np.ndarray, np.ndarray]:
+    """L − p, its length d and 1/d per point.
+
+    d = 0 (the light exactly at the point): L − p = 0 there, and (L − p)·(1/tiny) = 0 — that
+    light contributes nothing at that point.
+    """
+    lx, ly, lz = light_position
+    to_light = (lx - position[0], ly - position[1], lz - position[2])
+    d = length_columns(to_light)
+    inv_d = np.maximum(d, TINY)
+    np.reciprocal(inv_d, out=inv_d)
+    return to_light, d, inv_d
+
+
+def _l_dot_v(l: Columns | Vector3, inv_d: np.ndarray | None, view: _View,
+             n_dot_l: np.ndarray) -> np.ndarray:
+    """l·v per point (``l`` = L − p with ``inv_d`` = 1/d, or a constant unit l), shared by the models."""
+    l_dot_v = dot_columns(view.v, l)
+    if inv_d is not None:
+        l_dot_v *= inv_d
+    elif np.ndim(l_dot_v) == 0:                               # l and v constant: only if asked
+        l_dot_v = np.full_like(n_dot_l, l_dot_v)              # for h per point (tests do)
+    return l_dot_v
+
+
+def _specular_weight(p: ShadingPlan, halfway_mode: str, n: Columns, n_dot_l: np.ndarray,
+                     l: Columns | Vector3, inv_d: np.ndarray | None, view: _View,
+                     out: np.ndarray, inside: np.ndarray | None = None,
+                     l_dot_v: np.ndarray | None = None) -> None:
+    """lobe = (cos β)^h, times W(α) with Fresnel, into ``out``; cos β = r·v or n·h⃗.
+
+    ``l`` is the constant unit l of a directional light (``inv_d`` None) or L − p (``inv_d`` = 1/d).
+    ``inside`` (n·l > 0, overwritten) and ``l_dot_v`` (l·v, may be used up) can be passed in
+    when several models share them; else they are computed here.
+    """
+    if inside is None:
+        inside = n_dot_l > 0                                  # light behind the surface: no highlight
+    if halfway_mode == "constant":                            # Blinn 1977: h⃗ once per light
+        hx, hy, hz = halfway(np.asarray(l), np.asarray(view.v))
+        np.multiply(n[0], hx, out=out)
+        out += n[1] * hy
+        out += n[2] * hz                                      # n·h⃗
+    else:
+        if l_dot_v is None:
+            l_dot_v = _l_dot_v(l, inv_d, view, n_dot_l)
+        if p.model == "phong":
+            np.multiply(n_dot_l, view.two_n_dot_v, out=out)
+            out -= l_dot_v                                    # r·v = 2(n·l)(n·v) − l·v
+        else:
+            inside &= _n_dot_halfway(n_dot_l, view.n_dot_v, l_dot_v, out=out)   # n·h⃗
+        if view.defined is not None:
+            inside &= view.defined                            # v undefined: no highlight
+    lobe_inplace(out, p.material.shininess, inside)
+    if p.material.fresnel:
+        out *= fresnel(p.material.ks, n_dot_l)                # W(α), cos α = n·l
+
+
+def _n_dot_halfway(n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarray,
+                   out: np.ndarray) -> np.ndarray:
+    """n·h⃗ = (n·l + n·v)/|l + v| with |l + v|² = 2 + 2 l·v, into ``out`` (``l_dot_v`` is used up).
+
+    Returns where h⃗ is defined, |l + v|² > :data:`MIN_HALFWAY_LENGTH2`; elsewhere the light is
+    opposite the viewer and ``out`` holds a finite value the caller masks.  As l → −v the sum
+    2 + 2 l·v cancels: n·h⃗ then carries a relative error of about 2ε/|l + v|² (ε = 2⁻⁵²) — only
+    at grazing highlights seen from behind the surface, where it does not show.
+    """
+    len2 = l_dot_v
+    len2 *= 2.0
+    len2 += 2.0                                               # |l + v|²
+    defined = len2 > MIN_HALFWAY_LENGTH2
+    np.maximum(len2, MIN_HALFWAY_LENGTH2, out=len2)
+    np.sqrt(len2, out=len2)
+    np.add(n_dot_l, n_dot_v, out=out)
+    out /= len2
+    return defined
