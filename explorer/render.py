@@ -10,7 +10,9 @@ The data flow is the lecture's pipeline, one stage per module::
 - ``"pixel"`` (Phong shading): position and normal interpolated, the normal re-normalized, the
   lighting evaluated per pixel.
 
-All three use the same numpy core (:func:`explorer.shading.shade_columns_models`), so they
+The samples of each frequency, and how a pixel's colour is made from them, are in
+:mod:`explorer.samples`.  All three use the same numpy core
+(:func:`explorer.shading.shade_columns_models`), so they
 differ only where the lecture says they do.  Two-sided lighting: a surface seen from behind is
 shaded with its flipped normal (flat: per face; vertex: per triangle; pixel: per pixel).
 
@@ -28,7 +30,6 @@ import time
 import types
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -49,10 +50,10 @@ from .reconstruct import (
     reconstruct,
     triangle_table,
 )
+from .samples import Samples, flat_samples, pixel_samples, sampler, vertex_samples
 from .scene import MODELS, SHADINGS, MeshSpec, Scene
 from .shading import matched_blinn_exponent, shade_columns_models
 from .validation import check_choice
-from .vectors import dot_columns
 
 #: Visibility buffers with their reconstructions take ~80 bytes per pixel; the cache keeps at
 #: most this many pixels (six 512² buffers, ~130 MB) besides the one in use.
@@ -105,13 +106,14 @@ class _Raster:
             return self._samples[shading], 0.0
         t0 = time.perf_counter()
         if shading == "flat":
-            samples = flat_samples(self)
+            samples = flat_samples(self.table, self.cover, self.matrices)
         else:
             if self._reconstruction is None:
                 self._reconstruction = reconstruct(self.cover, self.matrices, self.table, bands)
                 counters["reconstruct"] += 1
-            maker = vertex_samples if shading == "vertex" else pixel_samples
-            samples = maker(self, self._reconstruction)
+            rec = self._reconstruction
+            samples = (vertex_samples(self.table, self.cover, self.matrices, rec) if shading == "vertex"
+                       else pixel_samples(rec))
         self._samples[shading] = samples
         return samples, time.perf_counter() - t0
 
@@ -177,7 +179,7 @@ class Renderer:
                            "total": shared + shade_time, **(raster.timings if raster_time else {})}
                 frames[m] = Frame(rgb=rgb, mask=raster.mask, timings=timings, plan=plans[m],
                                   scene=scene, shading=shading, model=m, window_size=size,
-                                  ids=raster.ids, sampler=_sampler(raster.cover, samples))
+                                  ids=raster.ids, sampler=sampler(raster.cover, samples))
             return frames
 
     def close(self) -> None:
@@ -259,100 +261,6 @@ class Renderer:
             _, oldest = self._rasters.popitem(last=False)
             pixels -= oldest.ids.size
         return raster, elapsed, extra
-
-
-# --- the three shading frequencies ----------------------------------------------------------
-
-@dataclass(frozen=True, eq=False)
-class Samples:
-    """Where the lighting is evaluated, and how each covered pixel's colour is made from it.
-
-    ``points``/``normals``: the sample points (SoA; normals two-sided, unnormalized).
-    ``corners``: per visible triangle, the k sample ids its pixels blend (k = 1, flat: the face's
-    own sample; k = 3, vertex: its corners), or None when sample i is covered pixel i (pixel).
-    ``weights``: per pixel the barycentric w₁, w₂ for k = 3 (w₀ = 1 − w₁ − w₂), else None.
-    Pixel i on visible triangle f shows Σ_j w_j·E(sample ``corners[f, j]``).
-    """
-
-    points: tuple[np.ndarray, ...]
-    normals: tuple[np.ndarray, ...]
-    corners: np.ndarray | None                       # (F, k) sample ids
-    weights: tuple[np.ndarray, np.ndarray] | None    # w₁, w₂ per pixel
-
-    def compose_into(self, image: np.ndarray, e: np.ndarray, cover: Coverage, block: slice) -> None:
-        """The colours of the covered pixels ``block`` from the (S, 3) colours E of the samples,
-        written into their rows of the (H·W, 3) ``image`` (compiled: :mod:`explorer.kernels`)."""
-        args = (block.start, block.stop, cover.pixel, cover.local, self.corners)
-        if self.weights is None:
-            kernels.face_colours(*args, e, image)
-        else:
-            kernels.blend_corners(*args, *self.weights, e, image)
-
-    def pixel_sample(self, i: int, triangle: int, face: int) -> PixelSample:
-        """The samples of covered pixel number i on visible triangle number ``face`` (unit normals)."""
-        ids = [i] if self.corners is None else [int(j) for j in self.corners[face]]
-        n = np.array([[c[j] for c in self.normals] for j in ids])
-        if self.weights is None:
-            weights = [1.0] * len(ids)
-        else:
-            w1, w2 = float(self.weights[0][i]), float(self.weights[1][i])
-            weights = [(1.0 - w1) - w2, w1, w2]
-        return PixelSample(points=np.array([[c[j] for c in self.points] for j in ids]),
-                           normals=n / np.linalg.norm(n, axis=1, keepdims=True),
-                           weights=np.array(weights), triangle=triangle)
-
-
-def _towards_camera(m: CameraMatrices, points: tuple[np.ndarray, ...]) -> tuple[Any, ...]:
-    """A vector from ``points`` towards the camera: eye − p (perspective), −direction (parallel)."""
-    if m.parallel:
-        return tuple(-c for c in m.direction)
-    return tuple(e - p for e, p in zip(m.position, points, strict=True))
-
-
-def flat_samples(raster: _Raster) -> Samples:
-    """Flat: one sample per visible face — its centroid, its face normal e₁ × e₂ turned to the camera."""
-    table, cover = raster.table, raster.cover
-    centroid = tuple(c[cover.faces] for c in table.centroid)
-    normal = tuple(c[cover.faces] for c in table.face_normal)
-    sign = np.where(dot_columns(normal, _towards_camera(raster.matrices, centroid)) < 0, -1.0, 1.0)
-    return Samples(centroid, tuple(c * sign for c in normal), np.arange(cover.faces.size)[:, None], None)
-
-
-def vertex_samples(raster: _Raster, rec: Reconstruction) -> Samples:
-    """Gouraud: samples at the corners of the visible triangles, weights = barycentrics per pixel.
-
-    A triangle faces the camera when its interpolated normal at the centroid, ∝ n₀ + n₁ + n₂, does;
-    a back-facing triangle uses its vertices with −n.  Each (vertex, side) is one sample.
-    """
-    table, faces = raster.table, raster.cover.faces
-    corners = table.corners[faces]                                   # (F, 3) vertex ids
-    n_sum = tuple(3.0 * a[faces] + b[faces] + c[faces]               # 3n₀ + (n₁ − n₀) + (n₂ − n₀)
-                  for a, b, c in zip(table.n0, table.dn1, table.dn2, strict=True))
-    centroid = tuple(c[faces] for c in table.centroid)
-    back = dot_columns(n_sum, _towards_camera(raster.matrices, centroid)) < 0
-    n_v = table.points[0].size
-    key = corners + (n_v * back)[:, None]                           # vertex id, + V for the back side
-    used = np.zeros(2 * n_v, dtype=bool)
-    used[key] = True
-    needed = np.flatnonzero(used)                                    # the (vertex, side) pairs
-    slot = np.cumsum(used) - 1                                       # key → sample number
-    vertex = needed % n_v
-    side = np.where(needed >= n_v, -1.0, 1.0)
-    return Samples(tuple(c[vertex] for c in table.points),
-                   tuple(c[vertex] * side for c in table.normals),
-                   slot[key], (rec.w1, rec.w2))
-
-
-def pixel_samples(raster: _Raster, rec: Reconstruction) -> Samples:
-    """Phong shading: one sample per pixel — the hit point and the interpolated two-sided normal."""
-    return Samples(rec.position, rec.normal, None, None)
-
-
-def _sampler(cover: Coverage, samples: Samples) -> Any:
-    def sample(pixel_index: int, triangle: int) -> PixelSample:
-        i = int(np.searchsorted(cover.pixel, pixel_index))
-        return samples.pixel_sample(i, triangle, int(cover.local[i]))
-    return sample
 
 
 def _black_images(size: tuple[int, int], count: int, *, touch: bool) -> list[np.ndarray]:
