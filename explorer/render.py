@@ -279,17 +279,17 @@ def _black_images(size: tuple[int, int], count: int, *, touch: bool) -> list[np.
 
 # --- the shared renderer --------------------------------------------------------------------
 
-_DEFAULT: Renderer | None = None
-_DEFAULT_LOCK = threading.Lock()
+_SHARED: dict[str, Renderer] = {}
+_SHARED_LOCK = threading.Lock()
 
 
-def default_renderer() -> Renderer:
-    """The Renderer behind :func:`render` (created on first use)."""
-    global _DEFAULT
-    with _DEFAULT_LOCK:
-        if _DEFAULT is None:
-            _DEFAULT = Renderer()
-        return _DEFAULT
+def default_renderer(name: str = "default") -> Renderer:
+    """The shared Renderer called ``name``, created on first use: "default" is the one behind
+    :func:`render`; a separate name (the study panel's "study") keeps its own caches."""
+    with _SHARED_LOCK:
+        if name not in _SHARED:
+            _SHARED[name] = Renderer()
+        return _SHARED[name]
 
 
 def render(scene: Scene, shading: str | None = None, model: str | None = None,

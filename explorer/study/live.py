@@ -25,7 +25,6 @@ True
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -87,7 +86,9 @@ def accuracy_panel(scene: Scene, *, window_size: Sequence[int] | None = None,
         check_choice("model", m, MODELS)
     if isinstance(repeats, bool) or not isinstance(repeats, int) or not 1 <= repeats <= 20:
         raise ValueError(f"repeats must be a whole number in [1, 20], got {repeats!r}")
-    renderer = renderer if renderer is not None else panel_renderer()
+    if renderer is None:
+        from ..render import default_renderer
+        renderer = default_renderer("study")        # its own caches, apart from the UI's
 
     cases = [(s, m) for s in SHADINGS for m in models]
     steps = _Steps(len(models) + len(cases) * (2 * repeats + 1), progress)
@@ -199,18 +200,3 @@ def _triangles(mesh: Any) -> int:
     if isinstance(mesh, MeshSpec):
         return int(build_mesh(mesh).n_cells)
     return int(mesh.triangulate().n_cells) if hasattr(mesh, "triangulate") else 0
-
-
-_RENDERER: Any = None
-_RENDERER_LOCK = threading.Lock()
-
-
-def panel_renderer() -> Any:
-    """The panel's own Renderer (created on first use, kept for the next call)."""
-    global _RENDERER
-    from ..render import Renderer
-
-    with _RENDERER_LOCK:
-        if _RENDERER is None:
-            _RENDERER = Renderer()
-        return _RENDERER
