@@ -5,12 +5,11 @@ would be different (a leaking highlight, 1.0000001^h, pow(0, 0) = 1, NaN, a warn
 
 from __future__ import annotations
 
-import contextlib
 import math
-import warnings
 
 import numpy as np
 import pytest
+from numerics import strict
 
 import explorer as ex
 from explorer.shading import specular_lobe
@@ -18,15 +17,6 @@ from explorer.shading import specular_lobe
 MODELS = ["phong", "blinn-phong"]
 N_UP = np.array([[0.0, 0.0, 1.0]])
 ORIGIN = np.zeros((1, 3))
-
-
-@contextlib.contextmanager
-def strict():
-    """Every floating-point event raises, every warning is an error."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        with np.errstate(all="raise"):
-            yield
 
 
 def shade(*args, **kwargs) -> np.ndarray:

@@ -10,15 +10,14 @@
 
 from __future__ import annotations
 
-import contextlib
 import math
-import warnings
 from dataclasses import replace
 
 import numpy as np
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from numerics import strict
 
 import explorer as ex
 from explorer.shading import shade_columns
@@ -26,14 +25,6 @@ from explorer.shading import shade_columns
 MODELS = ("phong", "blinn-phong")
 MANY = settings(max_examples=600, deadline=None)
 SOME = settings(max_examples=250, deadline=None)
-
-
-@contextlib.contextmanager
-def strict():
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        with np.errstate(all="raise"):
-            yield
 
 
 # --- strategies -------------------------------------------------------------------------------
