@@ -7,7 +7,7 @@ per-point **weight** times a constant **colour**:
 term                       weight per point                       colour (constant)
 =========================  =====================================  ===========================
 E_a                        1                                      I_a·C_d·k_a
-E_d,i (Lambert)            cos α·f_att = max(0, n·l)·f_att         I·C_d·k_d
+E_d,i (Lambert)            cos α·f_att = max(0, n·l)·f_att        I·C_d·k_d
 E_s,i (Phong or Blinn)     lobe·(W(α))·f_att                      I·C_s·k_s (I·C_s with W(α))
 =========================  =====================================  ===========================
 
@@ -35,13 +35,13 @@ Sink = Callable[[slice, Sequence[np.ndarray]], None]
 
 
 def shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
-                  blocks: Iterable[Block], sink: Sink | None = None,
-                  chunk: int = CHUNK) -> np.ndarray | list[np.ndarray]:
+                 blocks: Iterable[Block], sink: Sink | None = None,
+                 chunk: int = CHUNK) -> np.ndarray | list[np.ndarray]:
     """E = E_a + Σ_i (E_d,i + E_s,i), block by block, for one plan (or several sharing geometry).
 
     Every term is a per-point weight times a constant colour — E_a is the term whose weight is 1
     everywhere — so the sum over the terms is one small matrix product per block.  With
-    ``sink`` (see :func:`shade_columns_models`) each block's colours go to ``sink``.
+    ``sink`` (see :func:`explorer.shading.shade_columns_models`) each block's colours go to ``sink``.
     """
     single = isinstance(plans, ShadingPlan)
     plans = [plans] if single else list(plans)
@@ -77,7 +77,7 @@ def shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
 
 
 def _term_colors(p: ShadingPlan) -> np.ndarray:
-    """The constant RGB factor of each per-point weight, in the order :func:`_shade_blocks` and
+    """The constant RGB factor of each per-point weight, in the order :func:`shade_blocks` and
     :func:`_term_weights` use: E_a = I_a·C_d·k_a first (if the plan has it), then per light
     I·C_d·k_d for a diffuse term and I·C_s·k_s (or I·C_s with Fresnel's W(α)) for a specular one."""
     mat = p.material
