@@ -20,7 +20,7 @@ computed.  Every formula and guard comes from :mod:`explorer.shading`, which doc
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -37,11 +37,11 @@ Sink = Callable[[slice, Sequence[np.ndarray]], None]
 def shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
                  blocks: Iterable[Block], sink: Sink | None = None,
                  chunk: int = CHUNK) -> np.ndarray | list[np.ndarray]:
-    """E = E_a + Σ_i (E_d,i + E_s,i), block by block, for one plan (or several sharing geometry).
+    """E = E_a + Σ_i (E_d,i + E_s,i), block by block, for one plan (or several sharing geometry):
+    per block :func:`term_weights`, then :func:`compose` with the :func:`term_colors`.
 
-    Every term is a per-point weight times a constant colour — E_a is the term whose weight is 1
-    everywhere — so the sum over the terms is one small matrix product per block.  With
-    ``sink`` (see :func:`explorer.shading.shade_columns_models`) each block's colours go to ``sink``.
+    With ``sink`` (see :func:`explorer.shading.shade_columns_models`) each block's colours go to
+    ``sink``.
     """
     single = isinstance(plans, ShadingPlan)
     plans = [plans] if single else list(plans)
@@ -51,43 +51,106 @@ def shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
         return []
     size = n_pts if sink is None else min(chunk, n_pts)       # all points, or one block reused
     rgbs = [np.empty((size, 3)) for _ in plans]
-    # underflow to 0 is the right answer everywhere here (c^h, d², tiny coefficients, ...)
-    with np.errstate(under="ignore"):
-        colors = [_term_colors(q) for q in plans]             # (terms, 3) each
-        if not p.active_lights:                               # E = E_a (or black)
-            for rgb, c in zip(rgbs, colors, strict=True):
+    colors = [term_colors(q) for q in plans]                  # (terms, 3) each
+    if not p.active_lights:                                   # E = E_a (or black)
+        for rgb, c in zip(rgbs, colors, strict=True):
+            with np.errstate(under="ignore"):
                 rgb[...] = c.sum(axis=0)
-            return rgbs[0] if single else rgbs
-        weights = [np.empty((c.shape[0], min(chunk, n_pts))) for c in colors]  # reused
-        if p.ambient:
-            for w in weights:
-                w[0] = 1.0                                    # the weight of E_a
-        for block, position, normal in blocks:
-            k = block.stop - block.start
-            ws = [w[:, :k] for w in weights]
-            _term_weights(plans, position, normal, out=[w[1:] if p.ambient else w for w in ws])
-            out = [rgb[block] for rgb in rgbs] if sink is None else [rgb[:k] for rgb in rgbs]
-            for w, c, e in zip(ws, colors, out, strict=True):
-                np.matmul(w.T, c, out=e)                      # E_a + Σ_i (E_d,i + E_s,i)
-            if sink is not None:
-                sink(block, out)
+        return rgbs[0] if single else rgbs
+    weights = [np.empty((c.shape[0], min(chunk, n_pts))) for c in colors]  # reused
+    for block, position, normal in blocks:
+        k = block.stop - block.start
+        ws = term_weights(plans, position, normal, out=[w[:, :k] for w in weights])
+        out = [rgb[block] for rgb in rgbs] if sink is None else [rgb[:k] for rgb in rgbs]
+        for w, c, e in zip(ws, colors, out, strict=True):
+            compose(w, c, out=e)
+        if sink is not None:
+            sink(block, out)
     if sink is not None:
         return []
     return rgbs[0] if single else rgbs
 
 
-def _term_colors(p: ShadingPlan) -> np.ndarray:
+def term_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Columns,
+                 out: Sequence[np.ndarray] | None = None) -> list[np.ndarray]:
+    """The weight of every term of E at every point: one (terms, N) array per plan, its rows in
+    the order of :func:`term_colors` — 1 for E_a, cos α·f_att for each E_d,i, lobe·(W(α))·f_att for
+    each E_s,i.  ``out``: arrays (or views) to write them into.  The plans must share their
+    geometry (:func:`explorer.shading.shade_columns_models` checks it); inputs are trusted.
+
+    The weights depend only on what :func:`weight_key` lists, never on a colour or intensity.
+    """
+    n_pts = position[0].shape[0]
+    if out is None:
+        out = [np.empty((term_count(q), n_pts)) for q in plans]
+    p = plans[0]
+    if p.ambient:
+        for w in out:
+            w[0] = 1.0                                        # the weight of E_a
+    if p.active_lights and n_pts:
+        # underflow to 0 is the right answer everywhere here (c^h, d², tiny coefficients, ...)
+        with np.errstate(under="ignore"):
+            _term_weights(plans, position, normal, out=[w[1:] if p.ambient else w for w in out])
+    return list(out)
+
+
+def compose(weights: np.ndarray, colors: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """E = E_a + Σ_i (E_d,i + E_s,i) at every point: the (terms, N) ``weights`` times the
+    (terms, 3) ``colors``, (N, 3) — one small matrix product, Wᵀ·C."""
+    with np.errstate(under="ignore"):                         # tiny products vanish: right
+        return np.matmul(weights.T, colors, out=out)
+
+
+def term_count(p: ShadingPlan) -> int:
+    """How many terms E has under plan ``p`` (the rows of :func:`term_colors`)."""
+    active = p.active_lights
+    return int(p.ambient) + sum(lp.diffuse for lp in active) + sum(lp.specular for lp in active)
+
+
+def weight_key(plans: Sequence[ShadingPlan]) -> tuple[Any, ...]:
+    """Everything the :func:`term_weights` of ``plans`` depend on, and nothing else.
+
+    Two scenes with the same key (and the same points) have identical weights: changing k_a,
+    k_d, C_d, C_s, the ambient light, a light's colour or intensity — or k_s without Fresnel, or
+    c1 of a constant attenuation — changes only the :func:`term_colors`, so the renderer re-uses
+    the weights and re-colours (a matrix product per pixel) instead of shading again.  In the key:
+    the model, the viewer, which terms exist, h, Fresnel (with k_s, which W(α) uses) and each
+    active light's position or direction and distance compensation.
+    """
+    return tuple(_plan_key(q) for q in plans)
+
+
+def _plan_key(q: ShadingPlan) -> tuple[Any, ...]:
+    mat = q.material
+    lights = []
+    for lp in q.active_lights:
+        light = q.light_sources[lp.index]
+        if isinstance(light, DirectionalLight):
+            where: Any = light.to_light
+            compensation = None
+        else:
+            where = light.position
+            compensation = light.attenuation if lp.attenuation == "distance" else None
+        lights.append((lp.index, lp.kind, lp.diffuse, lp.specular, lp.attenuation, lp.light_vector,
+                       lp.halfway, where, compensation))
+    return (q.model, q.viewer, q.eye, q.view_vector, q.ambient, q.specular, q.fresnel,
+            q.halfway_constant, mat.shininess, mat.fresnel, mat.ks if mat.fresnel else None,
+            tuple(lights))
+
+
+def term_colors(p: ShadingPlan) -> np.ndarray:
     """The constant RGB factor of each per-point weight, in the order :func:`shade_blocks` and
     :func:`_term_weights` use: E_a = I_a·C_d·k_a first (if the plan has it), then per light
     I·C_d·k_d for a diffuse term and I·C_s·k_s (or I·C_s with Fresnel's W(α)) for a specular one."""
     mat = p.material
-    rows = [ambient(p.ambient_light, mat)] if p.ambient else []
-    for lp in p.active_lights:
-        radiance = p.light_sources[lp.index].radiance * lp.scale
-        if lp.diffuse:
-            rows.append(radiance * np.asarray(mat.color) * mat.kd)
-        if lp.specular:
-            rows.append(radiance * np.asarray(mat.specular_color) * (1.0 if mat.fresnel else mat.ks))
+    with np.errstate(under="ignore"):                         # tiny products vanish: right
+        rows = [ambient(p.ambient_light, mat)] if p.ambient else []
+        for lp in p.active_lights:
+            radiance = p.light_sources[lp.index].radiance * lp.scale
+            if lp.diffuse:
+                rows.append(radiance * np.asarray(mat.color) * mat.kd)
+            if lp.specular:
+                rows.append(radiance * np.asarray(mat.specular_color) * (1.0 if mat.fresnel else mat.ks))
     return np.array(rows).reshape(-1, 3)
 
 

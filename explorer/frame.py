@@ -45,7 +45,9 @@ class Frame:
     came from the cache, then "raster_render" and "readback" are absent), "reconstruct" (rays,
     barycentrics, the samples; 0 when cached), "shade" (this model's lighting and image; models
     shaded together share the geometry and each reports an equal share of the time; after a
-    camera move the black image is made while VTK draws, so it counts in "raster"),
+    camera move the black image is made while VTK draws, so it counts in "raster"), "weights"
+    (the part of "shade" spent on the terms' per-sample weights — n·l, the lobes, f_att; 0 when
+    only colours changed since the last frame and they were re-used),
     "total" (raster + reconstruct + shade as spent for this frame).  Frames made together by
     ``render_models`` share raster and reconstruct, and each reports them.
     """

@@ -30,12 +30,14 @@ import time
 import types
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from . import kernels
 from .bands import Bands, serial
+from .evaluate import compose, term_colors, term_weights, weight_key
 from .frame import Frame, PixelSample
 from .material import Material
 from .meshes import build_mesh
@@ -52,12 +54,16 @@ from .reconstruct import (
 )
 from .samples import Samples, flat_samples, pixel_samples, sampler, vertex_samples
 from .scene import MODELS, SHADINGS, MeshSpec, Scene
-from .shading import matched_blinn_exponent, shade_columns_models
+from .shading import matched_blinn_exponent
 from .validation import check_choice
 
 #: Visibility buffers with their reconstructions take ~80 bytes per pixel; the cache keeps at
 #: most this many pixels (six 512² buffers, ~130 MB) besides the one in use.
 MAX_CACHED_PIXELS = 6 * 512 * 512
+
+#: The per-sample term weights of the last frame are kept for re-colouring when they need at most
+#: this many bytes (two models, two lights at 512²: ~10 MB); larger frames are shaded in blocks.
+MAX_CACHED_WEIGHT_BYTES = 64 * 2**20
 
 __all__ = ["Frame", "PixelSample", "Renderer", "effective_material", "render", "render_models"]
 
@@ -118,12 +124,26 @@ class _Raster:
         return samples, time.perf_counter() - t0
 
 
+@dataclass(eq=False)
+class _Weights:
+    """The term weights of one frame's samples: (terms, S) per plan, with what they depend on."""
+
+    raster: _Raster
+    shading: str
+    key: tuple[Any, ...]
+    weights: list[np.ndarray]
+
+    def matches(self, raster: _Raster, shading: str, key: tuple[Any, ...]) -> bool:
+        return self.raster is raster and self.shading == shading and self.key == key
+
+
 class Renderer:
     """Renders scenes, caching meshes, triangle tables and visibility buffers (LRU, bounded).
 
     Thread-safe: calls are serialized by a lock; VTK runs on its own thread.
     ``counters`` counts the expensive steps actually done ("mesh", "raster", "reconstruct",
-    "shade") — re-rendering after a material change leaves "raster" unchanged.
+    "weights", "shade") — re-rendering after a material change leaves "raster" unchanged, and
+    after a change of colours only (k_d, C_d, a light's intensity, …) also "weights".
     """
 
     def __init__(self, *, max_meshes: int = 4, max_rasters: int = 6, workers: int | None = None) -> None:
@@ -133,7 +153,8 @@ class Renderer:
         self._rasters: OrderedDict[Any, _Raster] = OrderedDict()
         self._max_meshes, self._max_rasters = max_meshes, max_rasters
         self._rasterizer: Rasterizer | None = None
-        self.counters = {"mesh": 0, "raster": 0, "reconstruct": 0, "shade": 0}
+        self.counters = {"mesh": 0, "raster": 0, "reconstruct": 0, "weights": 0, "shade": 0}
+        self._weights: _Weights | None = None   # the last frame's term weights, for re-colouring
 
     def render(self, scene: Scene, shading: str | None = None, model: str | None = None,
                window_size: Sequence[int] | None = None) -> Frame:
@@ -170,13 +191,15 @@ class Renderer:
             # Both models in one pass: n, v, l, d, n·l, f_att and E_d are shared, only the
             # specular lobes are evaluated per model; the covered pixels in bands, one per core.
             t1 = time.perf_counter()
-            self._shade(raster, samples, [plans[m] for m in models], [i.reshape(-1, 3) for i in images])
+            weights_time = self._shade(raster, shading, samples, [plans[m] for m in models],
+                                       [i.reshape(-1, 3) for i in images]) / len(models)
             shade_time = (time.perf_counter() - t1) / len(models)   # each model's share
             self.counters["shade"] += len(models)
             frames = {}
             for m, rgb in zip(models, images, strict=True):
-                timings = {"raster": raster_time, "reconstruct": rec_time, "shade": shade_time,
-                           "total": shared + shade_time, **(raster.timings if raster_time else {})}
+                timings = {"raster": raster_time, "reconstruct": rec_time, "weights": weights_time,
+                           "shade": shade_time, "total": shared + shade_time,
+                           **(raster.timings if raster_time else {})}
                 frames[m] = Frame(rgb=rgb, mask=raster.mask, timings=timings, plan=plans[m],
                                   scene=scene, shading=shading, model=m, window_size=size,
                                   ids=raster.ids, sampler=sampler(raster.cover, samples))
@@ -192,28 +215,57 @@ class Renderer:
             self._meshes.clear()
             self._rasters.clear()
 
-    def _shade(self, raster: _Raster, samples: Samples, plans: list[ShadingPlan],
-               images: list[np.ndarray]) -> None:
-        """Every covered pixel's colour into the (P, 3) ``images``, one per plan, band by band."""
+    def _shade(self, raster: _Raster, shading: str, samples: Samples, plans: list[ShadingPlan],
+               images: list[np.ndarray]) -> float:
+        """Every covered pixel's colour into the (P, 3) ``images``, one per plan; returns the
+        seconds spent on the samples' term weights (0 when the last frame's are re-used).
+
+        E = Wᵀ·C: the weights W (:func:`~explorer.evaluate.term_weights`, the lighting's
+        geometry) times the term colours C.  When only colours changed since the last frame (same
+        visibility buffer, same :func:`~explorer.evaluate.weight_key`), W is re-used and only the
+        product is formed.  Per pixel, the pixels go in bands, one per core."""
+        key = weight_key(plans)
+        colors = [term_colors(q) for q in plans]
+        n_samples = samples.points[0].size
+        last = self._weights
+        reuse = last is not None and last.matches(raster, shading, key)
+        if reuse:
+            weights: list[np.ndarray] | None = last.weights          # type: ignore[union-attr]
+        elif sum(c.shape[0] for c in colors) * n_samples * 8 <= MAX_CACHED_WEIGHT_BYTES:
+            weights = [np.empty((c.shape[0], n_samples)) for c in colors]
+            self._weights = _Weights(raster, shading, key, weights)
+        else:                                   # too large to keep: each band its own, then gone
+            weights, self._weights = None, None
+        spent = [0.0]
+
+        def weigh(b: slice) -> list[np.ndarray]:
+            if reuse:
+                return [w[:, b] for w in weights]                     # type: ignore[union-attr]
+            t0 = time.perf_counter()
+            out = term_weights(plans, tuple(c[b] for c in samples.points),
+                               tuple(c[b] for c in samples.normals),
+                               out=None if weights is None else [w[:, b] for w in weights])
+            spent[0] += time.perf_counter() - t0
+            return out
+
         pixel = raster.cover.pixel
-        if samples.corners is None:             # a sample per pixel: shade straight into the images
-            points, normals = samples.points, samples.normals
-
+        if samples.corners is None:             # a sample per pixel: colour straight into the images
             def shade_band(b: slice) -> None:
-                def put(block: slice, colours: Sequence[np.ndarray]) -> None:
-                    rows = pixel[b.start + block.start:b.start + block.stop]
-                    for image, e in zip(images, colours, strict=True):
-                        kernels.put_rows(rows, e, image)
-                shade_columns_models(plans, tuple(c[b] for c in points), tuple(c[b] for c in normals),
-                                     sink=put, chunk=b.stop - b.start)   # the band's block at once
-            self.bands(pixel.size, shade_band)
-            return
-        colours = shade_columns_models(plans, samples.points, samples.normals)   # per vertex/face
+                rows = pixel[b]
+                for image, w, c in zip(images, weigh(b), colors, strict=True):
+                    kernels.put_rows(rows, compose(w, c), image)
+            self.bands(pixel.size, shade_band, block=max(pixel.size, 1))   # one call per band
+        else:                                   # per vertex or face: the samples, then the pixels
+            ws = weigh(slice(0, n_samples))
+            colours = [compose(w, c) for w, c in zip(ws, colors, strict=True)]
 
-        def compose(b: slice) -> None:
-            for image, e in zip(images, colours, strict=True):
-                samples.compose_into(image, e, raster.cover, b)
-        self.bands(pixel.size, compose, block=max(pixel.size, 1))   # one call per band
+            def blend(b: slice) -> None:
+                for image, e in zip(images, colours, strict=True):
+                    samples.compose_into(image, e, raster.cover, b)
+            self.bands(pixel.size, blend, block=max(pixel.size, 1))        # one call per band
+        if not reuse:
+            self.counters["weights"] += 1
+        return spent[0]
 
     # --- caches -----------------------------------------------------------------------------
 

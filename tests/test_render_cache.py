@@ -1,6 +1,7 @@
 """The UI's slider path: what a Renderer reuses between two scenes, and calls from other threads."""
 
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -140,3 +141,91 @@ def test_renderers_dropped_without_close_release_their_threads():
         gc.collect()
         mine.join(timeout=2.0)                                 # it ends after freeing the window
         assert not mine.is_alive()
+
+
+# --- re-colouring: a change of colours only re-uses the term weights ---------------------------
+
+def _recolour_scene():
+    return scene(lights=(ex.PointLight((2, 3, 4), attenuation=(1, 0.2, 0.05)),
+                         ex.PointLight((-3, 1, 3), attenuation=(2, 0, 0)),
+                         ex.DirectionalLight((-1, -0.5, -1), intensity=0.5)),
+                 material=ex.Material(shininess=30.0),
+                 view=ex.ViewOptions(blinn_exponent="matched"))
+
+
+def _colour_changes(s):
+    m, (a, b, c) = s.material, s.lights
+    return {"k_d": s.with_(material=m.with_(kd=0.25)),
+            "k_a": s.with_(material=m.with_(ka=0.3)),
+            "k_s": s.with_(material=m.with_(ks=0.7)),
+            "C_d": s.with_(material=m.with_(color=(0.2, 0.9, 0.4))),
+            "C_s": s.with_(material=m.with_(specular_color=(1.0, 0.8, 0.2))),
+            "I_a": s.with_(ambient=ex.AmbientLight(color=(0.5, 0.5, 1.0), intensity=0.4)),
+            "light intensity": s.with_(lights=(a.with_(intensity=0.3), b, c)),
+            "light colour": s.with_(lights=(a, b, c.with_(color=(1.0, 0.2, 0.2)))),
+            "constant c1": s.with_(lights=(a, b.with_(attenuation=(3, 0, 0)), c))}
+
+
+def _geometry_changes(s):
+    m, (a, b, c) = s.material, s.lights
+    return {"h": s.with_(material=m.with_(shininess=31.0)),
+            "Fresnel": s.with_(material=m.with_(fresnel=True)),
+            "k_s to 0": s.with_(material=m.with_(ks=0.0)),
+            "light position": s.with_(lights=(a.with_(position=(2, 3, 4.5)), b, c)),
+            "light direction": s.with_(lights=(a, b, c.with_(direction=(-1, -0.4, -1)))),
+            "attenuation c3": s.with_(lights=(a.with_(attenuation=(1, 0.2, 0.06)), b, c)),
+            "light off": s.with_(lights=(a, b.with_(enabled=False), c)),
+            "viewer": s.with_(viewer="infinite"),
+            "Blinn exponent": s.with_(view=replace(s.view, blinn_exponent="same"))}
+
+
+@pytest.mark.parametrize("shading", ["flat", "vertex", "pixel"])
+def test_a_colour_change_recolours_with_the_same_weights_and_equals_a_fresh_render(renderer, shading):
+    """k_a, k_d, k_s (no Fresnel), C_d, C_s, I_a, a light's colour or intensity, a constant
+    attenuation's c1: the renderer re-uses the term weights (no "weights" work, its time 0) —
+    and the frames equal, bit for bit, those of a renderer that shades everything afresh."""
+    s = _recolour_scene()
+    fresh = Renderer(workers=1)
+    try:
+        renderer.render_models(s, shading=shading, window_size=SIZE)
+        for name, other in _colour_changes(s).items():
+            before = renderer.counters["weights"]
+            frames = renderer.render_models(other, shading=shading, window_size=SIZE)
+            assert renderer.counters["weights"] == before, name
+            expected = fresh.render_models(other, shading=shading, window_size=SIZE)
+            for model, frame in frames.items():
+                assert frame.timings["weights"] == 0.0, name
+                assert np.array_equal(frame.rgb, expected[model].rgb), (name, model)
+    finally:
+        fresh.close()
+
+
+@pytest.mark.parametrize("shading", ["vertex", "pixel"])
+def test_a_change_of_the_lightings_geometry_computes_the_weights_again(renderer, shading):
+    """h, Fresnel, k_s = 0 (no E_s), a light moved, turned or switched off, its distance
+    compensation, the viewer, Blinn's exponent: new weights, equal to a fresh render."""
+    s = _recolour_scene()
+    fresh = Renderer(workers=1)
+    try:
+        renderer.render_models(s, shading=shading, window_size=SIZE)
+        for name, other in _geometry_changes(s).items():
+            renderer.render_models(s, shading=shading, window_size=SIZE)          # back to s
+            before = renderer.counters["weights"]
+            frames = renderer.render_models(other, shading=shading, window_size=SIZE)
+            assert renderer.counters["weights"] == before + 1, name
+            expected = fresh.render_models(other, shading=shading, window_size=SIZE)
+            for model, frame in frames.items():
+                assert frame.timings["weights"] > 0.0, name
+                assert np.array_equal(frame.rgb, expected[model].rgb), (name, model)
+    finally:
+        fresh.close()
+
+
+def test_weights_are_not_reused_across_cameras_or_shadings(renderer):
+    s = _recolour_scene()
+    renderer.render(s, shading="pixel", window_size=SIZE)
+    before = renderer.counters["weights"]
+    renderer.render(s.with_(material=s.material.with_(kd=0.3)), shading="vertex", window_size=SIZE)
+    moved = s.with_(camera=s.camera.with_(position=(0.1, 0.2, 5.0)))
+    renderer.render(moved.with_(material=s.material.with_(kd=0.3)), shading="vertex", window_size=SIZE)
+    assert renderer.counters["weights"] == before + 2

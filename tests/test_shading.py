@@ -445,3 +445,61 @@ def test_models_side_by_side_hand_their_blocks_to_a_sink(lights):
     assert seen == ([(0, 300), (300, 600), (600, 900), (900, 1000)] if lights else [(0, 1000)])
     for g, e in zip(got, expected, strict=True):
         assert np.array_equal(g, e)
+
+
+# --- the weights of the terms and what they depend on --------------------------------------------
+
+# every field of the scene's inputs, with a change of it and whether the change is of colour only
+# (a field added to these classes without an entry here makes the test below fail)
+FIELD_CHANGES = {
+    ex.Material: {"color": ((0.1, 0.9, 0.3), True), "ka": (0.35, True), "kd": (0.2, True),
+                  "ks": (0.45, True), "specular_color": ((1.0, 0.5, 0.0), True),
+                  "shininess": (12.0, False), "fresnel": (True, False)},
+    ex.PointLight: {"position": ((1.0, 2.0, 3.5), False), "color": ((0.4, 0.6, 1.0), True),
+                    "intensity": (0.3, True), "attenuation": ((1.0, 0.3, 0.1), False),
+                    "enabled": (False, False), "kind": (None, None)},
+    ex.DirectionalLight: {"direction": ((0.2, -1.0, -1.0), False), "color": ((1.0, 0.2, 0.2), True),
+                          "intensity": (0.7, True), "enabled": (False, False), "kind": (None, None)},
+    ex.AmbientLight: {"color": ((0.2, 0.2, 1.0), True), "intensity": (0.5, True)},
+}
+
+
+def test_the_weight_key_names_exactly_what_the_weights_depend_on():
+    """Changing a colour (k_a, k_d, k_s without Fresnel, C_d, C_s, I, I_a) keeps
+    ``weight_key`` and leaves every term weight bit for bit; changing anything else (h, Fresnel,
+    where a light is, its distance compensation, switching it off) changes the key and the weights."""
+    from dataclasses import fields
+
+    from explorer.evaluate import term_weights, weight_key
+
+    rng = np.random.default_rng(11)
+    cols_p, cols_n = tuple(rng.normal(size=(3, 500))), tuple(rng.normal(size=(3, 500)))
+    base = {"material": ex.Material(shininess=20.0), "ambient": ex.AmbientLight(),
+            "lights": [ex.PointLight((2, 3, 4), attenuation=(1, 0.1, 0.02)),
+                       ex.DirectionalLight((-1, -1, -1))]}
+
+    def plans(material, ambient, lights):
+        return [ex.plan(material, lights, ambient=ambient, eye=(0, 0, 6), model=m)
+                for m in ("phong", "blinn-phong")]
+
+    reference = plans(**base)
+    ref_key, ref_w = weight_key(reference), term_weights(reference, cols_p, cols_n)
+    for cls, changes in FIELD_CHANGES.items():
+        assert {f.name for f in fields(cls)} == set(changes), f"classify every field of {cls.__name__}"
+        for name, (value, colour_only) in changes.items():
+            if colour_only is None:                     # the kind tag: not a setting
+                continue
+            scene = dict(base, lights=list(base["lights"]))
+            if cls is ex.Material:
+                scene["material"] = scene["material"].with_(**{name: value})
+            elif cls is ex.AmbientLight:
+                scene["ambient"] = ex.AmbientLight(**{**vars(base["ambient"]), name: value})
+            else:
+                i = 0 if cls is ex.PointLight else 1
+                scene["lights"][i] = scene["lights"][i].with_(**{name: value})
+            changed = plans(**scene)
+            same = weight_key(changed) == ref_key
+            assert same == colour_only, f"{cls.__name__}.{name}"
+            w = term_weights(changed, cols_p, cols_n)
+            equal = all(a.shape == b.shape and np.array_equal(a, b) for a, b in zip(w, ref_w, strict=True))
+            assert equal == colour_only, f"{cls.__name__}.{name}"

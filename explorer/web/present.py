@@ -20,9 +20,10 @@ from PIL import Image
 #: JPEG quality of the live views (90: highlights stay crisp, a 512² view is ~30–60 kB).
 JPEG_QUALITY = 90
 #: Order of the timing stages in the readout.
-STAGES = ("raster", "reconstruct", "shade", "encode", "total")
-#: Stages the renderer skips when it can reuse its cache (then their time is 0).
-CACHED = ("raster", "reconstruct")
+STAGES = ("raster", "reconstruct", "weights", "shade", "encode", "total")
+#: Stages the renderer skips when it can reuse its cache (then their time is 0): "weights" after
+#: a change of colours only (k_d, C_d, a light's intensity, …) — the frame is just re-coloured.
+CACHED = ("raster", "reconstruct", "weights")
 MODEL_NAMES = {"phong": "Phong", "blinn-phong": "Blinn-Phong"}
 
 
