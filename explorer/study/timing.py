@@ -14,8 +14,10 @@ What a "frame" is (the renderer caches per mesh, camera and window size):
 - *frame* (:func:`frame_sample`): one ``Renderer.render`` call after the camera moved to an orbit
   position no recent frame used — it rasterizes, reconstructs and shades anew, as while the user
   drags the view (checked: a frame that hit the cache raises);
-- *re-shade* (:func:`reshade_sample`): one ``render`` call with the camera unchanged and k_d
-  nudged, as after a slider move (visibility buffer and reconstruction reused; checked too);
+- *re-shade* (:func:`reshade_sample`): one ``render`` call with the camera unchanged and h
+  nudged, as after a move of the h slider (visibility buffer and reconstruction reused, the
+  lighting evaluated again; both checked).  A colour slider (k_d, C_d, …) costs less: the
+  renderer then re-uses the terms' weights and only re-colours;
 - *shade*: the renderer's own ``frame.timings["shade"]`` inside the timed frames.
 
 Times are kept in seconds and written in milliseconds.
@@ -41,7 +43,7 @@ ORBIT_STEP_DEGREES = 0.1
 #: How many distinct orbit positions the timed frames cycle through (≫ the renderer's cache).
 ORBIT_POSITIONS = 97
 
-#: k_d changes by this relative amount between two re-shade frames.
+#: h changes by this relative amount between two re-shade frames.
 RESHADE_STEP = 1.0e-4
 
 #: Cases timed together at most (the renderer keeps 6 visibility buffers; re-shades need theirs).
@@ -167,14 +169,18 @@ def frame_sample(renderer: Any, scene: Scene, shading: str, model: str,
 
 def reshade_sample(renderer: Any, scene: Scene, shading: str, model: str, size: tuple[int, int],
                    step: int) -> float:
-    """Wall seconds of one ``render`` with the camera unchanged and k_d nudged (a slider move)."""
+    """Wall seconds of one ``render`` with the camera unchanged and h nudged (a slider move)."""
     m = scene.material
-    nudged = scene.with_(material=m.with_(kd=m.kd * (1.0 - RESHADE_STEP * (step % 7 + 1))))
+    h = m.shininess + RESHADE_STEP * (step % 7 + 1) * max(m.shininess, 1.0)
     t0 = time.perf_counter()
-    frame = renderer.render(nudged, shading=shading, model=model, window_size=size)
+    frame = renderer.render(scene.with_(material=m.with_(shininess=h)), shading=shading, model=model,
+                            window_size=size)
     wall = time.perf_counter() - t0
     if frame.timings["raster"] > 0.0:
         raise RuntimeError("a re-shade frame rasterized again; its time would not be a re-shade")
+    if frame.timings.get("weights", 1.0) <= 0.0:
+        raise RuntimeError("a re-shade frame re-used the last frame's lighting; "
+                           "its time would not be a re-shade")
     return wall
 
 
