@@ -6,7 +6,10 @@ For every mesh and shading frequency (flat, vertex, pixel) the UI's two paths ar
 
 - **new camera** (orbiting): VTK draws the visibility buffer, the renderer reconstructs points
   and normals and shades both models (Phong and Blinn-Phong) — ``Renderer.render_models``;
-- **slider** (material changed, camera unchanged): only shading, for both models.
+- **h slider** (the exponent h changed, camera unchanged): only the lighting, evaluated again
+  for both models ("re-shade");
+- **k_s slider** (a colour changed, camera unchanged): the renderer re-uses the terms' weights of
+  the frame before and only re-colours ("re-colour").
 
 The scene: two point lights with distance compensation, a local viewer, the default material.
 Each repeat moves the camera a little (so nothing is cached on the camera path); the cases are
@@ -61,7 +64,7 @@ def measure(repeat: int, size: tuple[int, int],
     for res, sh in cases:                                       # warm-up: meshes, tables, first frame
         renderer.render_models(orbit(scenes[res], -1 - len(results)), MODELS, sh, size)
         results[(res, sh)] = {k: [] for k in ("raster", "raster_render", "readback", "reconstruct",
-                                              "shade", "frame", "slider")}
+                                              "shade", "frame", "recolour", "reshade")}
     for step in range(repeat):
         for i, (res, sh) in enumerate(cases):
             r = results[(res, sh)]
@@ -73,10 +76,11 @@ def measure(repeat: int, size: tuple[int, int],
             for key in ("raster", "raster_render", "readback", "reconstruct"):
                 r[key].append(first.get(key, 0.0))
             r["shade"].append(sum(f.timings["shade"] for f in frames.values()))
-            slider = s.with_(material=s.material.with_(ks=0.2 + 0.01 * (step % 10)))
-            t0 = time.perf_counter()
-            renderer.render_models(slider, MODELS, sh, size)
-            r["slider"].append(time.perf_counter() - t0)
+            for key, material in (("recolour", s.material.with_(ks=0.2 + 0.01 * (step % 10))),
+                                  ("reshade", s.material.with_(shininess=40.0 + (step % 10)))):
+                t0 = time.perf_counter()
+                renderer.render_models(s.with_(material=material), MODELS, sh, size)
+                r[key].append(time.perf_counter() - t0)
     renderer.close()
     return results
 
@@ -85,7 +89,7 @@ def threads(repeat: int, size: tuple[int, int], workers: int | None) -> list[str
     """The goal's case (per-pixel, ~20k triangles) with 1 worker and with ``workers``, interleaved."""
     renderers = {1: Renderer(workers=1), "all": Renderer(workers=workers)}
     base = scene(100)
-    times: dict[object, dict[str, list[float]]] = {k: {"frame": [], "slider": []} for k in renderers}
+    times: dict[object, dict[str, list[float]]] = {k: {"frame": [], "h slider": []} for k in renderers}
     for r in renderers.values():
         r.render_models(orbit(base, -1), MODELS, "pixel", size)
     for step in range(repeat):
@@ -95,28 +99,29 @@ def threads(repeat: int, size: tuple[int, int], workers: int | None) -> list[str
             r.render_models(s, MODELS, "pixel", size)
             times[k]["frame"].append(time.perf_counter() - t0)
             t0 = time.perf_counter()
-            r.render_models(s.with_(material=s.material.with_(ks=0.2 + 0.01 * (step % 10))), MODELS,
+            r.render_models(s.with_(material=s.material.with_(shininess=40.0 + (step % 10))), MODELS,
                             "pixel", size)
-            times[k]["slider"].append(time.perf_counter() - t0)
+            times[k]["h slider"].append(time.perf_counter() - t0)
     n = renderers["all"].bands.workers
     for r in renderers.values():
         r.close()
     med = {k: {m: 1e3 * float(np.median(v)) for m, v in t.items()} for k, t in times.items()}
     return [f"| per-pixel, ~20k triangles | 1 worker | {n} workers | ratio |", "|---|---:|---:|---:|",
             *(f"| {m} | {med[1][m]:.1f} | {med['all'][m]:.1f} | {med['all'][m] / med[1][m]:.2f} |"
-              for m in ("frame", "slider"))]
+              for m in ("frame", "h slider"))]
 
 
 def table(results: dict[tuple[int, str], dict[str, list[float]]]) -> list[str]:
     lines = ["| triangles | shading | raster (draw + readback) | reconstruct | shade (2 models) "
-             "| **frame, new camera** (min) | slider (re-shade) |",
-             "|---:|---|---:|---:|---:|---:|---:|"]
+             "| **frame, new camera** (min) | h slider (re-shade) | k_s slider (re-colour) |",
+             "|---:|---|---:|---:|---:|---:|---:|---:|"]
     for (res, sh), r in results.items():
         ms = {k: 1e3 * float(np.median(v)) for k, v in r.items()}
         triangles = 2 * res * (res - 2)
         lines.append(f"| {triangles:,} | {sh} | {ms['raster']:.1f} ({ms['raster_render']:.1f} + "
                      f"{ms['readback']:.1f}) | {ms['reconstruct']:.1f} | {ms['shade']:.1f} | "
-                     f"**{ms['frame']:.1f}** ({1e3 * min(r['frame']):.1f}) | {ms['slider']:.1f} |")
+                     f"**{ms['frame']:.1f}** ({1e3 * min(r['frame']):.1f}) | {ms['reshade']:.1f} | "
+                     f"{ms['recolour']:.1f} |")
     return lines
 
 

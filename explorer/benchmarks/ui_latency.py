@@ -5,9 +5,11 @@
 Starts ``explorer serve --port 0`` (a subprocess), opens the page in headless Chromium (Debian's
 ``/usr/bin/chromium`` through Playwright) on this machine, and measures, in the page's own clock:
 
-- **slider**: a key press on the k_s slider (the slider's own keyboard handling, ArrowRight /
+- **slider**: a key press on a slider (the slider's own keyboard handling, ArrowRight /
   ArrowLeft in turn) until *both* views' ``<img>`` show a new image, decoded and painted (the
   next animation frame).  Per-pixel shading, both 512² views, a ~8k-triangle sphere, one light.
+  In turn: the k_s slider (a colour: the renderer re-uses the terms' weights and re-colours)
+  and h typed as 30 or 60 (the lighting is evaluated again).
 - **drag**: a 1-second drag on a view at 60 Hz (pointer events every 16.7 ms, orbiting), from the
   release until the views show the camera of the last pointer event (decoded and painted).
 
@@ -45,11 +47,12 @@ DECODED_JS = """const decoded = async (a, b) => {
     }
   };"""
 
-# one key press on the k_s slider → ms until both views show a new, decoded, painted image
-SLIDER_JS = """async (key) => {
+# one change → ms until both views show a new, decoded, painted image: [control id, key] is a key
+# press on that slider; [null, null, name, value] sets the page state ``name`` (as typing a value)
+SLIDER_JS = """async ([control, key, name, value]) => {
   """ + DECODED_JS + """
   const a = document.querySelector('#img-phong'), b = document.querySelector('#img-blinn');
-  const thumb = document.querySelector('#ctl-ks [role=slider]');
+  const thumb = control && document.querySelector('#' + control + ' [role=slider]');
   const old = [a.getAttribute('src'), b.getAttribute('src')];
   const changed = () => a.getAttribute('src') !== old[0] && b.getAttribute('src') !== old[1];
   const t0 = performance.now();
@@ -57,7 +60,11 @@ SLIDER_JS = """async (key) => {
     const obs = new MutationObserver(() => { if (changed()) { obs.disconnect(); resolve(); } });
     obs.observe(a, {attributes: true}); obs.observe(b, {attributes: true});
   });
-  thumb.dispatchEvent(new KeyboardEvent('keydown', {key, code: key, bubbles: true, cancelable: true}));
+  if (thumb) {
+    thumb.dispatchEvent(new KeyboardEvent('keydown', {key, code: key, bubbles: true, cancelable: true}));
+  } else {
+    window.trame.state.set(name, value);
+  }
   await done;
   await decoded(a, b);
   await new Promise(r => requestAnimationFrame(() => r()));
@@ -148,7 +155,7 @@ def machine_line(browser_version: str) -> str:
 
 
 def run(repeat: int, size: int, drags: int, warmup: int = 5) -> dict[str, list[float]]:
-    """Measure; returns {"slider": [ms…], "drag": [ms…]} and prints the table."""
+    """Measure; returns {"slider": [ms…] (k_s), "h slider": [ms…], "drag": [ms…]} and prints the table."""
     from playwright.sync_api import sync_playwright
 
     import explorer as ex
@@ -157,7 +164,7 @@ def run(repeat: int, size: int, drags: int, warmup: int = 5) -> dict[str, list[f
     scene = ex.Scene(lights=(ex.PointLight(position=(3.0, 3.0, 3.0)),),
                      view=ex.ViewOptions(shading="pixel", size=(size, size)))
     proc, url = start_server()
-    results: dict[str, list[float]] = {"slider": [], "drag": []}
+    results: dict[str, list[float]] = {"slider": [], "h slider": [], "drag": []}
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
@@ -166,11 +173,16 @@ def run(repeat: int, size: int, drags: int, warmup: int = 5) -> dict[str, list[f
             page.wait_for_function(SETTLED_JS, timeout=120_000)
             page.wait_for_selector("#ctl-ks [role=slider]")
             for i in range(warmup + repeat):
-                ms = page.evaluate(SLIDER_JS, "ArrowRight" if i % 2 == 0 else "ArrowLeft")
-                if i >= warmup:
-                    results["slider"].append(ms)
-                page.wait_for_function(SETTLED_JS, timeout=60_000)
-                page.wait_for_timeout(60)
+                # k_s by its slider's keyboard step; h typed (a key step of the log slider can
+                # leave the 8-bit image unchanged, and then there is no new image to wait for)
+                changes = (("slider", ["ctl-ks", "ArrowRight" if i % 2 == 0 else "ArrowLeft", None, None]),
+                           ("h slider", [None, None, "h", 30.0 if i % 2 == 0 else 60.0]))
+                for name, change in changes:
+                    ms = page.evaluate(SLIDER_JS, change)
+                    if i >= warmup:
+                        results[name].append(ms)
+                    page.wait_for_function(SETTLED_JS, timeout=60_000)
+                    page.wait_for_timeout(60)
             frames0 = page.evaluate("window.trame.state.get('frame_count')")
             for _ in range(drags):
                 results["drag"].append(page.evaluate(DRAG_JS, 60))
@@ -183,7 +195,8 @@ def run(repeat: int, size: int, drags: int, warmup: int = 5) -> dict[str, list[f
         stop_server(proc)
     print(f"Lighting Explorer UI latency — {size}² per-pixel views, Phong | Blinn-Phong, "
           f"{scene.mesh.name} (default resolution), 1 point light")
-    print(summary("slider → both views painted", results["slider"]))
+    print(summary("k_s slider → both views painted", results["slider"]))
+    print(summary("h typed → both views painted", results["h slider"]))
     print(summary("60 Hz drag: release → settled", results["drag"]))
     print(f"{'frames shown per 1 s drag (of 60 moves)':<34} {frames / max(drags, 1):.1f} "
           "(latest wins: moves that arrive while a frame computes replace each other)")
@@ -195,7 +208,8 @@ def run(repeat: int, size: int, drags: int, warmup: int = 5) -> dict[str, list[f
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m explorer.benchmarks.ui_latency", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--repeat", type=int, default=40, help="slider changes measured (default 40)")
+    parser.add_argument("--repeat", type=int, default=40,
+                        help="changes measured per slider (default 40)")
     parser.add_argument("--size", type=int, default=512, help="pixels per side of each view (default 512)")
     parser.add_argument("--drags", type=int, default=5, help="60 Hz drags measured (default 5)")
     args = parser.parse_args(argv)
