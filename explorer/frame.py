@@ -47,7 +47,8 @@ class Frame:
     shaded together share the geometry and each reports an equal share of the time; after a
     camera move the black image is made while VTK draws, so it counts in "raster"), "weights"
     (the part of "shade" spent on the terms' per-sample weights — n·l, the lobes, f_att; 0 when
-    only colours changed since the last frame and they were re-used),
+    only colours changed since the last frame and they were re-used; absent for frames too large
+    to keep them, which compute them block by block with the colours),
     "total" (raster + reconstruct + shade as spent for this frame).  Frames made together by
     ``render_models`` share raster and reconstruct, and each reports them.
     """

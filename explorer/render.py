@@ -192,14 +192,15 @@ class Renderer:
             # specular lobes are evaluated per model; the covered pixels in bands, one per core.
             t1 = time.perf_counter()
             weights_time = self._shade(raster, shading, samples, [plans[m] for m in models],
-                                       [i.reshape(-1, 3) for i in images]) / len(models)
+                                       [i.reshape(-1, 3) for i in images])
             shade_time = (time.perf_counter() - t1) / len(models)   # each model's share
             self.counters["shade"] += len(models)
             frames = {}
             for m, rgb in zip(models, images, strict=True):
-                timings = {"raster": raster_time, "reconstruct": rec_time, "weights": weights_time,
-                           "shade": shade_time, "total": shared + shade_time,
-                           **(raster.timings if raster_time else {})}
+                timings = {"raster": raster_time, "reconstruct": rec_time, "shade": shade_time,
+                           "total": shared + shade_time, **(raster.timings if raster_time else {})}
+                if weights_time is not None:
+                    timings["weights"] = weights_time / len(models)
                 frames[m] = Frame(rgb=rgb, mask=raster.mask, timings=timings, plan=plans[m],
                                   scene=scene, shading=shading, model=m, window_size=size,
                                   ids=raster.ids, sampler=sampler(raster.cover, samples))
@@ -216,56 +217,69 @@ class Renderer:
             self._rasters.clear()
 
     def _shade(self, raster: _Raster, shading: str, samples: Samples, plans: list[ShadingPlan],
-               images: list[np.ndarray]) -> float:
+               images: list[np.ndarray]) -> float | None:
         """Every covered pixel's colour into the (P, 3) ``images``, one per plan; returns the
-        seconds spent on the samples' term weights (0 when the last frame's are re-used).
+        seconds spent on the samples' term weights (0 when the last frame's are re-used; None
+        when a frame too large to keep them had them computed block by block with the colours).
 
         E = Wᵀ·C: the weights W (:func:`~explorer.evaluate.term_weights`, the lighting's
         geometry) times the term colours C.  When only colours changed since the last frame (same
         visibility buffer, same :func:`~explorer.evaluate.weight_key`), W is re-used and only the
-        product is formed.  Per pixel, the pixels go in bands, one per core."""
+        product is formed.  Per pixel, the pixels go in bands, one per core, block by block (small
+        matrix products: a large one would start OpenBLAS's own threads, which then spin against
+        the bands)."""
         key = weight_key(plans)
         colors = [term_colors(q) for q in plans]
         n_samples = samples.points[0].size
         last = self._weights
-        reuse = last is not None and last.matches(raster, shading, key)
-        if reuse:
-            weights: list[np.ndarray] | None = last.weights          # type: ignore[union-attr]
+        weights_time: float | None = 0.0
+        if last is not None and last.matches(raster, shading, key):
+            weights: list[np.ndarray] | None = last.weights
         elif sum(c.shape[0] for c in colors) * n_samples * 8 <= MAX_CACHED_WEIGHT_BYTES:
             weights = [np.empty((c.shape[0], n_samples)) for c in colors]
-            self._weights = _Weights(raster, shading, key, weights)
-        else:                                   # too large to keep: each band its own, then gone
-            weights, self._weights = None, None
-        spent = [0.0]
-
-        def weigh(b: slice) -> list[np.ndarray]:
-            if reuse:
-                return [w[:, b] for w in weights]                     # type: ignore[union-attr]
             t0 = time.perf_counter()
-            out = term_weights(plans, tuple(c[b] for c in samples.points),
-                               tuple(c[b] for c in samples.normals),
-                               out=None if weights is None else [w[:, b] for w in weights])
-            spent[0] += time.perf_counter() - t0
-            return out
+            self._per_sample(samples, lambda b: term_weights(
+                plans, tuple(c[b] for c in samples.points), tuple(c[b] for c in samples.normals),
+                out=[w[:, b] for w in weights]))
+            weights_time = time.perf_counter() - t0
+            self._weights = _Weights(raster, shading, key, weights)
+            self.counters["weights"] += 1
+        else:                                   # too large to keep: block by block, then gone
+            weights, weights_time, self._weights = None, None, None
+            self.counters["weights"] += 1
+
+        def block_weights(b: slice) -> list[np.ndarray]:
+            if weights is not None:
+                return [w[:, b] for w in weights]
+            return term_weights(plans, tuple(c[b] for c in samples.points),
+                                tuple(c[b] for c in samples.normals))
 
         pixel = raster.cover.pixel
         if samples.corners is None:             # a sample per pixel: colour straight into the images
-            def shade_band(b: slice) -> None:
+            def colour_pixels(b: slice) -> None:
                 rows = pixel[b]
-                for image, w, c in zip(images, weigh(b), colors, strict=True):
+                for image, w, c in zip(images, block_weights(b), colors, strict=True):
                     kernels.put_rows(rows, compose(w, c), image)
-            self.bands(pixel.size, shade_band, block=max(pixel.size, 1))   # one call per band
-        else:                                   # per vertex or face: the samples, then the pixels
-            ws = weigh(slice(0, n_samples))
-            colours = [compose(w, c) for w, c in zip(ws, colors, strict=True)]
+            self.bands(pixel.size, colour_pixels)
+            return weights_time
+        colours = [np.empty((n_samples, 3)) for _ in plans]   # per vertex or face: the samples,
 
-            def blend(b: slice) -> None:
-                for image, e in zip(images, colours, strict=True):
-                    samples.compose_into(image, e, raster.cover, b)
-            self.bands(pixel.size, blend, block=max(pixel.size, 1))        # one call per band
-        if not reuse:
-            self.counters["weights"] += 1
-        return spent[0]
+        def colour_samples(b: slice) -> None:
+            for e, w, c in zip(colours, block_weights(b), colors, strict=True):
+                compose(w, c, out=e[b])
+        serial(n_samples, colour_samples)
+
+        def blend(b: slice) -> None:                          # then their pixels
+            for image, e in zip(images, colours, strict=True):
+                samples.compose_into(image, e, raster.cover, b)
+        self.bands(pixel.size, blend, block=max(pixel.size, 1))        # one call per band
+        return weights_time
+
+    def _per_sample(self, samples: Samples, job: Callable[[slice], object]) -> None:
+        """``job(block)`` over the samples: in bands when there is one per pixel, else serially
+        (a few per triangle)."""
+        n_samples = samples.points[0].size
+        (self.bands if samples.corners is None else serial)(n_samples, job)
 
     # --- caches -----------------------------------------------------------------------------
 

@@ -229,3 +229,27 @@ def test_weights_are_not_reused_across_cameras_or_shadings(renderer):
     moved = s.with_(camera=s.camera.with_(position=(0.1, 0.2, 5.0)))
     renderer.render(moved.with_(material=s.material.with_(kd=0.3)), shading="vertex", window_size=SIZE)
     assert renderer.counters["weights"] == before + 2
+
+
+@pytest.mark.parametrize("shading", ["vertex", "pixel"])
+def test_a_frame_too_large_to_keep_its_weights_is_shaded_block_by_block_the_same(monkeypatch, shading):
+    import explorer.render as render_module
+
+    s = _recolour_scene()
+    kept = Renderer()
+    unkept = Renderer()
+    try:
+        scenes = (s, _colour_changes(s)["k_d"])
+        kept_frames = [kept.render_models(other, shading=shading, window_size=SIZE) for other in scenes]
+        assert "weights" in kept_frames[0]["phong"].timings
+        monkeypatch.setattr(render_module, "MAX_CACHED_WEIGHT_BYTES", 0)
+        for other, expected in zip(scenes, kept_frames, strict=True):
+            before = unkept.counters["weights"]
+            frames = unkept.render_models(other, shading=shading, window_size=SIZE)
+            assert unkept.counters["weights"] == before + 1      # nothing kept: computed again
+            for model, frame in frames.items():
+                assert "weights" not in frame.timings
+                assert np.array_equal(frame.rgb, expected[model].rgb)
+    finally:
+        kept.close()
+        unkept.close()
