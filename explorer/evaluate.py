@@ -15,6 +15,10 @@ so a block of points is a (terms, k) weight matrix times the (terms, 3) colours.
 are formed from scalar products only — r and h⃗ are never built (see :func:`_term_weights`) —
 in float64, following a :class:`~explorer.plan.ShadingPlan`: a term the plan skips is not
 computed.  Every formula and guard comes from :mod:`explorer.shading`, which documents them.
+
+The weights depend only on the lighting's geometry (:func:`weight_key`), never on a colour: the
+renderer keeps a frame's weights, and when only colours change it forms just the product
+(:func:`compose`) — re-colouring instead of shading again.
 """
 
 from __future__ import annotations
