@@ -23,7 +23,7 @@ renderer keeps a frame's weights, and when only colours change it forms just the
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -34,27 +34,15 @@ from .shading import MIN_HALFWAY_LENGTH2, TINY, ambient, attenuation, fresnel, h
 from .validation import Vector3
 from .vectors import CHUNK, Block, Columns, dot_columns, length_columns, normalize_columns
 
-#: Where :func:`shade_blocks` hands each block's colours: ``sink(block, colours)``.
-Sink = Callable[[slice, Sequence[np.ndarray]], None]
-
 
 def shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
-                 blocks: Iterable[Block], sink: Sink | None = None,
-                 chunk: int = CHUNK) -> np.ndarray | list[np.ndarray]:
+                 blocks: Iterable[Block], chunk: int = CHUNK) -> np.ndarray | list[np.ndarray]:
     """E = E_a + Σ_i (E_d,i + E_s,i), block by block, for one plan (or several sharing geometry):
-    per block :func:`term_weights`, then :func:`compose` with the :func:`term_colors`.
-
-    With ``sink`` (see :func:`explorer.shading.shade_columns_models`) each block's colours go to
-    ``sink``.
-    """
+    per block :func:`term_weights`, then :func:`compose` with the :func:`term_colors`."""
     single = isinstance(plans, ShadingPlan)
     plans = [plans] if single else list(plans)
     p = plans[0]
-    if sink is not None and not p.active_lights:              # E = E_a everywhere: one block
-        sink(slice(0, n_pts), shade_blocks(plans, n_pts, [], None))
-        return []
-    size = n_pts if sink is None else min(chunk, n_pts)       # all points, or one block reused
-    rgbs = [np.empty((size, 3)) for _ in plans]
+    rgbs = [np.empty((n_pts, 3)) for _ in plans]
     colors = [term_colors(q) for q in plans]                  # (terms, 3) each
     if not p.active_lights:                                   # E = E_a (or black)
         for rgb, c in zip(rgbs, colors, strict=True):
@@ -65,13 +53,8 @@ def shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
     for block, position, normal in blocks:
         k = block.stop - block.start
         ws = term_weights(plans, position, normal, out=[w[:, :k] for w in weights])
-        out = [rgb[block] for rgb in rgbs] if sink is None else [rgb[:k] for rgb in rgbs]
-        for w, c, e in zip(ws, colors, out, strict=True):
-            compose(w, c, out=e)
-        if sink is not None:
-            sink(block, out)
-    if sink is not None:
-        return []
+        for w, c, rgb in zip(ws, colors, rgbs, strict=True):
+            compose(w, c, out=rgb[block])
     return rgbs[0] if single else rgbs
 
 

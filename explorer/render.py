@@ -11,9 +11,9 @@ The data flow is the lecture's pipeline, one stage per module::
   lighting evaluated per pixel.
 
 The samples of each frequency, and how a pixel's colour is made from them, are in
-:mod:`explorer.samples`.  All three use the same numpy core
-(:func:`explorer.shading.shade_columns_models`), so they
-differ only where the lecture says they do.  Two-sided lighting: a surface seen from behind is
+:mod:`explorer.samples`.  All three are lit by the same numpy core (the terms' weights of
+:func:`explorer.evaluate.term_weights` times their colours, as in :func:`explorer.shading.shade`),
+so they differ only where the lecture says they do.  Two-sided lighting: a surface seen from behind is
 shaded with its flipped normal (flat: per face; vertex: per triangle; pixel: per pixel).
 
 A :class:`Renderer` caches what does not change between two scenes: the prepared mesh and its
@@ -231,28 +231,28 @@ class Renderer:
         key = weight_key(plans)
         colors = [term_colors(q) for q in plans]
         n_samples = samples.points[0].size
+
+        def weigh(b: slice, out: list[np.ndarray] | None = None) -> list[np.ndarray]:
+            return term_weights(plans, tuple(c[b] for c in samples.points),
+                                tuple(c[b] for c in samples.normals), out=out)
+
         last = self._weights
         weights_time: float | None = 0.0
         if last is not None and last.matches(raster, shading, key):
             weights: list[np.ndarray] | None = last.weights
-        elif sum(c.shape[0] for c in colors) * n_samples * 8 <= MAX_CACHED_WEIGHT_BYTES:
-            weights = [np.empty((c.shape[0], n_samples)) for c in colors]
-            t0 = time.perf_counter()
-            self._per_sample(samples, lambda b: term_weights(
-                plans, tuple(c[b] for c in samples.points), tuple(c[b] for c in samples.normals),
-                out=[w[:, b] for w in weights]))
-            weights_time = time.perf_counter() - t0
-            self._weights = _Weights(raster, shading, key, weights)
+        else:
             self.counters["weights"] += 1
-        else:                                   # too large to keep: block by block, then gone
-            weights, weights_time, self._weights = None, None, None
-            self.counters["weights"] += 1
+            if sum(c.shape[0] for c in colors) * n_samples * 8 <= MAX_CACHED_WEIGHT_BYTES:
+                weights = [np.empty((c.shape[0], n_samples)) for c in colors]
+                t0 = time.perf_counter()
+                self._per_sample(samples, lambda b: weigh(b, [w[:, b] for w in weights]))
+                weights_time = time.perf_counter() - t0
+                self._weights = _Weights(raster, shading, key, weights)
+            else:                               # too large to keep: block by block, then gone
+                weights, weights_time, self._weights = None, None, None
 
         def block_weights(b: slice) -> list[np.ndarray]:
-            if weights is not None:
-                return [w[:, b] for w in weights]
-            return term_weights(plans, tuple(c[b] for c in samples.points),
-                                tuple(c[b] for c in samples.normals))
+            return weigh(b) if weights is None else [w[:, b] for w in weights]
 
         pixel = raster.cover.pixel
         if samples.corners is None:             # a sample per pixel: colour straight into the images
@@ -260,14 +260,14 @@ class Renderer:
                 rows = pixel[b]
                 for image, w, c in zip(images, block_weights(b), colors, strict=True):
                     kernels.put_rows(rows, compose(w, c), image)
-            self.bands(pixel.size, colour_pixels)
+            self._per_sample(samples, colour_pixels)
             return weights_time
         colours = [np.empty((n_samples, 3)) for _ in plans]   # per vertex or face: the samples,
 
         def colour_samples(b: slice) -> None:
             for e, w, c in zip(colours, block_weights(b), colors, strict=True):
                 compose(w, c, out=e[b])
-        serial(n_samples, colour_samples)
+        self._per_sample(samples, colour_samples)
 
         def blend(b: slice) -> None:                          # then their pixels
             for image, e in zip(images, colours, strict=True):
@@ -278,8 +278,7 @@ class Renderer:
     def _per_sample(self, samples: Samples, job: Callable[[slice], object]) -> None:
         """``job(block)`` over the samples: in bands when there is one per pixel, else serially
         (a few per triangle)."""
-        n_samples = samples.points[0].size
-        (self.bands if samples.corners is None else serial)(n_samples, job)
+        (self.bands if samples.corners is None else serial)(samples.points[0].size, job)
 
     # --- caches -----------------------------------------------------------------------------
 

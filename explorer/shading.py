@@ -34,7 +34,6 @@ Guards (each hard case of the lecture's model, and what we return):
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -43,9 +42,6 @@ from .material import Material
 from .plan import ShadingPlan, plan
 from .validation import MAX_COORDINATE, check_point_rows
 from .vectors import CHUNK, Block, Columns, column_blocks, row_blocks
-
-if TYPE_CHECKING:
-    from .evaluate import Sink
 
 #: |l + v|² at or below this (|l + v| <= 10⁻⁶) means "light opposite the viewer": h⃗ is undefined,
 #: Blinn's E_s = 0.  Per point |l + v|² = 2 + 2 l·v carries a rounding error near 10⁻¹⁵, so a
@@ -248,17 +244,13 @@ def shade_columns(p: ShadingPlan, position: Columns, normal: Columns) -> np.ndar
 
 
 def shade_columns_models(plans: Sequence[ShadingPlan], position: Columns,
-                         normal: Columns, *, sink: Sink | None = None,
-                         chunk: int | None = None) -> list[np.ndarray]:
+                         normal: Columns, *, chunk: int | None = None) -> list[np.ndarray]:
     """:func:`shade_columns` for several plans of one scene (Phong and Blinn-Phong side by side).
 
     The plans may differ only in the model and the exponent h (e.g. Blinn's matched h'); every
     point's geometry — n, v, l, d, n·l, f_att and the diffuse terms — is computed once and shared,
     only the specular lobes are evaluated per plan.  Returns one (N, 3) array per plan.
 
-    ``sink(block, colours)``: instead of collecting the colours, hand each block's (k, 3)
-    colours, one array per plan, to ``sink`` while they are in cache (the renderer writes them
-    into its images); the arrays are reused for the next block, and an empty list is returned.
     ``chunk``: points per block (default :data:`~explorer.vectors.CHUNK`; threads sharing the
     GIL want larger blocks).
     """
@@ -271,7 +263,7 @@ def shade_columns_models(plans: Sequence[ShadingPlan], position: Columns,
         if q.material.with_(shininess=first.material.shininess) != first.material:
             raise ValueError("shade_columns_models: the plans' materials may differ only in shininess")
     n_pts = position[0].shape[0]
-    return _shade_blocks(plans, n_pts, column_blocks(position, normal, chunk), sink,
+    return _shade_blocks(plans, n_pts, column_blocks(position, normal, chunk),
                          CHUNK if chunk is None else chunk)
 
 
@@ -285,11 +277,11 @@ def _same_geometry(p: ShadingPlan, q: ShadingPlan) -> bool:
 
 
 def _shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int, blocks: Iterable[Block],
-                  sink: Sink | None = None, chunk: int = CHUNK) -> np.ndarray | list[np.ndarray]:
+                  chunk: int = CHUNK) -> np.ndarray | list[np.ndarray]:
     """:func:`explorer.evaluate.shade_blocks`, the block-by-block evaluation of E.  That module is
     built from the formulas of this one, so it is imported here, on first use, not at the top."""
     from .evaluate import shade_blocks
-    return shade_blocks(plans, n_pts, blocks, sink, chunk)
+    return shade_blocks(plans, n_pts, blocks, chunk)
 
 
 def matched_blinn_exponent(shininess: float) -> float:

@@ -422,31 +422,6 @@ def test_models_side_by_side_refuse_plans_of_different_scenes():
         shade_columns_models([a, c], cols, cols)
 
 
-@pytest.mark.parametrize("lights", [[ex.PointLight(position=(2, 3, 4))], []])
-def test_models_side_by_side_hand_their_blocks_to_a_sink(lights):
-    """With ``sink``, every point's colours arrive once, in its block, equal to the returned
-    ones — also when no light is on (E = E_a everywhere)."""
-    from explorer.shading import shade_columns_models
-
-    rng = np.random.default_rng(3)
-    cols_p, cols_n = tuple(rng.normal(size=(3, 1000))), tuple(rng.normal(size=(3, 1000)))
-    plans = [ex.plan(ex.Material(), lights, model=m, eye=(0, 0, 6)) for m in ("phong", "blinn-phong")]
-    expected = shade_columns_models(plans, cols_p, cols_n)
-    got = [np.full((1000, 3), np.nan) for _ in plans]
-    seen = []
-
-    def sink(block, colours):
-        seen.append((block.start, block.stop))
-        for g, c in zip(got, colours, strict=True):
-            assert np.isnan(g[block]).all()                     # each point once
-            g[block] = c
-
-    assert shade_columns_models(plans, cols_p, cols_n, sink=sink, chunk=300) == []
-    assert seen == ([(0, 300), (300, 600), (600, 900), (900, 1000)] if lights else [(0, 1000)])
-    for g, e in zip(got, expected, strict=True):
-        assert np.array_equal(g, e)
-
-
 # --- the weights of the terms and what they depend on --------------------------------------------
 
 # every field of the scene's inputs, with a change of it and whether the change is of colour only
