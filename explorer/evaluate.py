@@ -69,7 +69,7 @@ def term_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Column
     """
     n_pts = position[0].shape[0]
     if out is None:
-        out = [np.empty((term_count(q), n_pts)) for q in plans]
+        out = [np.empty((term_colors(q).shape[0], n_pts)) for q in plans]
     p = plans[0]
     if p.ambient:
         for w in out:
@@ -86,12 +86,6 @@ def compose(weights: np.ndarray, colors: np.ndarray, out: np.ndarray | None = No
     (terms, 3) ``colors``, (N, 3) — one small matrix product, Wᵀ·C."""
     with np.errstate(under="ignore"):                         # tiny products vanish: right
         return np.matmul(weights.T, colors, out=out)
-
-
-def term_count(p: ShadingPlan) -> int:
-    """How many terms E has under plan ``p`` (the rows of :func:`term_colors`)."""
-    active = p.active_lights
-    return int(p.ambient) + sum(lp.diffuse for lp in active) + sum(lp.specular for lp in active)
 
 
 def weight_key(plans: Sequence[ShadingPlan]) -> tuple[Any, ...]:

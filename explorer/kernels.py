@@ -174,6 +174,15 @@ def _ray(varying: np.ndarray, j: int, x: float, y: float) -> float:
     return (varying[0, j] * x + varying[2, j]) + varying[1, j] * y
 
 
+@njit(nogil=True, inline="always")
+def _pixel(i: int, row: int, pixel: np.ndarray, local: np.ndarray, width: int, xs: np.ndarray,
+           ys: np.ndarray, table: np.ndarray, min_det: float) -> tuple[int, float, float, np.ndarray, float]:
+    """Covered pixel number i: (its row, its NDC x and y, its triangle's table row, 1/det there)."""
+    row, x, y = _ndc(pixel[i], row, width, xs, ys)
+    c = table[local[i]]
+    return row, x, y, c, _inv_det(c, x, y, min_det)
+
+
 @njit(nogil=True)
 def surface(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: int,
             xs: np.ndarray, ys: np.ndarray, table: np.ndarray, parallel: bool,
@@ -189,9 +198,7 @@ def surface(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: 
     fixed = (constant[0], constant[1], constant[2])
     row = pixel[start] // width if start < stop else 0
     for i in range(start, stop):
-        row, x, y = _ndc(pixel[i], row, width, xs, ys)
-        c = table[local[i]]
-        r = _inv_det(c, x, y, min_det)
+        row, x, y, c, r = _pixel(i, row, pixel, local, width, xs, ys, table, min_det)
         inv_det[i] = r
         t = _affine(c, 1, x, y) * r
         moving = (_ray(varying, 0, x, y), _ray(varying, 1, x, y), _ray(varying, 2, x, y))
@@ -212,9 +219,7 @@ def weights(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: 
     rows of the (2, N) ``w``; ``table``: the :data:`WEIGHT_MAPS` per visible triangle."""
     row = pixel[start] // width if start < stop else 0
     for i in range(start, stop):
-        row, x, y = _ndc(pixel[i], row, width, xs, ys)
-        c = table[local[i]]
-        r = _inv_det(c, x, y, min_det)
+        row, x, y, c, r = _pixel(i, row, pixel, local, width, xs, ys, table, min_det)
         inv_det[i] = r
         w[0, i] = _affine(c, 1, x, y) * r
         w[1, i] = _affine(c, 2, x, y) * r
