@@ -12,7 +12,8 @@ from typing import Literal
 
 import numpy as np
 
-from .validation import MAX_COORDINATE, Vector3, check_color, check_real, check_vector
+from .limits import MAX_LIGHTS, check_light_distance
+from .validation import MAX_COORDINATE, Vector3, check_color, check_real, check_vector, shown
 from .vectors import unit_vector
 
 #: Largest light intensity accepted (keeps every sum finite in float64).
@@ -58,7 +59,7 @@ class PointLight:
         set_(self, "intensity", _check_intensity(self.intensity))
         att = self.attenuation
         if isinstance(att, (str, bytes)) or not hasattr(att, "__len__") or len(att) != 3:
-            raise ValueError(f"attenuation must be three numbers (c1, c2, c3) >= 0, got {att!r}")
+            raise ValueError(f"attenuation must be three numbers (c1, c2, c3) >= 0, got {shown(att)}")
         att = tuple(check_real(f"attenuation c{i + 1}", v, low=0.0, high=1.0e6)
                     for i, v in enumerate(att))
         if sum(att) == 0.0:
@@ -67,7 +68,7 @@ class PointLight:
         set_(self, "attenuation", att)
         _check_enabled(self.enabled)
         if self.kind != "point":
-            raise ValueError(f"kind of a PointLight must be 'point', got {self.kind!r}")
+            raise ValueError(f"kind of a PointLight must be 'point', got {shown(self.kind)}")
 
     @property
     def radiance(self) -> np.ndarray:
@@ -104,7 +105,7 @@ class DirectionalLight:
         set_(self, "intensity", _check_intensity(self.intensity))
         _check_enabled(self.enabled)
         if self.kind != "directional":
-            raise ValueError(f"kind of a DirectionalLight must be 'directional', got {self.kind!r}")
+            raise ValueError(f"kind of a DirectionalLight must be 'directional', got {shown(self.kind)}")
 
     @property
     def radiance(self) -> np.ndarray:
@@ -151,24 +152,41 @@ class AmbientLight:
 
 Light = PointLight | DirectionalLight
 
-#: Most lights a scene may hold (the UI offers up to 4; the core accepts a few more).
-MAX_LIGHTS = 8
+# MAX_LIGHTS (imported above from :mod:`explorer.limits`) is the most lights a scene, the page
+# and one call of shade() take.
 
 
 def _check_enabled(value: object) -> None:
     if not isinstance(value, bool):
-        raise ValueError(f"enabled must be true or false, got {value!r}")
+        raise ValueError(f"enabled must be true or false, got {shown(value)}")
 
 
 def check_lights(lights: object) -> tuple[Light, ...]:
-    """Return ``lights`` as a tuple, checking each is a PointLight or DirectionalLight."""
+    """Return ``lights`` as a tuple, checking each is a PointLight or DirectionalLight and that
+    there are at most :data:`~explorer.limits.MAX_LIGHTS` (positions: anything finite)."""
     if isinstance(lights, (PointLight, DirectionalLight)):
         lights = (lights,)
     if not isinstance(lights, (list, tuple)):
-        raise ValueError(f"lights must be a list of PointLight/DirectionalLight, got {lights!r}")
+        raise ValueError(f"lights must be a list of PointLight/DirectionalLight, got {shown(lights)}")
     if len(lights) > MAX_LIGHTS:
         raise ValueError(f"lights may hold at most {MAX_LIGHTS} lights, got {len(lights)}")
     for i, light in enumerate(lights):
         if not isinstance(light, (PointLight, DirectionalLight)):
-            raise ValueError(f"lights[{i}] must be a PointLight or DirectionalLight, got {light!r}")
+            raise ValueError(f"lights[{i}] must be a PointLight or DirectionalLight, got {shown(light)}")
     return tuple(lights)
+
+
+def check_scene_lights(lights: object) -> tuple[Light, ...]:
+    """:func:`check_lights`, and every point light of a *scene* within
+    :data:`~explorer.limits.MAX_LIGHT_DISTANCE` of the origin (``shade()`` takes farther ones).
+
+    >>> check_scene_lights([PointLight(position=(0, 0, 2e4))])
+    Traceback (most recent call last):
+    ...
+    ValueError: lights[0] (a point light) must be at most 10000 from the origin, got distance 20000
+    """
+    out = check_lights(lights)
+    for i, light in enumerate(out):
+        if isinstance(light, PointLight):
+            check_light_distance(f"lights[{i}]", light.position)
+    return out

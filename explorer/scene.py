@@ -14,9 +14,10 @@ import os
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
-from .lights import AmbientLight, Light, check_lights
+from .lights import AmbientLight, Light, check_scene_lights
+from .limits import check_resolution, check_scene_point, check_view_size
 from .material import Material
-from .validation import Vector3, check_choice, check_real, check_vector
+from .validation import Vector3, check_choice, check_real, check_vector, shown
 
 Viewer = Literal["local", "infinite"]
 Shading = Literal["flat", "vertex", "pixel"]
@@ -39,8 +40,14 @@ BUILTIN_MESHES: tuple[str, ...] = ("sphere", "icosphere", "torus", "plane", "cub
 class MeshSpec:
     """A mesh by name (a built-in, with its resolution) or by file path (any format PyVista reads).
 
+    The resolution's range depends on the mesh (:data:`explorer.limits.RESOLUTION_RANGES`).
+
     >>> MeshSpec("sphere", resolution=32)
     MeshSpec(name='sphere', resolution=32, path=None)
+    >>> MeshSpec("sphere", resolution=2048)
+    Traceback (most recent call last):
+    ...
+    ValueError: sphere resolution (θ = φ resolution) must be a whole number in [1, 512], got 2048
     """
 
     name: str = "sphere"
@@ -51,16 +58,13 @@ class MeshSpec:
         if self.path is not None:
             path = os.fspath(self.path) if isinstance(self.path, os.PathLike) else self.path
             if not isinstance(path, str) or not path:
-                raise ValueError(f"mesh path must be a non-empty string, got {self.path!r}")
+                raise ValueError(f"mesh path must be a non-empty string, got {shown(self.path)}")
             object.__setattr__(self, "path", path)
             object.__setattr__(self, "name", "file")
         else:
             check_choice("mesh name", self.name, BUILTIN_MESHES)
         if self.resolution is not None:
-            if isinstance(self.resolution, bool) or not isinstance(self.resolution, int) \
-                    or not 1 <= self.resolution <= 2048:
-                raise ValueError("mesh resolution must be a whole number in [1, 2048], "
-                                 f"got {self.resolution!r}")
+            check_resolution(self.name, self.resolution)
 
 
 @dataclass(frozen=True)
@@ -68,7 +72,8 @@ class Camera:
     """A pinhole (or parallel) camera with PyVista's fields.
 
     ``view_angle`` is the vertical field of view in degrees (VTK's convention); with
-    ``parallel_projection`` the visible height is 2·``parallel_scale``.
+    ``parallel_projection`` the visible height is 2·``parallel_scale``.  Position and focal point
+    stay within ±:data:`explorer.limits.MAX_SCENE_COORDINATE`.
 
     >>> Camera(position=(0, 0, 5)).direction
     (0.0, 0.0, -1.0)
@@ -83,8 +88,8 @@ class Camera:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "position", check_vector("camera position", self.position))
-        set_(self, "focal_point", check_vector("camera focal_point", self.focal_point))
+        set_(self, "position", check_scene_point("camera position", self.position))
+        set_(self, "focal_point", check_scene_point("camera focal_point", self.focal_point))
         set_(self, "view_up", check_vector("camera view_up", self.view_up, nonzero=True))
         set_(self, "view_angle", check_real("camera view_angle", self.view_angle, low=0.0,
                                             high=179.0, low_open=True))
@@ -92,7 +97,7 @@ class Camera:
                                                 low=0.0, low_open=True))
         if not isinstance(self.parallel_projection, bool):
             raise ValueError("camera parallel_projection must be true or false, "
-                             f"got {self.parallel_projection!r}")
+                             f"got {shown(self.parallel_projection)}")
         d = [f - p for f, p in zip(self.focal_point, self.position, strict=True)]
         if math.hypot(*d) == 0.0:
             raise ValueError("camera position and focal_point must differ")
@@ -128,7 +133,8 @@ class ViewOptions:
 
     ``blinn_exponent``: "same" uses the material's h for Blinn-Phong too; "matched" fits the
     Blinn exponent so that the highlight has Phong's size
-    (see :func:`explorer.shading.matched_blinn_exponent`).
+    (see :func:`explorer.shading.matched_blinn_exponent`).  ``size`` = (width, height) of each
+    view, each side in :data:`explorer.limits.VIEW_SIDE_RANGE`.
     """
 
     shading: Shading = "pixel"
@@ -144,15 +150,11 @@ class ViewOptions:
         models = self.models
         if isinstance(models, str) or not isinstance(models, (list, tuple)) \
                 or not 1 <= len(models) <= 2:
-            raise ValueError(f"models must list one or two of {MODELS!r}, got {models!r}")
+            raise ValueError(f"models must list one or two of {MODELS!r}, got {shown(models)}")
         for m in models:
             check_choice("models entry", m, MODELS)
         object.__setattr__(self, "models", tuple(models))
-        size = self.size
-        if not isinstance(size, (list, tuple)) or len(size) != 2 or any(
-                isinstance(s, bool) or not isinstance(s, int) or not 16 <= s <= 4096 for s in size):
-            raise ValueError(f"size must be (width, height), whole numbers in [16, 4096], got {size!r}")
-        object.__setattr__(self, "size", tuple(size))
+        object.__setattr__(self, "size", check_view_size(self.size))
 
 
 @dataclass(frozen=True)
@@ -176,19 +178,19 @@ class Scene:
 
     def __post_init__(self) -> None:
         if not isinstance(self.material, Material):
-            raise ValueError(f"material must be an explorer.Material, got {self.material!r}")
+            raise ValueError(f"material must be an explorer.Material, got {shown(self.material)}")
         if not isinstance(self.ambient, AmbientLight):
-            raise ValueError(f"ambient must be an explorer.AmbientLight, got {self.ambient!r}")
-        object.__setattr__(self, "lights", check_lights(self.lights))
+            raise ValueError(f"ambient must be an explorer.AmbientLight, got {shown(self.ambient)}")
+        object.__setattr__(self, "lights", check_scene_lights(self.lights))
         if not isinstance(self.camera, Camera):
             if all(hasattr(self.camera, a) for a in ("position", "focal_point", "up")):
                 object.__setattr__(self, "camera", Camera.from_pyvista(self.camera))
             else:
                 raise ValueError(f"camera must be an explorer.Camera or pyvista.Camera, "
-                                 f"got {self.camera!r}")
+                                 f"got {shown(self.camera)}")
         check_choice("viewer", self.viewer, VIEWERS)
         if not isinstance(self.view, ViewOptions):
-            raise ValueError(f"view must be an explorer.ViewOptions, got {self.view!r}")
+            raise ValueError(f"view must be an explorer.ViewOptions, got {shown(self.view)}")
         object.__setattr__(self, "mesh", _check_mesh(self.mesh))
 
     def with_(self, **changes: object) -> Scene:
@@ -215,4 +217,4 @@ def _check_mesh(mesh: Any) -> Any:
     if hasattr(mesh, "n_points") or hasattr(mesh, "GetNumberOfPoints"):
         return mesh
     raise ValueError("mesh must be a MeshSpec, a built-in name (" + ", ".join(BUILTIN_MESHES)
-                     + f"), a mesh file path or a PyVista mesh, got {mesh!r}")
+                     + f"), a mesh file path or a PyVista mesh, got {shown(mesh)}")

@@ -19,6 +19,30 @@ Vector3 = tuple[float, float, float]
 #: (2·10¹⁵⁰ squared, times 3 and times c3 <= 10⁶, is about 10³⁰⁷ < 1.8·10³⁰⁸).
 MAX_COORDINATE = 1.0e150
 
+#: Longest rendering of a refused value in a message (a megabyte of text is cut down to this).
+MAX_SHOWN = 80
+
+
+def shown(value: Any, limit: int = MAX_SHOWN) -> str:
+    """``repr(value)``, shortened in the middle if longer than ``limit`` characters (for messages).
+
+    >>> shown("x" * 1000)[:12], len(shown("x" * 1000))
+    ("'xxxxxxxxxxx", 80)
+    >>> shown(10 ** 400)
+    'an integer of about 401 digits'
+    """
+    if isinstance(value, int) and value.bit_length() > 256:   # str() of 10**5000 itself refuses
+        return f"an integer of about {int(value.bit_length() * math.log10(2)) + 1} digits"
+    try:
+        text = repr(value)
+    except Exception:  # noqa: BLE001 - a value whose repr fails is shown by its type
+        text = f"<{type(value).__name__}>"
+    if len(text) <= limit:
+        return text
+    half = (limit - 3) // 2
+    return f"{text[:half]} … {text[half + 3 - limit:]}"
+
+
 
 def check_real(name: str, value: Any, *, low: float | None = None, high: float | None = None,
                low_open: bool = False) -> float:
@@ -33,7 +57,7 @@ def check_real(name: str, value: Any, *, low: float | None = None, high: float |
     """
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ValueError(f"{name} must be a number{_range_text(low, high, low_open)}, "
-                         f"got {value!r}")
+                         f"got {shown(value)}")
     try:
         x = float(value)
     except OverflowError:                 # an int beyond float range (e.g. 10**400)
@@ -45,7 +69,7 @@ def check_real(name: str, value: Any, *, low: float | None = None, high: float |
     if high is not None and x > high:
         bad = True
     if bad:
-        raise ValueError(f"{name} must be a number{_range_text(low, high, low_open)}, got {value!r}")
+        raise ValueError(f"{name} must be a number{_range_text(low, high, low_open)}, got {shown(value)}")
     return x
 
 
@@ -76,13 +100,13 @@ def check_vector(name: str, value: Any, *, nonzero: bool = False,
     ValueError: eye[2] must be a number in [-1e+150, 1e+150], got 1e+200
     """
     if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
-        raise ValueError(f"{name} must be three finite numbers (x, y, z), got {value!r}")
+        raise ValueError(f"{name} must be three finite numbers (x, y, z), got {shown(value)}")
     if len(value) != 3:
         raise ValueError(f"{name} must be three finite numbers (x, y, z), got {len(value)} values")
     low = None if max_abs is None else -max_abs
     out = tuple(check_real(f"{name}[{i}]", v, low=low, high=max_abs) for i, v in enumerate(value))
     if nonzero and math.hypot(*out) == 0.0:
-        raise ValueError(f"{name} must have non-zero length, got {value!r}")
+        raise ValueError(f"{name} must have non-zero length, got {shown(value)}")
     return out  # type: ignore[return-value]
 
 
@@ -94,7 +118,7 @@ def check_color(name: str, value: Any) -> Vector3:
     """
     if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)) \
             or len(value) != 3:
-        raise ValueError(f"{name} must be an RGB triple with channels in [0, 1], got {value!r}")
+        raise ValueError(f"{name} must be an RGB triple with channels in [0, 1], got {shown(value)}")
     return tuple(check_real(f"{name}[{i}]", v, low=0.0, high=1.0)  # type: ignore[return-value]
                  for i, v in enumerate(value))
 
@@ -167,5 +191,5 @@ def check_choice(name: str, value: Any, allowed: Sequence[str]) -> str:
     'phong'
     """
     if not isinstance(value, str) or value not in allowed:
-        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}, got {value!r}")
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}, got {shown(value)}")
     return value

@@ -5,9 +5,11 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import explorer as ex
+from explorer.limits import MAX_LIGHT_DISTANCE, MAX_SCENE_COORDINATE, resolution_range
 from explorer.scene import BUILTIN_MESHES
 
 # ------------------------------------------------------------------------------------ MeshSpec
@@ -21,8 +23,17 @@ def test_mesh_spec_by_name_and_by_path():
 @pytest.mark.parametrize(("kwargs", "words"), [
     ({"name": "sphre"}, "mesh name must be one of 'sphere'"),
     ({"name": "file"}, "mesh name must be one of"),
-    ({"name": "torus", "resolution": 0}, "[1, 2048], got 0"),
-    ({"name": "torus", "resolution": 2049}, "[1, 2048]"),
+    ({"name": "torus", "resolution": 0}, "torus resolution (segments around the ring) must be a whole "
+                                         "number in [3, 600], got 0"),
+    ({"name": "torus", "resolution": 601}, "[3, 600], got 601"),
+    ({"name": "sphere", "resolution": 2048}, "sphere resolution (θ = φ resolution) must be a whole number "
+                                             "in [1, 512], got 2048"),
+    ({"name": "plane", "resolution": 513}, "plane resolution (cells along each side)"),
+    ({"name": "cylinder", "resolution": 1025}, "[3, 1024]"),
+    ({"name": "icosphere", "resolution": 8}, "icosphere resolution (subdivisions) must be a whole number "
+                                             "in [1, 7], got 8"),
+    ({"name": "cube", "resolution": 2048}, "cube resolution (ignored by this mesh)"),
+    ({"path": "a.stl", "resolution": 10 ** 400}, "got an integer of about 401 digits"),
     ({"name": "torus", "resolution": 32.0}, "whole number"),
     ({"name": "torus", "resolution": True}, "whole number"),
     ({"path": ""}, "non-empty string"),
@@ -37,6 +48,13 @@ def test_mesh_spec_refuses_bad_fields(kwargs, words):
 def test_every_builtin_name_is_accepted():
     for name in BUILTIN_MESHES:
         assert ex.MeshSpec(name).name == name
+
+
+@pytest.mark.parametrize("name", BUILTIN_MESHES)
+def test_every_builtin_takes_the_ends_of_its_resolution_range(name):
+    low, high = resolution_range(name)
+    assert ex.MeshSpec(name, resolution=low).resolution == low
+    assert ex.MeshSpec(name, resolution=high).resolution == high
 
 
 # -------------------------------------------------------------------------------------- Camera
@@ -57,11 +75,23 @@ def test_camera_direction_is_the_unit_direction_of_projection():
     ({"parallel_projection": 1}, "true or false"),
     ({"position": (0, 0, math.nan)}, "camera position[2]"),
     ({"focal_point": (0, 0)}, "three finite numbers"),
+    ({"position": (0, 0, 1e308)}, "camera position[2] must be a number in [-10000, 10000], got 1e+308"),
+    ({"focal_point": (-10000.5, 0, 0)}, "camera focal_point[0] must be a number in [-10000, 10000]"),
+    ({"position": ["x" * 10 ** 6, 0, 0]}, "got 'xxxxx"),
 ])
 def test_camera_refuses_bad_fields(kwargs, words):
     with pytest.raises(ValueError) as info:
         ex.Camera(**kwargs)
     assert words in str(info.value)
+
+
+def test_camera_takes_coordinates_at_the_limit_and_messages_stay_short():
+    edge = MAX_SCENE_COORDINATE
+    cam = ex.Camera(position=(edge, -edge, edge), focal_point=(-edge, edge, 0.0))
+    assert cam.position == (edge, -edge, edge)
+    with pytest.raises(ValueError) as info:
+        ex.Camera(position=["x" * 10 ** 6, 0, 0])
+    assert len(str(info.value)) < 200
 
 
 def test_camera_from_a_pyvista_camera_copies_every_field():
@@ -87,7 +117,9 @@ def test_camera_from_a_pyvista_camera_copies_every_field():
     ({"models": ()}, "one or two"),
     ({"models": ("phong", "blinn-phong", "phong")}, "one or two"),
     ({"models": ("cook-torrance",)}, "models entry must be one of"),
-    ({"size": (15, 512)}, "[16, 4096]"),
+    ({"size": (15, 512)}, "[16, 1024]"),
+    ({"size": (4096, 4096)}, "size must be (width, height), whole numbers in [16, 1024], got (4096, 4096)"),
+    ({"size": (1025, 300)}, "[16, 1024]"),
     ({"size": (512,)}, "(width, height)"),
     ({"size": (512.0, 512)}, "whole numbers"),
 ])
@@ -100,6 +132,7 @@ def test_view_options_refuse_bad_fields(kwargs, words):
 def test_view_options_store_tuples():
     view = ex.ViewOptions(models=["blinn-phong"], size=[640, 480])
     assert view.models == ("blinn-phong",) and view.size == (640, 480)
+    assert ex.ViewOptions(size=(1024, 16)).size == (1024, 16)             # both ends, not square
 
 
 # ---------------------------------------------------------------------------------------- Scene
@@ -123,7 +156,9 @@ def test_scene_mesh_from_a_name_a_path_or_a_pyvista_mesh():
     ({"material": {"ks": 0.5}}, "material must be an explorer.Material"),
     ({"ambient": 0.2}, "ambient must be an explorer.AmbientLight"),
     ({"lights": [ex.AmbientLight()]}, "lights[0] must be a PointLight or DirectionalLight"),
-    ({"lights": [ex.PointLight()] * 9}, "at most 8"),
+    ({"lights": [ex.PointLight()] * 5}, "lights may hold at most 4 lights, got 5"),
+    ({"lights": [ex.DirectionalLight(), ex.PointLight(position=(0, 2e4, 0))]},
+     "lights[1] (a point light) must be at most 10000 from the origin, got distance 20000"),
     ({"camera": (0, 0, 5)}, "camera must be an explorer.Camera or pyvista.Camera"),
     ({"viewer": "orthographic"}, "viewer must be one of 'local', 'infinite'"),
     ({"view": {"shading": "flat"}}, "view must be an explorer.ViewOptions"),
@@ -132,6 +167,20 @@ def test_scene_refuses_bad_parts(kwargs, words):
     with pytest.raises(ValueError) as info:
         ex.Scene(**kwargs)
     assert words in str(info.value)
+
+
+def test_scene_takes_four_lights_at_the_largest_distance():
+    u = MAX_LIGHT_DISTANCE / math.sqrt(3)
+    lights = (ex.PointLight(position=(u, u, u)), ex.PointLight(position=(0, 0, -MAX_LIGHT_DISTANCE)),
+              ex.DirectionalLight(direction=(1e300, 0, 0)), ex.PointLight())
+    assert ex.Scene(lights=lights).lights == lights
+
+
+def test_far_lights_stay_allowed_outside_a_scene():
+    # the shading core's hard cases use lights far beyond a scene's limit
+    far = ex.PointLight(position=(0.0, 0.0, 1e150))
+    rgb = ex.shade([[0.0, 0.0, 0.0]], [[0.0, 0.0, 1.0]], ex.Material(), [far], eye=(0, 0, 1e150))
+    assert np.isfinite(rgb).all()
 
 
 def test_scene_is_immutable_and_with_validates_again():
