@@ -30,8 +30,6 @@ The sphere and the torus carry their exact normals (the analytic reference of
 from __future__ import annotations
 
 import functools
-import os
-import warnings
 from typing import Any
 
 import numpy as np
@@ -153,27 +151,27 @@ def _fit_unit_sphere(mesh: Any) -> Any:
     return mesh
 
 
-def read_mesh_file(path: str) -> Any:
-    """Read any surface or volume file PyVista reads (STL, PLY, OBJ, VTK, VTP, …)."""
+def read_mesh_file(path: str, *, name: str | None = None) -> Any:
+    """A mesh file (STL, PLY, OBJ, VTK, VTP, VTU, …) as a ``pyvista.PolyData`` of its surface's
+    triangles, with the file's ``Normals`` point data if it has them.
+
+    The file is parsed in a child process with a memory and a time limit after its header counts
+    were checked (:mod:`explorer.meshfile`): a malformed or forged file raises ``ValueError``
+    naming it (as ``name``, default ``path``) and never crashes or bloats this process.  A file
+    without triangles gives its points alone, which :func:`prepare` refuses as "no surface".
+    """
     import pyvista as pv
 
-    if not os.path.isfile(path):
-        raise ValueError(f"mesh file {path!r} does not exist (or is not a file)")
-    try:
-        with warnings.catch_warnings():
-            # a VTK reader that fails says so in a UserWarning (with a dump of VTK's request);
-            # raise it as the error instead of printing it
-            warnings.simplefilter("error", UserWarning)
-            data = pv.read(path)
-    except Exception as error:   # PyVista raises many types for unreadable files
-        reason = str(error).split("\n", 1)[0].strip().rstrip(".")
-        raise ValueError(f"cannot read mesh file {path!r}: {reason}; PyVista reads STL, PLY, OBJ, "
-                         "VTK, VTP, VTU and more") from error
-    if isinstance(data, pv.MultiBlock):
-        data = data.combine()
-    if data is None:
-        raise ValueError(f"mesh file {path!r} holds no data")
-    return data
+    from .meshfile import read
+
+    arrays = read(path, name=name)
+    if len(arrays.triangles) == 0:
+        return pv.PolyData(arrays.points) if len(arrays.points) else pv.PolyData()
+    faces = np.column_stack([np.full(len(arrays.triangles), 3), arrays.triangles]).ravel()
+    mesh = pv.PolyData(arrays.points, faces=faces)
+    if arrays.normals is not None:
+        mesh.point_data["Normals"] = arrays.normals
+    return mesh
 
 
 def prepare(mesh: Any, *, what: str = "mesh") -> Any:
