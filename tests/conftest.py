@@ -1,8 +1,9 @@
 """Shared fixtures: an ``explorer serve`` subprocess and headless Chromium (Debian's, via Playwright).
 
 ``explorer_server`` starts ``python -m explorer serve --host 127.0.0.1 --port 0`` once per test
-session, reads the port from the line it prints, waits until the page is served and stops the
-server with SIGTERM (killing only that process if it does not stop).  ``browser`` is one
+session, reads the teacher's URL from the first line it prints (``http://HOST:PORT/?token=…``),
+waits until the page is served and stops the server with SIGTERM (killing only that process if it
+does not stop).  ``browser`` is one
 Chromium for the session; tests open their own pages.  :func:`start_server` starts a server
 with extra options (e.g. for the lessons).
 """
@@ -26,12 +27,14 @@ CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",
                  "--no-first-run", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync"]
-SERVING = re.compile(r"serving on (http://[\w.\-]+:(\d+)/)")
+#: The first line ``explorer serve`` prints: the teacher's URL.
+TEACHER_URL = re.compile(r"(http://[\w.\-]+:(\d+)/)\?token=([A-Za-z0-9._~-]+)")
 ROOT = Path(__file__).resolve().parents[1]
 
 
 class Server:
-    """A running ``explorer serve`` process: its ``url`` and its output so far."""
+    """A running ``explorer serve`` process: its ``url`` (a follower's), ``teacher_url``, ``token``
+    and its output so far."""
 
     def __init__(self, extra: Sequence[str] = (), timeout: float = 90.0) -> None:
         cmd = [sys.executable, "-m", "explorer", "serve", "--host", "127.0.0.1", "--port", "0", *extra]
@@ -39,15 +42,18 @@ class Server:
                                      text=True, bufsize=1, env={**os.environ, "PYTHONUNBUFFERED": "1"})
         self.lines: list[str] = []
         found = threading.Event()
-        self.url = ""
+        self.url = self.token = self.teacher_url = self.first_line = ""
 
         def read() -> None:
             assert self.proc.stdout is not None
             for line in self.proc.stdout:
                 self.lines.append(line)
-                match = SERVING.search(line)
+                if len(self.lines) == 1:
+                    self.first_line = line.rstrip("\n")
+                match = TEACHER_URL.fullmatch(line.strip())
                 if match and not found.is_set():
-                    self.url = match[1]
+                    self.url, self.token = match[1], match[3]
+                    self.teacher_url = f"{self.url}?token={self.token}"
                     found.set()
 
         threading.Thread(target=read, daemon=True).start()

@@ -83,7 +83,7 @@ def shown_scene(page) -> ex.Scene:
 def page(browser, explorer_server):
     context = browser.new_context(viewport={"width": 1500, "height": 1100}, accept_downloads=True)
     pg = context.new_page()
-    pg.goto(explorer_server.url + "?scene=" + scene_to_url_param(BASE))
+    pg.goto(explorer_server.teacher_url + "&scene=" + scene_to_url_param(BASE))
     pg.wait_for_function("() => window.trame && window.trame.state && window.trame.state.get('share_param')")
     set_state(pg, lock="off", show_diff=False, show_clipped=False, open_panels=None)
     pg.evaluate(f"window.trame.state.set('open_panels', {ALL_PANELS})")
@@ -301,15 +301,147 @@ def test_a_lesson_opens_and_its_task_is_marked_done_with_the_sliders(page):
     page.wait_for_selector("#lesson", state="detached")
 
 
-def test_the_share_link_opens_the_same_scene(page, browser):
+def test_the_share_link_opens_the_same_scene(page, browser, explorer_server):
     set_state(page, ks=0.42)
     shown = settle(page, lambda scene: scene.material.ks == 0.42)
     link = page.locator("#share-link").input_value()
     assert "?scene=" in link and "index.html" not in link        # trame serves /index.html
+    assert "token" not in link and explorer_server.token not in link
+    set_state(page, ks=0.6)                                      # the teacher moves on
+    settle(page, lambda scene: scene.material.ks == 0.6)
     other = browser.new_context(viewport={"width": 1500, "height": 1100})
     try:
         pg = other.new_page()
+        pg.goto(link)                                            # without the token: a follower,
+        pg.wait_for_function("() => document.documentElement.dataset.role === 'follower'")
+        assert settle(pg).material.ks == 0.6                     # who sees the teacher's scene
+        pg.goto(explorer_server.teacher_url)                     # the teacher's second browser
         pg.goto(link)
         assert settle(pg, lambda scene: scene == shown) == shown
     finally:
         other.close()
+
+
+# --- the classroom: a follower's page and pages of other origins -----------------------------------
+
+@pytest.fixture
+def follower(browser, explorer_server, page):
+    """A second browser (no cookie: a student's laptop) on the plain address, next to ``page``."""
+    context = browser.new_context(viewport={"width": 1366, "height": 768})
+    pg = context.new_page()
+    pg.goto(explorer_server.url)
+    pg.wait_for_function("() => document.documentElement.dataset.role === 'follower' && window.trame "
+                         "&& window.trame.state && window.trame.state.get('img_phong')")
+    yield pg
+    context.close()
+
+
+def same_frame(follower, page) -> None:
+    """Wait until the follower's views show exactly the teacher's frames (same JPEG data URLs)."""
+    want = {key: state(page, key) for key in ("img_phong", "img_blinn", "shown_param")}
+    follower.wait_for_function(
+        """want => { const s = window.trame.state, src = id => document.querySelector(id).getAttribute('src');
+          return s.get('shown_param') === want.shown_param && src('#img-phong') === want.img_phong
+                 && src('#img-blinn') === want.img_blinn; }""", arg=want, timeout=30_000)
+
+
+def test_a_follower_sees_the_teachers_frames_and_cannot_change_them(page, follower, tmp_path):
+    set_state(page, ks=0.8)
+    shown = settle(page, lambda scene: scene.material.ks == 0.8)
+    same_frame(follower, page)
+    for view in ("#img-phong", "#img-blinn"):                  # painted and on screen, at full size
+        box = follower.locator(view).bounding_box()
+        assert box["width"] >= 200 and box["height"] >= 200 and follower.locator(view).is_visible()
+        assert follower.evaluate(f"document.querySelector('{view}').naturalWidth") == 256
+    assert follower.locator("#follower-banner").is_visible()
+    assert "view only" in follower.inner_text("#follower-banner")
+    assert not page.locator("#follower-banner").is_visible()
+    page.wait_for_selector("#follower-count:has-text('1 following')")
+    assert page.locator("#follower-count").is_visible()
+    assert not follower.locator("#follower-count").is_visible()
+
+    # keys on a slider, a click on a button, a drag on a view, an upload, the console: all refused
+    follower.evaluate("document.querySelector('#ctl-kd [role=slider]').focus()")
+    for _ in range(5):
+        follower.keyboard.press("ArrowRight")
+    follower.locator("#add-light").dispatch_event("click")    # the CSS keeps pointers off: force it
+    box = follower.locator("#img-phong").bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    follower.mouse.move(x, y)
+    follower.mouse.down()
+    follower.mouse.move(x + 80, y + 20, steps=8)
+    follower.mouse.up()
+    follower.mouse.wheel(0, -400)
+    import pyvista as pv
+
+    cube = tmp_path / "cube.stl"
+    pv.Cube().triangulate().save(cube)
+    follower.set_input_files("#mesh-upload input[type=file]", str(cube))
+    follower.evaluate("window.trame.state.set('ks', 0.1)")
+    follower.evaluate("window.trame.state.update({n_lights: 0, mesh_name: 'torus'})")
+    refused = follower.evaluate("window.trame.trigger('reset_camera')"
+                                ".then(() => 'done', e => JSON.stringify(e))")
+    assert "view only" in refused
+    follower.wait_for_timeout(1500)
+    assert settle(page) == shown                                # the teacher's scene did not move
+    assert state(page, "n_lights") == 1 and state(page, "mesh_name") == "sphere"
+    follower.wait_for_function("() => window.trame.state.get('ks') === 0.8 && window.trame.state.get('kd') "
+                               "=== 0.6 && window.trame.state.get('n_lights') === 1")
+    same_frame(follower, page)
+    # and the teacher's next change still reaches the follower
+    set_state(page, ks=0.5)
+    settle(page, lambda scene: scene.material.ks == 0.5)
+    same_frame(follower, page)
+
+
+def test_a_page_from_another_origin_cannot_connect(browser, explorer_server, follower):
+    ws_url = explorer_server.url.replace("http://", "ws://") + "ws"
+    probe = """url => new Promise(done => { const ws = new WebSocket(url);
+        ws.onopen = () => { ws.close(); done('open'); }; ws.onerror = () => done('refused');
+        setTimeout(() => done('timeout'), 15000); })"""
+    assert follower.evaluate(probe, ws_url) == "open"           # the server's own page: allowed
+    site = OtherSite()                                          # a real page on another port
+    context = browser.new_context()
+    try:
+        other = context.new_page()
+        other.goto(site.url)
+        before = sum("another origin" in line for line in explorer_server.lines)
+        assert other.evaluate(probe, ws_url) == "refused"
+        posted = other.evaluate("""url => fetch(url, {method: 'POST', body: '{}'})
+            .then(r => r.text()).catch(() => 'blocked')""", explorer_server.url + "paraview/")
+        assert "secret" not in posted                             # the browser or the server stops it
+        deadline = time.monotonic() + 10
+        while sum("another origin" in line for line in explorer_server.lines) <= before:
+            assert time.monotonic() < deadline, "the server did not log the refused websocket"
+            time.sleep(0.1)
+    finally:
+        context.close()
+        site.close()
+
+
+class OtherSite:
+    """Another web site on this machine (127.0.0.1, its own port): a different origin."""
+
+    def __init__(self) -> None:
+        import http.server
+        import threading
+
+        class Page(http.server.BaseHTTPRequestHandler):
+            def do_GET(self) -> None:  # noqa: N802 - the http.server API
+                body = b"<!doctype html><title>another site</title><p>another site"
+                self.send_response(200)
+                self.send_header("Content-Type", "text/html")
+                self.send_header("Content-Length", str(len(body)))
+                self.end_headers()
+                self.wfile.write(body)
+
+            def log_message(self, *_) -> None:
+                pass
+
+        self.httpd = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Page)
+        self.url = f"http://127.0.0.1:{self.httpd.server_address[1]}/"
+        threading.Thread(target=self.httpd.serve_forever, daemon=True).start()
+
+    def close(self) -> None:
+        self.httpd.shutdown()
+        self.httpd.server_close()

@@ -2,7 +2,9 @@
 
 Everything the page does is a method of :class:`explorer.web.session.Session` (no trame there);
 ``App`` turns page events into those calls and writes the returned updates into the shared trame
-state.  One server process has one state: every browser tab shows (and changes) the same scene.
+state.  One server process has one state: every browser tab shows the same scene.  With an
+:class:`~explorer.web.access.Access` (``explorer serve`` always gives one) only the teacher's page
+can change it; the others follow (:mod:`explorer.web.guard` enforces it on the server).
 
 Hooks for other parts of the explorer (lessons, the accuracy panel):
 
@@ -29,6 +31,7 @@ from trame.widgets import vuetify3 as v3
 
 from ..scene import Scene
 from . import files, views
+from .access import Access
 from .panels import Panel, plugin_panels, tip
 from .panels.lights import ambient_card, lights_card
 from .panels.material import material_card
@@ -47,7 +50,7 @@ INITIAL_STATE: dict[str, Any] = {
     "view_w": 512, "view_h": 512,
     "probe": None, "lobe_plot": "", "lobe_text": "", "formula_img": "", "formula_text": "",
     "formula_note": "", "mesh_upload": None, "scene_upload": None, "mesh_items": mesh_items(),
-    "open_panels": ["material", "lights"],
+    "open_panels": ["material", "lights"], "follower_count": 0,
     **{f"l{i}_att_plot": "" for i in range(LIGHT_SLOTS)},
     **{f"l{i}_att_text": "" for i in range(LIGHT_SLOTS)},
 }
@@ -73,8 +76,10 @@ class App(TrameApp):
     """The web explorer (``explorer serve``)."""
 
     def __init__(self, server: Any = None, *, scene: Scene | None = None,
-                 panels: Sequence[Panel] = (), lessons_dirs: Sequence[str] = ()) -> None:
+                 panels: Sequence[Panel] = (), lessons_dirs: Sequence[str] = (),
+                 access: Access | None = None) -> None:
         super().__init__(server)
+        self.access = access                            #: who may change what (None: anyone)
         self.lessons_dirs = tuple(lessons_dirs)       #: a teacher's lesson folders (``--lessons``)
         self._loop: asyncio.AbstractEventLoop | None = None
         self._early: list[dict[str, Any]] = []
@@ -87,6 +92,11 @@ class App(TrameApp):
         self.state.open_panels = [p.key for p in self.panels if p.open]
         self._build_ui()
         self.ctrl.on_server_ready.add(self._on_ready)
+        if access is not None:
+            from .guard import install
+
+            install(self.server, access, current_values=self._values,
+                    on_followers=lambda n: self._set({"follower_count": n}))
 
     # --- hooks for lessons and other panels --------------------------------------------------------
 
@@ -134,6 +144,10 @@ class App(TrameApp):
             for fn in self._listeners:
                 fn(self.session.scene, self.session.frames)
 
+    def _values(self, keys: list[str]) -> dict[str, Any]:
+        """The state's current values of ``keys`` (those it has), to put a follower's page right."""
+        return {key: self.state[key] for key in keys if self.state.has(key)}
+
     def _on_ready(self, **_: Any) -> None:
         with self._early_lock:
             self._loop = asyncio.get_event_loop()
@@ -141,8 +155,21 @@ class App(TrameApp):
         for updates in early:
             self._deliver(updates)
         self.session.request_render()
-        options = self.server.server_options
-        print(f"{TITLE} serving on http://{options.host}:{self.server.port}/", flush=True)
+        print("\n".join(self.addresses()), flush=True)
+
+    def addresses(self) -> list[str]:
+        """What ``explorer serve`` prints: the teacher's URL first (exactly that line), then the rest."""
+        host = self.server.server_options.host
+        if host in ("0.0.0.0", "::", ""):
+            import socket
+
+            host = socket.gethostname()
+        base = f"http://{'[' + host + ']' if ':' in host else host}:{self.server.port}/"
+        if self.access is None:
+            return [base, f"{TITLE} serving on {base} (no token: every page can change the scene)"]
+        return [f"{base}?token={self.access.token}",
+                f"{TITLE} serving on {base} — open the line above (the teacher's page, with the token); "
+                f"students open {base} and follow (view only)"]
 
     # --- page events: all delegate ----------------------------------------------------------------
 
@@ -244,13 +271,16 @@ class App(TrameApp):
 
     def _build_ui(self) -> None:
         self.server.enable_module({"serve": {"__explorer": str(STATIC)},
-                                   "styles": ["__explorer/explorer.css"]})
+                                   "styles": ["__explorer/explorer.css"],
+                                   "scripts": ["__explorer/explorer.js"]})
         with VAppLayout(self.server, full_height=True) as layout:
             self.ui = layout
             self._toolbar()
             with v3.VNavigationDrawer(v_model=("drawer",), width=390, permanent=True, id="drawer"):
                 self._panels("drawer")
             with v3.VMain(classes=("{'explorer-projector': projector}",), id="main"):
+                html.Div("Following the teacher's screen — view only: the controls here change nothing.",
+                         classes="follower-banner follower-only", id="follower-banner", role="status")
                 views.error_banner()
                 with html.Div(classes="content-row"):
                     with html.Div(classes="content-main"):
@@ -275,6 +305,9 @@ class App(TrameApp):
             v3.VProgressLinear(indeterminate=True, absolute=True, location="bottom", color="amber",
                                classes=("{'busy-bar': true, active: busy}",), id="busy")
             html.Span("{{ busy_message }}", classes="busy-message mx-2")
+            with v3.VChip(v_show="follower_count > 0", classes="teacher-only mx-2", id="follower-count",
+                          prepend_icon="mdi-account-multiple", variant="elevated", color="white"):
+                html.Span("{{ follower_count }} following")
             with v3.VBtn(icon="mdi-camera", id="toolbar-screenshot",
                          click="utils.download('lighting-explorer.png', trigger('screenshot'), 'image/png')",
                          raw_attrs=['aria-label="screenshot PNG"']):

@@ -1,13 +1,15 @@
 """``explorer serve``: start the web explorer.
 
-    explorer serve                      # http://127.0.0.1:8080/
-    explorer serve --port 0             # a free port; the line "serving on http://…" names it
-    explorer serve --host 0.0.0.0       # reachable from other machines (an explicit choice)
-    explorer serve --scene explorer/scenes/sphere.toml
+    explorer serve                      # prints http://127.0.0.1:8080/?token=…  (open that)
+    explorer serve --port 0             # a free port, named in the printed URL
+    explorer serve --host 0.0.0.0       # reachable from the classroom network (an explicit choice)
+    explorer serve --token my-class-token --scene explorer/scenes/sphere.toml
     explorer serve --lessons my-lessons/   # add a teacher's lessons to the picker
 
-The server runs until it is stopped (Ctrl-C or SIGTERM); it never opens a browser by itself and
-has no idle timeout.  One server process has one shared state: every tab shows the same scene.
+The first line printed on stdout is the teacher's URL, ``http://HOST:PORT/?token=TOKEN``: the
+page opened with it can change the scene.  Pages opened without the token follow it, view only
+(see :mod:`explorer.web.access`).  The server runs until it is stopped (Ctrl-C or SIGTERM); it
+never opens a browser by itself and has no idle timeout.
 """
 
 from __future__ import annotations
@@ -27,11 +29,40 @@ def _port(text: str) -> int:
     return port
 
 
+def _token(text: str) -> str:
+    from .access import check_token
+
+    try:
+        return check_token(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _origin(text: str) -> str:
+    from .access import normalize_origin
+
+    try:
+        return normalize_origin(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _followers(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = -1
+    if not 0 <= n <= 10_000:
+        raise argparse.ArgumentTypeError(f"max followers must be a whole number in [0, 10000], got {text!r}")
+    return n
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``explorer serve``."""
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.epilog = ("One server process has one shared state: every browser tab shows and changes the\n"
-                     "same scene. The server runs until Ctrl-C or SIGTERM.")
+    parser.epilog = ("The first line printed is the teacher's URL (with the token). Pages opened without\n"
+                     "the token follow the teacher's page, view only. The server runs until Ctrl-C or\n"
+                     "SIGTERM. There is no TLS: beyond a classroom network use an SSH tunnel or a proxy.")
     parser.add_argument("--host", default="127.0.0.1",
                         help="address to bind (default 127.0.0.1: this machine only; 0.0.0.0 opens it "
                              "to the network)")
@@ -41,6 +72,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="open with this scene (a .toml scene file or a PNG with an embedded scene)")
     parser.add_argument("--lessons", action="append", default=[], metavar="DIR",
                         help="a folder of extra lesson files for the lesson picker (repeatable)")
+    parser.add_argument("--token", type=_token, metavar="TOKEN",
+                        help="the teacher's token (default: a new random one each start; 8-256 URL-safe "
+                             "characters)")
+    parser.add_argument("--allow-origin", type=_origin, action="append", default=[], metavar="ORIGIN",
+                        help="also accept pages from this origin, e.g. https://proxy.example (a reverse "
+                             "proxy; repeatable)")
+    parser.add_argument("--max-followers", type=_followers, default=None, metavar="N",
+                        help="followers at once (default 100); one more is refused")
     parser.add_argument("--no-browser", action="store_true",
                         help="accepted for compatibility: the explorer never opens a browser itself")
 
@@ -49,6 +88,19 @@ def _load(path: str):  # noqa: ANN202 - explorer.Scene, imported lazily
     from ..export.cli import load_source
 
     return load_source(path)[0]
+
+
+def _log_to_stderr() -> None:
+    """The server's own notes (a refused connection, a bad message): one line each on stderr."""
+    import logging
+
+    logger = logging.getLogger("explorer")
+    if not logger.handlers:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("explorer serve: %(message)s"))
+        logger.addHandler(handler)
+        logger.setLevel(logging.INFO)
+        logger.propagate = False
 
 
 def run(args: argparse.Namespace) -> int:
@@ -68,12 +120,17 @@ def run(args: argparse.Namespace) -> int:
     os.environ.setdefault("TRAME_ARGS", "")
     from trame.app import get_server
 
+    from .access import DEFAULT_MAX_FOLLOWERS, Access, new_token
     from .app import App
     from .state import StateError
 
+    _log_to_stderr()
+    os.environ["WSLINK_READY_MSG"] = ""      # wslink's own start-up note would follow our first line
+    access = Access(args.token or new_token(), allowed_origins=tuple(args.allow_origin),
+                    max_followers=DEFAULT_MAX_FOLLOWERS if args.max_followers is None else args.max_followers)
     server = get_server("lighting-explorer", client_type="vue3")
     try:
-        app = App(server, scene=scene, lessons_dirs=args.lessons)
+        app = App(server, scene=scene, lessons_dirs=args.lessons, access=access)
     except StateError as exc:
         print(f"explorer serve: {args.scene}: {exc}", file=sys.stderr)
         return 2
