@@ -109,7 +109,7 @@ SETTLED_JS = """() => { const s = window.trame && window.trame.state;
 
 
 def start_server(extra: Sequence[str] = ()) -> tuple[subprocess.Popen[str], str]:
-    """``explorer serve --port 0``; (process, url) once it printed its address."""
+    """``explorer serve --port 0``; (process, the teacher's URL with its token) once it printed it."""
     proc = subprocess.Popen([sys.executable, "-m", "explorer", "serve", "--host", "127.0.0.1", "--port", "0",
                              *extra], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
@@ -119,9 +119,9 @@ def start_server(extra: Sequence[str] = ()) -> tuple[subprocess.Popen[str], str]
     def read() -> None:
         assert proc.stdout is not None
         for line in proc.stdout:
-            match = re.search(r"serving on (http://\S+/)", line)
+            match = re.fullmatch(r"http://\S+/\?token=\S+", line.strip())    # the first line
             if match and not found:
-                found.append(match[1])
+                found.append(match[0])
                 ready.set()
 
     threading.Thread(target=read, daemon=True).start()
@@ -169,7 +169,7 @@ def run(repeat: int, size: int, drags: int, warmup: int = 5) -> dict[str, list[f
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
             page = browser.new_page(viewport={"width": 2 * size + 520, "height": size + 500})
-            page.goto(url + "?scene=" + scene_to_url_param(scene))
+            page.goto(url + "&scene=" + scene_to_url_param(scene))
             page.wait_for_function(SETTLED_JS, timeout=120_000)
             page.wait_for_selector("#ctl-ks [role=slider]")
             for i in range(warmup + repeat):
