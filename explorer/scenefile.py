@@ -1,11 +1,16 @@
 """Scene files: a whole :class:`~explorer.scene.Scene` as human-editable TOML, text or a link.
 
-``load_scene(path)`` / ``save_scene(scene, path)`` read and write files; ``scene_to_string`` /
-``scene_from_string`` do the same with text (the payload of a PNG text chunk), and
+``load_scene(path)`` / ``save_scene(scene, path)`` read and write files; ``scene_to_string``
+(:mod:`explorer.scenewriter`) / ``scene_from_string`` do the same with text (the payload of a
+PNG text chunk), and
 ``scene_to_url_param`` / ``scene_from_url_param`` pack that text into a short link
-(zlib + URL-safe base64).  Saving and loading round-trip exactly.
+(zlib + URL-safe base64; :mod:`explorer.scenelink`).  Saving and loading round-trip exactly.
 
-Reading only parses TOML (:mod:`tomllib`): nothing in a file is executed.  Every mistake is one
+Reading only parses TOML (:mod:`tomllib`): nothing in a file is executed.  Before the parser
+sees the text, :func:`explorer.textlimits.check_toml` refuses text over
+:data:`MAX_SCENE_BYTES`, a key of more than 8 dotted parts and arrays or tables nested more
+than 8 deep (tomllib is quadratic in a key's parts: this is what keeps a 100-byte link from
+taking seconds).  Only a regular file is read (:mod:`explorer.userfiles`).  Every mistake is one
 :class:`SceneFileError` naming the file, the field (``lights[1].attenuation``) and what is
 allowed.  An unknown field is an error (with the closest valid name: typos must not pass
 silently); a missing field takes its default.  Every field with its default -- an empty file
@@ -68,28 +73,31 @@ Example scenes ship in ``explorer/scenes/`` (:func:`example_path`).
 
 from __future__ import annotations
 
-import base64
-import binascii
 import difflib
 import os
 import re
-import tempfile
 import tomllib
-import zlib
-from dataclasses import MISSING, fields
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
 from .lights import MAX_LIGHTS, AmbientLight, DirectionalLight, PointLight
+from .limits import check_scene_point
 from .material import Material
 from .scene import BUILTIN_MESHES, DISPLAYS, MODELS, SHADINGS, VIEWERS, Camera, MeshSpec, Scene, ViewOptions
+from .scenelink import MAX_URL_PARAM_CHARS, scene_from_url_param, scene_to_url_param
+from .scenewriter import scene_to_string
+from .textlimits import TextLimitError, check_toml
+from .userfiles import UserFileError, read_user_file, write_atomic
 from .validation import check_choice, check_vector
+
+__all__ = ["FORMAT_VERSION", "MAX_SCENE_BYTES", "MAX_URL_PARAM_CHARS", "SCENES_DIR", "SceneFileError",
+           "example_path", "load_scene", "save_scene", "scene_from_bytes", "scene_from_string",
+           "scene_from_url_param", "scene_to_string", "scene_to_url_param"]
 
 FORMAT_VERSION = 1
 #: Largest scene file (and decompressed link) accepted; a real scene is a few kilobytes.
 MAX_SCENE_BYTES = 1 << 20
-#: Longest link parameter accepted by :func:`scene_from_url_param`.
-MAX_URL_PARAM_CHARS = 64 * 1024
 SCENES_DIR = Path(__file__).with_name("scenes")
 
 _TABLES: dict[str, type] = {"mesh": MeshSpec, "material": Material, "ambient": AmbientLight,
@@ -100,23 +108,6 @@ _CHOICES: dict[str, tuple[str, ...]] = {
     "mesh.name": BUILTIN_MESHES, "view.shading": SHADINGS, "view.display": DISPLAYS,
     "view.models": MODELS, "view.blinn_exponent": ("same", "matched"), "viewer": VIEWERS,
     "kind": tuple(_LIGHT_KINDS)}
-_NOTES = {  # the comment written after each field by scene_to_string
-    "viewer": '"local": v points to the camera; "infinite": v = -view direction',
-    "mesh.path": "a relative path is relative to this file's folder",
-    "material.color": "C_d diffuse colour, RGB in [0, 1]",
-    "material.ka": "k_a ambient coefficient, 0 ... 1", "material.kd": "k_d diffuse coefficient, 0 ... 1",
-    "material.ks": "k_s specular coefficient, 0 ... 1",
-    "material.shininess": "h specular exponent >= 0 (lecture: 5 ... 500)",
-    "material.specular_color": "C_s highlight colour, RGB in [0, 1]",
-    "material.fresnel": "true: Schlick's W(a) instead of the constant k_s",
-    "ambient.intensity": "I_a = intensity * color", "camera.view_angle": "vertical field of view, degrees",
-    "view.shading": '"flat" | "vertex" (Gouraud) | "pixel" (Phong shading)',
-    "view.size": "[width, height] of each image", "view.display": '"clamp" | "tonemap"',
-    "view.blinn_exponent": '"same" h for Blinn-Phong | "matched" to Phong\'s highlight',
-    "point.attenuation": "(c1, c2, c3): divide by c1 + c2*d + c3*d^2",
-    "directional.direction": "the way the light travels (l = -direction)",
-}
-_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
 
 
 class SceneFileError(ValueError):
@@ -143,22 +134,26 @@ def load_scene(path: str | os.PathLike[str]) -> Scene:
     """
     source = os.fspath(path)
     try:
-        with open(source, "rb") as f:
-            data = f.read(MAX_SCENE_BYTES + 1)
-    except FileNotFoundError:
-        raise SceneFileError(source, None, "file not found") from None
-    except IsADirectoryError:
-        raise SceneFileError(source, None, "is a folder, not a scene file") from None
-    except OSError as exc:
-        raise SceneFileError(source, None, f"cannot read the file ({exc.strerror or exc})") from None
+        data = read_user_file(source, limit=MAX_SCENE_BYTES, what="a scene file")
+    except UserFileError as exc:
+        raise SceneFileError(source, None, exc.reason) from None
+    return scene_from_bytes(data, source, base_dir=os.path.dirname(os.path.abspath(source)))
+
+
+def scene_from_bytes(data: bytes, source: str = "<bytes>", *,
+                     base_dir: str | os.PathLike[str] | None = None) -> Scene:
+    """Read a scene from the bytes of a scene file (UTF-8 TOML; see :func:`scene_from_string`).
+
+    >>> scene_from_bytes(b'viewer = "infinite"').viewer
+    'infinite'
+    """
     if len(data) > MAX_SCENE_BYTES:
-        raise SceneFileError(source, None, f"file is larger than {MAX_SCENE_BYTES >> 20} MiB; "
-                                           "a scene file is a few kilobytes of TOML text")
+        raise SceneFileError(source, None, f"larger than {MAX_SCENE_BYTES >> 20} MiB; a scene file is a "
+                                           "few kilobytes of TOML text")
     if data.startswith(b"\x89PNG"):
         raise SceneFileError(source, None, "is a PNG image, not a TOML scene file (a PNG saved by the "
                                            "explorer carries its scene: `explorer render` reads it)")
-    text = _decode(data, source)
-    return scene_from_string(text, source=source, base_dir=os.path.dirname(os.path.abspath(source)))
+    return scene_from_string(_decode(data, source), source=source, base_dir=base_dir)
 
 
 def scene_from_string(text: str, source: str = "<string>", *,
@@ -178,10 +173,13 @@ def scene_from_string(text: str, source: str = "<string>", *,
     """
     if not isinstance(text, str):
         raise SceneFileError(source, None, f"scene text must be a str, got {type(text).__name__}")
-    if len(text) > MAX_SCENE_BYTES:
-        raise SceneFileError(source, None, f"scene text is longer than {MAX_SCENE_BYTES} characters")
+    text = text.removeprefix("\ufeff")
     try:
-        data = tomllib.loads(text.removeprefix("\ufeff"))
+        check_toml(text, source, what="a scene file", max_chars=MAX_SCENE_BYTES)
+    except TextLimitError as exc:       # before tomllib: it is quadratic in a key's dotted parts
+        raise SceneFileError(source, None, exc.reason) from None
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         m = re.search(r"line (\d+), column (\d+)", str(exc))
         raise SceneFileError(source, None, f"TOML syntax error: {exc}",
@@ -248,10 +246,15 @@ class _Reader:
         self.check_keys(data, names, f"{where}.", what)
         if cls is MeshSpec and "path" in data and "name" in data:
             raise self.error(where, "give either name (a built-in mesh) or path (a mesh file), not both")
-        for key, value in data.items():
+        for key, value in sorted(data.items(), key=lambda item: item[0] == "resolution"):   # it last
             field = f"{where}.{key}"
-            if cls is Camera and key in ("position", "focal_point", "view_up"):   # alone: no cross-checks
-                self.checked(field, value, check_vector, f"camera {key}", value, nonzero=key == "view_up")
+            if cls is Camera and key in ("position", "focal_point"):       # alone: no cross-checks
+                self.checked(field, value, check_scene_point, f"camera {key}", value)
+            elif cls is Camera and key == "view_up":
+                self.checked(field, value, check_vector, "camera view_up", value, nonzero=True)
+            elif cls is MeshSpec and key == "resolution":     # its range depends on the mesh
+                mesh = {k: data[k] for k in ("name", "path") if k in data}
+                self.checked(field, value, cls, **mesh, resolution=value)
             else:
                 self.checked(field, value, cls, **{key: value})
         return self.checked(where, None, cls, **data)
@@ -330,81 +333,6 @@ def _unknown_field(key: str, allowed: tuple[str, ...], what: str) -> str:
 
 # ---------------------------------------------------------------------------------------- writing
 
-def scene_to_string(scene: Scene, *, compact: bool = False) -> str:
-    """The scene as TOML text (every field, with a comment); ``compact`` leaves out defaults.
-
-    >>> print(scene_to_string(Scene(viewer="infinite"), compact=True))
-    version = 1
-    viewer = "infinite"
-    <BLANKLINE>
-    """
-    if not isinstance(scene, Scene):
-        raise SceneFileError("<scene>", None, f"expected an explorer.Scene, got {scene!r}")
-    if not isinstance(scene.mesh, MeshSpec):
-        raise SceneFileError("<scene>", "mesh", "a scene with an in-memory mesh cannot be saved; use a "
-                                                "built-in name or a file path (MeshSpec)")
-    out = [] if compact else ["# Lighting Explorer scene (TOML); every field and its default is "
-                              "documented in explorer/scenefile.py"]
-    out.append(f"version = {FORMAT_VERSION}")
-    _put(out, "viewer", scene.viewer, "local", compact, "viewer")
-    for name in _TABLES:
-        _put_table(out, f"[{name}]", getattr(scene, name), compact, name)
-    for light in scene.lights:
-        _put_table(out, "[[lights]]", light, compact, light.kind)
-    return "\n".join(out) + "\n"
-
-
-def _put_table(out: list[str], header: str, obj: Any, compact: bool, note: str) -> None:
-    rows: list[str] = [] if header != "[[lights]]" else [f"kind = {_value(obj.kind)}"]
-    for f in fields(obj):
-        value = getattr(obj, f.name)
-        if f.name == "kind" or value is None or (obj.__class__ is MeshSpec and f.name == "name"
-                                                 and obj.path is not None):
-            continue
-        default = f.default_factory() if f.default_factory is not MISSING else f.default
-        _put(rows, f.name, value, default, compact, f"{note}.{f.name}")
-    if rows or not compact:
-        out.extend(["", header, *rows])
-
-
-def _put(out: list[str], key: str, value: Any, default: Any, compact: bool, note: str) -> None:
-    if compact and value == default:
-        return
-    line = f"{key} = {_value(value)}"
-    if not compact and note in _NOTES:
-        line = f"{line:<33} # {_NOTES[note]}"
-    out.append(line)
-
-
-def _value(value: Any) -> str:
-    """One TOML value: bool, int, float (repr: round-trips exactly), string or array."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        return repr(value)
-    if isinstance(value, str):
-        return _string(value)
-    return "[" + ", ".join(_value(v) for v in value) + "]"
-
-
-def _string(text: str) -> str:
-    """A TOML basic string: quotes, backslashes and unprintable characters escaped."""
-    parts = []
-    for ch in text:
-        if ch in _ESCAPES:
-            parts.append(_ESCAPES[ch])
-        elif 0xD800 <= ord(ch) <= 0xDFFF:
-            raise SceneFileError("<scene>", None, f"cannot store {text!r}: it holds a lone surrogate "
-                                                  "(not a Unicode character)")
-        elif not ch.isprintable():
-            parts.append(f"\\u{ord(ch):04X}" if ord(ch) <= 0xFFFF else f"\\U{ord(ch):08X}")
-        else:
-            parts.append(ch)
-    return '"' + "".join(parts) + '"'
-
-
 def save_scene(scene: Scene, path: str | os.PathLike[str]) -> None:
     """Write the scene as a TOML file (atomically: a failed save leaves the old file untouched).
 
@@ -416,56 +344,13 @@ def save_scene(scene: Scene, path: str | os.PathLike[str]) -> None:
         text = scene_to_string(scene)
     except SceneFileError as exc:
         raise SceneFileError(target, exc.field, exc.reason) from None
-    folder = os.path.dirname(os.path.abspath(target))
     try:
-        mode = os.stat(target).st_mode & 0o777 if os.path.isfile(target) else 0o644
-        fd, tmp = tempfile.mkstemp(prefix=".scene-", suffix=".toml", dir=folder)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-                f.write(text)
-            os.chmod(tmp, mode)
-            os.replace(tmp, target)
-        except BaseException:
-            os.unlink(tmp)
-            raise
+        write_atomic(target, text.encode("utf-8"))
     except OSError as exc:
         raise SceneFileError(target, None, f"cannot write the file ({exc.strerror or exc})") from None
 
 
-# ------------------------------------------------------------------------------------------ links
-
-def scene_to_url_param(scene: Scene) -> str:
-    """The scene packed for a link: compact TOML, zlib-compressed, URL-safe base64 without padding.
-
-    >>> s = Scene(viewer="infinite"); scene_from_url_param(scene_to_url_param(s)) == s
-    True
-    """
-    raw = scene_to_string(scene, compact=True).encode("utf-8")
-    return base64.urlsafe_b64encode(zlib.compress(raw, 9)).rstrip(b"=").decode("ascii")
-
-
-def scene_from_url_param(param: str) -> Scene:
-    """Unpack :func:`scene_to_url_param`; refuses anything longer than a scene could be."""
-    source = "<url>"
-    if not isinstance(param, str):
-        raise SceneFileError(source, None, f"a scene link parameter is a str, got {type(param).__name__}")
-    if len(param) > MAX_URL_PARAM_CHARS:
-        raise SceneFileError(source, None, f"scene link parameter longer than {MAX_URL_PARAM_CHARS} "
-                                           "characters")
-    if not re.fullmatch(r"[A-Za-z0-9_-]*", param):
-        raise SceneFileError(source, None, "not a scene link: allowed characters are A-Z a-z 0-9 - _")
-    try:
-        packed = base64.urlsafe_b64decode(param + "=" * (-len(param) % 4))
-        unpacker = zlib.decompressobj()
-        raw = unpacker.decompress(packed, MAX_SCENE_BYTES + 1)
-    except (binascii.Error, zlib.error):
-        raise SceneFileError(source, None, "not a scene link (damaged or cut short)") from None
-    if len(raw) > MAX_SCENE_BYTES or unpacker.unconsumed_tail:
-        raise SceneFileError(source, None, f"scene link unpacks to more than {MAX_SCENE_BYTES} bytes")
-    if not unpacker.eof or unpacker.unused_data:
-        raise SceneFileError(source, None, "not a scene link (damaged or cut short)")
-    return scene_from_string(_decode(raw, source), source=source)
-
+# ------------------------------------------------------------------------------------- examples
 
 def example_path(name: str) -> Path:
     """The path of a shipped example scene (``"sphere"`` → ``.../explorer/scenes/sphere.toml``).

@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 
 import explorer as ex
 import explorer.scenefile as sf
+from explorer import limits
 from explorer.lights import MAX_LIGHTS
 from explorer.scene import BUILTIN_MESHES, DISPLAYS, MODELS, SHADINGS, VIEWERS
 from explorer.scenefile import (
@@ -35,28 +36,39 @@ from explorer.scenefile import (
 unit = st.floats(0.0, 1.0)
 coordinate = st.floats(-1e150, 1e150)
 vector = st.tuples(coordinate, coordinate, coordinate)
+scene_coordinate = st.floats(-limits.MAX_SCENE_COORDINATE, limits.MAX_SCENE_COORDINATE)
+scene_point = st.tuples(scene_coordinate, scene_coordinate, scene_coordinate)
 color = st.tuples(unit, unit, unit)
 big = st.floats(0.0, 1e6)
 materials = st.builds(ex.Material, color=color, ka=unit, kd=unit, ks=unit, shininess=big,
                       specular_color=color, fresnel=st.booleans())
-point_lights = st.builds(ex.PointLight, position=vector, color=color, intensity=big,
+point_lights = st.builds(ex.PointLight, color=color, intensity=big,
+                         position=scene_point.filter(lambda p: math.hypot(*p) <= limits.MAX_LIGHT_DISTANCE),
                          attenuation=st.tuples(big, big, big).filter(lambda a: sum(a) > 0),
                          enabled=st.booleans())
 directional_lights = st.builds(ex.DirectionalLight, direction=vector.filter(lambda d: math.hypot(*d) > 0),
                                color=color, intensity=big, enabled=st.booleans())
-resolutions = st.none() | st.integers(1, 2048)
-builtin_meshes = st.builds(ex.MeshSpec, name=st.sampled_from(BUILTIN_MESHES), resolution=resolutions)
-file_meshes = st.builds(lambda p, r: ex.MeshSpec(path=p, resolution=r), st.text(min_size=1), resolutions)
+
+
+def resolutions(name):
+    return st.none() | st.integers(*limits.resolution_range(name))
+
+
+builtin_meshes = st.sampled_from(BUILTIN_MESHES).flatmap(
+    lambda name: st.builds(ex.MeshSpec, name=st.just(name), resolution=resolutions(name)))
+file_meshes = st.builds(lambda p, r: ex.MeshSpec(path=p, resolution=r), st.text(min_size=1),
+                        resolutions("file"))
+view_side = st.integers(*limits.VIEW_SIDE_RANGE)
 views = st.builds(ex.ViewOptions, shading=st.sampled_from(SHADINGS),
                   models=st.lists(st.sampled_from(MODELS), min_size=1, max_size=2).map(tuple),
-                  size=st.tuples(st.integers(16, 4096), st.integers(16, 4096)),
+                  size=st.tuples(view_side, view_side),
                   display=st.sampled_from(DISPLAYS), blinn_exponent=st.sampled_from(["same", "matched"]))
 
 
 @st.composite
 def cameras(draw):
     try:
-        return ex.Camera(position=draw(vector), focal_point=draw(vector), view_up=draw(vector),
+        return ex.Camera(position=draw(scene_point), focal_point=draw(scene_point), view_up=draw(vector),
                          view_angle=draw(st.floats(0.0, 179.0, exclude_min=True)),
                          parallel_projection=draw(st.booleans()),
                          parallel_scale=draw(st.floats(0.0, 1e6, exclude_min=True)))
@@ -101,12 +113,12 @@ def test_file_round_trip_is_exact(tmp_path, scene):
 def test_floats_written_with_repr_and_ints_stay_ints():
     scene = ex.Scene(mesh=ex.MeshSpec("sphere", resolution=48),
                      material=ex.Material(ka=0.1 + 0.2, shininess=1e-300),
-                     lights=[ex.PointLight(position=(1e150, -0.0, 5e-324))],
+                     lights=[ex.PointLight(position=(1e3 + 1e-12, -0.0, 5e-324))],
                      view=ex.ViewOptions(size=(640, 480)))
     data = tomllib.loads(scene_to_string(scene))
     assert data["material"]["ka"] == 0.30000000000000004
     assert data["material"]["shininess"] == 1e-300
-    assert data["lights"][0]["position"] == [1e150, 0.0, 5e-324]
+    assert data["lights"][0]["position"] == [1e3 + 1e-12, 0.0, 5e-324]
     assert math.copysign(1.0, data["lights"][0]["position"][1]) == -1.0
     assert type(data["mesh"]["resolution"]) is int and data["mesh"]["resolution"] == 48
     assert data["view"]["size"] == [640, 480] and all(type(v) is int for v in data["view"]["size"])
@@ -194,10 +206,12 @@ BAD_FIELDS = [
     ('[view]\nshading = "pixle"', "view.shading", ["did you mean 'pixel'"]),
     ('[view]\nmodels = ["phong", "blin-phong"]', "view.models", ["did you mean 'blinn-phong'"]),
     ('[view]\nmodels = []', "view.models", ["one or two"]),
-    ("[view]\nsize = [8, 512]", "view.size", ["[16, 4096]"]),
+    ("[view]\nsize = [8, 512]", "view.size", ["[{}, {}]".format(*limits.VIEW_SIDE_RANGE)]),
     ("[view]\nsize = [512.0, 512]", "view.size", ["whole numbers"]),
     ('[mesh]\nname = "sphre"', "mesh.name", ["'sphere'", "did you mean 'sphere'"]),
-    ("[mesh]\nresolution = 0", "mesh.resolution", ["[1, 2048]"]),
+    ("[mesh]\nresolution = 0", "mesh.resolution", ["[{}, {}]".format(*limits.resolution_range("sphere"))]),
+    ('[mesh]\nname = "torus"\nresolution = 2', "mesh.resolution",
+     ["torus", "[{}, {}]".format(*limits.resolution_range("torus"))]),
     ("[mesh]\nresolution = 64.0", "mesh.resolution", ["whole number"]),
     ('[mesh]\nname = "sphere"\npath = "x.stl"', "mesh", ["either name", "not both"]),
     ('[mesh]\npath = ""', "mesh.path", ["non-empty"]),
@@ -254,7 +268,7 @@ def test_syntax_error_gives_line_and_column():
     assert str(err).startswith("typo.toml: TOML syntax error:") and "line 4, column 6" in str(err)
 
 
-@pytest.mark.parametrize("text", ['viewer = "local"\nviewer = "infinite"', "x = [1, 2", "a = " + "[" * 50_000,
+@pytest.mark.parametrize("text", ['viewer = "local"\nviewer = "infinite"', "x = [1, 2",
                                   "[material]\nka = 1" + "0" * 5000, 'a = "\\ud800"', "\x00"])
 def test_unparsable_text_gives_one_scene_file_error(text):
     with pytest.raises(SceneFileError, match=r"^s\.toml: TOML"):
@@ -375,7 +389,7 @@ def test_save_replaces_a_file_whole_and_reports_unwritable_targets(tmp_path):
     save_scene(ex.Scene(), target)
     assert load_scene(target) == ex.Scene()
     assert sorted(os.listdir(tmp_path)) == ["s.toml"]
-    assert oct(target.stat().st_mode & 0o777) == oct(0o644)
+    assert oct(target.stat().st_mode & 0o777) == oct(0o666 & ~current_umask())
     with pytest.raises(SceneFileError, match=r"nowhere/s\.toml: cannot write"):
         save_scene(ex.Scene(), tmp_path / "nowhere" / "s.toml")
 
@@ -401,6 +415,167 @@ def test_utf8_with_byte_order_mark_and_crlf_line_ends_load(tmp_path):
     path = tmp_path / "windows.toml"
     path.write_bytes(b'\xef\xbb\xbfviewer = "infinite"\r\n[material]\r\nks = 0.5\r\n')
     assert load_scene(path) == ex.Scene(viewer="infinite", material=ex.Material(ks=0.5))
+
+
+def current_umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+@pytest.fixture
+def umask_027():
+    old = os.umask(0o027)
+    yield
+    os.umask(old)
+
+
+def test_a_new_scene_file_gets_the_usual_mode_and_an_existing_one_keeps_its_mode(tmp_path, umask_027):
+    new = tmp_path / "new.toml"
+    save_scene(ex.Scene(), new)
+    assert oct(new.stat().st_mode & 0o777) == oct(0o640)             # 0666 less the umask 027
+    private = tmp_path / "private.toml"
+    private.write_text("old", encoding="utf-8")
+    private.chmod(0o600)
+    save_scene(ex.Scene(), private)
+    assert oct(private.stat().st_mode & 0o777) == oct(0o600)
+    shared = tmp_path / "shared.toml"
+    shared.write_text("old", encoding="utf-8")
+    shared.chmod(0o664)
+    save_scene(ex.Scene(), shared)
+    assert oct(shared.stat().st_mode & 0o777) == oct(0o664)
+    assert load_scene(shared) == ex.Scene()
+    assert sorted(os.listdir(tmp_path)) == ["new.toml", "private.toml", "shared.toml"]   # no temporaries
+
+
+def test_saving_onto_a_folder_names_the_folder(tmp_path):
+    with pytest.raises(SceneFileError) as info:
+        save_scene(ex.Scene(), tmp_path)
+    assert str(info.value).startswith(f"{tmp_path}: cannot write the file") and "folder" in str(info.value)
+    assert ".tmp" not in str(info.value)
+
+
+def within(seconds: int, call):
+    """``call()``, failing the test (instead of hanging it) if it blocks for ``seconds``."""
+    import signal
+
+    def timeout(signum, frame):
+        raise TimeoutError(f"blocked for {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, timeout)
+    signal.alarm(seconds)
+    try:
+        return call()
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="named pipes are a POSIX feature")
+def test_a_named_pipe_is_refused_without_blocking(tmp_path):
+    fifo = tmp_path / "scene.toml"
+    os.mkfifo(fifo)
+    with pytest.raises(SceneFileError) as info:
+        within(5, lambda: load_scene(fifo))
+    assert str(info.value) == (f"{fifo}: is a named pipe (FIFO), not a scene file "
+                               "(only regular files are read)")
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="no /dev/zero")
+def test_a_device_is_refused():
+    with pytest.raises(SceneFileError, match=r"^/dev/zero: is a device, not a scene file"):
+        within(5, lambda: load_scene("/dev/zero"))
+
+
+def test_what_is_not_a_scene_is_named_by_its_type_never_by_its_address(tmp_path):
+    import io
+
+    for call in (lambda: scene_to_string(io.BytesIO(b"x")), lambda: scene_to_url_param(io.BytesIO()),
+                 lambda: save_scene(io.BytesIO(), tmp_path / "s.toml")):
+        with pytest.raises(SceneFileError) as info:
+            call()
+        assert "BytesIO" in str(info.value) and " at 0x" not in str(info.value)
+
+
+# ---------------------------------------------------------- hostile text: refused before parsing
+
+def deep_key(levels: int) -> str:
+    return "a" + ".a" * (levels - 1) + " = 1\n"
+
+
+@pytest.fixture
+def no_parser(monkeypatch):
+    """tomllib.loads fails the test if it is called: the text must be refused before it."""
+    def loads(text, *args, **kwargs):
+        raise AssertionError(f"tomllib.loads was called with {len(text)} characters")
+
+    monkeypatch.setattr(sf.tomllib, "loads", loads)
+
+
+@pytest.mark.parametrize("levels", [9, 50_000, 524_000])
+def test_a_deep_dotted_key_is_refused_before_the_parser(levels, no_parser):
+    with pytest.raises(SceneFileError) as info:
+        scene_from_string(deep_key(levels), source="scene.toml")
+    assert str(info.value) == (f"scene.toml: a key {levels} levels deep (a.a.a…); "
+                               "a scene file allows at most 8")
+    assert info.value.field is None
+
+
+def test_a_key_of_eight_parts_is_still_handed_to_the_parser():
+    with pytest.raises(SceneFileError, match=r"unknown field"):        # parsed, then refused as a field
+        scene_from_string(deep_key(8), source="scene.toml")
+
+
+def test_a_deep_table_header_and_deep_nesting_are_refused_before_the_parser(no_parser):
+    with pytest.raises(SceneFileError, match=r"^h\.toml: a key 20000 levels deep \(x\.x\.x…\)"):
+        scene_from_string("[" + ".".join(["x"] * 20_000) + "]\n", source="h.toml")
+    with pytest.raises(SceneFileError, match=r"^s\.toml: arrays or tables nested 50000 deep; a scene file "
+                                             r"allows at most 8$"):
+        scene_from_string("a = " + "[" * 50_000, source="s.toml")
+    with pytest.raises(SceneFileError, match="nested 9 deep"):
+        scene_from_string("a = {b = " * 9, source="s.toml")
+    with pytest.raises(SceneFileError, match=r"1048577 characters long; a scene file allows at most 1048576"):
+        scene_from_string("#" * (sf.MAX_SCENE_BYTES + 1), source="s.toml")
+
+
+def test_a_deep_key_in_a_link_is_refused_before_the_parser(no_parser):
+    text = deep_key(524_000).encode()                               # 1 MiB: the most a link unpacks to
+    assert len(text) <= sf.MAX_SCENE_BYTES
+    param = base64.urlsafe_b64encode(zlib.compress(text, 9)).rstrip(b"=").decode("ascii")
+    assert len(param) < 2_000                                       # a short link ...
+    with pytest.raises(SceneFileError) as info:
+        scene_from_url_param(param)                                 # ... refused before tomllib
+    assert str(info.value) == "<url>: a key 524000 levels deep (a.a.a…); a scene file allows at most 8"
+
+
+def test_a_deep_key_in_a_file_is_refused_before_the_parser(tmp_path, no_parser):
+    path = tmp_path / "deep.toml"
+    path.write_text(deep_key(50_000), encoding="utf-8")
+    with pytest.raises(SceneFileError, match=r"deep\.toml: a key 50000 levels deep"):
+        load_scene(path)
+
+
+def test_dots_and_brackets_in_comments_and_strings_do_not_count():
+    text = textwrap.dedent("""\
+        # a.b.c.d.e.f.g.h.i [[[[[[[[[[ {{{{{{{{{{
+        viewer = "infinite"   # x.x.x.x.x.x.x.x.x.x
+        [mesh]
+        path = "[[[[[[[[[[a.b.c.d.e.f.g.h.i.j]]]]]]]]]] \\"quoted\\" #.stl"
+        [material]
+        color = [0.5, 0.25, 0.125]  # [[[[[[[[[
+        ks = 0.5
+        [[lights]]
+        kind = "point"
+        position = [1.5, 2.5, 3.5]
+        """)
+    scene = scene_from_string(text)
+    assert scene.mesh.path == '[[[[[[[[[[a.b.c.d.e.f.g.h.i.j]]]]]]]]]] "quoted" #.stl'
+    assert scene.viewer == "infinite" and scene.material.ks == 0.5 and len(scene.lights) == 1
+    literal = "[mesh]\npath = '''\n#.a.b.c.d.e.f.g.h.i\n\"\"\"[[[[[[[[[[{{{{{{{{{'''\n"
+    assert scene_from_string(literal).mesh.path == '#.a.b.c.d.e.f.g.h.i\n"""[[[[[[[[[[{{{{{{{{{'
+    # dotted keys of a few parts, as people write them, still load
+    scene = scene_from_string("material.ks = 0.25\ncamera.view_angle = 40.0")
+    assert scene.material.ks == 0.25 and scene.camera.view_angle == 40.0
 
 
 # ------------------------------------------------------------------------------------ links
@@ -505,6 +680,9 @@ def test_coarse_plane_scene_hides_the_highlight_between_vertices():
         assert between > 2.5 * at_vertices, model
 
 
-def test_module_examples_run():
-    result = doctest.testmod(sf, optionflags=doctest.ELLIPSIS)
-    assert result.attempted >= 5 and result.failed == 0
+@pytest.mark.parametrize("module", ["scenefile", "scenelink", "scenewriter", "userfiles"])
+def test_module_examples_run(module):
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(f"explorer.{module}"), optionflags=doctest.ELLIPSIS)
+    assert result.attempted >= 1 and result.failed == 0
