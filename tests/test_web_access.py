@@ -10,6 +10,7 @@ import asyncio
 import concurrent.futures
 import subprocess
 import sys
+import time
 import urllib.error
 import urllib.request
 
@@ -169,7 +170,7 @@ def test_a_raw_follower_can_read_but_not_change(explorer_server):
                 with pytest.raises(RemoteError, match="view only"):
                     await follower.trigger(name, *args)
             assert isinstance(await follower.trigger("scene_link"), str)    # reading is fine
-            with pytest.raises(RemoteError, match="view only"):
+            with pytest.raises(RemoteError, match="not a call a page makes"):
                 await follower.call("application.exit")
             state = (await teacher.call("trame.state.get"))["state"]
             assert state["ka"] == 0.25 and state["n_lights"] == 1 and state["mesh_upload"] is None
@@ -220,3 +221,39 @@ def chunk(data: bytes) -> bytes:
     import struct
 
     return struct.pack("<III", 9, 0, len(data)) + data
+
+
+@pytest.mark.parametrize("rpc", [
+    {"method": "application.exit", "args": []},
+    {"method": "application.exit.later", "args": [0]},
+    {"method": "trame.force.push", "args": ["img_phong"]},
+    {"method": "trame.state.update", "args": ["ks"]},
+    {"method": "trame.state.update", "args": [[{"value": 1}]]},
+    {"method": "trame.state.update", "args": [[{"key": "ks", "value": 1}]], "kwargs": {"x": 1}},
+    {"method": "trame.trigger", "args": ["orbit", {"dx": 1}, {}]},
+    {"method": "trame.trigger", "args": ["orbit", [1, 2], {"dx": 1}]},
+    {"method": "trame.trigger", "args": ["orbit", list(range(17)), {}]},
+    {"method": "trame.state.get", "args": [1]},
+    {"method": "trame.error.client", "args": ["x" * 5000]},
+])
+def test_calls_a_page_never_makes_are_malformed(rpc):
+    from explorer.web.access import malformed
+
+    assert malformed(rpc)
+
+
+def test_malformed_calls_and_wrong_arguments_are_refused_without_a_traceback(explorer_server):
+    async def go():
+        async with await Client.open(explorer_server.url, token=explorer_server.token) as teacher:
+            for method, args in (("application.exit", []), ("trame.state.update", ["ks"]),
+                                 ("trame.trigger", ["orbit", [1, 2, 3, 4], {}]),
+                                 ("trame.trigger", ["no_such_trigger", [], {}])):
+                with pytest.raises(RemoteError) as refused:
+                    await teacher.call(method, args)
+                assert refused.value.code == -32602
+            assert "state" in await teacher.call("trame.state.get")     # still serving, same connection
+    lines = len(explorer_server.lines)
+    run(go())
+    time.sleep(0.5)
+    new = "".join(explorer_server.lines[lines:])
+    assert "refused a call" in new and "Traceback" not in new

@@ -45,6 +45,10 @@ from urllib.parse import urlsplit
 TEACHER, FOLLOWER = "teacher", "follower"
 #: What a token may look like: printed in a URL, so URL-safe characters only.
 TOKEN_PATTERN = re.compile(r"[A-Za-z0-9._~-]{8,256}")
+#: Remote calls any page may make: what trame's client sends.  Nothing else (wslink's
+#: ``application.exit`` would let a page stop the classroom's server).
+PAGE_METHODS = frozenset({"trame.state.get", "trame.state.update", "trame.trigger", "trame.lifecycle.update",
+                          "trame.error.client"})
 #: Remote calls a follower's page makes to show the shared state (and nothing else).
 FOLLOWER_METHODS = frozenset({"trame.state.get", "trame.lifecycle.update"})
 #: Page life-cycle events a follower may report (trame's client sends them; they change nothing).
@@ -219,6 +223,37 @@ class Access:
         if method == "trame.lifecycle.update":
             return isinstance(first, str) and first in FOLLOWER_LIFECYCLE
         return method in FOLLOWER_METHODS
+
+
+def malformed(rpc: Mapping[str, Any]) -> str | None:
+    """Why a page's call is not the shape trame's client sends (None if it is).
+
+    wslink hands a call's ``args`` to its method as they come; checking their shape here keeps
+    a forged call from ending in a traceback inside trame.
+
+    >>> malformed({"method": "trame.trigger", "args": ["orbit", [1, 2], {}]}) is None
+    True
+    >>> malformed({"method": "application.exit", "args": []})
+    "'application.exit' is not a call a page makes"
+    """
+    method, args = rpc.get("method"), rpc.get("args", [])
+    kwargs = rpc.get("kwargs", {})
+    if method not in PAGE_METHODS:
+        return f"{str(method)[:80]!r} is not a call a page makes"
+    if not isinstance(args, list) or kwargs not in (None, {}):
+        return f"{method}: arguments must be a list, and no keyword arguments"
+    if method == "trame.state.get":
+        return None if not args else f"{method} takes no arguments"
+    if method == "trame.state.update":
+        ok = len(args) == 1 and isinstance(args[0], list) and len(args[0]) <= 500 and all(
+            isinstance(c, dict) and isinstance(c.get("key"), str) and len(c["key"]) <= 200 for c in args[0])
+        return None if ok else f"{method} takes one list of {{key, value}} changes"
+    if method == "trame.trigger":
+        ok = len(args) == 3 and isinstance(args[0], str) and isinstance(args[1], list) \
+            and len(args[1]) <= 16 and isinstance(args[2], dict) and not args[2]
+        return None if ok else f"{method} takes [name, [arguments], {{}}]"
+    ok = len(args) == 1 and isinstance(args[0], str) and len(args[0]) <= 4000
+    return None if ok else f"{method} takes one short text"
 
 
 def changed_keys(rpc: Mapping[str, Any], limit: int = 200) -> list[str]:

@@ -21,6 +21,7 @@ registered its bound ``handleWsRequest`` as the ``/ws`` route before trame lets 
 
 from __future__ import annotations
 
+import inspect
 import logging
 from collections.abc import Callable
 from typing import Any
@@ -31,7 +32,7 @@ from aiohttp import WSCloseCode, web
 from wslink.backends.aiohttp import AioHttpWsHandler
 from wslink.chunking import HEADER_LENGTH, UnChunker, _decode_header
 
-from .access import FOLLOWER, MAX_MESSAGE_BYTES, TEACHER, Access, changed_keys
+from .access import FOLLOWER, MAX_MESSAGE_BYTES, TEACHER, Access, changed_keys, malformed
 
 log = logging.getLogger("explorer.web")
 
@@ -115,6 +116,13 @@ class GuardedHandler(AioHttpWsHandler):
                 full = access.role_of_secret(_hello_secret(rpc)) == FOLLOWER
                 await self._close(client_id, "the class is full" if full else "authentication failed")
             return
+        wrong = malformed(rpc)
+        if wrong is None and rpc["method"] == "trame.trigger" and not self.guard.trigger_ok(*rpc["args"]):
+            wrong = f"no trigger {rpc['args'][0][:80]!r} takes these arguments"
+        if wrong is not None:
+            log.warning("refused a call: %s", wrong)
+            await self.sendWrappedError(rpc["id"], -32602, wrong, client_id=client_id)
+            return
         if role == FOLLOWER:
             if not access.within_rate(client_id):
                 log.warning("closing a follower's connection that sent too many messages")
@@ -151,9 +159,11 @@ class Guard:
     """The access rules bound to one trame server: routes, middleware and the guarded handler."""
 
     def __init__(self, access: Access, *, current_values: Callable[[list[str]], dict[str, Any]],
+                 trigger_ok: Callable[[str, list[Any], dict[str, Any]], bool],
                  on_followers: Callable[[int], None], get_port: Callable[[], int]) -> None:
         self.access = access
         self.current_values = current_values
+        self.trigger_ok = trigger_ok
         self._on_followers = on_followers
         self._get_port = get_port
         self._handlers: list[GuardedHandler] = []
@@ -226,7 +236,18 @@ class Guard:
 def install(server: Any, access: Access, *, current_values: Callable[[list[str]], dict[str, Any]],
             on_followers: Callable[[int], None]) -> Guard:
     """Apply ``access`` to the trame ``server`` when it binds its web server (before it serves)."""
-    guard = Guard(access, current_values=current_values, on_followers=on_followers,
+
+    def trigger_ok(name: str, args: list[Any], kwargs: dict[str, Any]) -> bool:
+        fn = server.controller.trigger_fn(name)
+        if fn is None:
+            return False
+        try:
+            inspect.signature(fn).bind(*args, **kwargs)
+        except (TypeError, ValueError):
+            return False
+        return True
+
+    guard = Guard(access, current_values=current_values, trigger_ok=trigger_ok, on_followers=on_followers,
                   get_port=lambda: server.port)
     server.controller.on_server_bind.add(guard.bind)
     return guard
