@@ -8,14 +8,20 @@ import numpy as np
 import pytest
 
 import explorer as ex
+from explorer import limits
+from explorer.validation import shown
 from explorer.web.orbit import drag, orbit, with_projection, zoom
 from explorer.web.state import (
+    LIGHT_SLOTS,
+    MAX_DISTANCE,
     SCENE_KEYS,
+    SIZES,
     StateError,
     angles_from_vector,
     hex_to_rgb,
     rgb_to_hex,
     scene_from_state,
+    size_items,
     state_from_scene,
     unit_from_angles,
 )
@@ -89,10 +95,14 @@ GARBAGE = [
     ("l0_elevation", 91.0, "light 1 elevation"), ("l0_on", 1, "light 1 on/off"),
     ("n_lights", 5, "number of lights"), ("n_lights", 1.5, "number of lights"),
     ("mesh_name", "teapot2", "mesh"), ("mesh_resolution", 0, "mesh resolution"),
-    ("mesh_resolution", 300, "mesh resolution"), ("shading", "phong", "shading"), ("viewer", "far", "viewer"),
-    ("display", "hdr", "display"), ("models", "gouraud", "reflection models"),
-    ("blinn_exponent", 2, "Blinn exponent"), ("size", 500, "view size"),
+    ("mesh_resolution", 513, "mesh resolution (sphere)"), ("shading", "phong", "shading"),
+    ("viewer", "far", "viewer"), ("display", "hdr", "display"), ("models", "gouraud", "reflection models"),
+    ("blinn_exponent", 2, "Blinn exponent"), ("size", 2000, "view size"), ("size", 8, "view size"),
+    ("size", "1000x8", "view size"), ("size", [512, 512], "view size"), ("size", True, "view size"),
     ("ambient_intensity", [1], "I_a"), ("ambient_color", {"r": 1}, "ambient colour"),
+    ("mesh_name", [1, 2], "mesh"), ("models", {"a": 1}, "reflection models"), ("l0_kind", ["point"], "kind"),
+    ("ks", 10 ** 400, "k_s"), ("l0_distance", 10001.0, "light 1 distance d"),
+    ("n_lights", 10 ** 30, "lights"),
 ]
 
 
@@ -101,7 +111,69 @@ def test_garbage_is_refused_naming_the_control(key, value, named):
     base = ex.Scene(lights=(ex.PointLight(),))
     with pytest.raises(StateError) as info:
         scene_from_state(state_from_scene(base) | {key: value}, base)
-    assert named in str(info.value) and repr(value) in str(info.value)
+    assert named in str(info.value) and shown(value) in str(info.value)
+
+
+def test_a_huge_value_is_shown_shortened():
+    base = ex.Scene()
+    for value in ("x" * 100_000, list(range(100_000)), 10 ** 5000):
+        with pytest.raises(StateError) as info:
+            scene_from_state(state_from_scene(base) | {"ks": value}, base)
+        assert len(str(info.value)) < 200 and "k_s" in str(info.value)
+
+
+# --- one set of limits: the page accepts every scene the core accepts ----------------------------
+
+def test_the_page_ranges_are_the_cores():
+    assert LIGHT_SLOTS == limits.MAX_LIGHTS and MAX_DISTANCE == limits.MAX_LIGHT_DISTANCE
+    base = ex.Scene()
+    for name, (low, high) in limits.RESOLUTION_RANGES.items():
+        for res in (low, high):
+            values = state_from_scene(base) | {"mesh_name": name, "mesh_resolution": res}
+            assert scene_from_state(values, base).mesh == ex.MeshSpec(name, resolution=res)
+        with pytest.raises(StateError, match=rf"\[{low}, {high}\], got {high + 1}"):
+            scene_from_state(state_from_scene(base) | {"mesh_name": name, "mesh_resolution": high + 1}, base)
+    low, high = limits.VIEW_SIDE_RANGE
+    for size in (low, high, f"{high}x{low}", "1000x300"):
+        assert scene_from_state(state_from_scene(base) | {"size": size}, base).view.size \
+            == ((size, size) if isinstance(size, int) else tuple(map(int, size.split("x"))))
+
+
+def edge_scenes() -> list[ex.Scene]:
+    """Scenes at the edges of every limit (resolutions, sizes, lights, coordinates)."""
+    d, c = limits.MAX_LIGHT_DISTANCE, limits.MAX_SCENE_COORDINATE
+    lights = (ex.PointLight(position=(0.0, 0.0, d)), ex.PointLight(position=(d / 3, -2 * d / 3, 2 * d / 3)),
+              ex.DirectionalLight(direction=(1e300, -1.0, 0.0)), ex.PointLight(position=(0.0, 0.0, 0.0)))
+    out = [ex.Scene(mesh=ex.MeshSpec(name, resolution=res), lights=lights[:n],
+                    camera=ex.Camera(position=(c, -c, c), focal_point=(-c, c, -c)),
+                    view=ex.ViewOptions(size=size))
+           for n, size in ((4, (1000, 300)), (0, (16, 1024)), (1, (1024, 1024)), (2, (37, 16)))
+           for name, (low, high) in limits.RESOLUTION_RANGES.items() for res in (low, high)]
+    out.append(ex.Scene(mesh=ex.MeshSpec("cube", resolution=limits.OTHER_RESOLUTION_RANGE[1])))
+    out.append(ex.Scene(mesh=ex.MeshSpec(path="/tmp/x.stl", resolution=1000), viewer="infinite",
+                        camera=ex.Camera(parallel_projection=True)))
+    return out
+
+
+@pytest.mark.parametrize("scene", edge_scenes())
+def test_a_scene_at_the_edge_of_every_limit_keeps_every_control_working(scene):
+    values = state_from_scene(scene)
+    assert scene_from_state(values, scene) == scene                  # untouched: the same scene
+    changed = scene_from_state(values | {"ks": 0.5}, scene)          # one control moved
+    assert changed == scene.with_(material=scene.material.with_(ks=0.5))
+    moved = scene_from_state(values | {"l0_azimuth": 33.0, "l0_elevation": 21.0}, scene) if scene.lights \
+        else scene                                                   # re-placed at the largest d
+    assert isinstance(moved, ex.Scene)
+
+
+def test_a_size_outside_the_menu_is_shown_and_kept():
+    scene = ex.Scene(view=ex.ViewOptions(size=(1000, 300)))
+    values = state_from_scene(scene)
+    assert values["size"] == "1000x300"
+    assert {"title": "1000 × 300", "value": "1000x300"} in size_items(scene.view.size)
+    assert scene_from_state(values | {"h": 10.0}, scene).view.size == (1000, 300)
+    assert scene_from_state(values | {"size": 512}, scene).view.size == (512, 512)
+    assert size_items((512, 512)) == [{"title": f"{s} × {s}", "value": s} for s in SIZES]
 
 
 def test_all_zero_attenuation_is_refused():
@@ -120,8 +192,12 @@ def test_file_mesh_needs_an_upload_and_resolution_depends_on_the_mesh():
 
 
 def test_state_refuses_scenes_the_page_cannot_show():
-    with pytest.raises(StateError, match="at most 4 lights"):
-        state_from_scene(ex.Scene(lights=(ex.PointLight(),) * 5))
+    import pyvista as pv
+
+    with pytest.raises(StateError, match="built-in meshes and uploaded mesh files only"):
+        state_from_scene(ex.Scene(mesh=pv.Sphere()))
+    with pytest.raises(ValueError, match="at most 4 lights"):      # the page's four slots are the core's
+        ex.Scene(lights=(ex.PointLight(),) * (LIGHT_SLOTS + 1))
 
 
 def test_colour_and_angle_helpers():
@@ -160,8 +236,8 @@ def test_zoom_dollies_or_scales_and_projection_keeps_the_size():
     assert not back.parallel_projection and np.allclose(back.position, cam.position)
 
 
-@pytest.mark.parametrize("name", ["explorer.web.state", "explorer.web.orbit", "explorer.web.worker",
-                                  "explorer.web.present", "explorer.web.plots"])
+@pytest.mark.parametrize("name", ["explorer.web.state", "explorer.web.coupling", "explorer.web.orbit",
+                                  "explorer.web.worker", "explorer.web.present", "explorer.web.plots"])
 def test_docstring_examples_of_the_web_modules(name):
     import doctest
     import importlib

@@ -11,26 +11,26 @@ moves them onto its event loop.
 
 from __future__ import annotations
 
-import math
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from ..balance import balance
 from ..lights import PointLight
+from ..limits import RESOLUTION_RANGES
 from ..scene import BUILTIN_MESHES, MeshSpec, Scene
 from ..shading import matched_blinn_exponent
+from ..validation import shown
 from . import present
+from .coupling import couple, h_to_slider
 from .orbit import drag, zoom
 from .state import (
     LIGHT_SLOTS,
-    LOCKS,
-    RESOLUTION_RANGES,
     StateError,
     angles_from_vector,
-    default_resolution,
+    options_from_state,
     scene_from_state,
+    size_items,
     state_from_scene,
 )
 from .worker import Worker
@@ -50,15 +50,6 @@ NEW_LIGHT_PLACES = ((40.0, 35.0, 5.0), (-50.0, 20.0, 4.0), (150.0, 40.0, 5.0), (
 def default_scene() -> Scene:
     """What the explorer opens with: the default material on a sphere, one point light."""
     return Scene(lights=(PointLight(position=(3.0, 3.0, 3.0)),))
-
-
-def _round_sig(x: float, digits: int = 3) -> float:
-    return float(f"{x:.{digits}g}")
-
-
-def h_to_slider(h: float) -> float:
-    """Position of the log slider for exponent h: log10 h, clipped to the slider's 1…1000."""
-    return round(math.log10(min(max(h, 1.0), 1000.0)), 3)
 
 
 def blinn_factor_text(h: float) -> str:
@@ -124,24 +115,30 @@ class Session:
             items.append({"title": f"file: {file_name}", "value": "file"})
         return {"h_log": h_to_slider(h), "blinn_factor": blinn_factor_text(h),
                 "res_min": low, "res_max": high, "res_used": name in RESOLUTION_RANGES,
-                "mesh_file_name": file_name, "mesh_items": items,
+                "mesh_file_name": file_name, "mesh_items": items, "size_items": size_items(scene.view.size),
                 "share_param": scene_to_url_param(scene), "lock_total": round(self.lock_total, 4)}
 
     # --- changes from the page ----------------------------------------------------------------
 
-    def on_change(self, values: Mapping[str, Any], modified: set[str]) -> dict[str, Any]:
-        """The page changed some controls: validate, couple (h slider, lock), maybe re-render."""
-        values = dict(values)
-        updates: dict[str, Any] = {}
+    def on_change(self, values: Mapping[str, Any], modified: Collection[str]) -> dict[str, Any]:
+        """The page changed some controls: validate, couple (h slider, lock), maybe re-render.
+
+        Refused (any bad value of any type): the scene, options and lock stay as they were, and the
+        updates set every control back to them, with the message in ``error``.
+        """
         try:
-            self._couple(values, modified, updates)
-            options = {k: values.get(k) for k in self.options}
-            for key, value in options.items():
-                if not isinstance(value, bool):
-                    raise StateError(f"{key.replace('_', ' ')} must be true or false, got {value!r}")
-            scene = scene_from_state(values, self.scene)
+            if not isinstance(values, Mapping) or not isinstance(modified, Collection):
+                raise StateError(f"a page change must be a mapping of values and the keys it "
+                                 f"changed, got {shown(values)} and {shown(modified)}")
+            coupled = couple(values, {k for k in modified if isinstance(k, str)}, self.lock,
+                             self.lock_total)
+            options = options_from_state(coupled.values, self.options)
+            scene = scene_from_state(coupled.values, self.scene)
         except StateError as exc:
-            return {**self.state(), "error": str(exc)}
+            return self.refused(exc)
+        updates = coupled.updates
+        self.lock, self.lock_total = coupled.lock, coupled.lock_total
+        updates["lock_total"] = round(self.lock_total, 4)
         changed = scene != self.scene or options != self.options
         self.options = options
         if scene != self.scene:
@@ -152,38 +149,9 @@ class Session:
             self.request_render()
         return updates
 
-    def _couple(self, values: dict[str, Any], modified: set[str], updates: dict[str, Any]) -> None:
-        """Controls that move others: the log slider of h, the mesh's resolution, the lock."""
-        if "h_log" in modified and "h" not in modified:
-            t = values.get("h_log")
-            if isinstance(t, bool) or not isinstance(t, (int, float)) or not 0.0 <= t <= 3.0:
-                raise StateError(f"the h slider must be in [0, 3] (log10 of 1 … 1000), got {t!r}")
-            if abs(h_to_slider(values.get("h", 0) or 0) - t) > 1e-3:
-                values["h"] = updates["h"] = _round_sig(10.0 ** t)
-        if "mesh_name" in modified and "mesh_resolution" not in modified \
-                and values.get("mesh_name") in RESOLUTION_RANGES:
-            values["mesh_resolution"] = updates["mesh_resolution"] = \
-                default_resolution(MeshSpec(values["mesh_name"]))
-        lock = values.get("lock")
-        if lock not in LOCKS:
-            raise StateError(f"consistency lock must be one of {', '.join(map(repr, LOCKS))}, got {lock!r}")
-        changed = [k for k in ("ka", "kd", "ks") if k in modified]
-        if lock != self.lock:
-            self.lock = lock
-            if lock == "kd+ks-constant":
-                self.lock_total = float(values.get("kd", 0) or 0) + float(values.get("ks", 0) or 0)
-            changed = changed or (["ka"] if lock == "sum-to-one" else [])
-        if lock != "off" and len(changed) == 1:
-            try:
-                ka, kd, ks = balance(values.get("ka"), values.get("kd"), values.get("ks"), rule=lock,
-                                     changed=changed[0],
-                                     total=self.lock_total if lock == "kd+ks-constant" else None)
-            except ValueError as exc:
-                raise StateError(str(exc)) from exc
-            for key, value in (("ka", ka), ("kd", kd), ("ks", ks)):
-                if key != changed[0]:           # unrounded: the rule holds exactly (the page
-                    values[key] = updates[key] = value   # shows two decimals anyway)
-        updates["lock_total"] = round(self.lock_total, 4)
+    def refused(self, exc: StateError) -> dict[str, Any]:
+        """The updates for a refused action: every control as the current scene has it, and why."""
+        return {**self.state(), "error": str(exc)}
 
     def apply_scene(self, scene: Scene) -> dict[str, Any]:
         """Show ``scene`` (a lesson step, a loaded file, a link): every control is set from it."""
@@ -197,6 +165,8 @@ class Session:
 
     def use_mesh(self, spec: MeshSpec, name: str) -> dict[str, Any]:
         """Show an uploaded (already validated) mesh file."""
+        if not isinstance(spec, MeshSpec) or spec.path is None or not isinstance(name, str):
+            raise StateError(f"use_mesh needs a mesh file's MeshSpec and its name, got {shown(spec)}")
         self.mesh_names[spec.path] = name  # type: ignore[index]
         self.scene = self.scene.with_(mesh=spec)
         self.request_render()
@@ -206,39 +176,48 @@ class Session:
 
     @staticmethod
     def _delta(name: str, value: Any, limit: float = 1.0e4) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                or abs(value) > limit:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not abs(value) <= limit:
             raise StateError(f"{name} must be a finite number of pixels (|{name}| ≤ {limit:g}), "
-                             f"got {value!r}")
+                             f"got {shown(value)}")               # (NaN fails the comparison too)
         return float(value)
 
     def orbit(self, dx: Any, dy: Any) -> dict[str, Any]:
         """Turn the camera for a drag of (dx, dy) pixels on a view."""
         try:
-            camera = drag(self.scene.camera, self._delta("dx", dx), self._delta("dy", dy))
-        except (StateError, ValueError) as exc:
-            return {"error": str(exc)}
-        return self._camera(camera)
+            dx, dy = self._delta("dx", dx), self._delta("dy", dy)
+            return self._camera(lambda camera: drag(camera, dx, dy))
+        except StateError as exc:
+            return self.refused(exc)
 
     def zoom(self, delta: Any) -> dict[str, Any]:
         """Zoom for a wheel delta (100 per notch, negative = closer)."""
         try:
-            camera = zoom(self.scene.camera, self._delta("wheel delta", delta))
-        except (StateError, ValueError) as exc:
-            return {"error": str(exc)}
-        return self._camera(camera)
+            delta = self._delta("wheel delta", delta)
+            return self._camera(lambda camera: zoom(camera, delta))
+        except StateError as exc:
+            return self.refused(exc)
 
     def reset_camera(self) -> dict[str, Any]:
         """Back to the camera the scene came with (projection kept as the viewer asks)."""
         from .orbit import with_projection
 
-        camera = self.home_camera
-        if camera.parallel_projection != (self.scene.viewer == "infinite"):
-            camera = with_projection(camera, parallel=self.scene.viewer == "infinite")
-        return self._camera(camera)
+        def home(_: Any) -> Any:
+            camera = self.home_camera
+            if camera.parallel_projection != (self.scene.viewer == "infinite"):
+                camera = with_projection(camera, parallel=self.scene.viewer == "infinite")
+            return camera
 
-    def _camera(self, camera: Any) -> dict[str, Any]:
-        self.scene = self.scene.with_(camera=camera)
+        try:
+            return self._camera(home)
+        except StateError as exc:
+            return self.refused(exc)
+
+    def _camera(self, move: Callable[[Any], Any]) -> dict[str, Any]:
+        """Move the camera with ``move(camera)``; a camera the scene refuses raises StateError."""
+        try:
+            self.scene = self.scene.with_(camera=move(self.scene.camera))
+        except ValueError as exc:       # e.g. past the scene's coordinate limit
+            raise StateError(f"the camera cannot go there: {exc}") from exc
         self.request_render()
         return {"share_param": self.derived(self.scene)["share_param"]}
 
@@ -248,7 +227,7 @@ class Session:
         """One more point light (up to four), placed where the others are not."""
         n = len(self.scene.lights)
         if n >= LIGHT_SLOTS:
-            return {"error": f"at most {LIGHT_SLOTS} lights"}
+            return self.refused(StateError(f"a scene has at most {LIGHT_SLOTS} lights"))
         az, el, d = NEW_LIGHT_PLACES[n]
         from .state import unit_from_angles
         light = PointLight(position=tuple(d * x for x in unit_from_angles(az, el)),
@@ -259,7 +238,8 @@ class Session:
         """Remove light ``index`` (0-based); the lights after it move up."""
         n = len(self.scene.lights)
         if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < n:
-            return {"error": f"light index must be a whole number in [0, {n - 1}], got {index!r}"}
+            return self.refused(StateError(f"light index must be a whole number in [0, {n - 1}], "
+                                           f"got {shown(index)}"))
         return self._lights(self.scene.lights[:index] + self.scene.lights[index + 1:])
 
     def _lights(self, lights: tuple[Any, ...]) -> dict[str, Any]:
@@ -354,20 +334,26 @@ class Session:
 
     def probe(self, view: Any, row: Any, col: Any) -> dict[str, Any]:
         """Probe pixel (row, col) of a view ("phong" or "blinn"): every term, computed by the core."""
-        models = {v: m for m, v in VIEW_KEYS.items()}
-        if view not in models:
-            return {"error": f"probe view must be one of {', '.join(map(repr, models))}, got {view!r}"}
-        w, h = self.scene.view.size
-        for name, value, size in (("row", row, h), ("column", col, w)):
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                    or not 0 <= value < size:
-                return {"error": f"probe {name} must be a pixel index in [0, {size - 1}], got {value!r}"}
-        self.probe_at = (models[view], int(row), int(col))
+        try:
+            self.probe_at = self._pixel(view, row, col)
+        except StateError as exc:
+            return self.refused(exc)
         if self.frames is None:
             return {}
         frames, scene, at = self.frames, self.scene, self.probe_at
         self.worker.call(lambda: self._publish_insight(scene, frames, at))   # formula with its numbers
         return {"probe": self._probe(frames, *at), "error": ""}
+
+    def _pixel(self, view: Any, row: Any, col: Any) -> tuple[str, int, int]:
+        """(model, row, column) of a pixel of a view, checked (StateError naming what is wrong)."""
+        models = {v: m for m, v in VIEW_KEYS.items()}
+        if not isinstance(view, str) or view not in models:
+            raise StateError(f"probe view must be one of {', '.join(map(repr, models))}, got {shown(view)}")
+        w, h = self.scene.view.size
+        for name, value, size in (("row", row, h), ("column", col, w)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < size:
+                raise StateError(f"probe {name} must be a pixel index in [0, {size - 1}], got {shown(value)}")
+        return models[view], int(row), int(col)
 
     @staticmethod
     def _probe(frames: Mapping[str, Any], model: str, row: int, col: int) -> dict[str, Any] | None:

@@ -18,32 +18,36 @@ a point light sits at distance·u, a directional light shines *from* u (directio
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+import re
+from collections.abc import Collection, Mapping
 from typing import Any
 
 from ..lights import MAX_INTENSITY, AmbientLight, DirectionalLight, PointLight
+from ..limits import (
+    MAX_LIGHT_DISTANCE,
+    MAX_LIGHTS,
+    VIEW_SIDE_RANGE,
+    check_view_size,
+    resolution_range,
+)
 from ..material import MAX_SHININESS, Material
 from ..meshes import DEFAULT_RESOLUTION
 from ..scene import BUILTIN_MESHES, DISPLAYS, SHADINGS, VIEWERS, MeshSpec, Scene, ViewOptions
+from ..validation import shown
 
-#: Lights the page offers (the core accepts a few more).
-LIGHT_SLOTS = 4
+#: Lights the page offers: as many as a scene may hold (:data:`explorer.limits.MAX_LIGHTS`).
+LIGHT_SLOTS = MAX_LIGHTS
 #: Consistency locks: off, k_a + k_d + k_s = 1, k_d + k_s constant (see :func:`explorer.balance`).
 LOCKS: tuple[str, ...] = ("off", "sum-to-one", "kd+ks-constant")
-#: Square view sizes offered (pixels per side).
+#: Square view sizes the menu offers (pixels per side); the page accepts any size the core does.
 SIZES: tuple[int, ...] = (256, 384, 512, 640, 768)
-#: Mesh resolution slider range per built-in mesh (meaning and defaults: :mod:`explorer.meshes`);
-#: the other meshes ignore the resolution.
-RESOLUTION_RANGES: dict[str, tuple[int, int]] = {"sphere": (3, 256), "icosphere": (1, 7),
-                                                 "torus": (3, 256), "plane": (1, 128),
-                                                 "cylinder": (3, 256)}
 LIGHT_KINDS = ("point", "directional")
 #: Which reflection models are shown: both side by side, or one of them.
 MODEL_CHOICES: dict[str, tuple[str, ...]] = {"both": ("phong", "blinn-phong"), "phong": ("phong",),
                                              "blinn-phong": ("blinn-phong",)}
 BLINN_EXPONENTS = ("same", "matched")
-#: Largest distance of a point light from the origin.
-MAX_DISTANCE = 1.0e4
+#: Largest distance of a point light from the origin (the core's limit).
+MAX_DISTANCE = MAX_LIGHT_DISTANCE
 
 #: What each key means, in the lecture's symbols (used in messages and tooltips).
 LABELS: dict[str, str] = {
@@ -67,6 +71,10 @@ LIGHT_FIELDS = ("kind", "on", "color", "intensity", "azimuth", "elevation", "dis
 
 #: Every key that changes the scene (one change handler listens to all of them).
 SCENE_KEYS: tuple[str, ...] = tuple(LABELS)
+#: The page's other controls (options of the view, the couplings).
+OPTION_LABELS: dict[str, str] = {"lock": "consistency lock", "h_log": "h slider (log10 h)",
+                                 "show_clipped": "mark clipped pixels",
+                                 "show_diff": "difference view |Phong − Blinn-Phong|"}
 
 
 class StateError(ValueError):
@@ -75,34 +83,45 @@ class StateError(ValueError):
 
 # --- checks on single values ---------------------------------------------------------------------
 
+def _label(key: str) -> str:
+    return LABELS.get(key) or OPTION_LABELS.get(key, key)
+
+
+def _is_number(value: Any) -> bool:
+    """A real number (not a bool), finite; a huge int counts (it fails a range check instead)."""
+    return not isinstance(value, bool) and (isinstance(value, int) or
+                                            (isinstance(value, float) and math.isfinite(value)))
+
+
 def _number(values: Mapping[str, Any], key: str, low: float, high: float) -> float:
     value = values.get(key)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or not low <= value <= high:
-        raise StateError(f"{LABELS[key]} must be a number in [{low:g}, {high:g}], got {value!r}")
+    if not _is_number(value) or not low <= value <= high:
+        raise StateError(f"{_label(key)} must be a number in [{low:g}, {high:g}], got {shown(value)}")
     return float(value)
 
 
-def _whole(values: Mapping[str, Any], key: str, low: int, high: int) -> int:
+def _whole(values: Mapping[str, Any], key: str, low: int, high: int, label: str | None = None) -> int:
     value = values.get(key)
     if isinstance(value, float) and value.is_integer():
         value = int(value)
     if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        raise StateError(f"{LABELS[key]} must be a whole number in [{low}, {high}], got {value!r}")
+        raise StateError(f"{label or _label(key)} must be a whole number in [{low}, {high}], "
+                         f"got {shown(values.get(key))}")
     return value
 
 
 def _choice(values: Mapping[str, Any], key: str, allowed: tuple[Any, ...]) -> Any:
     value = values.get(key)
-    if isinstance(value, bool) or value not in allowed:
-        raise StateError(f"{LABELS[key]} must be one of {', '.join(map(repr, allowed))}, got {value!r}")
+    if isinstance(value, bool) or value not in allowed:      # tuple: compared, never hashed
+        raise StateError(f"{_label(key)} must be one of {', '.join(map(repr, allowed))}, "
+                         f"got {shown(value)}")
     return value
 
 
 def _flag(values: Mapping[str, Any], key: str) -> bool:
     value = values.get(key)
     if not isinstance(value, bool):
-        raise StateError(f"{LABELS[key]} must be true or false, got {value!r}")
+        raise StateError(f"{_label(key)} must be true or false, got {shown(value)}")
     return value
 
 
@@ -114,7 +133,7 @@ def hex_to_rgb(text: Any, label: str = "colour") -> tuple[float, float, float]:
     """
     if not isinstance(text, str) or len(text) != 7 or text[0] != "#" \
             or any(c not in "0123456789abcdefABCDEF" for c in text[1:]):
-        raise StateError(f"{label} must be a colour '#rrggbb', got {text!r}")
+        raise StateError(f"{label} must be a colour '#rrggbb', got {shown(text)}")
     return tuple(int(text[i:i + 2], 16) / 255.0 for i in (1, 3, 5))  # type: ignore[return-value]
 
 
@@ -161,6 +180,41 @@ def default_resolution(mesh: MeshSpec) -> int:
     return DEFAULT_RESOLUTION.get(mesh.name, 32)
 
 
+def size_value(size: tuple[int, int]) -> int | str:
+    """The page's value for a view size: the side of a square, else ``"WIDTHxHEIGHT"``.
+
+    >>> size_value((512, 512)), size_value((1000, 300))
+    (512, '1000x300')
+    """
+    return size[0] if size[0] == size[1] else f"{size[0]}x{size[1]}"
+
+
+def size_items(size: tuple[int, int]) -> list[dict[str, Any]]:
+    """The size menu: the squares of :data:`SIZES`, and the scene's own size if it is not one of them."""
+    sizes = [(s, s) for s in SIZES]
+    if tuple(size) not in sizes:
+        sizes.append(tuple(size))
+    return [{"title": f"{w} × {h}", "value": size_value((w, h))} for w, h in sizes]
+
+
+def _size(values: Mapping[str, Any], ref: Mapping[str, Any], base: Scene) -> tuple[int, int]:
+    """The view size: the base's when untouched, else a side (square) or "WIDTHxHEIGHT"."""
+    if _same(values, ref, "size"):
+        return base.view.size
+    value = values.get("size")
+    size: Any = None
+    if _is_number(value) and abs(value) < 2**31 and float(value).is_integer():
+        size = (int(value), int(value))
+    elif isinstance(value, str) and (m := re.fullmatch(r"(\d{1,6})x(\d{1,6})", value)):
+        size = (int(m[1]), int(m[2]))
+    try:
+        return check_view_size(size)
+    except ValueError:
+        low, high = VIEW_SIDE_RANGE
+        raise StateError(f"{LABELS['size']} must be a side in pixels or 'WIDTHxHEIGHT', each whole and "
+                         f"in [{low}, {high}], got {shown(value)}") from None
+
+
 # --- scene → state -------------------------------------------------------------------------------
 
 def _light_state(i: int, light: PointLight | DirectionalLight | None) -> dict[str, Any]:
@@ -195,7 +249,7 @@ def state_from_scene(scene: Scene) -> dict[str, Any]:
         "mesh_resolution": default_resolution(scene.mesh),
         "shading": view.shading, "display": view.display, "blinn_exponent": view.blinn_exponent,
         "models": "both" if len(view.models) == 2 else view.models[0],
-        "size": view.size[0] if view.size[0] == view.size[1] and view.size[0] in SIZES else 512,
+        "size": size_value(view.size),
         "color": rgb_to_hex(m.color), "ka": m.ka, "kd": m.kd, "ks": m.ks, "h": m.shininess,
         "spec_color": rgb_to_hex(m.specular_color), "fresnel": m.fresnel,
         "viewer": scene.viewer, "ambient_color": rgb_to_hex(scene.ambient.color),
@@ -246,8 +300,8 @@ def _light(i: int, values: Mapping[str, Any], ref: Mapping[str, Any],
 
 def _mesh(values: Mapping[str, Any], ref: Mapping[str, Any], base: Any) -> MeshSpec:
     name = _choice(values, "mesh_name", (*BUILTIN_MESHES, "file"))
-    low, high = RESOLUTION_RANGES.get(name, (1, 2048))
-    resolution = _whole(values, "mesh_resolution", low, high)
+    low, high = resolution_range(name)
+    resolution = _whole(values, "mesh_resolution", low, high, label=f"mesh resolution ({name})")
     if name == "file":
         if not isinstance(base, MeshSpec) or base.path is None:
             raise StateError("mesh 'file' needs an uploaded mesh file; upload one first")
@@ -284,11 +338,10 @@ def scene_from_state(values: Mapping[str, Any], base: Scene) -> Scene:
             color=base.ambient.color if _same(values, ref, "ambient_color")
             else _color(values, "ambient_color"),
             intensity=_number(values, "ambient_intensity", 0.0, MAX_INTENSITY))
-        size = _choice(values, "size", SIZES) if not _same(values, ref, "size") else base.view.size
         models = base.view.models if _same(values, ref, "models") \
             else MODEL_CHOICES[_choice(values, "models", tuple(MODEL_CHOICES))]
         view = ViewOptions(shading=_choice(values, "shading", SHADINGS), models=models,
-                           size=size if isinstance(size, tuple) else (size, size),
+                           size=_size(values, ref, base),
                            display=_choice(values, "display", DISPLAYS),
                            blinn_exponent=_choice(values, "blinn_exponent", BLINN_EXPONENTS))
         viewer = _choice(values, "viewer", VIEWERS)
@@ -302,3 +355,8 @@ def scene_from_state(values: Mapping[str, Any], base: Scene) -> Scene:
         raise
     except ValueError as exc:          # a check in the core itself: same message, our type
         raise StateError(str(exc)) from exc
+
+
+def options_from_state(values: Mapping[str, Any], keys: Collection[str]) -> dict[str, bool]:
+    """The view options (``show_clipped``, ``show_diff``): each true or false."""
+    return {key: _flag(values, key) for key in keys}
