@@ -1,11 +1,14 @@
-"""Lights card: up to four point or directional lights, their attenuation, and the ambient light."""
+"""Lights card: up to four point or directional lights, their attenuation, and the ambient light.
+
+The number of lights and the largest distance are the core's (:mod:`explorer.limits`).
+"""
 
 from __future__ import annotations
 
 from trame.widgets import html
 from trame.widgets import vuetify3 as v3
 
-from ..state import LIGHT_SLOTS
+from ..state import LIGHT_SLOTS, MAX_DISTANCE
 from . import colour, note, slider, switch, tip, toggle
 
 
@@ -16,9 +19,9 @@ def lights_card() -> None:
         light_card(i)
     with html.Div(classes="d-flex align-center ga-2 mt-2"):
         with v3.VBtn("add light", prepend_icon="mdi-lightbulb-on-outline", size="small", id="add-light",
-                     disabled=("n_lights >= 4",), click="trigger('add_light')"):
-            tip("Add a point light (at most 4)")
-        html.Span("{{ n_lights }} of 4 lights", classes="note")
+                     disabled=(f"n_lights >= {LIGHT_SLOTS}",), click="trigger('add_light')"):
+            tip(f"Add a point light (at most {LIGHT_SLOTS})")
+        html.Span(f"{{{{ n_lights }}}} of {LIGHT_SLOTS} lights", classes="note")
 
 
 def light_card(i: int) -> None:
@@ -44,9 +47,24 @@ def light_card(i: int) -> None:
             slider(p + "elevation", "elevation", "direction towards the light: angle above the horizontal, "
                    "degrees", -90.0, 90.0, 1.0, digits=0)
             with html.Div(v_if=f"{p}kind === 'point'"):
-                slider(p + "distance", "d₀", "distance of the point light from the origin", 0.5, 20.0, 0.1,
-                       digits=1)
+                distance_control(i)
                 attenuation_card(i)
+
+
+def distance_control(i: int) -> None:
+    """The light's distance d₀ from the origin: a slider for 0.5 … 20 and the exact value up to the limit."""
+    key = f"l{i}_distance"
+    text = (f"distance of the point light from the origin: the slider covers 0.5 … 20, the field "
+            f"takes any distance 0 … {MAX_DISTANCE:g}")
+    with html.Div(classes="control", id=f"ctl-{key}", raw_attrs=[f'data-tip="{text}"']):
+        with v3.VSlider(v_model=(key,), label="d₀", min=0.5, max=20.0, step=0.1, density="compact",
+                        hide_details=True, color="primary",
+                        raw_attrs=[f'aria-label="light {i + 1} distance d0"']):
+            with v3.Template(v_slot_append=True):
+                v3.VTextField(v_model_number=(key,), type="number", min=0, max=MAX_DISTANCE,
+                              density="compact", hide_details=True, variant="outlined",
+                              classes="h-field", raw_attrs=[f'aria-label="light {i + 1} exact distance"'])
+        tip(text)
 
 
 def attenuation_card(i: int) -> None:

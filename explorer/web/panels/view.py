@@ -5,9 +5,9 @@ from __future__ import annotations
 from trame.widgets import html
 from trame.widgets import vuetify3 as v3
 
+from ...limits import VIEW_SIDE_RANGE
 from ...scene import BUILTIN_MESHES
 from ..files import MAX_MESH_BYTES, MESH_EXTENSIONS
-from ..state import SIZES
 from . import note, select, slider, switch, tip, toggle
 
 #: The page's address with the scene; trame serves the page as /index.html, the link says "/"
@@ -50,8 +50,8 @@ def viewer_card() -> None:
         with v3.VBtn("reset camera", prepend_icon="mdi-camera-retake-outline", size="small",
                      click="trigger('reset_camera')", id="reset-camera"):
             tip("Back to the scene's camera (keys on a focused view: arrows orbit, + / − zoom, 0 resets)")
-    select("size", "view size", "pixels per side of each view (larger = slower)",
-           items=(str([{"title": f"{s} × {s}", "value": s} for s in SIZES]),))
+    select("size", "view size", "pixels per side of each view (larger = slower); a scene file may give "
+           f"any width × height in {VIEW_SIDE_RANGE[0]} … {VIEW_SIDE_RANGE[1]}", items=("size_items",))
     note("drag a view to orbit, wheel to zoom, click a pixel to probe it")
 
 
