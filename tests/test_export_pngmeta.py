@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import io
+import json
+import os
 import struct
+import tomllib
 import zlib
 
 import numpy as np
@@ -12,7 +15,14 @@ from PIL import Image, PngImagePlugin
 
 import explorer as ex
 from explorer.export import pngmeta
-from explorer.export.pngmeta import PngSceneError, png_bytes, read_embedded, read_scene, save_png
+from explorer.export.pngmeta import (
+    PngSceneError,
+    png_bytes,
+    read_embedded,
+    read_options,
+    read_scene,
+    save_png,
+)
 from explorer.scenefile import example_path, load_scene, scene_to_string
 
 
@@ -100,7 +110,7 @@ def test_a_damaged_png_is_refused_by_name(tmp_path, scene, image, damage) -> Non
 def test_not_a_png_and_missing_files_are_refused(tmp_path) -> None:
     with pytest.raises(PngSceneError, match="not a PNG file"):
         read_scene(b"GIF89a not a png")
-    with pytest.raises(PngSceneError, match=r"nothere\.png: cannot read the file"):
+    with pytest.raises(PngSceneError, match=r"nothere\.png: file not found"):
         read_scene(tmp_path / "nothere.png")
 
 
@@ -153,3 +163,123 @@ def test_crc_check_is_what_pillow_enforces(scene, image) -> None:
     fixed = data[:start] + struct.pack(">I", len(payload)) + chunk + \
         struct.pack(">I", zlib.crc32(chunk)) + data[start + 12 + length:]
     assert read_scene(fixed).material.ka == 0.2
+
+
+# ------------------------------------------------------------- hostile chunks, refused before parsing
+
+def deep_key(levels: int) -> str:
+    return "a" + ".a" * (levels - 1) + " = 1\n"
+
+
+def test_a_deep_key_in_a_compressed_scene_chunk_is_refused_before_tomllib(monkeypatch) -> None:
+    info = PngImagePlugin.PngInfo()
+    info.add_itxt(pngmeta.SCENE_KEY, deep_key(50_000), zip=True)
+    buffer = io.BytesIO()
+    Image.new("RGB", (8, 8)).save(buffer, format="PNG", pnginfo=info)
+    data = buffer.getvalue()
+    assert len(data) < 50_000                                   # a small PNG ...
+    monkeypatch.setattr(tomllib, "loads", lambda *a, **k: pytest.fail("tomllib.loads was called"))
+    with pytest.raises(PngSceneError) as err:                   # ... refused before the parser
+        read_scene(data)
+    assert str(err.value) == ("PNG data: the embedded scene is not valid: a key 50000 levels deep "
+                              "(a.a.a…); a scene file allows at most 8")
+
+
+def test_deeply_nested_options_are_refused_before_json(scene, monkeypatch) -> None:
+    data = png_with_text(lighting_explorer_scene=scene_to_string(scene),
+                         lighting_explorer_render="[" * 100_000)
+    monkeypatch.setattr(json, "loads", lambda *a, **k: pytest.fail("json.loads was called"))
+    with pytest.raises(PngSceneError) as err:
+        read_embedded(data)
+    assert str(err.value) == ("PNG data: 100000 characters long; the 'lighting-explorer-render' text "
+                              "chunk (one flat JSON object) allows at most 4096")
+    data = png_with_text(lighting_explorer_scene=scene_to_string(scene),
+                         lighting_explorer_render="[" * 4000)
+    with pytest.raises(PngSceneError) as err:
+        read_embedded(data)
+    assert str(err.value) == ("PNG data: arrays or objects nested 4000 deep; the 'lighting-explorer-"
+                              "render' text chunk (one flat JSON object) allows at most 1")
+    nested = png_with_text(lighting_explorer_scene=scene_to_string(scene),
+                           lighting_explorer_render='{"diff": {"x": 1}}')
+    with pytest.raises(PngSceneError, match="nested 2 deep"):
+        read_options(nested)
+    long = png_with_text(lighting_explorer_scene=scene_to_string(scene),
+                         lighting_explorer_render="{" + " " * 5000 + "}")
+    with pytest.raises(PngSceneError, match="5002 characters long"):
+        read_options(long)
+
+
+# ------------------------------------------------------------------- what is read and how it is named
+
+def test_bytes_and_binary_files_are_read_and_named_without_an_address(scene, image, tmp_path) -> None:
+    data = png_bytes(image, scene)
+    assert read_scene(io.BytesIO(data)) == scene
+    assert read_scene(bytearray(data)) == scene and read_scene(memoryview(data)) == scene
+    with pytest.raises(PngSceneError) as err:
+        read_scene(io.BytesIO(b"GIF89a not a png"))
+    assert str(err.value) == "PNG data (BytesIO): not a PNG file (no PNG signature)"
+    with pytest.raises(PngSceneError) as err:
+        read_options(io.BytesIO(b"\x89PNG\r\n\x1a\n"))
+    assert str(err.value).startswith("PNG data (BytesIO): damaged PNG file")
+    path = tmp_path / "shot.png"
+    path.write_bytes(data)
+    with open(path, "rb") as fh:
+        assert read_scene(fh) == scene                           # a file object names itself
+    with pytest.raises(PngSceneError) as err:
+        read_scene(object())
+    assert str(err.value).endswith("got object") and " at 0x" not in str(err.value)
+
+
+def test_a_named_pipe_or_a_folder_is_refused_without_blocking(tmp_path) -> None:
+    import signal
+
+    fifo = tmp_path / "shot.png"
+    os.mkfifo(fifo)
+    signal.signal(signal.SIGALRM, lambda *a: pytest.fail("reading the named pipe blocked"))
+    signal.alarm(5)
+    try:
+        with pytest.raises(PngSceneError) as err:
+            read_scene(fifo)
+        assert str(err.value) == (f"{fifo}: is a named pipe (FIFO), not a PNG file "
+                                  "(only regular files are read)")
+        with pytest.raises(PngSceneError, match="named pipe"):
+            pngmeta.is_png(fifo)
+    finally:
+        signal.alarm(0)
+    with pytest.raises(PngSceneError, match="is a folder, not a PNG file"):
+        read_scene(tmp_path)
+
+
+# ------------------------------------------------------------------------------------ the file mode
+
+@pytest.fixture
+def umask_027():
+    old = os.umask(0o027)
+    yield
+    os.umask(old)
+
+
+def test_a_new_png_gets_the_usual_mode_and_an_existing_one_keeps_its_mode(tmp_path, scene, image,
+                                                                          umask_027) -> None:
+    new = tmp_path / "new.png"
+    save_png(image, new, scene)
+    assert oct(new.stat().st_mode & 0o777) == oct(0o640)              # 0666 less the umask, not 0600
+    for mode in (0o644, 0o600, 0o664):
+        old = tmp_path / f"old-{mode:o}.png"
+        old.write_bytes(b"old")
+        old.chmod(mode)
+        save_png(image, old, scene)
+        assert oct(old.stat().st_mode & 0o777) == oct(mode)
+        assert read_scene(old) == scene
+    assert not [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]   # no temporaries left
+
+
+def test_writing_onto_a_folder_names_the_folder_not_a_temporary_file(tmp_path, scene, image) -> None:
+    with pytest.raises(OSError) as err:
+        save_png(image, tmp_path, scene)
+    assert err.value.filename == str(tmp_path) and "folder" in str(err.value)
+    with pytest.raises(OSError) as err:
+        save_png(image, tmp_path / "nowhere" / "x.png", scene)
+    assert err.value.filename == str(tmp_path / "nowhere" / "x.png")
+    assert err.value.strerror == f"the folder {tmp_path / 'nowhere'} does not exist"
+    assert not list(tmp_path.iterdir())

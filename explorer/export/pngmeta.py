@@ -7,8 +7,10 @@ chunk :data:`OPTIONS_KEY` as a small JSON object.  ``explorer render shot.png -o
 both and renders the same picture again.
 
 Reading looks at the text chunks only (after Pillow has checked every chunk's CRC); nothing from
-the file is executed — the scene text goes through the scene-file parser, the options through
-``json`` and a check of each value.
+the file is executed — the scene text goes through the scene-file parser (whose size, key-depth
+and nesting checks run before tomllib), the options through :func:`explorer.textlimits.check_json`
+(at most :data:`MAX_OPTIONS_CHARS` characters, one flat object), ``json`` and a check of each
+value.  A path is read only if it is a regular file of at most :data:`MAX_PNG_BYTES`.
 """
 
 from __future__ import annotations
@@ -16,14 +18,14 @@ from __future__ import annotations
 import io
 import json
 import os
-import tempfile
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
 from PIL import Image, PngImagePlugin
 
 from ..scene import Scene
+from ..textlimits import TextLimitError, check_json
+from ..userfiles import UserFileError, open_regular, read_user_file, write_atomic
 
 SCENE_KEY = "lighting-explorer-scene"
 OPTIONS_KEY = "lighting-explorer-render"
@@ -33,6 +35,12 @@ SOFTWARE = "Lighting Explorer"
 OPTION_DEFAULTS: dict[str, Any] = {"diff": False, "mark_clipped": False, "scale": 1}
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+#: Largest PNG file read (the explorer's largest picture, three 1024² panels at scale 8, is less).
+MAX_PNG_BYTES = 256 << 20
+#: Longest render-options chunk read (the explorer writes about 50 characters).
+MAX_OPTIONS_CHARS = 4096
+
+Source = str | os.PathLike[str] | bytes | bytearray | memoryview | io.BufferedIOBase
 
 
 class PngSceneError(ValueError):
@@ -79,44 +87,71 @@ def png_bytes(image: Image.Image, scene: Scene, *, options: Mapping[str, Any] | 
 
 def save_png(image: Image.Image, path: str | os.PathLike[str], scene: Scene, *,
              options: Mapping[str, Any] | None = None) -> None:
-    """Write :func:`png_bytes` to ``path`` (via a temporary file: never a half-written PNG)."""
-    data = png_bytes(image, scene, options=options)
-    target = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent or ".")
+    """Write :func:`png_bytes` to ``path`` whole or not at all (a temporary file renamed over it);
+    a new file gets the usual mode (0666 less the umask), an existing one keeps its mode.
+
+    ``OSError`` names ``path`` (never the temporary file).
+    """
+    write_atomic(path, png_bytes(image, scene, options=options))
+
+
+def is_png(source: Source) -> bool:
+    """Whether the file (bytes, binary file) starts with the PNG signature; only a regular file is
+    opened (:class:`PngSceneError` otherwise), a binary file is left where it was."""
+    if isinstance(source, (bytes, bytearray, memoryview)):
+        return bytes(source[:8]) == PNG_SIGNATURE
+    if hasattr(source, "read"):
+        start = source.tell()
+        head = source.read(8)
+        source.seek(start)
+        return head == PNG_SIGNATURE
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        with open_regular(source, "a PNG file") as fh:
+            return fh.read(8) == PNG_SIGNATURE
+    except UserFileError as exc:
+        raise PngSceneError(str(exc)) from None
 
 
-def is_png(path_or_bytes: str | os.PathLike[str] | bytes) -> bool:
-    """Whether the file (or bytes) starts with the PNG signature."""
-    if isinstance(path_or_bytes, (bytes, bytearray)):
-        return bytes(path_or_bytes[:8]) == PNG_SIGNATURE
-    with open(path_or_bytes, "rb") as fh:
-        return fh.read(8) == PNG_SIGNATURE
+def read_bytes(source: Source, name: str | None = None) -> tuple[bytes, str]:
+    """(the bytes, the name for messages) of a path, bytes or a binary file.
+
+    A path names itself; bytes are "PNG data", a file object its ``name`` (else its type).
+
+    >>> read_bytes(io.BytesIO(b"abc"))
+    (b'abc', 'PNG data (BytesIO)')
+    """
+    if isinstance(source, (bytes, bytearray, memoryview)):
+        return bytes(source), name or "PNG data"
+    if hasattr(source, "read"):
+        label = getattr(source, "name", None)
+        name = name or (label if isinstance(label, str) else f"PNG data ({type(source).__name__})")
+        data = source.read(MAX_PNG_BYTES + 1)
+        if not isinstance(data, bytes):
+            raise PngSceneError(f"{name}: not a binary file (open it with 'rb')")
+    elif isinstance(source, (str, os.PathLike)):
+        name = name or os.fspath(source)
+        try:
+            return read_user_file(source, limit=MAX_PNG_BYTES, what="a PNG file"), name
+        except UserFileError as exc:
+            raise PngSceneError(f"{name}: {exc.reason}") from None
+    else:
+        raise PngSceneError(f"expected a PNG file's path, its bytes or a binary file, got "
+                            f"{type(source).__name__}")
+    if len(data) > MAX_PNG_BYTES:
+        raise PngSceneError(f"{name}: larger than {MAX_PNG_BYTES >> 20} MiB")
+    return data, name
 
 
-def _read(path_or_bytes: str | os.PathLike[str] | bytes) -> tuple[bytes, str]:
-    if isinstance(path_or_bytes, (bytes, bytearray)):
-        return bytes(path_or_bytes), "PNG data"
-    name = os.fspath(path_or_bytes)
-    try:
-        return Path(name).read_bytes(), name
-    except OSError as exc:
-        raise PngSceneError(f"{name}: cannot read the file ({exc.strerror or exc})") from None
-
-
-def read_text_chunks(path_or_bytes: str | os.PathLike[str] | bytes) -> dict[str, str]:
+def read_text_chunks(source: Source, name: str | None = None) -> dict[str, str]:
     """The PNG's text chunks (tEXt, zTXt, iTXt before the image data) as key → text.
 
     Raises :class:`PngSceneError` if the data is not a PNG or any chunk is damaged (bad CRC,
-    truncated file).
+    truncated file).  ``name`` names the source in messages (default: the path, or "PNG data").
     """
-    data, name = _read(path_or_bytes)
+    return _text_chunks(*read_bytes(source, name))
+
+
+def _text_chunks(data: bytes, name: str) -> dict[str, str]:
     if data[:8] != PNG_SIGNATURE:
         raise PngSceneError(f"{name}: not a PNG file (no PNG signature)")
     try:
@@ -131,51 +166,53 @@ def read_text_chunks(path_or_bytes: str | os.PathLike[str] | bytes) -> dict[str,
     return text
 
 
-def read_scene(path_or_bytes: str | os.PathLike[str] | bytes) -> Scene:
-    """The scene embedded by :func:`png_bytes`.
+def read_scene(source: Source, name: str | None = None) -> Scene:
+    """The scene embedded by :func:`png_bytes`, from a path, the bytes or a binary file.
 
     Raises :class:`PngSceneError` (a ``ValueError``) naming the file if it is not a PNG, is
     damaged, has no embedded scene, or the scene text is not a valid scene.
     """
-    return read_embedded(path_or_bytes)[0]
+    return read_embedded(source, name)[0]
 
 
-def read_options(path_or_bytes: str | os.PathLike[str] | bytes) -> dict[str, Any]:
+def read_options(source: Source, name: str | None = None) -> dict[str, Any]:
     """The composition options stored by :func:`png_bytes` (defaults if that chunk is absent)."""
-    return read_embedded(path_or_bytes)[1]
+    return read_embedded(source, name)[1]
 
 
-def read_embedded(path_or_bytes: str | os.PathLike[str] | bytes) -> tuple[Scene, dict[str, Any]]:
+def read_embedded(source: Source, name: str | None = None) -> tuple[Scene, dict[str, Any]]:
     """(scene, composition options) from one reading of the file; see :func:`read_scene`."""
-    text = read_text_chunks(path_or_bytes)
-    name = _read_name(path_or_bytes)
+    data, name = read_bytes(source, name)
+    text = _text_chunks(data, name)
     return _scene(text, name), _options(text, name)
 
 
 def _scene(text: Mapping[str, str], name: str) -> Scene:
-    from ..scenefile import scene_from_string
+    from ..scenefile import SceneFileError, scene_from_string
 
     if SCENE_KEY not in text:
         raise PngSceneError(f"{name}: this PNG has no embedded scene (no {SCENE_KEY!r} text chunk); "
                             "only PNGs written by 'explorer render' or the web explorer's "
                             "screenshot button carry one")
     try:
-        return scene_from_string(text[SCENE_KEY])
-    except ValueError as exc:
-        raise PngSceneError(f"{name}: the embedded scene is not valid: {exc}") from None
+        return scene_from_string(text[SCENE_KEY], source=name)
+    except SceneFileError as exc:
+        detail = f"{exc.field}: {exc.reason}" if exc.field else exc.reason
+        raise PngSceneError(f"{name}: the embedded scene is not valid: {detail}") from None
 
 
 def _options(text: Mapping[str, str], name: str) -> dict[str, Any]:
     if OPTIONS_KEY not in text:
         return dict(OPTION_DEFAULTS)
+    chunk = f"the {OPTIONS_KEY!r} text chunk"
     try:
+        check_json(text[OPTIONS_KEY], name, what=f"{chunk} (one flat JSON object)",
+                   max_chars=MAX_OPTIONS_CHARS, max_nesting=1)
         options = json.loads(text[OPTIONS_KEY])
+    except TextLimitError as exc:        # before json: nesting 100000 deep is a RecursionError
+        raise PngSceneError(f"{name}: {exc.reason}") from None
     except ValueError as exc:
-        raise PngSceneError(f"{name}: the {OPTIONS_KEY!r} text chunk is not JSON ({exc})") from None
+        raise PngSceneError(f"{name}: {chunk} is not JSON ({exc})") from None
     if not isinstance(options, dict):
-        raise PngSceneError(f"{name}: the {OPTIONS_KEY!r} text chunk must hold a JSON object")
+        raise PngSceneError(f"{name}: {chunk} must hold a JSON object")
     return _check_options(options, name)
-
-
-def _read_name(path_or_bytes: str | os.PathLike[str] | bytes) -> str:
-    return "PNG data" if isinstance(path_or_bytes, (bytes, bytearray)) else os.fspath(path_or_bytes)
