@@ -4,7 +4,8 @@ The page keeps flat, JSON-friendly keys (``ks``, ``h``, ``l0_azimuth`` …).  :f
 turns a scene into those keys; :func:`scene_from_state` turns them back, validating the type and
 range of every value and raising :class:`StateError` (a ``ValueError``) that names the control,
 what it got and what is allowed.  Nothing is half-changed: either a whole new scene comes out or
-the error does.
+the error does.  The ranges are the core's own (:mod:`explorer.limits`), so every scene the core
+accepts has every control in range; the view size is the scene's (a side, or ``"WIDTHxHEIGHT"``).
 
 Controls the user did not touch keep the *exact* values of the ``base`` scene (a colour picker
 only knows 8-bit hex, azimuth/elevation are rounded for display): when a group of keys still reads
