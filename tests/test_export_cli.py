@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from dataclasses import replace
@@ -236,3 +237,79 @@ def test_the_render_options_load_no_heavy_library() -> None:
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "[]"
+
+
+# ------------------------------------------------------------------ the written file and its errors
+
+@pytest.fixture
+def umask_027():
+    old = os.umask(0o027)
+    yield
+    os.umask(old)
+
+
+def test_output_gets_the_usual_mode_and_an_existing_file_keeps_its_mode(shot, tmp_path, umask_027) -> None:
+    new = tmp_path / "new.png"
+    assert render(shot, "-o", new, "--size", "48x48") == 0
+    assert oct(new.stat().st_mode & 0o777) == oct(0o640)              # 0666 less the umask, not 0600
+    existing = tmp_path / "existing.png"
+    existing.write_bytes(b"old")
+    existing.chmod(0o644)
+    assert render(shot, "-o", existing, "--size", "48x48") == 0
+    assert oct(existing.stat().st_mode & 0o777) == oct(0o644)         # was turned into 0600
+    assert read_scene(existing).view.size == (48, 48)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["existing.png", "new.png"]
+
+
+def test_an_output_folder_is_named_as_given_never_as_a_temporary_file(shot, tmp_path, capsys) -> None:
+    folder = tmp_path / "shots"
+    folder.mkdir()
+    err = error_of(capsys, shot, "-o", folder, "--size", "48x48")
+    assert err == (f"explorer render: cannot write {folder}: it is a folder; give the name of a file "
+                   "to write\n")
+    missing = tmp_path / "no" / "dir.png"
+    err = error_of(capsys, shot, "-o", missing, "--size", "48x48")
+    assert err == f"explorer render: cannot write {missing}: the folder {missing.parent} does not exist\n"
+    err = error_of(capsys, shot, "-o", tmp_path / "ok.png", "--size", "48x48",
+                   "--save-scene", tmp_path / "no" / "s.toml")
+    assert f"{tmp_path / 'no' / 's.toml'}: cannot write the file" in err
+    assert ".tmp" not in err and not list(folder.iterdir())
+
+
+def test_a_named_pipe_as_the_scene_is_refused_without_blocking(tmp_path, capsys) -> None:
+    import signal
+
+    fifo = tmp_path / "scene.toml"
+    os.mkfifo(fifo)
+    signal.signal(signal.SIGALRM, lambda *a: pytest.fail("explorer render blocked on a named pipe"))
+    signal.alarm(10)
+    try:
+        err = error_of(capsys, fifo, "-o", tmp_path / "out.png")
+    finally:
+        signal.alarm(0)
+    assert err == (f"explorer render: {fifo}: is a named pipe (FIFO), not a scene file or a PNG (only "
+                   "regular files are read)\n")
+
+
+def test_a_png_with_hostile_chunks_exits_2_with_a_message(tmp_path, capsys) -> None:
+    from PIL import PngImagePlugin
+
+    for key, text, words in (("lighting-explorer-render", "[" * 4000, "nested 4000 deep"),
+                             ("lighting-explorer-scene", "a" + ".a" * 49_999 + " = 1",
+                              "a key 50000 levels deep")):
+        info = PngImagePlugin.PngInfo()
+        info.add_itxt("lighting-explorer-scene", "", zip=True)
+        info.add_itxt(key, text, zip=True)
+        path = tmp_path / "hostile.png"
+        Image.new("RGB", (8, 8)).save(path, pnginfo=info)
+        assert words in error_of(capsys, path, "-o", tmp_path / "out.png")
+
+
+def test_load_source_names_what_is_not_a_path_by_its_type() -> None:
+    import io
+
+    from explorer.export.cli import load_source
+
+    with pytest.raises(ValueError) as err:
+        load_source(io.BytesIO(b"[material]"))
+    assert str(err.value) == "expected the path of a scene file or a PNG, got BytesIO"

@@ -12,12 +12,14 @@ Bad input (missing file, bad TOML, bad option) prints one line on stderr and exi
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 import time
 from dataclasses import replace
 from typing import Any
 
+from ..limits import VIEW_SIDE_RANGE
 from ..scene import DISPLAYS, MODELS, SHADINGS
 
 EXIT_BAD_INPUT = 2
@@ -32,8 +34,9 @@ def _size(text: str) -> tuple[int, int]:
         raise argparse.ArgumentTypeError(f"size must be WIDTHxHEIGHT in pixels, e.g. 512x512, "
                                          f"got {text!r}")
     w, h = int(match[1]), int(match[2])
-    if not (16 <= w <= 4096 and 16 <= h <= 4096):
-        raise argparse.ArgumentTypeError(f"width and height must be in [16, 4096], got {text!r}")
+    low, high = VIEW_SIDE_RANGE
+    if not (low <= w <= high and low <= h <= high):
+        raise argparse.ArgumentTypeError(f"width and height must be in [{low}, {high}], got {text!r}")
     return w, h
 
 
@@ -85,15 +88,22 @@ def _fail(message: str) -> int:
     return EXIT_BAD_INPUT
 
 
-def load_source(path: str) -> tuple[Any, dict[str, Any]]:
-    """(scene, composition options) from a scene file or a PNG with an embedded scene."""
-    from ..scenefile import load_scene
-    from .pngmeta import OPTION_DEFAULTS, is_png, read_embedded
+def load_source(path: str | os.PathLike[str]) -> tuple[Any, dict[str, Any]]:
+    """(scene, composition options) from a scene file or a PNG with an embedded scene.
 
+    Only a regular file is read (a named pipe would block); a ValueError names the path.
+    """
+    from ..scenefile import load_scene
+    from ..userfiles import open_regular
+    from .pngmeta import OPTION_DEFAULTS, PNG_SIGNATURE, read_embedded
+
+    if not isinstance(path, (str, os.PathLike)):
+        raise ValueError(f"expected the path of a scene file or a PNG, got {type(path).__name__}")
     try:
-        png = is_png(path)
+        with open_regular(path, "a scene file or a PNG") as f:     # a UserFileError names the path
+            png = f.read(len(PNG_SIGNATURE)) == PNG_SIGNATURE
     except OSError as exc:
-        raise ValueError(f"{path}: cannot read the file ({exc.strerror or exc})") from None
+        raise ValueError(f"{os.fspath(path)}: cannot read the file ({exc.strerror or exc})") from None
     if png:
         return read_embedded(path)
     return load_scene(path), dict(OPTION_DEFAULTS)
@@ -162,12 +172,15 @@ def run(args: argparse.Namespace) -> int:
                          scale=options["scale"])
     try:
         save_png(image, args.output, scene, options=options)
-        if args.save_scene:
-            from ..scenefile import save_scene
+    except OSError as exc:             # the path as given, never the temporary file
+        return _fail(f"cannot write {args.output}: {exc.strerror or exc}")
+    if args.save_scene:
+        from ..scenefile import save_scene
 
+        try:
             save_scene(scene, args.save_scene)
-    except OSError as exc:
-        return _fail(f"cannot write {exc.filename or args.output}: {exc.strerror or exc}")
+        except ValueError as exc:      # SceneFileError, naming the scene file
+            return _fail(str(exc))
     shading = {"pixel": "per-pixel", "vertex": "per-vertex", "flat": "flat"}[scene.view.shading]
     w, h = scene.view.size
     print(f"wrote {args.output} ({image.width}×{image.height}): {' | '.join(frames)}, {shading}, "
