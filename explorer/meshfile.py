@@ -34,10 +34,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .limits import MAX_TRIANGLES
+
 #: Largest mesh file accepted from the browser (the command line reads any size).
 MAX_MESH_BYTES = 20 * 1024 * 1024
-#: Most triangles a mesh may have (keeps per-vertex shading interactive).
-MAX_MESH_TRIANGLES = 1_000_000
+#: Most triangles a mesh may have (one number for every route: :mod:`explorer.limits`).
+MAX_MESH_TRIANGLES = MAX_TRIANGLES
 #: Most points a file may declare (a triangle soup of MAX_MESH_TRIANGLES has 3 per triangle).
 MAX_MESH_POINTS = 3 * MAX_MESH_TRIANGLES
 #: Most cells (volume cells, lines, vertices) a file may declare.

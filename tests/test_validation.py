@@ -79,7 +79,7 @@ CASES = [
     ("lights not a list", lambda: shade(lights="sun"), ["lights", "list"]),
     ("ambient in lights", lambda: shade(lights=[ex.AmbientLight()]),
      ["lights[0]", "PointLight or DirectionalLight"]),
-    ("too many lights", lambda: shade(lights=[ex.PointLight()] * 9), ["lights", "at most 8"]),
+    ("too many lights", lambda: shade(lights=[ex.PointLight()] * 5), ["lights", "at most 4"]),
     ("material not a Material", lambda: shade(material={"kd": 0.5}), ["material", "explorer.Material"]),
     ("ambient not an AmbientLight", lambda: shade(ambient=(1, 1, 1), eye=(0, 0, 5)),
      ["ambient", "AmbientLight"]),

@@ -11,7 +11,6 @@ moves them onto its event loop.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -21,7 +20,7 @@ from ..limits import RESOLUTION_RANGES
 from ..scene import BUILTIN_MESHES, MeshSpec, Scene
 from ..shading import matched_blinn_exponent
 from ..validation import shown
-from . import present
+from . import files, present
 from .coupling import couple, h_to_slider
 from .orbit import drag, zoom
 from .state import (
@@ -82,7 +81,6 @@ class Session:
         self.lock = "off"
         self.lock_total = 1.0
         self.probe_at: tuple[str, int, int] | None = None
-        self.mesh_names: dict[str, str] = {}       # stored upload path → the browser's file name
         self.frames: dict[str, Any] | None = None
         self._publish = publish
         self._renderer = renderer
@@ -103,20 +101,18 @@ class Session:
 
     def derived(self, scene: Scene) -> dict[str, Any]:
         """Read-only values shown next to the controls: slider positions, factors, the link."""
-        from ..scenefile import scene_to_url_param
-
         h = scene.material.shininess
         name = scene.mesh.name
         low, high = RESOLUTION_RANGES.get(name, (1, 1))
         file_name = ""
         items = [{"title": n, "value": n} for n in BUILTIN_MESHES]
         if scene.mesh.path is not None:
-            file_name = self.mesh_names.get(scene.mesh.path, os.path.basename(scene.mesh.path))
+            file_name = files.mesh_file_name(scene.mesh.path)
             items.append({"title": f"file: {file_name}", "value": "file"})
         return {"h_log": h_to_slider(h), "blinn_factor": blinn_factor_text(h),
                 "res_min": low, "res_max": high, "res_used": name in RESOLUTION_RANGES,
                 "mesh_file_name": file_name, "mesh_items": items, "size_items": size_items(scene.view.size),
-                "share_param": scene_to_url_param(scene), "lock_total": round(self.lock_total, 4)}
+                "share_param": files.link_param(scene), "lock_total": round(self.lock_total, 4)}
 
     # --- changes from the page ----------------------------------------------------------------
 
@@ -167,7 +163,6 @@ class Session:
         """Show an uploaded (already validated) mesh file."""
         if not isinstance(spec, MeshSpec) or spec.path is None or not isinstance(name, str):
             raise StateError(f"use_mesh needs a mesh file's MeshSpec and its name, got {shown(spec)}")
-        self.mesh_names[spec.path] = name  # type: ignore[index]
         self.scene = self.scene.with_(mesh=spec)
         self.request_render()
         return {**state_from_scene(self.scene), **self.derived(self.scene), "error": ""}
@@ -265,8 +260,7 @@ class Session:
         updates = present.present(frames, display=scene.view.display, mark_clipped=job.show_clipped,
                                   show_diff=job.show_diff, keys=VIEW_KEYS)
         updates.update(self._attenuation_plots(scene))
-        from ..scenefile import scene_to_url_param
-        updates["shown_param"] = scene_to_url_param(scene)   # which scene the views show (= share_param)
+        updates["shown_param"] = files.link_param(scene)   # which scene the views show (= share_param)
         if job.probe_at is not None:
             updates["probe"] = self._probe(frames, *job.probe_at)
         return job, frames, updates
@@ -292,7 +286,8 @@ class Session:
                 self._publish({"formula_note": f"insight unavailable: {exc}"})
 
     def _failed(self, job: FrameJob, exc: BaseException) -> None:
-        self._publish({"error": f"could not render this scene: {exc}", "busy": self.worker.frame_pending})
+        self._publish({"error": f"could not render this scene: {files.public_message(str(exc))}",
+                       "busy": self.worker.frame_pending})
 
     def _attenuation_plots(self, scene: Scene) -> dict[str, Any]:
         """Per point light: the plot of 1/(c1 + c2·d + c3·d²) with the mesh's distance range."""
