@@ -321,7 +321,7 @@ def test_measures_on_a_known_image():
     assert region_mask("center", (4, 4)).sum() == 4
 
 
-@pytest.mark.parametrize("name", ["markdown", "tables", "tasks", "taskspec", "measures", "loader"])
+@pytest.mark.parametrize("name", ["markdown", "tables", "tasks", "taskspec", "measures", "loader", "model"])
 def test_docstring_examples(name):
     import doctest
     import importlib
@@ -329,3 +329,154 @@ def test_docstring_examples(name):
     module = importlib.import_module(f"explorer.lessons.{name}")
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert result.attempted > 0 and result.failed == 0
+
+
+# --- hostile lesson files: refused before the parser, ids that name files ---------------------
+
+def _front_matter_with(line: str) -> str:
+    """The good lesson with ``line`` at the end of its front matter."""
+    end = GOOD.index("\n+++\n", 4)
+    return f"{GOOD[:end]}\n{line}{GOOD[end:]}"
+
+
+@pytest.fixture
+def no_parser(monkeypatch):
+    import tomllib
+
+    monkeypatch.setattr(tomllib, "loads", lambda *a, **k: pytest.fail("tomllib.loads was called"))
+
+
+def test_a_deep_dotted_key_in_the_front_matter_is_refused_before_tomllib(tmp_path, no_parser):
+    path = tmp_path / "deep.md"
+    path.write_text(_front_matter_with("a" + ".a" * 49_999 + " = 1"), encoding="utf-8")
+    with pytest.raises(LessonError) as info:
+        load_lesson(path)
+    assert str(info.value) == (f"{path}: a key 50000 levels deep (a.a.a…); a lesson's front matter "
+                               "allows at most 8")
+    assert info.value.field is None
+
+
+def test_deep_nesting_in_the_front_matter_is_refused_before_tomllib(no_parser):
+    with pytest.raises(LessonError, match=r"^n\.md: arrays or tables nested 100000 deep; a lesson's front "
+                                          r"matter allows at most 8$"):
+        lesson_from_string(_front_matter_with("x = " + "[" * 100_000), "n.md")
+
+
+def test_a_huge_integer_in_the_front_matter_is_a_lesson_error():
+    with pytest.raises(LessonError, match="TOML value error in the front matter"):
+        lesson_from_string(_front_matter_with("x = 1" + "0" * 5000), "big.md")
+
+
+def test_a_named_pipe_is_refused_without_blocking(tmp_path):
+    import os
+    import signal
+
+    fifo = tmp_path / "20-pipe.md"
+    os.mkfifo(fifo)
+    signal.signal(signal.SIGALRM, lambda *a: pytest.fail("reading the named pipe blocked"))
+    signal.alarm(5)
+    try:
+        with pytest.raises(LessonError, match=r"20-pipe\.md: is a named pipe \(FIFO\), not a lesson file"):
+            load_lesson(fifo)
+        assert load_lessons(tmp_path).ids == ()                    # and the folder skips it
+    finally:
+        signal.alarm(0)
+
+
+@pytest.mark.parametrize("bad_id", ["nl\n", "x\n", "../x", "a/b", "", "-x", "a b", "é"])
+def test_an_id_must_be_letters_digits_dash_underscore_to_the_end(bad_id):
+    import json
+
+    with pytest.raises(LessonError) as info:
+        lesson_from_string(GOOD.replace("+++\n", f"+++\nid = {json.dumps(bad_id)}\n", 1), "x.md")
+    assert info.value.field == "id" and repr(bad_id) in info.value.reason
+
+
+def test_export_refuses_an_id_that_cannot_name_a_file(tmp_path, course):
+    from dataclasses import replace
+
+    from explorer.lessons.export import export_lesson
+
+    lesson = replace(course.get("03-specular"), id="nl\n")
+    with pytest.raises(ValueError, match="cannot name a file"):
+        export_lesson(lesson, tmp_path, renderer=object())         # refused before anything renders
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_field_paths_and_bare_keys_match_to_the_end():
+    from explorer.lessons.tables import to_toml
+    from explorer.lessons.taskspec import STATE_FIELDS, field_type
+
+    assert field_type(STATE_FIELDS, "material.ks") == "number"
+    with pytest.raises(ValueError, match="is not a field"):
+        field_type(STATE_FIELDS, "material.ks\n")
+    assert to_toml({"ks\n": 1}) == '"ks\\n" = 1\n'                    # quoted, not written bare
+    with pytest.raises(ex.scenefile.SceneFileError, match="unknown field"):
+        apply_changes(ex.Scene(), {"material": {"ks\n": 0.5}})
+
+
+# --- links in the Markdown: only inside the course -------------------------------------------
+
+ALLOWED_TAGS = {"p", "em", "strong", "code", "pre", "a", "span", "sub", "sup", "ul", "ol", "li",
+                "blockquote", "div", "h1", "h2", "h3", "h4", "h5", "h6"}
+ALLOWED_ATTRIBUTES = {("a", "href"), ("span", "class"), ("div", "class")}
+
+
+def assert_safe(out: str) -> None:
+    """Only the converter's own tags and attributes, and every href stays inside the course."""
+    import re
+    from html.parser import HTMLParser
+
+    class Check(HTMLParser):
+        def handle_starttag(self, tag, attrs):
+            assert tag in ALLOWED_TAGS, (tag, out)
+            for name, value in attrs:
+                assert (tag, name) in ALLOWED_ATTRIBUTES, (tag, name, out)
+                if name == "href":
+                    assert re.fullmatch(r"#[\w.-]*|[\w.-][\w./-]*(#[\w.-]*)?", value, re.ASCII), (value, out)
+                    assert not value.startswith("/") and ":" not in value
+
+    Check().feed(out)
+
+
+INJECTIONS = [
+    "<script>alert(1)</script>", "<img src=x onerror=alert(1)>", "[x](javascript:alert(1))",
+    "[x](JaVaScRiPt:alert(1))", "[x](data:text/html;base64,PHNjcmlwdD4=)", "[x](//evil.example/x)",
+    "[x](https://evil.example/)", "[x](http://evil.example/)", "[x](/etc/passwd)",
+    "[x](\\\\evil.example\\x)", "[x](vbscript:msgbox)", "[x](file:///etc/passwd)",
+    '[x](02.html"onmouseover="alert(1))', "[<b>x</b>](02.html)", "`<script>`", "$<script>$",
+    "**<i>x</i>**", "# <h1>x", "> <iframe src=//evil>", "- <svg onload=alert(1)>",
+    "```\n</pre><script>x</script>\n```", "$$<img src=x onerror=1>$$", '[x](#"><script>)',
+    "&lt;script&gt;", "[x](%2F%2Fevil.example)", "[x]( //evil)", "[*x*](//evil.example)",
+]
+
+
+@pytest.mark.parametrize("text", INJECTIONS)
+def test_lesson_markdown_cannot_inject_html_or_leave_the_course(text):
+    out = markdown_to_html(text)
+    assert_safe(out)
+    assert "<script" not in out and "//evil" not in out.split("href=")[-1].split(">")[0]
+
+
+def test_links_to_other_hosts_are_plain_text_and_course_links_stay_links():
+    from explorer.lessons.markdown import inline_to_html
+
+    assert inline_to_html("[x](//evil.example/x)") == "x (//evil.example/x)"
+    assert inline_to_html("see [the paper](https://example.org/p.pdf)") == \
+        "see the paper (https://example.org/p.pdf)"
+    assert inline_to_html("[next](02-diffuse.html)") == '<a href="02-diffuse.html">next</a>'
+    assert inline_to_html("[goal](#goal)") == '<a href="#goal">goal</a>'
+    assert inline_to_html("[step](02-diffuse.html#step-2)") == '<a href="02-diffuse.html#step-2">step</a>'
+
+
+def test_the_offline_handout_has_no_link_to_another_host():
+    import re
+
+    from explorer.lessons.export import handout_html
+
+    links = "Read [more](//evil.example/x) or [this](https://evil.example/)."
+    text = GOOD.replace("\n## ", f"\n{links}\n\n## ", 1)
+    lesson = lesson_from_string(text, "03-specular.md")
+    page = handout_html(lesson, [])
+    assert not re.search(r'(src|href)\s*=\s*"(https?:)?//', page)
+    assert "more (//evil.example/x)" in page and "this (https://evil.example/)" in page

@@ -25,8 +25,9 @@ from pathlib import Path
 from typing import Any
 
 from ..scene import Scene
+from ..userfiles import write_atomic
 from .markdown import inline_to_html, markdown_to_text
-from .model import Lesson, Step
+from .model import Lesson, Step, is_lesson_id
 from .tables import merge, scene_from_table
 from .text import LESSON_CSS, lesson_html, step_html
 
@@ -82,7 +83,14 @@ def figure_png(scene: Scene, size: tuple[int, int], renderer: Any = None) -> byt
 
 def export_lesson(lesson: Lesson, out: str | os.PathLike[str], *, size: tuple[int, int] = EXPORT_SIZE,
                   renderer: Any = None, progress: Callable[[str], None] | None = None) -> list[Figure]:
-    """Write the lesson's figures and handout into ``out``; returns the figures."""
+    """Write the lesson's figures and handout into ``out``; returns the figures.
+
+    The lesson's id names a folder and a file, so it must be a lesson id (letters, digits, '-'
+    and '_'; the loader checks it, a Lesson built by hand is checked here): never ``..``, a
+    ``/`` or a newline.
+    """
+    if not is_lesson_id(lesson.id):
+        raise ValueError(f"lesson id {lesson.id!r} cannot name a file: use letters, digits, '-' and '_'")
     out = Path(out)
     folder = out / lesson.id
     folder.mkdir(parents=True, exist_ok=True)
@@ -116,9 +124,7 @@ def export_course(lessons: Sequence[Lesson], out: str | os.PathLike[str], *,
 
 
 def _write(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
+    write_atomic(path, data)        # whole or not at all; the usual mode, an existing file's kept
 
 
 def data_url(png: bytes) -> str:

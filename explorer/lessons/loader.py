@@ -30,6 +30,10 @@ naming the file and the field, in ``LessonSet.errors``; the other lessons still 
 whose ``id`` (default: the file name without ``.md``) appeared in an earlier folder **replaces**
 it — that is how a teacher's folder (``--lessons DIR``) overrides a built-in lesson — and
 ``LessonSet.notes`` says so; two files with the same id in one folder are an error.
+
+Only regular files are read (:mod:`explorer.userfiles`), and the front matter passes
+:func:`explorer.textlimits.check_toml` (keys of at most 8 dotted parts, tables and arrays
+nested at most 8 deep) before :mod:`tomllib` parses it.
 """
 
 from __future__ import annotations
@@ -44,7 +48,9 @@ from pathlib import Path
 from typing import Any
 
 from ..scenefile import SceneFileError
-from .model import Lesson, LessonError, LessonSet, Step, Table, Task
+from ..textlimits import TextLimitError, check_toml
+from ..userfiles import UserFileError, read_user_file
+from .model import Lesson, LessonError, LessonSet, Step, Table, Task, is_lesson_id
 from .tables import merge, scene_from_table
 from .taskspec import TaskSpecError, parse_task
 
@@ -52,7 +58,6 @@ from .taskspec import TaskSpecError, parse_task
 MAX_LESSON_BYTES = 1 << 20
 _TOP_KEYS = ("id", "title", "goal", "order", "scene", "steps")
 _STEP_KEYS = ("look", "changes", "tasks")
-_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
 _FENCE = "+++"
 
 
@@ -118,14 +123,10 @@ def load_lessons(dirs: Iterable[str | os.PathLike[str]] | str | os.PathLike[str]
 def load_lesson(path: str | os.PathLike[str]) -> Lesson:
     """Read one lesson file; any mistake raises one :class:`LessonError` (file + field)."""
     source = os.fspath(path)
-    try:
-        with open(source, "rb") as f:
-            data = f.read(MAX_LESSON_BYTES + 1)
-    except OSError as exc:
-        raise LessonError(source, None, f"cannot read the file ({exc.strerror or exc})") from None
-    if len(data) > MAX_LESSON_BYTES:
-        raise LessonError(source, None, f"larger than {MAX_LESSON_BYTES >> 20} MiB; a lesson is a few "
-                                        "kilobytes of text")
+    try:                                # only a regular file: a named pipe would block
+        data = read_user_file(source, limit=MAX_LESSON_BYTES, what="a lesson file")
+    except UserFileError as exc:
+        raise LessonError(source, None, exc.reason) from None
     try:
         text = data.decode("utf-8").removeprefix("\ufeff")
     except UnicodeDecodeError:
@@ -173,16 +174,22 @@ def _unknown(key: str, allowed: tuple[str, ...], what: str) -> str:
 def lesson_from_string(text: str, source: str = "<lesson>") -> Lesson:
     """Parse and check a lesson from its text; ``source`` names it in errors."""
     front, body, body_line = split_front_matter(text, source)
+    try:                                # before tomllib: it is quadratic in a key's dotted parts
+        check_toml(front, source, what="a lesson's front matter", max_chars=MAX_LESSON_BYTES)
+    except TextLimitError as exc:
+        raise LessonError(source, None, exc.reason) from None
     try:
         meta = tomllib.loads(front)
     except tomllib.TOMLDecodeError as exc:
         msg = re.sub(r"line (\d+)", lambda m: f"line {int(m[1]) + 1}", str(exc))   # + the '+++' line
         raise LessonError(source, None, f"TOML syntax error in the front matter: {msg}") from None
+    except ValueError as exc:           # e.g. an integer of more than 4300 digits
+        raise LessonError(source, None, f"TOML value error in the front matter: {str(exc)[:200]}") from None
     for key in meta:
         if key not in _TOP_KEYS:
             raise LessonError(source, key, _unknown(key, _TOP_KEYS, "the front matter"))
     lesson_id = meta.get("id", Path(source).stem)
-    if not isinstance(lesson_id, str) or not _ID.match(lesson_id):
+    if not is_lesson_id(lesson_id):
         raise LessonError(source, "id", "must be letters, digits, '-' and '_' (e.g. \"03-specular\"), "
                                         f"got {lesson_id!r}")
     for key in ("title", "goal"):

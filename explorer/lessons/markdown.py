@@ -10,6 +10,11 @@ subscript and ``x^h`` (or ``x^{...}`` / ``x^(...)``) a superscript, so ``$E_d = 
 renders as E<sub>d</sub> = I·C<sub>d</sub>·k<sub>d</sub>·cos α.  Everything else is escaped: a
 lesson file cannot inject HTML or script into the web page or the handout.
 
+Links stay inside the course: ``[text](#anchor)`` and relative paths (``[text](02-diffuse.html)``)
+become links; anything that leaves it -- another host (``//host/…``, ``https:``), another scheme
+(``javascript:``, ``data:``, ``file:``), an absolute path -- is written as plain text,
+``text (address)``, since the explorer and its handouts work offline and never reach the network.
+
 >>> print(markdown_to_html("Ambient: $E_a = C_d·k_a$, *constant*."))
 <p>Ambient: <span class="formula">E<sub>a</sub> = C<sub>d</sub>·k<sub>a</sub></span>, <em>constant</em>.</p>
 """
@@ -27,6 +32,9 @@ _INLINE = re.compile(
     r"|(?P<strong>\*\*(?=\S)(?:[^*]|\*(?!\*))+?(?<=\S)\*\*)"
     r"|(?P<em>\*(?=\S)[^*]+?(?<=\S)\*)"
     r"|(?P<link>\[[^\]]+\]\([^)\s]+\))")
+#: A link that stays in the course: ``#anchor`` or a relative path (no scheme, no leading ``/``,
+#: so no ``//host``; ASCII only, no backslash, which browsers read as ``/``).
+_LOCAL_LINK = re.compile(r"#[\w.-]*|[\w.-][\w./-]*(?:#[\w.-]*)?", re.ASCII)
 _LIST_ITEM = re.compile(r"^\s{0,3}(?:[-*]|(\d+)[.)])\s+(.*)$")
 _HEADING = re.compile(r"^(#{1,4})\s+(.*?)\s*#*\s*$")
 
@@ -63,14 +71,21 @@ def inline_to_html(text: str) -> str:
         elif m.lastgroup == "em":
             parts.append(f"<em>{inline_to_html(token[1:-1])}</em>")
         else:
-            label, url = token[1:-1].split("](", 1)
-            if re.match(r"^(https?:|#|[\w./-]+$)", url):      # no javascript: or data: links
-                parts.append(f'<a href="{html.escape(url)}">{inline_to_html(label)}</a>')
-            else:
-                parts.append(html.escape(token, quote=False))
+            parts.append(_link(*token[1:-1].split("](", 1)))
         pos = m.end()
     parts.append(html.escape(text[pos:], quote=False))
     return "".join(parts)
+
+
+def _link(label: str, url: str) -> str:
+    """A link inside the course, or ``label (url)`` as text for anything that leaves it.
+
+    >>> _link("next", "02-diffuse.html"), _link("x", "//evil.example/x")
+    ('<a href="02-diffuse.html">next</a>', 'x (//evil.example/x)')
+    """
+    if _LOCAL_LINK.fullmatch(url):
+        return f'<a href="{html.escape(url)}">{inline_to_html(label)}</a>'
+    return f"{inline_to_html(label)} ({html.escape(url, quote=False)})"
 
 
 def markdown_to_html(text: str, *, heading_offset: int = 0) -> str:

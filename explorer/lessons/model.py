@@ -8,6 +8,7 @@ so "reset to lesson start" is ``lesson.scene`` and "next step" is ``lesson.steps
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -17,6 +18,20 @@ from ..scene import Scene
 Table = dict[str, Any]
 TaskKind = Literal["state", "plan", "image"]
 Compare = Literal["value", "ratio", "relative_to"]
+
+#: A lesson id: letters, digits, '-' and '_', starting with a letter or digit.  It names the
+#: handout's files and folder, so the whole text must match (``fullmatch``: ``$`` would let a
+#: trailing newline through).
+LESSON_ID = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
+
+
+def is_lesson_id(text: object) -> bool:
+    """Whether ``text`` is a valid lesson id.
+
+    >>> is_lesson_id("03-specular"), is_lesson_id("nl\\n"), is_lesson_id("../x")
+    (True, False, False)
+    """
+    return isinstance(text, str) and LESSON_ID.fullmatch(text) is not None
 
 
 class LessonError(ValueError):

@@ -28,7 +28,7 @@ from ..scenefile import scene_from_string, scene_to_string
 
 Table = dict[str, Any]
 
-_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")      # fullmatch: "$" would let "ks\n" pass as bare
 
 
 def merge(base: Table, changes: Table, where: str = "changes") -> Table:
@@ -85,7 +85,7 @@ def to_toml(table: Table) -> str:
 
 
 def _key(key: str) -> str:
-    return key if _BARE_KEY.match(key) else json.dumps(key, ensure_ascii=False)
+    return key if _BARE_KEY.fullmatch(key) else json.dumps(key, ensure_ascii=False)
 
 
 def _value(value: Any) -> str:

@@ -68,12 +68,12 @@ _KEYS = {"state": ("field", "op", "value", "tolerance"),
          "plan": ("field", "op", "value", "tolerance", "model"),
          "image": ("measure", "region", "threshold", "compare", "to", "region_b", "model_b", "model",
                    "op", "value", "tolerance")}
-_SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_+]*)(?:\[(\d+)\])?$")
+_SEGMENT = re.compile(r"([A-Za-z_][A-Za-z0-9_+]*)(?:\[(\d+)\])?")   # fullmatch, not "$" ("ks\n")
 
 
 def field_segment(part: str) -> re.Match[str] | None:
     """One segment of a field path: ``name`` or ``name[index]``."""
-    return _SEGMENT.match(part)
+    return _SEGMENT.fullmatch(part)
 
 
 class TaskSpecError(ValueError):
@@ -119,7 +119,7 @@ def field_type(schema: Mapping[str, Any], path: str) -> Any:
     node: Any = schema
     parts = path.split(".")
     for i, part in enumerate(parts):
-        m = _SEGMENT.match(part)
+        m = _SEGMENT.fullmatch(part)
         if not m or not isinstance(node, dict):
             raise ValueError(f"{path!r} is not a field{_where_text(schema, parts[:i])}")
         name, index = m.group(1), m.group(2)
