@@ -6,7 +6,7 @@ The issue's case: 512×512 points on a unit sphere (normals = the radial directi
 lights with per-point distance compensation 1/(c1 + c2·d + c3·d²), a local viewer; for both
 models.  Also: Blinn-Phong with a constant halfway vector (two directional lights, viewer at
 infinity — Blinn's 1977 condition), the renderer's structure-of-arrays entry ``shade_columns``,
-and the marginal cost of one more point light (slope between 1 and 8 lights).
+and the marginal cost of one more point light (slope between 1 and 4 lights, the most a scene holds).
 
 Each case is timed ``--repeat`` times, the cases interleaved round-robin so that load from other
 processes on a shared machine spreads evenly; the table gives the median with min and max.
@@ -26,6 +26,8 @@ import numpy as np
 import explorer as ex
 from explorer.shading import shade_columns
 from explorer.validation import check_point_columns
+
+from ..limits import MAX_LIGHTS
 
 EYE = (0.0, 0.0, 5.0)
 ATTENUATION = (1.0, 0.05, 0.01)
@@ -63,7 +65,7 @@ def cases(points: np.ndarray, normals: np.ndarray) -> dict[str, tuple[int, Calla
         "phong via shade_columns (renderer path, no validation)":
             (2, lambda: shade_columns(plan, position, normal)),
     }
-    for count in (1, 8):
+    for count in (1, MAX_LIGHTS):
         lights = point_lights(count)
         out[f"phong, {count} point light{'s' if count > 1 else ''}"] = (
             count, lambda lights=lights: ex.shade(points, normals, mat, lights, eye=EYE, model="phong"))
@@ -108,11 +110,12 @@ def table(times: dict[str, list[float]], calls: dict[str, tuple[int, Callable[[]
     for name in calls:
         t = ns(name)
         lines.append(f"| {name} | {np.median(t):.1f} | {t.min():.1f} | {t.max():.1f} |")
-    # marginal cost of a light: (t(8 lights) − t(1 light))/7, per repeat, then the median
-    one, eight = np.array(times["phong, 1 point light"]), np.array(times["phong, 8 point lights"])
-    extra = (eight - one) / 7 / n_points * 1e9
-    lines.append(f"| marginal cost of one more point light (phong; (t₈ − t₁)/7) | {np.median(extra):.1f} "
-                 f"| {extra.min():.1f} | {extra.max():.1f} |")
+    # marginal cost of a light: (t(n lights) − t(1 light))/(n − 1), per repeat, then the median
+    n = MAX_LIGHTS
+    one, many = np.array(times["phong, 1 point light"]), np.array(times[f"phong, {n} point lights"])
+    extra = (many - one) / (n - 1) / n_points * 1e9
+    lines.append(f"| marginal cost of one more point light (phong; (t{n} − t1)/{n - 1}) "
+                 f"| {np.median(extra):.1f} | {extra.min():.1f} | {extra.max():.1f} |")
     return lines
 
 
