@@ -7,10 +7,11 @@ PNG text chunk), and
 (zlib + URL-safe base64; :mod:`explorer.scenelink`).  Saving and loading round-trip exactly.
 
 Reading only parses TOML (:mod:`tomllib`): nothing in a file is executed.  Before the parser
-sees the text, :func:`explorer.textlimits.check_toml` refuses text over
-:data:`MAX_SCENE_BYTES`, a key of more than 8 dotted parts and arrays or tables nested more
-than 8 deep (tomllib is quadratic in a key's parts: this is what keeps a 100-byte link from
-taking seconds).  Only a regular file is read (:mod:`explorer.userfiles`).  Every mistake is one
+sees the text, :func:`explorer.textlimits.check_toml` refuses text longer than
+:data:`MAX_SCENE_CHARS`, a key of more than 8 dotted parts and arrays or tables nested more
+than 8 deep (tomllib is quadratic in a key's parts, and even flat TOML costs it 0.7 s per MiB:
+this is what keeps a short link from taking seconds).  Only a regular file is read
+(:mod:`explorer.userfiles`).  Every mistake is one
 :class:`SceneFileError` naming the file, the field (``lights[1].attenuation``) and what is
 allowed.  An unknown field is an error (with the closest valid name: typos must not pass
 silently); a missing field takes its default.  Every field with its default -- an empty file
@@ -91,13 +92,17 @@ from .textlimits import TextLimitError, check_toml
 from .userfiles import UserFileError, read_user_file, write_atomic
 from .validation import check_choice, check_vector
 
-__all__ = ["FORMAT_VERSION", "MAX_SCENE_BYTES", "MAX_URL_PARAM_CHARS", "SCENES_DIR", "SceneFileError",
-           "example_path", "load_scene", "save_scene", "scene_from_bytes", "scene_from_string",
-           "scene_from_url_param", "scene_to_string", "scene_to_url_param"]
+__all__ = ["FORMAT_VERSION", "MAX_SCENE_BYTES", "MAX_SCENE_CHARS", "MAX_URL_PARAM_CHARS", "SCENES_DIR",
+           "SceneFileError", "example_path", "load_scene", "save_scene", "scene_from_bytes",
+           "scene_from_string", "scene_from_url_param", "scene_to_string", "scene_to_url_param"]
 
 FORMAT_VERSION = 1
 #: Largest scene file (and decompressed link) accepted; a real scene is a few kilobytes.
 MAX_SCENE_BYTES = 1 << 20
+#: Longest scene text handed to the TOML parser (from a file, a link, an upload or a PNG chunk).
+#: A scene file with every field and comment is under 3 kB; tomllib reads 64 KiB of the worst
+#: flat TOML (one long array) in about 45 ms, 1 MiB in 0.7 s.
+MAX_SCENE_CHARS = 64 * 1024
 SCENES_DIR = Path(__file__).with_name("scenes")
 
 _TABLES: dict[str, type] = {"mesh": MeshSpec, "material": Material, "ambient": AmbientLight,
@@ -175,7 +180,7 @@ def scene_from_string(text: str, source: str = "<string>", *,
         raise SceneFileError(source, None, f"scene text must be a str, got {type(text).__name__}")
     text = text.removeprefix("\ufeff")
     try:
-        check_toml(text, source, what="a scene file", max_chars=MAX_SCENE_BYTES)
+        check_toml(text, source, what="a scene file", max_chars=MAX_SCENE_CHARS)
     except TextLimitError as exc:       # before tomllib: it is quadratic in a key's dotted parts
         raise SceneFileError(source, None, exc.reason) from None
     try:

@@ -295,8 +295,8 @@ def test_a_png_with_hostile_chunks_exits_2_with_a_message(tmp_path, capsys) -> N
     from PIL import PngImagePlugin
 
     for key, text, words in (("lighting-explorer-render", "[" * 4000, "nested 4000 deep"),
-                             ("lighting-explorer-scene", "a" + ".a" * 49_999 + " = 1",
-                              "a key 50000 levels deep")):
+                             ("lighting-explorer-scene", "a" + ".a" * 29_999 + " = 1",
+                              "a key 30000 levels deep")):
         info = PngImagePlugin.PngInfo()
         info.add_itxt("lighting-explorer-scene", "", zip=True)
         info.add_itxt(key, text, zip=True)

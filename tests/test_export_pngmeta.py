@@ -171,18 +171,22 @@ def deep_key(levels: int) -> str:
     return "a" + ".a" * (levels - 1) + " = 1\n"
 
 
-def test_a_deep_key_in_a_compressed_scene_chunk_is_refused_before_tomllib(monkeypatch) -> None:
+@pytest.mark.parametrize(("levels", "reason"), [
+    (30_000, "a key 30000 levels deep (a.a.a…); a scene file allows at most 8"),
+    (50_000, "100004 characters long; a scene file allows at most 65536"),
+])
+def test_a_deep_key_in_a_compressed_scene_chunk_is_refused_before_tomllib(monkeypatch, levels,
+                                                                         reason) -> None:
     info = PngImagePlugin.PngInfo()
-    info.add_itxt(pngmeta.SCENE_KEY, deep_key(50_000), zip=True)
+    info.add_itxt(pngmeta.SCENE_KEY, deep_key(levels), zip=True)
     buffer = io.BytesIO()
     Image.new("RGB", (8, 8)).save(buffer, format="PNG", pnginfo=info)
     data = buffer.getvalue()
-    assert len(data) < 50_000                                   # a small PNG ...
+    assert len(data) < 2_000                                    # a small PNG ...
     monkeypatch.setattr(tomllib, "loads", lambda *a, **k: pytest.fail("tomllib.loads was called"))
     with pytest.raises(PngSceneError) as err:                   # ... refused before the parser
         read_scene(data)
-    assert str(err.value) == ("PNG data: the embedded scene is not valid: a key 50000 levels deep "
-                              "(a.a.a…); a scene file allows at most 8")
+    assert str(err.value) == f"PNG data: the embedded scene is not valid: {reason}"
 
 
 def test_deeply_nested_options_are_refused_before_json(scene, monkeypatch) -> None:

@@ -512,12 +512,16 @@ def no_parser(monkeypatch):
     monkeypatch.setattr(sf.tomllib, "loads", loads)
 
 
-@pytest.mark.parametrize("levels", [9, 50_000, 524_000])
-def test_a_deep_dotted_key_is_refused_before_the_parser(levels, no_parser):
+@pytest.mark.parametrize(("levels", "reason"), [
+    (9, "a key 9 levels deep (a.a.a…); a scene file allows at most 8"),
+    (30_000, "a key 30000 levels deep (a.a.a…); a scene file allows at most 8"),     # 60 kB, 5 s before
+    (50_000, "100004 characters long; a scene file allows at most 65536"),         # too long already
+    (524_000, "1048004 characters long; a scene file allows at most 65536"),
+])
+def test_a_deep_dotted_key_is_refused_before_the_parser(levels, reason, no_parser):
     with pytest.raises(SceneFileError) as info:
         scene_from_string(deep_key(levels), source="scene.toml")
-    assert str(info.value) == (f"scene.toml: a key {levels} levels deep (a.a.a…); "
-                               "a scene file allows at most 8")
+    assert str(info.value) == f"scene.toml: {reason}"
     assert info.value.field is None
 
 
@@ -534,24 +538,40 @@ def test_a_deep_table_header_and_deep_nesting_are_refused_before_the_parser(no_p
         scene_from_string("a = " + "[" * 50_000, source="s.toml")
     with pytest.raises(SceneFileError, match="nested 9 deep"):
         scene_from_string("a = {b = " * 9, source="s.toml")
-    with pytest.raises(SceneFileError, match=r"1048577 characters long; a scene file allows at most 1048576"):
-        scene_from_string("#" * (sf.MAX_SCENE_BYTES + 1), source="s.toml")
+    assert sf.MAX_SCENE_CHARS == 65536
+    with pytest.raises(SceneFileError, match=r"^s\.toml: 65537 characters long; a scene file allows at most "
+                                             r"65536$"):
+        scene_from_string("#" * (sf.MAX_SCENE_CHARS + 1), source="s.toml")
+
+
+def test_scene_text_up_to_the_size_limit_is_parsed():
+    assert scene_from_string("#" * sf.MAX_SCENE_CHARS) == ex.Scene()
 
 
 def test_a_deep_key_in_a_link_is_refused_before_the_parser(no_parser):
-    text = deep_key(524_000).encode()                               # 1 MiB: the most a link unpacks to
-    assert len(text) <= sf.MAX_SCENE_BYTES
+    for levels, reason in ((30_000, "a key 30000 levels deep (a.a.a…); a scene file allows at most 8"),
+                           (524_000, "1048004 characters long; a scene file allows at most 65536")):
+        text = deep_key(levels).encode()                            # at most 1 MiB: what a link unpacks to
+        assert len(text) <= sf.MAX_SCENE_BYTES
+        param = base64.urlsafe_b64encode(zlib.compress(text, 9)).rstrip(b"=").decode("ascii")
+        assert len(param) < 2_000                                   # a short link ...
+        with pytest.raises(SceneFileError) as info:
+            scene_from_url_param(param)                             # ... refused before tomllib
+        assert str(info.value) == f"<url>: {reason}"
+
+
+def test_a_mebibyte_of_flat_toml_in_a_link_is_refused_before_the_parser(no_parser):
+    text = ("x = [" + "0, " * 349_000 + "]\n").encode()             # flat, but 0.7 s of tomllib
     param = base64.urlsafe_b64encode(zlib.compress(text, 9)).rstrip(b"=").decode("ascii")
-    assert len(param) < 2_000                                       # a short link ...
-    with pytest.raises(SceneFileError) as info:
-        scene_from_url_param(param)                                 # ... refused before tomllib
-    assert str(info.value) == "<url>: a key 524000 levels deep (a.a.a…); a scene file allows at most 8"
+    assert len(text) <= sf.MAX_SCENE_BYTES and len(param) < 3_000
+    with pytest.raises(SceneFileError, match=r"^<url>: 1047007 characters long; a scene file allows"):
+        scene_from_url_param(param)
 
 
 def test_a_deep_key_in_a_file_is_refused_before_the_parser(tmp_path, no_parser):
     path = tmp_path / "deep.toml"
-    path.write_text(deep_key(50_000), encoding="utf-8")
-    with pytest.raises(SceneFileError, match=r"deep\.toml: a key 50000 levels deep"):
+    path.write_text(deep_key(30_000), encoding="utf-8")
+    with pytest.raises(SceneFileError, match=r"deep\.toml: a key 30000 levels deep"):
         load_scene(path)
 
 
