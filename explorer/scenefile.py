@@ -50,11 +50,11 @@ is this scene without the two lights (``lights`` defaults to none: ambient light
     [view]
     shading = "pixel"                 # "flat" | "vertex" (Gouraud) | "pixel" (Phong shading)
     models = ["phong", "blinn-phong"] # one or two reflection models, side by side
-    size = [512, 512]                 # [width, height] of each image in pixels, 16 ... 4096
+    size = [512, 512]                 # [width, height] of each image in pixels, 16 ... 1024
     display = "clamp"                 # "clamp" | "tonemap"
     blinn_exponent = "same"           # "same" h for Blinn-Phong | "matched" to Phong's highlight
 
-    [[lights]]                        # one [[lights]] table per light, at most 8
+    [[lights]]                        # one [[lights]] table per light, at most 4
     kind = "point"                    # required: "point" | "directional"
     position = [3.0, 3.0, 3.0]
     color = [1.0, 1.0, 1.0]           # RGB in [0, 1]; I = intensity * color

@@ -377,6 +377,9 @@ def test_a_follower_sees_the_teachers_frames_and_cannot_change_them(page, follow
     cube = tmp_path / "cube.stl"
     pv.Cube().triangulate().save(cube)
     follower.set_input_files("#mesh-upload input[type=file]", str(cube))
+    other_scene = tmp_path / "other.toml"
+    other_scene.write_text('[material]\nks = 0.05\n')
+    follower.set_input_files("#scene-upload input[type=file]", str(other_scene))
     follower.evaluate("window.trame.state.set('ks', 0.1)")
     follower.evaluate("window.trame.state.update({n_lights: 0, mesh_name: 'torus'})")
     refused = follower.evaluate("window.trame.trigger('reset_camera')"

@@ -20,9 +20,12 @@ from typing import Any
 
 
 def _size(text: str) -> tuple[int, int]:
+    from ..limits import VIEW_SIDE_RANGE
+
+    low, high = VIEW_SIDE_RANGE
     m = re.fullmatch(r"\s*(\d+)\s*[xX×]\s*(\d+)\s*", text)
-    if not m or not all(16 <= int(v) <= 4096 for v in m.groups()):
-        raise argparse.ArgumentTypeError("size must be WIDTHxHEIGHT, each 16 … 4096 (e.g. 384x384), "
+    if not m or not all(low <= int(v) <= high for v in m.groups()):
+        raise argparse.ArgumentTypeError(f"size must be WIDTHxHEIGHT, each {low} … {high} (e.g. 384x384), "
                                          f"got {text!r}")
     return int(m.group(1)), int(m.group(2))
 

@@ -178,7 +178,7 @@ def scene_from_upload(file: Any) -> Scene:
     name, content = file_content(file, "scene file", MAX_SCENE_BYTES)
     try:
         if is_png(content):
-            return _from_page(read_scene(content))
+            return _from_page(read_scene(content, name))
         try:
             text = content.decode("utf-8")
         except UnicodeDecodeError:
