@@ -257,3 +257,24 @@ def test_malformed_calls_and_wrong_arguments_are_refused_without_a_traceback(exp
     time.sleep(0.5)
     new = "".join(explorer_server.lines[lines:])
     assert "refused a call" in new and "Traceback" not in new
+
+
+def test_a_short_link_with_a_deep_key_is_refused_and_the_server_keeps_answering(explorer_server):
+    """A 1.4 kB ``?scene=`` link that unpacks to a 500,000-part dotted key (tomllib is quadratic
+    in a key's parts) is refused before it is parsed; the teacher is told, a follower is served."""
+    import base64
+    import zlib
+
+    raw = ("a." * 500_000 + "a = 1\n").encode()
+    param = base64.urlsafe_b64encode(zlib.compress(raw, 9)).rstrip(b"=").decode()
+    assert len(param) < 2000
+
+    async def go():
+        async with await Client.open(explorer_server.url, token=explorer_server.token) as teacher, \
+                await Client.open(explorer_server.url) as follower:
+            before = (await teacher.call("trame.state.get"))["state"]["share_param"]
+            await teacher.trigger("open_link", "?scene=" + param)
+            state = (await follower.call("trame.state.get"))["state"]
+            assert "scene link cannot be read" in state["error"] and state["share_param"] == before
+            await teacher.update({"error": ""})
+    run(go())
