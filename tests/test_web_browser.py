@@ -75,6 +75,16 @@ def pixels(page, key: str = "img_phong") -> np.ndarray:
     return np.asarray(image.convert("RGB")).astype(int)
 
 
+def drag(page, selector: str, dx: float = 80, dy: float = 20) -> None:
+    """Press the mouse in the middle of ``selector`` and move it by (dx, dy) in small steps."""
+    box = page.locator(selector).bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x + dx, y + dy, steps=8)
+    page.mouse.up()
+
+
 def shown_scene(page) -> ex.Scene:
     return scene_from_url_param(state(page, "shown_param"))
 
@@ -130,12 +140,7 @@ def test_ks_zero_removes_the_highlight(page):
 
 def test_drag_rotates_both_views(page):
     phong, blinn = pixels(page), pixels(page, "img_blinn")
-    box = page.locator("#img-phong").bounding_box()
-    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-    page.mouse.move(x, y)
-    page.mouse.down()
-    page.mouse.move(x + 80, y + 20, steps=8)
-    page.mouse.up()
+    drag(page, "#img-phong")
     camera = settle(page, lambda scene: scene.camera != BASE.camera).camera
     assert camera != BASE.camera
     assert np.linalg.norm(camera.position) == pytest.approx(np.linalg.norm(BASE.camera.position))
@@ -365,12 +370,7 @@ def test_a_follower_sees_the_teachers_frames_and_cannot_change_them(page, follow
     for _ in range(5):
         follower.keyboard.press("ArrowRight")
     follower.locator("#add-light").dispatch_event("click")    # the CSS keeps pointers off: force it
-    box = follower.locator("#img-phong").bounding_box()
-    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-    follower.mouse.move(x, y)
-    follower.mouse.down()
-    follower.mouse.move(x + 80, y + 20, steps=8)
-    follower.mouse.up()
+    drag(follower, "#img-phong")
     follower.mouse.wheel(0, -400)
     import pyvista as pv
 

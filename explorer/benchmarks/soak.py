@@ -30,10 +30,10 @@ import struct
 import subprocess
 import sys
 import time
-import zlib
 from collections.abc import Iterator
 from typing import Any
 
+from ..export.pngmeta import OPTIONS_KEY, SCENE_KEY
 from .wsclient import Client, RemoteError
 
 TEACHER_URL = re.compile(r"(http://127\.0\.0\.1:\d+/)\?token=([A-Za-z0-9._~-]+)")
@@ -68,12 +68,18 @@ def hostile_update(rng: random.Random, keys: list[str]) -> dict[str, Any]:
 
 # --- hostile files --------------------------------------------------------------------------------
 
-def _png(chunks: list[tuple[bytes, bytes]]) -> bytes:
-    out = b"\x89PNG\r\n\x1a\n"
-    ihdr = struct.pack(">IIBBBBB", 1, 1, 8, 2, 0, 0, 0)
-    for kind, data in [(b"IHDR", ihdr), *chunks, (b"IEND", b"")]:
-        out += struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
-    return out
+def _png(text: dict[str, str]) -> bytes:
+    """A real 2×2 PNG carrying ``text`` in tEXt chunks (what a forged screenshot looks like)."""
+    import io
+
+    from PIL import Image, PngImagePlugin
+
+    info = PngImagePlugin.PngInfo()
+    for key, value in text.items():
+        info.add_text(key, value)
+    out = io.BytesIO()
+    Image.new("RGB", (2, 2)).save(out, format="PNG", pnginfo=info)
+    return out.getvalue()
 
 
 def hostile_files(rng: random.Random) -> Iterator[tuple[str, str, bytes]]:
@@ -98,9 +104,10 @@ def hostile_files(rng: random.Random) -> Iterator[tuple[str, str, bytes]]:
         ("nest.toml", b"x = " + b"[" * 100_000 + b"\n"),
         ("path.toml", b'[mesh]\npath = "/etc/hostname"\n'),
         ("res.toml", b'[mesh]\nname = "sphere"\nresolution = 2048\n[view]\nsize = [4096, 4096]\n'),
-        ("opts.png", _png([(b"tEXt", b"lighting-explorer:options\x00" + b"[" * 100_000)])),
-        ("scene.png", _png([(b"tEXt", b"lighting-explorer:scene\x00" + deep[:60_000])])),
-        ("crc.png", _png([])[:-4] + b"\x00\x00\x00\x00"),
+        ("opts.png", _png({OPTIONS_KEY: "[" * 100_000, SCENE_KEY: "version = 1"})),
+        ("scene.png", _png({SCENE_KEY: ("a." * 20_000 + "a = 1")})),
+        ("path.png", _png({SCENE_KEY: '[mesh]\npath = "/etc/hostname"'})),
+        ("crc.png", _png({})[:-5] + b"\x00\x00\x00\x00\x00"),
         ("random.bin", bytes(rng.getrandbits(8) for _ in range(4000))),
     ]
     while True:
@@ -143,6 +150,17 @@ async def settle(teacher: Client, timeout: float = 120.0) -> dict[str, Any]:
         await asyncio.sleep(0.2)
 
 
+async def upload_and_wait(teacher: Client, key: str, upload: dict[str, Any], timeout: float = 120.0) -> None:
+    """Upload, then wait until the server has dealt with it (its handler clears ``key`` again)."""
+    seen = len(teacher.pushed(key))
+    await teacher.update({key: upload}, timeout=timeout)
+    deadline = time.monotonic() + timeout
+    while not (len(teacher.pushed(key)) > seen and teacher.pushed(key)[-1] is None):
+        if time.monotonic() > deadline:
+            raise AssertionError(f"the server did not finish the upload {upload['name']!r}")
+        await asyncio.sleep(0.02)
+
+
 async def follower_noise(url: str, rng: random.Random, stop: asyncio.Event, counts: dict[str, int]) -> None:
     """A follower sending changes, triggers and junk until ``stop``; reconnects when closed."""
     while not stop.is_set():
@@ -170,7 +188,7 @@ async def soak(url: str, token: str, pid: int, args: argparse.Namespace) -> dict
 
     rng = random.Random(args.seed)
     keys = [*SCENE_KEYS, "h_log", "lock", "show_clipped", "show_diff"]
-    counts = {"updates": 0, "uploads": 0, "follower_messages": 0, "follower_reconnects": 0, "errors_shown": 0}
+    counts = {"updates": 0, "uploads": 0, "follower_messages": 0, "follower_reconnects": 0}
     samples: list[tuple[str, float]] = []
     async with await Client.open(url, token=token) as teacher:
         await settle(teacher)
@@ -185,7 +203,7 @@ async def soak(url: str, token: str, pid: int, args: argparse.Namespace) -> dict
             if counts["uploads"] < args.uploads and step % upload_every == 0:
                 key, name, content = next(files)
                 upload = {"name": name, "size": len(content), "content": content}
-                await teacher.update({key: upload}, timeout=120)
+                await upload_and_wait(teacher, key, upload)
                 counts["uploads"] += 1
             else:
                 await teacher.update(hostile_update(rng, keys))
@@ -200,7 +218,6 @@ async def soak(url: str, token: str, pid: int, args: argparse.Namespace) -> dict
         await teacher.update({"ks": 0.5, "error": ""})
         final = await settle(teacher)
         assert final["ks"] == 0.5, "a valid change after the soak was not applied"
-        counts["errors_shown"] = int(bool(after.get("error")))
     return {"counts": counts, "rss_mb": samples, "alive": True}
 
 
