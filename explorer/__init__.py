@@ -21,12 +21,12 @@ from typing import Any
 if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
 
-from .balance import balance
-from .lights import AmbientLight, DirectionalLight, PointLight
-from .material import Material
-from .plan import LightPlan, ShadingPlan, plan
-from .scene import Camera, MeshSpec, Scene, ViewOptions
-from .shading import (
+from .core.balance import balance
+from .core.lights import AmbientLight, DirectionalLight, PointLight
+from .core.material import Material
+from .core.plan import LightPlan, ShadingPlan, plan
+from .core.scene import Camera, MeshSpec, Scene, ViewOptions
+from .core.shading import (
     ambient,
     attenuation,
     blinn_specular,
@@ -43,22 +43,22 @@ __version__ = "0.1.0"
 
 # name -> module that defines it; imported on first attribute access (PEP 562)
 _LAZY = {
-    "load_scene": "explorer.scenefile",
-    "save_scene": "explorer.scenefile",
-    "scene_to_string": "explorer.scenefile",
-    "scene_from_string": "explorer.scenefile",
-    "SceneFileError": "explorer.scenefile",
-    "scene_to_url_param": "explorer.scenefile",
-    "scene_from_url_param": "explorer.scenefile",
-    "render": "explorer.render",
-    "Renderer": "explorer.render",
-    "Frame": "explorer.render",
-    "PixelSample": "explorer.render",
-    "effective_material": "explorer.render",
-    "reference": "explorer.reference",
-    "compare": "explorer.compare",
-    "ErrorStats": "explorer.compare",
-    "build_mesh": "explorer.meshes",
+    "load_scene": "explorer.io.scenefile",
+    "save_scene": "explorer.io.scenefile",
+    "scene_to_string": "explorer.io.scenefile",
+    "scene_from_string": "explorer.io.scenefile",
+    "SceneFileError": "explorer.io.scenefile",
+    "scene_to_url_param": "explorer.io.scenefile",
+    "scene_from_url_param": "explorer.io.scenefile",
+    "render": "explorer.renderer.render",
+    "Renderer": "explorer.renderer.render",
+    "Frame": "explorer.renderer.render",
+    "PixelSample": "explorer.renderer.render",
+    "effective_material": "explorer.renderer.render",
+    "reference": "explorer.renderer.reference",
+    "compare": "explorer.renderer.compare",
+    "ErrorStats": "explorer.renderer.compare",
+    "build_mesh": "explorer.renderer.meshes",
 }
 
 __all__ = [

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import explorer as ex
-from explorer.bands import BAND_BLOCK, Bands, band_slices, serial
-from explorer.render import Renderer
+from explorer.renderer.bands import BAND_BLOCK, Bands, band_slices, serial
+from explorer.renderer.render import Renderer
 
 
 @pytest.mark.parametrize("n, parts", [(0, 1), (1, 1), (10, 3), (100_003, 2), (7, 7)])

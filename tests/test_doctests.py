@@ -5,9 +5,9 @@ import importlib
 
 import pytest
 
-CORE_MODULES = ["explorer", "explorer.validation", "explorer.vectors", "explorer.material",
-                "explorer.lights", "explorer.scene", "explorer.plan", "explorer.shading",
-                "explorer.balance", "explorer.bands"]
+CORE_MODULES = ["explorer", "explorer.core.validation", "explorer.core.vectors", "explorer.core.material",
+                "explorer.core.lights", "explorer.core.scene", "explorer.core.plan", "explorer.core.shading",
+                "explorer.core.balance", "explorer.renderer.bands"]
 
 
 @pytest.mark.parametrize("name", CORE_MODULES)

@@ -15,8 +15,8 @@ from PIL import Image
 from explorer.cli import main
 from explorer.export import compose
 from explorer.export.pngmeta import read_embedded, read_scene
-from explorer.render import Renderer
-from explorer.scenefile import example_path, load_scene
+from explorer.io.scenefile import example_path, load_scene
+from explorer.renderer.render import Renderer
 
 SPHERE = str(example_path("sphere"))
 W, H = 96, 80

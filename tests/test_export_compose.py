@@ -18,7 +18,7 @@ MAGENTA = np.array([255, 0, 255], np.uint8)
 
 @dataclass
 class FakeFrame:
-    """What compose needs of explorer.render.Frame: rgb, mask, clipped, model, shading, to_uint8."""
+    """What compose needs of explorer.renderer.render.Frame: rgb, mask, clipped, model, shading, to_uint8."""
 
     rgb: np.ndarray
     model: str = "phong"

@@ -23,7 +23,7 @@ from explorer.export.pngmeta import (
     read_scene,
     save_png,
 )
-from explorer.scenefile import example_path, load_scene, scene_to_string
+from explorer.io.scenefile import example_path, load_scene, scene_to_string
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ import pytest
 from numerics import strict
 
 import explorer as ex
-from explorer.shading import specular_lobe
+from explorer.core.shading import specular_lobe
 
 MODELS = ["phong", "blinn-phong"]
 N_UP = np.array([[0.0, 0.0, 1.0]])

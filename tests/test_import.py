@@ -25,7 +25,7 @@ def test_compiled_loops_work_without_a_writable_cache(tmp_path):
     shutil.copytree(Path(explorer.__file__).parent, package,
                     ignore=shutil.ignore_patterns("__pycache__", "study", "web", "scenes"))
     (package / "__pycache__").write_text("not a directory: no cache next to the source")
-    code = ("import numpy as np, explorer.kernels as k; "
+    code = ("import numpy as np, explorer.renderer.kernels as k; "
             "print(k.coverage(np.array([-1, 0, 2, 2], np.int32), 3)[0].tolist())")
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env.update(HOME=os.devnull, PYTHONPATH=str(tmp_path))

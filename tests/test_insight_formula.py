@@ -187,7 +187,7 @@ CONFIGS = [
 ]
 
 
-@pytest.mark.parametrize("model", ex.scene.MODELS)
+@pytest.mark.parametrize("model", ex.core.scene.MODELS)
 @pytest.mark.parametrize("name,scene", CONFIGS, ids=[c[0] for c in CONFIGS])
 def test_every_generated_line_renders(name, scene, model):
     probe = probe_point(scene, (0.2, -0.1, 0.0), (0.1, 0.0, 1.0), model)

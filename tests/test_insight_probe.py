@@ -107,7 +107,7 @@ def test_degenerate_points():
     # the eye exactly at the point: v undefined → no highlight (also for Blinn, where h⃗ would be l)
     scene = ex.Scene(material=MATERIAL, lights=(ex.DirectionalLight(direction=(0, 0, -1)),),
                      camera=ex.Camera(position=(0.0, 0.0, 1.0)))
-    for model in ex.scene.MODELS:
+    for model in ex.core.scene.MODELS:
         r = probe_point(scene, (0.0, 0.0, 1.0), (0.0, 0.0, 1.0), model)
         assert r.sample.v == (0.0, 0.0, 0.0)
         assert r.sample.lights[0].E_s == (0.0, 0.0, 0.0)
@@ -199,12 +199,12 @@ def scenes(draw):
                     lights=tuple(draw(st.lists(st.one_of(point_lights, directional_lights), max_size=4))),
                     ambient=ex.AmbientLight(color=draw(colors), intensity=draw(st.floats(0.0, 2.0))),
                     camera=ex.Camera(position=camera),
-                    viewer=draw(st.sampled_from(ex.scene.VIEWERS)),
+                    viewer=draw(st.sampled_from(ex.core.scene.VIEWERS)),
                     view=ex.ViewOptions(blinn_exponent=draw(st.sampled_from(("same", "matched")))))
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(scene=scenes(), point=vectors, normal=vectors, model=st.sampled_from(ex.scene.MODELS))
+@given(scene=scenes(), point=vectors, normal=vectors, model=st.sampled_from(ex.core.scene.MODELS))
 def test_probe_equals_shade(scene, point, normal, model):
     material = scene.material
     if model == "blinn-phong" and scene.view.blinn_exponent == "matched":
@@ -233,13 +233,13 @@ RENDER_SCENE = ex.Scene(
 
 @pytest.fixture(scope="module")
 def frames():
-    from explorer.render import render
+    from explorer.renderer.render import render
     return {(s, m): render(RENDER_SCENE, shading=s, model=m, window_size=(64, 64))
-            for s in ("pixel", "vertex", "flat") for m in ex.scene.MODELS}
+            for s in ("pixel", "vertex", "flat") for m in ex.core.scene.MODELS}
 
 
 @pytest.mark.parametrize("shading", ["pixel", "vertex", "flat"])
-@pytest.mark.parametrize("model", ex.scene.MODELS)
+@pytest.mark.parametrize("model", ex.core.scene.MODELS)
 def test_probe_equals_rendered_pixel(frames, shading, model):
     frame = frames[shading, model]
     rows, cols = np.nonzero(frame.mask)
@@ -277,6 +277,6 @@ def test_probe_background_and_bad_pixel(frames):
 
 
 def test_scene_plan_matches_the_renderer():
-    from explorer.render import effective_material
-    for model in ex.scene.MODELS:
+    from explorer.renderer.render import effective_material
+    for model in ex.core.scene.MODELS:
         assert scene_plan(RENDER_SCENE, model).material == effective_material(RENDER_SCENE, model)

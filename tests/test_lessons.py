@@ -411,7 +411,7 @@ def test_field_paths_and_bare_keys_match_to_the_end():
     with pytest.raises(ValueError, match="is not a field"):
         field_type(STATE_FIELDS, "material.ks\n")
     assert to_toml({"ks\n": 1}) == '"ks\\n" = 1\n'                    # quoted, not written bare
-    with pytest.raises(ex.scenefile.SceneFileError, match="unknown field"):
+    with pytest.raises(ex.SceneFileError, match="unknown field"):
         apply_changes(ex.Scene(), {"material": {"ks\n": 0.5}})
 
 

@@ -1,4 +1,5 @@
-"""One table of limits (explorer.limits): every route refuses what it refuses, and the project fits in it."""
+"""One table of limits (explorer.core.limits): every route refuses what it refuses, and the project
+fits in it."""
 
 from __future__ import annotations
 
@@ -7,8 +8,8 @@ import doctest
 import pytest
 
 import explorer as ex
-from explorer import limits
-from explorer.scenefile import scene_from_string
+from explorer.core import limits
+from explorer.io.scenefile import scene_from_string
 
 # --- crafted scene files: refused with the field, the value and the allowed range -------------------
 
@@ -81,7 +82,7 @@ SMALL = [("sphere", 3), ("sphere", 17), ("torus", 3), ("torus", 21), ("plane", 1
 
 @pytest.mark.parametrize(("name", "resolution"), SMALL)
 def test_the_triangle_counts_are_those_of_the_built_meshes(name, resolution):
-    from explorer.meshes import build_mesh
+    from explorer.renderer.meshes import build_mesh
 
     built = build_mesh(ex.MeshSpec(name, resolution=resolution))
     assert built.n_cells == limits.builtin_triangles(name, resolution)

@@ -8,9 +8,9 @@ import pytest
 import pyvista as pv
 
 import explorer as ex
-from explorer import meshes
-from explorer.meshes import build_mesh
-from explorer.scene import BUILTIN_MESHES
+from explorer.renderer import meshes
+from explorer.core.scene import BUILTIN_MESHES
+from explorer.renderer.meshes import build_mesh
 
 
 def _faces(mesh):
@@ -164,7 +164,7 @@ def test_missing_and_unreadable_files(tmp_path):
         build_mesh(ex.MeshSpec(path=str(junk)))
 
 
-@pytest.mark.parametrize("module", ["explorer.meshes", "explorer.compare"])
+@pytest.mark.parametrize("module", ["explorer.renderer.meshes", "explorer.renderer.compare"])
 def test_docstring_examples(module):
     import importlib
 

@@ -1,4 +1,4 @@
-"""Untrusted mesh files (explorer.meshfile): forged headers refused up front, crashes, memory and time
+"""Untrusted mesh files (explorer.io.meshfile): forged headers refused up front, crashes, memory and time
 kept in a child process, one clear ValueError, no temporary files left, good meshes unchanged."""
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ import pytest
 import pyvista as pv
 
 import explorer as ex
-from explorer import meshfile
-from explorer.meshes import build_mesh, prepare
+from explorer.io import meshfile
+from explorer.renderer.meshes import build_mesh, prepare
 
 PLY_HEAD = ("ply\nformat {fmt} 1.0\nelement vertex {vertices}\nproperty float x\nproperty float y\n"
             "property float z\nelement face {faces}\nproperty list uchar int vertex_indices\nend_header\n")

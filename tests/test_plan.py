@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import explorer as ex
-import explorer.evaluate as evaluate
-import explorer.shading as shading
+import explorer.core.evaluate as evaluate
+import explorer.core.shading as shading
 
 MAT = ex.Material()
 N_UP = np.array([[0.0, 0.0, 1.0]])

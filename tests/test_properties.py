@@ -20,7 +20,7 @@ from hypothesis.extra import numpy as hnp
 from numerics import strict
 
 import explorer as ex
-from explorer.shading import shade_columns
+from explorer.core.shading import shade_columns
 
 MODELS = ("phong", "blinn-phong")
 MANY = settings(max_examples=600, deadline=None)
@@ -269,7 +269,7 @@ def test_the_terms_add_up(scene):
 @given(scenes(), st.lists(point_lights | directional_lights, max_size=3))
 def test_lights_that_are_off_or_dark_are_no_lights(scene, extra):
     points, normals, mat, lights, viewer, model, amb = scene
-    assume(len(lights) + len(extra) <= ex.lights.MAX_LIGHTS)
+    assume(len(lights) + len(extra) <= ex.core.lights.MAX_LIGHTS)
     dark = [lt.with_(intensity=0.0) if i % 2 else lt.with_(enabled=False) for i, lt in enumerate(extra)]
     rgb = ex.shade(points, normals, mat, lights, **viewer, model=model, ambient=amb)
     with_dark = ex.shade(points, normals, mat, dark[:1] + lights + dark[1:], **viewer, model=model,

@@ -7,9 +7,9 @@ import pytest
 import pyvista as pv
 
 import explorer as ex
-from explorer.raster import camera_matrices
-from explorer.rays import camera_rays, ndc_axes, pixel_rays
-from explorer.reconstruct import Coverage, coverage, reconstruct, triangle_table
+from explorer.renderer.raster import camera_matrices
+from explorer.renderer.rays import camera_rays, ndc_axes, pixel_rays
+from explorer.renderer.reconstruct import Coverage, coverage, reconstruct, triangle_table
 
 CAMERAS = {
     "perspective": ex.Camera(position=(0.7, 1.9, 4.2), focal_point=(0.1, -0.2, 0.0), view_angle=40.0),
@@ -160,7 +160,7 @@ def numpy_evaluation(rec, width, height):
 
 @pytest.mark.parametrize("kind", sorted(CAMERAS))
 def test_compiled_loops_compute_the_numpy_formulas_bit_for_bit(kind):
-    """The per-pixel loops of explorer.kernels promise the same arithmetic in the same order as
+    """The per-pixel loops of explorer.renderer.kernels promise the same arithmetic in the same order as
     whole-array numpy (no fast-math, no fused multiply-add): equal to the last bit, not just close."""
     rng = np.random.default_rng(11)
     mesh = random_mesh(rng, 40)

@@ -5,9 +5,9 @@ import pytest
 import pyvista as pv
 
 import explorer as ex
-from explorer import meshes
-from explorer.compare import ErrorStats, compare
-from explorer.reference import reference
+from explorer.renderer import meshes
+from explorer.renderer.compare import ErrorStats, compare
+from explorer.renderer.reference import reference
 
 SIZE = (160, 160)
 MATERIAL = ex.Material(color=(0.8, 0.5, 0.3), ka=0.1, kd=0.6, ks=0.3, shininess=50.0)
@@ -139,8 +139,8 @@ def test_compare_counts_and_image():
 
 
 def test_the_module_names_are_callable_like_the_functions():
-    import explorer.compare
-    import explorer.reference  # noqa: F401  (binds ex.reference/ex.compare to the modules)
+    import explorer.renderer.compare
+    import explorer.renderer.reference  # noqa: F401  (binds ex.reference/ex.compare to the modules)
 
     s = scene("sphere", 8)
     assert ex.reference(s, window_size=(16, 16)).mask.any()

@@ -5,8 +5,8 @@ import pytest
 import pyvista as pv
 
 import explorer as ex
-from explorer import bands
-from explorer.render import Frame, PixelSample, Renderer, effective_material
+from explorer.renderer import bands
+from explorer.renderer.render import Frame, PixelSample, Renderer, effective_material
 
 SHADINGS = ("flat", "vertex", "pixel")
 MATERIAL = ex.Material(color=(0.9, 0.6, 0.3), ka=0.1, kd=0.6, ks=0.3, shininess=40.0)
@@ -99,8 +99,8 @@ def test_every_pixel_blends_its_samples_as_documented(shading):
     """The compiled blending equals numpy's Σ_j w_j·E_j, (w₀E₀ + w₁E₁) + w₂E₂, bit for bit at
     every covered pixel (flat: the face's colour; pixel: its own sample's colour, shaded in
     bands and written block by block); the background stays exactly 0."""
-    from explorer.render import shading_plan
-    from explorer.shading import shade_columns_models
+    from explorer.core.shading import shade_columns_models
+    from explorer.renderer.render import shading_plan
 
     renderer = Renderer(workers=2)
     try:
@@ -317,7 +317,7 @@ def test_to_uint8_clamp_tonemap_and_clipped():
 
 
 def test_closed_meshes_wound_either_way_render_alike():
-    from explorer.reconstruct import triangle_table
+    from explorer.renderer.reconstruct import triangle_table
 
     sphere = pv.Sphere(theta_resolution=24, phi_resolution=24)
     faces = np.asarray(sphere.faces).reshape(-1, 4)[:, [0, 3, 2, 1]]     # every triangle reversed

@@ -8,7 +8,7 @@ import pytest
 import pyvista as pv
 
 import explorer as ex
-from explorer.render import Renderer
+from explorer.renderer.render import Renderer
 
 SIZE = (64, 48)
 
@@ -233,7 +233,7 @@ def test_weights_are_not_reused_across_cameras_or_shadings(renderer):
 
 @pytest.mark.parametrize("shading", ["vertex", "pixel"])
 def test_a_frame_too_large_to_keep_its_weights_is_shaded_block_by_block_the_same(monkeypatch, shading):
-    import explorer.render as render_module
+    import explorer.renderer.render as render_module
 
     s = _recolour_scene()
     kept = Renderer()

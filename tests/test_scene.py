@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import explorer as ex
-from explorer.limits import MAX_LIGHT_DISTANCE, MAX_SCENE_COORDINATE, resolution_range
-from explorer.scene import BUILTIN_MESHES
+from explorer.core.limits import MAX_LIGHT_DISTANCE, MAX_SCENE_COORDINATE, resolution_range
+from explorer.core.scene import BUILTIN_MESHES
 
 # ------------------------------------------------------------------------------------ MeshSpec
 

@@ -17,11 +17,11 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import explorer as ex
-import explorer.scenefile as sf
-from explorer import limits
-from explorer.lights import MAX_LIGHTS
-from explorer.scene import BUILTIN_MESHES, DISPLAYS, MODELS, SHADINGS, VIEWERS
-from explorer.scenefile import (
+import explorer.io.scenefile as sf
+from explorer.core import limits
+from explorer.core.lights import MAX_LIGHTS
+from explorer.core.scene import BUILTIN_MESHES, DISPLAYS, MODELS, SHADINGS, VIEWERS
+from explorer.io.scenefile import (
     SceneFileError,
     load_scene,
     save_scene,
@@ -681,7 +681,7 @@ def test_attenuation_scene_has_point_lights_at_different_distances():
 
 def test_coarse_plane_scene_hides_the_highlight_between_vertices():
     """The claim in coarse_plane.toml, checked with the core at the built mesh's vertices."""
-    from explorer.meshes import build_mesh
+    from explorer.renderer.meshes import build_mesh
 
     scene = load_scene(sf.example_path("coarse_plane"))
     assert scene.view.shading == "vertex" and scene.lights[0].kind == "point"
@@ -704,5 +704,5 @@ def test_coarse_plane_scene_hides_the_highlight_between_vertices():
 def test_module_examples_run(module):
     import importlib
 
-    result = doctest.testmod(importlib.import_module(f"explorer.{module}"), optionflags=doctest.ELLIPSIS)
+    result = doctest.testmod(importlib.import_module(f"explorer.io.{module}"), optionflags=doctest.ELLIPSIS)
     assert result.attempted >= 1 and result.failed == 0

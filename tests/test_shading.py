@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import explorer as ex
-from explorer.shading import lambert, specular_lobe
+from explorer.core.shading import lambert, specular_lobe
 
 SQRT2, SQRT3 = math.sqrt(2.0), math.sqrt(3.0)
 N_UP = np.array([[0.0, 0.0, 1.0]])
@@ -280,7 +280,7 @@ def reference_shade(points, normals, material, lights, *, eye=None, view_directi
                     model="phong", ambient=None) -> np.ndarray:
     """The lecture's model written out with (N, 3) vectors: l, v, r and h per point.
 
-    Guards as documented in explorer.shading: no E_d and no E_s where n·l <= 0, no E_s where the
+    Guards as documented in explorer.core.shading: no E_d and no E_s where n·l <= 0, no E_s where the
     lobe's cosine is <= 0 or v is undefined (eye at the point); cosines clamped to <= 1; d = 0
     gives l = 0 (no light); zero normals stay zero; f_att's denominator floored at 1e-12.
     """
@@ -389,7 +389,7 @@ def test_benchmark_script_runs_and_prints_a_table(capsys):
 def test_models_side_by_side_share_geometry_and_equal_separate_shading():
     """shade_columns_models (the renderer's path for Phong | Blinn-Phong) must give exactly what
     shading each plan alone gives — also with a matched Blinn exponent, Fresnel and attenuation."""
-    from explorer.shading import matched_blinn_exponent, shade_columns, shade_columns_models
+    from explorer.core.shading import matched_blinn_exponent, shade_columns, shade_columns_models
 
     rng = np.random.default_rng(7)
     points = rng.normal(size=(20000, 3))
@@ -410,7 +410,7 @@ def test_models_side_by_side_share_geometry_and_equal_separate_shading():
 
 
 def test_models_side_by_side_refuse_plans_of_different_scenes():
-    from explorer.shading import shade_columns_models
+    from explorer.core.shading import shade_columns_models
 
     cols = tuple(np.ones((3, 4)))
     a = ex.plan(ex.Material(), [ex.PointLight()], eye=(0, 0, 5))
@@ -445,7 +445,7 @@ def test_the_weight_key_names_exactly_what_the_weights_depend_on():
     where a light is, its distance compensation, switching it off) changes the key and the weights."""
     from dataclasses import fields
 
-    from explorer.evaluate import term_weights, weight_key
+    from explorer.core.evaluate import term_weights, weight_key
 
     rng = np.random.default_rng(11)
     cols_p, cols_n = tuple(rng.normal(size=(3, 500))), tuple(rng.normal(size=(3, 500)))

@@ -142,7 +142,7 @@ def test_bench_ratios_are_paired_against_the_named_base(bench):
 def test_a_timed_frame_must_rasterize_and_a_reshade_must_not(monkeypatch):
     """The honesty checks of the timing: a 'frame after a camera move' that hit the renderer's
     cache, or a 're-shade' that rasterized, would time the wrong thing — both raise."""
-    from explorer.render import Renderer
+    from explorer.renderer.render import Renderer
     from explorer.study import timing
 
     renderer = Renderer()

@@ -16,8 +16,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from explorer import textlimits
-from explorer.textlimits import MAX_KEY_PARTS, MAX_NESTING, TextLimitError, check_json, check_toml
+from explorer.io import textlimits
+from explorer.io.textlimits import MAX_KEY_PARTS, MAX_NESTING, TextLimitError, check_json, check_toml
 
 MIB = 1 << 20
 DEEP = "a" + ".a" * 20 + " = 1\n"                     # a key of 21 parts: always refused

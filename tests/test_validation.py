@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import explorer as ex
-from explorer.validation import (
+from explorer.core.validation import (
     MAX_COORDINATE,
     check_color,
     check_point_columns,

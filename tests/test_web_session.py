@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from PIL import Image
 
 import explorer as ex
-from explorer import limits
+from explorer.core import limits
 from explorer.web import files
 from explorer.web.session import OPTION_KEYS, Session
 from explorer.web.state import LOCKS, SCENE_KEYS, StateError, scene_from_state, state_from_scene
@@ -206,7 +206,7 @@ def test_state_of_a_session_is_what_the_scene_says():
 # --- mesh files and the page: opaque ids, never a server path (issue 12, items 3 and 6) ----------
 
 def _link(scene: ex.Scene) -> str:
-    from explorer.scenefile import scene_to_url_param
+    from explorer.io.scenefile import scene_to_url_param
 
     return "?scene=" + scene_to_url_param(scene)
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import explorer as ex
-from explorer import limits
-from explorer.validation import shown
+from explorer.core import limits
+from explorer.core.validation import shown
 from explorer.web.orbit import drag, orbit, with_projection, zoom
 from explorer.web.state import (
     LIGHT_SLOTS,

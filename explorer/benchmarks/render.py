@@ -31,7 +31,7 @@ import numpy as np
 
 import explorer as ex
 from explorer.benchmarks.shade import machine
-from explorer.render import Renderer
+from explorer.renderer.render import Renderer
 
 #: sphere resolution → triangles: 24 → 1 056, 100 → 19 600, 318 → 200 976
 RESOLUTIONS = (24, 100, 318)

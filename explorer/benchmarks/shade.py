@@ -24,10 +24,10 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 import explorer as ex
-from explorer.shading import shade_columns
-from explorer.validation import check_point_columns
+from explorer.core.shading import shade_columns
+from explorer.core.validation import check_point_columns
 
-from ..limits import MAX_LIGHTS
+from ..core.limits import MAX_LIGHTS
 
 EYE = (0.0, 0.0, 5.0)
 ATTENUATION = (1.0, 0.05, 0.01)

@@ -27,7 +27,7 @@ CHILD = r"""
 import json, sys, time
 import numpy as np
 from explorer.benchmarks.render import MODELS, orbit, scene
-from explorer.render import Renderer
+from explorer import Renderer          # public in every version, wherever its module lives
 
 resolution, frames = int(sys.argv[1]), int(sys.argv[2])
 renderer, base = Renderer(), scene(resolution)
@@ -82,8 +82,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="sphere resolution of the benchmark scene (default 100: 19,600 triangles)")
     args = parser.parse_args(argv)
     here = Path(__file__).resolve().parents[2]
-    if not (args.other / "explorer" / "render.py").is_file():
-        parser.error(f"{args.other} is not a checkout of this repository (no explorer/render.py)")
+    if not (args.other / "explorer" / "benchmarks" / "render.py").is_file():
+        parser.error(f"{args.other} is not a checkout of this repository (no explorer/benchmarks/render.py)")
     if not (1 <= args.rounds <= 20 and 1 <= args.frames <= 200 and 3 <= args.resolution <= 400):
         parser.error("--rounds must be in [1, 20], --frames in [1, 200], --resolution in [3, 400]")
     rounds = []

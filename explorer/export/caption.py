@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..lights import DirectionalLight, PointLight
-from ..scene import MeshSpec, Scene
-from ..shading import matched_blinn_exponent
+from ..core.lights import DirectionalLight, PointLight
+from ..core.scene import MeshSpec, Scene
+from ..core.shading import matched_blinn_exponent
 
 #: The three shading frequencies as the lecture names them (the panels' second line).
 SHADING_NAMES: dict[str, str] = {"pixel": "per-pixel (Phong shading)",

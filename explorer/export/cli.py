@@ -19,8 +19,8 @@ import time
 from dataclasses import replace
 from typing import Any
 
-from ..limits import VIEW_SIDE_RANGE
-from ..scene import DISPLAYS, MODELS, SHADINGS
+from ..core.limits import VIEW_SIDE_RANGE
+from ..core.scene import DISPLAYS, MODELS, SHADINGS
 
 EXIT_BAD_INPUT = 2
 
@@ -93,8 +93,8 @@ def load_source(path: str | os.PathLike[str]) -> tuple[Any, dict[str, Any]]:
 
     Only a regular file is read (a named pipe would block); a ValueError names the path.
     """
-    from ..scenefile import load_scene
-    from ..userfiles import open_regular
+    from ..io.scenefile import load_scene
+    from ..io.userfiles import open_regular
     from .pngmeta import OPTION_DEFAULTS, PNG_SIGNATURE, read_embedded
 
     if not isinstance(path, (str, os.PathLike)):
@@ -139,7 +139,7 @@ def _options(stored: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]
 
 def render_frames(scene: Any) -> dict[str, Any]:
     """model → Frame for the scene's ``view.models`` with its shading and size (raster shared)."""
-    from ..render import Renderer
+    from ..renderer.render import Renderer
 
     view = scene.view
     return Renderer().render_models(scene, models=view.models, shading=view.shading,
@@ -175,7 +175,7 @@ def run(args: argparse.Namespace) -> int:
     except OSError as exc:             # the path as given, never the temporary file
         return _fail(f"cannot write {args.output}: {exc.strerror or exc}")
     if args.save_scene:
-        from ..scenefile import save_scene
+        from ..io.scenefile import save_scene
 
         try:
             save_scene(scene, args.save_scene)

@@ -29,8 +29,8 @@ from typing import Any
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from ..scene import DISPLAYS
-from ..validation import check_choice
+from ..core.scene import DISPLAYS
+from ..core.validation import check_choice
 from .caption import SHADING_NAMES, caption_for
 
 __all__ = ["MODEL_TITLES", "SHADING_NAMES", "CLIPPED_COLOR", "Layout", "layout", "side_by_side",

@@ -1,14 +1,14 @@
 """PNG files that carry their scene: write the picture with the scene as a text chunk, read it back.
 
 The scene (after every command-line override) is stored as an uncompressed iTXt chunk with the
-key :data:`SCENE_KEY`, its value the scene file text of :func:`explorer.scenefile.scene_to_string`;
+key :data:`SCENE_KEY`, its value the scene file text of :func:`explorer.io.scenefile.scene_to_string`;
 how the picture was composed (difference panel, clipped marks, scale) goes into a second iTXt
 chunk :data:`OPTIONS_KEY` as a small JSON object.  ``explorer render shot.png -o again.png`` reads
 both and renders the same picture again.
 
 Reading looks at the text chunks only (after Pillow has checked every chunk's CRC); nothing from
 the file is executed — the scene text goes through the scene-file parser (whose size, key-depth
-and nesting checks run before tomllib), the options through :func:`explorer.textlimits.check_json`
+and nesting checks run before tomllib), the options through :func:`explorer.io.textlimits.check_json`
 (at most :data:`MAX_OPTIONS_CHARS` characters, one flat object), ``json`` and a check of each
 value.  A path is read only if it is a regular file of at most :data:`MAX_PNG_BYTES`.
 """
@@ -23,9 +23,9 @@ from typing import Any
 
 from PIL import Image, PngImagePlugin
 
-from ..scene import Scene
-from ..textlimits import TextLimitError, check_json
-from ..userfiles import UserFileError, open_regular, read_user_file, write_atomic
+from ..core.scene import Scene
+from ..io.textlimits import TextLimitError, check_json
+from ..io.userfiles import UserFileError, open_regular, read_user_file, write_atomic
 
 SCENE_KEY = "lighting-explorer-scene"
 OPTIONS_KEY = "lighting-explorer-render"
@@ -71,7 +71,7 @@ def png_bytes(image: Image.Image, scene: Scene, *, options: Mapping[str, Any] | 
     ``options``: any of ``diff``, ``mark_clipped`` (bool) and ``scale`` (1…8), as passed to
     :func:`explorer.export.compose.side_by_side`.
     """
-    from ..scenefile import scene_to_string
+    from ..io.scenefile import scene_to_string
 
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an explorer.Scene, got {type(scene).__name__}")
@@ -188,7 +188,7 @@ def read_embedded(source: Source, name: str | None = None) -> tuple[Scene, dict[
 
 
 def _scene(text: Mapping[str, str], name: str) -> Scene:
-    from ..scenefile import SceneFileError, scene_from_string
+    from ..io.scenefile import SceneFileError, scene_from_string
 
     if SCENE_KEY not in text:
         raise PngSceneError(f"{name}: this PNG has no embedded scene (no {SCENE_KEY!r} text chunk); "

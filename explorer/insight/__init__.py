@@ -5,7 +5,7 @@
 - :mod:`explorer.insight.formula`  the integrated formula of a configuration, numbers substituted
   (rendered offline by :mod:`explorer.insight.mathimage`)
 
-Everything is computed by the core (:mod:`explorer.shading`, :func:`explorer.plan`); matplotlib is
+Everything is computed by the core (:mod:`explorer.core.shading`, :func:`explorer.core.plan`); matplotlib is
 imported only when an image is asked for.  The pixel probe is ``explorer.insight.probe.probe``
 (not re-exported here, so that ``explorer.insight.probe`` stays the module).
 """

@@ -4,7 +4,7 @@
 
 with E_a = I_a·C_d·k_a, E_d,i = I_i·C_d·k_d·cos α_i and E_s,i = I_i·C_s·k_s·(r_i·v)^h (Phong) or
 I_i·C_s·k_s·(n·h⃗_i)^h (Blinn-Phong), k_s replaced by W(α_i) with Fresnel.  Only the terms
-:func:`explorer.plan` keeps are written (k_s = 0 → no E_s, a light switched off → not in the sum,
+:func:`explorer.core.plan` keeps are written (k_s = 0 → no E_s, a light switched off → not in the sum,
 attenuation (1, 0, 0) → no denominator …).  With a probe result the per-pixel values (n·l_i = 0.83,
 d_i, f_att,i …) are substituted too.
 
@@ -22,11 +22,11 @@ from typing import Any
 
 import numpy as np
 
-from ..lights import AmbientLight, check_lights
-from ..material import Material
-from ..plan import ShadingPlan, plan
-from ..scene import Scene
-from ..shading import ambient
+from ..core.lights import AmbientLight, check_lights
+from ..core.material import Material
+from ..core.plan import ShadingPlan, plan
+from ..core.scene import Scene
+from ..core.shading import ambient
 from .mathimage import FORMATS, formula_data_url, formula_image
 from .probe import ProbeResult, SampleProbe, scene_plan
 

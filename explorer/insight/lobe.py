@@ -7,9 +7,9 @@ For a viewer at angle θ_v from n, v = (sin θ_v, 0, cos θ_v), and the two lobe
 - Phong (1975):       (r·v)^h     = cos^h(θ_v − α)
 - Blinn-Phong (1977): (n·h⃗)^h'   with h⃗ = (l + v)/|l + v|, in this plane cos^h'((θ_v − α)/2)
 
-both with the core's guards (:func:`explorer.shading.specular_lobe`: zero behind the lobe and
+both with the core's guards (:func:`explorer.core.shading.specular_lobe`: zero behind the lobe and
 when n·l ≤ 0).  Both peak at the mirror direction θ_v = α; Blinn's lobe is about twice as wide at
-the same exponent, and :func:`explorer.shading.matched_blinn_exponent` makes the widths equal.
+the same exponent, and :func:`explorer.core.shading.matched_blinn_exponent` makes the widths equal.
 
 :func:`lobe_plot_svg` draws them as a small polar plot built from plain SVG elements (no scripts, no
 fonts to fetch); :func:`lobe_plot_png` draws them with matplotlib (imported only then).
@@ -23,12 +23,12 @@ from typing import Any
 
 import numpy as np
 
-from ..lights import DirectionalLight
-from ..material import MAX_SHININESS, Material
-from ..scene import Scene
-from ..shading import halfway, matched_blinn_exponent, reflect, specular_lobe
-from ..validation import check_real
-from ..vectors import normalize
+from ..core.lights import DirectionalLight
+from ..core.material import MAX_SHININESS, Material
+from ..core.scene import Scene
+from ..core.shading import halfway, matched_blinn_exponent, reflect, specular_lobe
+from ..core.validation import check_real
+from ..core.vectors import normalize
 
 NORMAL = np.array([0.0, 0.0, 1.0])
 #: Colours of the two lobes (and of the light vector) in both plots.

@@ -4,15 +4,15 @@ For a surface point p with unit normal n, a viewer and lights i (all vectors in 
 
 - v = (eye − p)/|eye − p| (local viewer) or v = −(view direction) (viewer at infinity)
 - l_i = (L_i − p)/d_i with d_i = |L_i − p| (point light), or l_i = −direction (directional, d = ∞)
-- r_i = 2n(n·l_i) − l_i (:func:`~explorer.shading.reflect`),
-  h⃗_i = (l_i + v)/|l_i + v| (:func:`~explorer.shading.halfway`)
+- r_i = 2n(n·l_i) − l_i (:func:`~explorer.core.shading.reflect`),
+  h⃗_i = (l_i + v)/|l_i + v| (:func:`~explorer.core.shading.halfway`)
 - cos α_i = max(0, n·l_i);  cos β_i = r_i·v (Phong) or n·h⃗_i (Blinn-Phong)
 - E_a = I_a·C_d·k_a,  E_d,i = I_i·C_d·k_d·cos α_i,  E_s,i = I_i·C_s·k_s·(cos β_i)^h
   (k_s → W(α_i) = k_s + (1 − k_s)(1 − cos α_i)^5 with Fresnel)
 - f_att,i = 1/(c1 + c2·d_i + c3·d_i²)
 - E = E_a + Σ_i (E_d,i + E_s,i)·f_att,i
 
-Every term comes from :mod:`explorer.shading`, and only the terms :func:`explorer.plan` keeps are
+Every term comes from :mod:`explorer.core.shading`, and only the terms :func:`explorer.core.plan` keeps are
 counted, so the probe's E equals :func:`explorer.shade` at that point.  For a rendered pixel
 (:func:`probe`) the renderer's :meth:`Frame.sample` says which points the pixel was computed from:
 one surface point (per-pixel shading), the face centroid (flat) or the three vertices blended with
@@ -27,10 +27,10 @@ from typing import Any
 
 import numpy as np
 
-from ..lights import DirectionalLight
-from ..plan import ShadingPlan, plan
-from ..scene import Scene
-from ..shading import (
+from ..core.lights import DirectionalLight
+from ..core.plan import ShadingPlan, plan
+from ..core.scene import Scene
+from ..core.shading import (
     SPECULAR_MODELS,
     ambient,
     attenuation,
@@ -41,8 +41,8 @@ from ..shading import (
     reflect,
     specular_lobe,
 )
-from ..validation import check_choice, check_vector
-from ..vectors import normalize
+from ..core.validation import check_choice, check_vector
+from ..core.vectors import normalize
 
 Vec = tuple[float, float, float]
 SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
@@ -207,10 +207,11 @@ def _plain(obj: Any) -> Any:
 # --- computing ------------------------------------------------------------------------------------
 
 def scene_plan(scene: Scene, model: str = "phong") -> ShadingPlan:
-    """The :class:`~explorer.plan.ShadingPlan` the renderer uses for ``scene`` and ``model``.
+    """The :class:`~explorer.core.plan.ShadingPlan` the renderer uses for ``scene`` and ``model``.
 
     With ``scene.view.blinn_exponent == "matched"`` Blinn-Phong uses h' =
-    :func:`~explorer.shading.matched_blinn_exponent` (h) (as ``explorer.render.effective_material``).
+    :func:`~explorer.core.shading.matched_blinn_exponent` (h) (as
+    ``explorer.renderer.render.effective_material``).
     """
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an explorer.Scene, got {scene!r}")

@@ -9,7 +9,7 @@ It renders only what the step's tasks need: nothing for state and plan tasks; fo
 small frame (:data:`CHECK_SIZE`) of each model they read, and once the frames of the step's start
 for ``compare = "ratio"`` tasks.  Image tasks are measured from the **step's camera** (only the
 projection — ``parallel_projection``/``parallel_scale`` — follows the state), so orbiting the view
-to look around never completes or undoes a task.  It uses its own :class:`explorer.render.Renderer`
+to look around never completes or undoes a task.  It uses its own :class:`explorer.renderer.render.Renderer`
 so the UI's big frames stay in the shared renderer's cache.
 """
 
@@ -19,7 +19,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
 
-from ..scene import Scene
+from ..core.scene import Scene
 from .model import Step, Task, TaskStatus
 from .tasks import evaluate_tasks
 
@@ -33,7 +33,7 @@ def check_renderer() -> Any:
     """The Renderer used for task checks (one per process, created on first use)."""
     global _RENDERER
     if _RENDERER is None:
-        from ..render import Renderer
+        from ..renderer.render import Renderer
 
         _RENDERER = Renderer(max_meshes=2, max_rasters=4)
     return _RENDERER
@@ -64,7 +64,7 @@ def models_needed(tasks: Sequence[Task]) -> tuple[str, ...]:
 class TaskChecker:
     """Checks one step's tasks against changing states, rendering what image tasks need.
 
-    ``size``: frame size for image tasks; ``renderer``: an :class:`explorer.render.Renderer`
+    ``size``: frame size for image tasks; ``renderer``: an :class:`explorer.renderer.render.Renderer`
     (default: one shared by every checker, separate from the UI's).
     """
 

@@ -20,7 +20,7 @@ from typing import Any
 
 
 def _size(text: str) -> tuple[int, int]:
-    from ..limits import VIEW_SIDE_RANGE
+    from ..core.limits import VIEW_SIDE_RANGE
 
     low, high = VIEW_SIDE_RANGE
     m = re.fullmatch(r"\s*(\d+)\s*[xX×]\s*(\d+)\s*", text)

@@ -24,8 +24,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from ..scene import Scene
-from ..userfiles import write_atomic
+from ..core.scene import Scene
+from ..io.userfiles import write_atomic
 from .markdown import inline_to_html, markdown_to_text
 from .model import Lesson, Step, is_lesson_id
 from .tables import merge, scene_from_table
@@ -71,7 +71,7 @@ def figure_png(scene: Scene, size: tuple[int, int], renderer: Any = None) -> byt
     """The scene's models side by side at ``size`` per panel, as PNG bytes with the scene inside."""
     from ..export.compose import caption_for, side_by_side
     from ..export.pngmeta import png_bytes
-    from ..render import default_renderer
+    from ..renderer.render import default_renderer
 
     scene = scene.with_(view=replace(scene.view, size=tuple(size)))
     frames = (renderer or default_renderer()).render_models(scene)

@@ -31,8 +31,8 @@ whose ``id`` (default: the file name without ``.md``) appeared in an earlier fol
 it — that is how a teacher's folder (``--lessons DIR``) overrides a built-in lesson — and
 ``LessonSet.notes`` says so; two files with the same id in one folder are an error.
 
-Only regular files are read (:mod:`explorer.userfiles`), and the front matter passes
-:func:`explorer.textlimits.check_toml` (keys of at most 8 dotted parts, tables and arrays
+Only regular files are read (:mod:`explorer.io.userfiles`), and the front matter passes
+:func:`explorer.io.textlimits.check_toml` (keys of at most 8 dotted parts, tables and arrays
 nested at most 8 deep) before :mod:`tomllib` parses it.
 """
 
@@ -47,9 +47,9 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from ..scenefile import SceneFileError
-from ..textlimits import TextLimitError, check_toml
-from ..userfiles import UserFileError, read_user_file
+from ..io.scenefile import SceneFileError
+from ..io.textlimits import TextLimitError, check_toml
+from ..io.userfiles import UserFileError, read_user_file
 from .model import Lesson, LessonError, LessonSet, Step, Table, Task, is_lesson_id
 from .tables import merge, scene_from_table
 from .taskspec import TaskSpecError, parse_task

@@ -129,7 +129,7 @@ _FUNCTIONS: dict[str, Callable[[Any, str, float], float]] = {
 def measure(frame: Any, name: str, region: str = "all", threshold: float = 0.9) -> float:
     """The named measure of ``frame`` in ``region``; NaN where the region shows no object.
 
-    ``frame`` is an :class:`explorer.render.Frame` (or anything with ``rgb``, ``mask`` and
+    ``frame`` is an :class:`explorer.renderer.render.Frame` (or anything with ``rgb``, ``mask`` and
     ``clipped`` arrays).
     """
     if name not in _FUNCTIONS:

@@ -13,7 +13,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-from ..scene import Scene
+from ..core.scene import Scene
 
 Table = dict[str, Any]
 TaskKind = Literal["state", "plan", "image"]
@@ -50,7 +50,7 @@ class Task:
 
     - ``"state"``: ``field`` of the scene (``material.ks``, ``lights[0].enabled``,
       ``material.ka+kd+ks`` …) compared with ``value`` by ``op``;
-    - ``"plan"``: ``field`` of the shading plan :func:`explorer.plan` makes for ``model``
+    - ``"plan"``: ``field`` of the shading plan :func:`explorer.core.plan` makes for ``model``
       (``halfway_constant``, ``lights[0].attenuation`` …);
     - ``"image"``: ``measure`` of the rendered frame of ``model`` in ``region``
       (:mod:`explorer.lessons.measures`); with ``compare = "ratio"`` divided by the same measure

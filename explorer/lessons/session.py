@@ -22,7 +22,7 @@ import os
 from collections.abc import Iterable
 from typing import Any
 
-from ..scene import Scene
+from ..core.scene import Scene
 from .checker import CHECK_SIZE, TaskChecker
 from .loader import course_dirs, load_lessons
 from .markdown import inline_to_html, markdown_to_text

@@ -1,6 +1,6 @@
 """Scene tables: the plain TOML tables a lesson writes its scenes in, merged step by step.
 
-A lesson's ``[scene]`` table has exactly the fields of a scene file (:mod:`explorer.scenefile`);
+A lesson's ``[scene]`` table has exactly the fields of a scene file (:mod:`explorer.io.scenefile`);
 each step's ``changes`` and each task's ``solution`` is a *partial* table merged onto the scene
 before it (:func:`merge`):
 
@@ -11,7 +11,7 @@ before it (:func:`merge`):
   ``lights = {1 = {enabled = true}}`` switches the second light on; the next free number
   (``{2 = {kind = "point", position = [0, 3, 3]}}``) appends a light.
 
-The merged table becomes a :class:`~explorer.scene.Scene` through the scene-file reader, so every
+The merged table becomes a :class:`~explorer.core.scene.Scene` through the scene-file reader, so every
 mistake is reported with the field's name, exactly as in a scene file.
 """
 
@@ -23,8 +23,8 @@ import re
 import tomllib
 from typing import Any
 
-from ..scene import Scene
-from ..scenefile import scene_from_string, scene_to_string
+from ..core.scene import Scene
+from ..io.scenefile import scene_from_string, scene_to_string
 
 Table = dict[str, Any]
 

@@ -26,10 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from ..lights import DirectionalLight
-from ..plan import plan as make_plan
-from ..scene import Scene
-from ..shading import attenuation
+from ..core.lights import DirectionalLight
+from ..core.plan import plan as make_plan
+from ..core.scene import Scene
+from ..core.shading import attenuation
 from .measures import REGIONS, measure
 from .model import Lesson, Step, Task, TaskStatus
 from .taskspec import (  # noqa: F401  (re-exported: the task format lives in taskspec)
@@ -127,11 +127,11 @@ def state_value(scene: Scene, field: str) -> Any:
 
 
 def scene_plan(scene: Scene, model: str) -> Any:
-    """The :class:`~explorer.plan.ShadingPlan` for ``scene`` and ``model`` (the material the
+    """The :class:`~explorer.core.plan.ShadingPlan` for ``scene`` and ``model`` (the material the
     renderer uses: with ``blinn_exponent = "matched"`` Blinn-Phong gets the matched h)."""
     material = scene.material
     if model == "blinn-phong" and scene.view.blinn_exponent == "matched":
-        from ..shading import matched_blinn_exponent
+        from ..core.shading import matched_blinn_exponent
         material = material.with_(shininess=matched_blinn_exponent(material.shininess))
     return make_plan(material, scene.lights, ambient=scene.ambient, model=model, **scene.view_kwargs())
 
@@ -288,7 +288,7 @@ def evaluate_tasks(lesson_or_step: Lesson | Step | Task | Sequence[Task], scene:
                    frames: Frames | None = None, start_frames: Frames | None = None) -> list[TaskStatus]:
     """Check the tasks of a step (or lesson) against ``scene``.
 
-    ``frames``: dict model → :class:`explorer.render.Frame` rendered from ``scene`` — only image
+    ``frames``: dict model → :class:`explorer.renderer.render.Frame` rendered from ``scene`` — only image
     tasks need them (``task.needs_frames``, ``task.models``); ``start_frames``: the same, rendered
     from the step's start scene ``step.scene`` — only ``compare = "ratio"`` tasks need them.
     Render both the same size (small is fine: 128²).  A task whose frames are missing stays open

@@ -5,7 +5,7 @@
 
 - :data:`STATE_FIELDS` — the scene's fields by path (``material.ks``, ``lights[0].position[2]``),
   plus the derived ones in :data:`DERIVED` (``material.ka+kd+ks`` …);
-- :data:`PLAN_FIELDS` — the fields of :class:`explorer.plan.ShadingPlan` (``halfway_constant`` …);
+- :data:`PLAN_FIELDS` — the fields of :class:`explorer.core.plan.ShadingPlan` (``halfway_constant`` …);
 - :data:`OPS`, :data:`COMPARES`, and the measures and regions of :mod:`explorer.lessons.measures`.
 """
 
@@ -17,7 +17,7 @@ import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from ..scene import BUILTIN_MESHES, DISPLAYS, MODELS, SHADINGS, VIEWERS
+from ..core.scene import BUILTIN_MESHES, DISPLAYS, MODELS, SHADINGS, VIEWERS
 from .measures import MEASURES, REGIONS
 from .model import Task
 

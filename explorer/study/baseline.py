@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from ..lights import PointLight
-from ..scene import Scene
+from ..core.lights import PointLight
+from ..core.scene import Scene
 from .runner import study_scene
 from .timing import CaseTimes, frame_sample, moved_camera
 
@@ -84,7 +84,7 @@ def vtk_frame(plotter: Any) -> np.ndarray:
 
 def difference_levels(ours: np.ndarray, theirs: np.ndarray,
                       mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(|ours − theirs| in 8-bit levels, mean over R, G, B as in :func:`explorer.compare.compare`,
+    """(|ours − theirs| in 8-bit levels, mean over R, G, B as in :func:`explorer.renderer.compare.compare`,
     (H, W)); (pixels compared, (H, W) bool).
 
     Compared are pixels whose 3×3 neighbourhood is covered in both images (see :data:`DIFFERENCES`).
@@ -105,7 +105,7 @@ def vtk_section(study: Any) -> None:
     Each round draws one VTK frame and one of ours, both from a fresh camera position; the
     ratio VTK/ours is the median of the per-round ratios (see :mod:`explorer.study.timing`).
     """
-    from ..meshes import build_mesh
+    from ..renderer.meshes import build_mesh
 
     config = study.config
     size, repeats = config.size, config.repeats

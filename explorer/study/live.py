@@ -4,13 +4,13 @@
 resolution, times each (median over a few frames, camera nudged between frames exactly as in
 ``explorer bench``), and measures its error against a reference:
 
-- **analytic** where :mod:`explorer.reference` has one (sphere, icosphere, torus): exact
+- **analytic** where :mod:`explorer.renderer.reference` has one (sphere, icosphere, torus): exact
   ray–surface intersection and exact normals per pixel centre, the same shading code;
 - otherwise **supersampled**: a per-pixel render of the finest version of the mesh (a built-in's
   resolution raised, see :func:`reference_mesh`) at twice the window size, averaged 2×2 down to
   the window; only pixels whose four sub-pixels are all covered are compared.
 
-It runs on its own :class:`~explorer.render.Renderer` (so it does not evict the UI's cached
+It runs on its own :class:`~explorer.renderer.render.Renderer` (so it does not evict the UI's cached
 visibility buffers) and reports progress through a callback, which can also stop it: the web UI
 runs it off its event loop and shows a progress bar.
 
@@ -28,13 +28,13 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from ..scene import MODELS, SHADINGS, MeshSpec, Scene
-from ..validation import check_choice
+from ..core.scene import MODELS, SHADINGS, MeshSpec, Scene
+from ..core.validation import check_choice
 
 #: progress(fraction in [0, 1], what is being done) → return False to stop the computation.
 Progress = Callable[[float, str], "bool | None"]
 
-#: Mesh resolution of the supersampled reference, per built-in (see :mod:`explorer.meshes`).
+#: Mesh resolution of the supersampled reference, per built-in (see :mod:`explorer.renderer.meshes`).
 REFERENCE_RESOLUTION = {"sphere": 384, "icosphere": 7, "torus": 548, "plane": 256, "cylinder": 1024}
 
 #: Largest side of the supersampled reference render (the renderer accepts up to 4096).
@@ -61,7 +61,7 @@ def accuracy_panel(scene: Scene, *, window_size: Sequence[int] | None = None,
     repeats : frames timed per row (median, min, max), 1…20; default: 3
     progress : ``progress(fraction, message)``, called after every frame; returning ``False``
         stops the work and raises :class:`PanelCancelled`.
-    renderer : a :class:`~explorer.render.Renderer`; default: the panel's own, kept between calls
+    renderer : a :class:`~explorer.renderer.render.Renderer`; default: the panel's own, kept between calls
 
     Returns
     -------
@@ -72,7 +72,7 @@ def accuracy_panel(scene: Scene, *, window_size: Sequence[int] | None = None,
     "supersampled"), ``reference_note`` (one line for people), ``triangles``, ``covered_pixels``,
     ``width``, ``height``, ``repeats``.
     """
-    from ..render import check_window_size
+    from ..renderer.render import check_window_size
     from .timing import time_cases
 
     if not isinstance(scene, Scene):
@@ -87,7 +87,7 @@ def accuracy_panel(scene: Scene, *, window_size: Sequence[int] | None = None,
     if isinstance(repeats, bool) or not isinstance(repeats, int) or not 1 <= repeats <= 20:
         raise ValueError(f"repeats must be a whole number in [1, 20], got {repeats!r}")
     if renderer is None:
-        from ..render import default_renderer
+        from ..renderer.render import default_renderer
         renderer = default_renderer("study")        # its own caches, apart from the UI's
 
     cases = [(s, m) for s in SHADINGS for m in models]
@@ -131,7 +131,7 @@ def panel_text(rows: Sequence[dict[str, Any]]) -> list[str]:
 def reference_frame(scene: Scene, model: str, size: tuple[int, int],
                     renderer: Any) -> tuple[Any, str, str]:
     """(reference frame, "analytic" | "supersampled", a note for people)."""
-    from ..reference import analytic_surface, reference
+    from ..renderer.reference import analytic_surface, reference
 
     try:
         surface = analytic_surface(scene.mesh)
@@ -153,7 +153,7 @@ def reference_mesh(mesh: Any) -> tuple[Any, str]:
 def supersampled_reference(scene: Scene, model: str, size: tuple[int, int],
                            renderer: Any) -> tuple[Any, str, str]:
     """Per-pixel render of the finest mesh at 2× the window, averaged 2×2 (box filter)."""
-    from ..frame import Frame
+    from ..renderer.frame import Frame
 
     mesh, how = reference_mesh(scene.mesh)
     factor = 2 if 2 * max(size) <= MAX_REFERENCE_SIDE else 1
@@ -169,7 +169,7 @@ def supersampled_reference(scene: Scene, model: str, size: tuple[int, int],
 
 def error_levels(frame: Any, ref: Any) -> dict[str, float]:
     """Mean, p99 and max error in 8-bit levels over the pixels both frames cover."""
-    from ..compare import compare
+    from ..renderer.compare import compare
 
     stats = compare(frame, ref)
     return {"err_mean": float(stats.mean_levels), "err_p99": float(stats.p99_levels),
@@ -195,7 +195,7 @@ class _Steps:
 
 def _triangles(mesh: Any) -> int:
     """Triangles the renderer draws for ``mesh`` (built-ins and files are cached by build_mesh)."""
-    from ..meshes import build_mesh
+    from ..renderer.meshes import build_mesh
 
     if isinstance(mesh, MeshSpec):
         return int(build_mesh(mesh).n_cells)

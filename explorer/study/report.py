@@ -11,7 +11,7 @@ folder,
 
 Times are medians over repeated frames, written "median (min–max)" in milliseconds; errors are
 in 8-bit levels (1 level = 1/255 of full scale) of |ΔE| = (|ΔR| + |ΔG| + |ΔB|)/3 on the linear,
-unclamped image (:func:`explorer.compare.compare`), over pixels both images cover.
+unclamped image (:func:`explorer.renderer.compare.compare`), over pixels both images cover.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ light's intensity) costs less, because the renderer then re-uses the terms' weig
 re-colours.  Each figure is the median over the repeated frames, with (min–max).
 
 **What the error is.** Per pixel |ΔE| = (|ΔR| + |ΔG| + |ΔB|)/3 between the frame and the
-reference, on the linear, unclamped values (`explorer.compare`), in 8-bit levels (1 level = 1/255
+reference, on the linear, unclamped values (`explorer.renderer.compare`), in 8-bit levels (1 level = 1/255
 of full white), over the pixels both cover; *mean*, *p99* (99th percentile: the worst 1 % of
 pixels, i.e. edges of highlights) and *max*."""
 
@@ -157,7 +157,7 @@ def models_text(recs: Sequence[dict[str, Any]]) -> str:
 SAVINGS_TEXT = """\
 The same per-pixel Blinn-Phong frame with one simplification at a time, against the full
 computation (two point lights with distance compensation 1/(c1 + c2·d + c3·d²), local viewer).
-The plan (`explorer.plan`) sees the simplification and skips the work: k_s = 0 → no E_s;
+The plan (`explorer.core.plan`) sees the simplification and skips the work: k_s = 0 → no E_s;
 attenuation (1, 0, 0) → no 1/(c1 + c2·d + c3·d²) per pixel; a zero-intensity light → that
 light is skipped; directional lights → l constant, no distance; and with the viewer at infinity
 as well, Blinn's h is constant (computed once per light).  The two directional rows separate

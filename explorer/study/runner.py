@@ -5,7 +5,8 @@ Sections (each a list of rows in :attr:`StudyResult.records`, columns in
 
 1. ``frontier`` — a UV sphere and a torus from a few dozen to ~300k triangles, each drawn flat,
    per-vertex and per-pixel (Phong, two point lights, local viewer); error against the analytic
-   reference (:func:`explorer.reference.reference`, statistics from :func:`explorer.compare.compare`)
+   reference (:func:`~explorer.renderer.reference.reference`, statistics from
+   :func:`~explorer.renderer.compare.compare`)
    and time per frame;
 2. ``models`` — Phong vs Blinn-Phong per pixel, with point lights and a local viewer (h per
    pixel) and with directional lights and the viewer at infinity (Blinn's constant h);
@@ -33,9 +34,9 @@ from typing import Any
 
 import numpy as np
 
-from ..lights import DirectionalLight, PointLight
-from ..material import Material
-from ..scene import Camera, MeshSpec, Scene
+from ..core.lights import DirectionalLight, PointLight
+from ..core.material import Material
+from ..core.scene import Camera, MeshSpec, Scene
 from .timing import CaseTimes, time_cases
 
 
@@ -128,7 +129,7 @@ def study_scene(surface: str, resolution: int) -> Scene:
 
 def mesh_counts(scene: Scene, frame: Any) -> dict[str, int]:
     """Triangles and vertices of the mesh; covered pixels and the points a shading mode shades."""
-    from ..meshes import build_mesh
+    from ..renderer.meshes import build_mesh
 
     mesh = build_mesh(scene.mesh)
     corners = np.asarray(mesh.faces).reshape(-1, 4)[:, 1:]
@@ -141,7 +142,7 @@ def mesh_counts(scene: Scene, frame: Any) -> dict[str, int]:
 
 def error_columns(frame: Any, ref: Any) -> dict[str, float]:
     """Mean, p99 and max error in 8-bit levels over the pixels both images cover."""
-    from ..compare import compare
+    from ..renderer.compare import compare
 
     stats = compare(frame, ref)
     return {"err_mean": float(stats.mean_levels), "err_p99": float(stats.p99_levels),
@@ -166,10 +167,10 @@ class Group:
 
 
 class Study:
-    """Runs the sections of a :class:`StudyConfig` on one :class:`~explorer.render.Renderer`."""
+    """Runs the sections of a :class:`StudyConfig` on one :class:`~explorer.renderer.render.Renderer`."""
 
     def __init__(self, config: StudyConfig, progress: Callable[[str], None] = lambda label: None) -> None:
-        from ..render import Renderer
+        from ..renderer.render import Renderer
 
         self.config = config
         self.renderer = Renderer()
@@ -262,7 +263,7 @@ class Study:
 
     def frontier_rows(self, groups: Sequence[Group]) -> None:
         """Rows of section 1, with each frame's error against the analytic reference."""
-        from ..reference import reference
+        from ..renderer.reference import reference
 
         refs: dict[str, Any] = {}
         for g in groups:
@@ -316,7 +317,7 @@ def run_study(config: StudyConfig, progress: Callable[[str], None] = lambda labe
 SCENE_TEXT = ("material C_d = (0.9, 0.45, 0.25), k_a = 0.1, k_d = 0.6, k_s = 0.3, h = 40, white "
               "specular colour; two white point lights (intensity 1 and 0.4, no attenuation unless "
               "a section says otherwise); ambient light white, intensity 1; viewer local unless "
-              "said otherwise; unit sphere (UV) and torus R = 1, r = 0.35 from `explorer.meshes`.")
+              "said otherwise; unit sphere (UV) and torus R = 1, r = 0.35 from `explorer.renderer.meshes`.")
 
 
 def _load() -> float | None:

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from ..scene import Camera, Scene
+from ..core.scene import Camera, Scene
 
 #: Degrees the camera orbits per step between two timed frames (the image barely changes).
 ORBIT_STEP_DEGREES = 0.1

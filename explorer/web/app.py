@@ -29,7 +29,7 @@ from trame.ui.vuetify3 import VAppLayout
 from trame.widgets import client, html
 from trame.widgets import vuetify3 as v3
 
-from ..scene import Scene
+from ..core.scene import Scene
 from . import files, views
 from .access import Access
 from .panels import Panel, plugin_panels, tip

@@ -3,7 +3,7 @@
 :func:`couple` runs before :func:`explorer.web.state.scene_from_state`: it turns what the user
 moved into the values of the controls that follow it (h from its log slider; the resolution
 slider to the new mesh's default; under the consistency lock the other coefficients, via
-:func:`explorer.balance`).  It changes nothing in place and keeps no state: the session passes its
+:func:`explorer.core.balance`).  It changes nothing in place and keeps no state: the session passes its
 lock in and keeps the one that comes back only if the whole change is accepted, so a refused
 change leaves the lock exactly as it was.
 """
@@ -14,9 +14,9 @@ import math
 from collections.abc import Collection, Mapping
 from typing import Any, NamedTuple
 
-from ..balance import balance
-from ..limits import RESOLUTION_RANGES
-from ..meshes import DEFAULT_RESOLUTION
+from ..core.balance import balance
+from ..core.limits import RESOLUTION_RANGES
+from ..renderer.meshes import DEFAULT_RESOLUTION
 from .state import LOCKS, StateError, _choice, _is_number, _number
 
 

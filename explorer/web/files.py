@@ -1,8 +1,8 @@
 """Files in and out of the page: screenshot PNG, scene TOML, scene links, uploaded meshes and scenes.
 
 Everything that arrives from the browser is checked before use: a size limit, the file type, and
-then the project's own parsers (:mod:`explorer.scenefile`, :mod:`explorer.export.pngmeta`,
-:func:`explorer.meshes.build_mesh`) — nothing in a file is executed.  A refused file leaves the
+then the project's own parsers (:mod:`explorer.io.scenefile`, :mod:`explorer.export.pngmeta`,
+:func:`explorer.renderer.meshes.build_mesh`) — nothing in a file is executed.  A refused file leaves the
 session exactly as it was and the reason is shown in the page.
 
 An uploaded mesh is written to a private temporary folder as ``<id><ext>``, where ``id`` is a
@@ -29,9 +29,10 @@ from dataclasses import dataclass
 from typing import Any
 from urllib.parse import parse_qs
 
+from ..core.scene import MeshSpec, Scene
+
 # the caps live with the reader, so that `explorer render` refuses the same files (re-exported here)
-from ..meshfile import MAX_MESH_BYTES, MAX_MESH_TRIANGLES, MESH_EXTENSIONS  # noqa: F401
-from ..scene import MeshSpec, Scene
+from ..io.meshfile import MAX_MESH_BYTES, MAX_MESH_TRIANGLES, MESH_EXTENSIONS  # noqa: F401
 from .state import StateError
 
 #: Largest scene file (TOML or PNG with an embedded scene) accepted.
@@ -107,20 +108,20 @@ def screenshot_png(frames: Mapping[str, Any], *, show_diff: bool, show_clipped: 
 
 def scene_toml(scene: Scene) -> str:
     """The scene as a TOML scene file (an uploaded mesh named by its reference, see :func:`page_scene`)."""
-    from ..scenefile import scene_to_string
+    from ..io.scenefile import scene_to_string
 
     return scene_to_string(page_scene(scene))
 
 
 def link_param(scene: Scene) -> str:
     """The ``?scene=`` parameter of the share link (and the page's ``shown_param``) for ``scene``:
-    :func:`explorer.scenefile.scene_to_url_param` of :func:`page_scene`, so no server path leaves.
+    :func:`explorer.io.scenefile.scene_to_url_param` of :func:`page_scene`, so no server path leaves.
 
-    >>> from explorer.scenefile import scene_to_url_param
+    >>> from explorer.io.scenefile import scene_to_url_param
     >>> link_param(Scene()) == scene_to_url_param(Scene())
     True
     """
-    from ..scenefile import scene_to_url_param
+    from ..io.scenefile import scene_to_url_param
 
     return scene_to_url_param(page_scene(scene))
 
@@ -173,7 +174,7 @@ def public_message(text: str) -> str:
 def scene_from_upload(file: Any) -> Scene:
     """A scene from an uploaded TOML scene file or a PNG that carries one (mesh: see :func:`_from_page`)."""
     from ..export.pngmeta import is_png, read_scene
-    from ..scenefile import scene_from_string
+    from ..io.scenefile import scene_from_string
 
     name, content = file_content(file, "scene file", MAX_SCENE_BYTES)
     try:
@@ -193,7 +194,7 @@ def scene_from_upload(file: Any) -> Scene:
 
 def scene_from_link(search: Any) -> Scene | None:
     """The scene in a page address's query (``?scene=…``), or None if there is none."""
-    from ..scenefile import scene_from_url_param
+    from ..io.scenefile import scene_from_url_param
 
     if not isinstance(search, str) or len(search) > 70_000:
         raise StateError("the page address is not a scene link")
@@ -247,11 +248,11 @@ def save_mesh_upload(file: Any) -> tuple[str, str]:
 def check_mesh_file(path: str, name: str) -> MeshSpec:
     """Read and validate a stored mesh (worker thread); forget and remove the file and raise if it
     is no good.  The message names the file by ``name`` (the browser's), never by ``path``."""
-    from ..meshes import build_mesh
+    from ..renderer.meshes import build_mesh
 
     spec = MeshSpec(path=path)
     try:
-        build_mesh(spec)          # parsed in a child process (explorer.meshfile); cached for rendering
+        build_mesh(spec)          # parsed in a child process (explorer.io.meshfile); cached for rendering
     except Exception as exc:   # noqa: BLE001 - VTK readers fail in many ways; all mean "not a mesh"
         message = public_message(str(exc)).replace(repr(path), repr(name)).replace(path, name)
         _forget(path)

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from ..scene import Scene
+from ..core.scene import Scene
 from .plots import svg_data_url
 
 

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from ..scene import Camera
+from ..core.scene import Camera
 
 #: Degrees of turn per pixel of drag.
 DEGREES_PER_PIXEL = 0.4

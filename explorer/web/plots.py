@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..shading import attenuation
+from ..core.shading import attenuation
 
 WIDTH, HEIGHT = 280, 140
 LEFT, RIGHT, TOP, BOTTOM = 34, 8, 10, 28

@@ -3,7 +3,7 @@
 The views are plain ``<img>`` elements bound to JPEG data URLs in the trame state — measured on
 this machine the lowest-latency way to get a numpy image into the browser (≈ 1 ms to encode a
 512² JPEG; PNG is kept for the lossless screenshot export).  Nothing here computes lighting: the
-pixels come from :class:`explorer.render.Frame`, the heat-map from :mod:`explorer.export.compose`.
+pixels come from :class:`explorer.renderer.render.Frame`, the heat-map from :mod:`explorer.export.compose`.
 """
 
 from __future__ import annotations

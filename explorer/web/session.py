@@ -15,11 +15,11 @@ from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from ..lights import PointLight
-from ..limits import RESOLUTION_RANGES
-from ..scene import BUILTIN_MESHES, MeshSpec, Scene
-from ..shading import matched_blinn_exponent
-from ..validation import shown
+from ..core.lights import PointLight
+from ..core.limits import RESOLUTION_RANGES
+from ..core.scene import BUILTIN_MESHES, MeshSpec, Scene
+from ..core.shading import matched_blinn_exponent
+from ..core.validation import shown
 from . import files, present
 from .coupling import couple, h_to_slider
 from .orbit import drag, zoom
@@ -252,7 +252,7 @@ class Session:
 
     def _render(self, job: FrameJob) -> tuple[FrameJob, dict[str, Any], dict[str, Any]]:
         if self._renderer is None:
-            from ..render import Renderer
+            from ..renderer.render import Renderer
             self._renderer = Renderer()
         scene = job.scene
         frames = self._renderer.render_models(scene, models=scene.view.models,
@@ -308,7 +308,7 @@ class Session:
         """[d_near, d_far] from each point light to the mesh's vertices (cached per mesh and lights)."""
         import numpy as np
 
-        from ..meshes import build_mesh
+        from ..renderer.meshes import build_mesh
 
         key = (scene.mesh, tuple(getattr(light, "position", None) for light in scene.lights))
         if key not in self._ranges:

@@ -4,7 +4,7 @@ The page keeps flat, JSON-friendly keys (``ks``, ``h``, ``l0_azimuth`` …).  :f
 turns a scene into those keys; :func:`scene_from_state` turns them back, validating the type and
 range of every value and raising :class:`StateError` (a ``ValueError``) that names the control,
 what it got and what is allowed.  Nothing is half-changed: either a whole new scene comes out or
-the error does.  The ranges are the core's own (:mod:`explorer.limits`), so every scene the core
+the error does.  The ranges are the core's own (:mod:`explorer.core.limits`), so every scene the core
 accepts has every control in range; the view size is the scene's (a side, or ``"WIDTHxHEIGHT"``).
 
 Controls the user did not touch keep the *exact* values of the ``base`` scene (a colour picker
@@ -23,22 +23,22 @@ import re
 from collections.abc import Collection, Mapping
 from typing import Any
 
-from ..lights import MAX_INTENSITY, AmbientLight, DirectionalLight, PointLight
-from ..limits import (
+from ..core.lights import MAX_INTENSITY, AmbientLight, DirectionalLight, PointLight
+from ..core.limits import (
     MAX_LIGHT_DISTANCE,
     MAX_LIGHTS,
     VIEW_SIDE_RANGE,
     check_view_size,
     resolution_range,
 )
-from ..material import MAX_SHININESS, Material
-from ..meshes import DEFAULT_RESOLUTION
-from ..scene import BUILTIN_MESHES, DISPLAYS, SHADINGS, VIEWERS, MeshSpec, Scene, ViewOptions
-from ..validation import shown
+from ..core.material import MAX_SHININESS, Material
+from ..core.scene import BUILTIN_MESHES, DISPLAYS, SHADINGS, VIEWERS, MeshSpec, Scene, ViewOptions
+from ..core.validation import shown
+from ..renderer.meshes import DEFAULT_RESOLUTION
 
-#: Lights the page offers: as many as a scene may hold (:data:`explorer.limits.MAX_LIGHTS`).
+#: Lights the page offers: as many as a scene may hold (:data:`explorer.core.limits.MAX_LIGHTS`).
 LIGHT_SLOTS = MAX_LIGHTS
-#: Consistency locks: off, k_a + k_d + k_s = 1, k_d + k_s constant (see :func:`explorer.balance`).
+#: Consistency locks: off, k_a + k_d + k_s = 1, k_d + k_s constant (see :func:`explorer.core.balance`).
 LOCKS: tuple[str, ...] = ("off", "sum-to-one", "kd+ks-constant")
 #: Square view sizes the menu offers (pixels per side); the page accepts any size the core does.
 SIZES: tuple[int, ...] = (256, 384, 512, 640, 768)

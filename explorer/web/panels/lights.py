@@ -1,6 +1,6 @@
 """Lights card: up to four point or directional lights, their attenuation, and the ambient light.
 
-The number of lights and the largest distance are the core's (:mod:`explorer.limits`).
+The number of lights and the largest distance are the core's (:mod:`explorer.core.limits`).
 """
 
 from __future__ import annotations

@@ -44,7 +44,7 @@ def exponent_control() -> None:
 
 
 def consistency_lock() -> None:
-    """The lecture's consistency rule as a lock on the three sliders (via explorer.balance)."""
+    """The lecture's consistency rule as a lock on the three sliders (via explorer.core.balance)."""
     toggle("lock", [("off", "off"), ("sum-to-one", "k_a+k_d+k_s = 1"), ("kd+ks-constant", "k_d+k_s const")],
            "Consistency: “k_a + k_d + k_s = 1” avoids overflow; for HDR it is enough to keep "
            "k_d + k_s constant. Moving one slider adjusts the others.",

@@ -5,8 +5,8 @@ from __future__ import annotations
 from trame.widgets import html
 from trame.widgets import vuetify3 as v3
 
-from ...limits import VIEW_SIDE_RANGE
-from ...scene import BUILTIN_MESHES
+from ...core.limits import VIEW_SIDE_RANGE
+from ...core.scene import BUILTIN_MESHES
 from ..files import MAX_MESH_BYTES, MESH_EXTENSIONS
 from . import note, select, slider, switch, tip, toggle
 

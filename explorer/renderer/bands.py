@@ -25,14 +25,14 @@ import threading
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 
-from . import vectors
+from ..core import vectors
 
 #: Fewer pixels than this per band are done on one thread: handing work over costs ~0.1 ms.
 MIN_BAND = 16384
 
 #: Items per block when several threads share the work: each numpy call then computes long
 #: enough (a few hundred µs) that the threads seldom wait for the GIL.  (One thread alone is
-#: fastest with :data:`explorer.vectors.CHUNK`-sized blocks, which stay in its L2 cache.)
+#: fastest with :data:`explorer.core.vectors.CHUNK`-sized blocks, which stay in its L2 cache.)
 BAND_BLOCK = 32768
 
 #: At most this many threads by default (beyond it, memory bandwidth, not cores, limits).

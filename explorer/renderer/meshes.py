@@ -24,7 +24,7 @@ airplane, nut, ant, hills   PyVista's bundled examples, scaled to fit the unit s
 ========== ============================================== ==================
 
 The sphere and the torus carry their exact normals (the analytic reference of
-:mod:`explorer.reference` uses the same surfaces).  Nothing here downloads anything.
+:mod:`explorer.renderer.reference` uses the same surfaces).  Nothing here downloads anything.
 """
 
 from __future__ import annotations
@@ -34,13 +34,13 @@ from typing import Any
 
 import numpy as np
 
-from .scene import BUILTIN_MESHES, MeshSpec
+from ..core.scene import BUILTIN_MESHES, MeshSpec
 
 #: Dihedral angle (degrees) above which compute_normals splits a vertex: cube edges (90°) are
 #: sharp, a 32-facet cylinder's side (11.25°) and a UV sphere's stay smooth.
 FEATURE_ANGLE = 30.0
 
-#: Geometry of the analytic built-ins (shared with :mod:`explorer.reference`).
+#: Geometry of the analytic built-ins (shared with :mod:`explorer.renderer.reference`).
 SPHERE_RADIUS = 1.0
 TORUS_RING_RADIUS = 1.0      # R: centre of the tube to the axis
 TORUS_TUBE_RADIUS = 0.35     # r: radius of the tube
@@ -58,7 +58,7 @@ EXAMPLE_LOADERS = {"airplane": "load_airplane", "nut": "load_nut", "ant": "load_
 def build_mesh(mesh: Any) -> Any:
     """A triangle-only ``pyvista.PolyData`` with unit ``Normals`` point data, ready to render.
 
-    ``mesh`` is a :class:`~explorer.scene.MeshSpec` (built-in name or file path), a built-in
+    ``mesh`` is a :class:`~explorer.core.scene.MeshSpec` (built-in name or file path), a built-in
     name, or any PyVista dataset.  Built-ins and files are cached (treat the result as
     read-only); a PyVista mesh is never modified (a new mesh is returned).
 
@@ -156,13 +156,13 @@ def read_mesh_file(path: str, *, name: str | None = None) -> Any:
     triangles, with the file's ``Normals`` point data if it has them.
 
     The file is parsed in a child process with a memory and a time limit after its header counts
-    were checked (:mod:`explorer.meshfile`): a malformed or forged file raises ``ValueError``
+    were checked (:mod:`explorer.io.meshfile`): a malformed or forged file raises ``ValueError``
     naming it (as ``name``, default ``path``) and never crashes or bloats this process.  A file
     without triangles gives its points alone, which :func:`prepare` refuses as "no surface".
     """
     import pyvista as pv
 
-    from .meshfile import read
+    from ..io.meshfile import read
 
     arrays = read(path, name=name)
     if len(arrays.triangles) == 0:

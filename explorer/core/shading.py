@@ -201,7 +201,7 @@ def shade(points: np.ndarray, normals: np.ndarray, material: Material,
     Parameters
     ----------
     points, normals : (N, 3) arrays, float32 or float64
-        Surface points (every coordinate within ±:data:`~explorer.validation.MAX_COORDINATE`) and
+        Surface points (every coordinate within ±:data:`~explorer.core.validation.MAX_COORDINATE`) and
         normals (normalized here; zero normals give ambient only).
     material : Material
     lights : list of PointLight / DirectionalLight
@@ -251,7 +251,7 @@ def shade_columns_models(plans: Sequence[ShadingPlan], position: Columns,
     point's geometry — n, v, l, d, n·l, f_att and the diffuse terms — is computed once and shared,
     only the specular lobes are evaluated per plan.  Returns one (N, 3) array per plan.
 
-    ``chunk``: points per block (default :data:`~explorer.vectors.CHUNK`; threads sharing the
+    ``chunk``: points per block (default :data:`~explorer.core.vectors.CHUNK`; threads sharing the
     GIL want larger blocks).
     """
     plans = list(plans)
@@ -278,7 +278,7 @@ def _same_geometry(p: ShadingPlan, q: ShadingPlan) -> bool:
 
 def _shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int, blocks: Iterable[Block],
                   chunk: int = CHUNK) -> np.ndarray | list[np.ndarray]:
-    """:func:`explorer.evaluate.shade_blocks`, the block-by-block evaluation of E.  That module is
+    """:func:`explorer.core.evaluate.shade_blocks`, the block-by-block evaluation of E.  That module is
     built from the formulas of this one, so it is imported here, on first use, not at the top."""
     from .evaluate import shade_blocks
     return shade_blocks(plans, n_pts, blocks, chunk)

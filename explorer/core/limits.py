@@ -24,7 +24,7 @@ triangles (mesh files)    at most 1 000 000            the built-ins at their li
 ========================= ============================ ============================================
 
 These are limits for *scenes*.  :func:`explorer.shade` takes raw arrays and light objects and
-keeps accepting coordinates up to :data:`explorer.validation.MAX_COORDINATE` (10¹⁵⁰): the hard
+keeps accepting coordinates up to :data:`explorer.core.validation.MAX_COORDINATE` (10¹⁵⁰): the hard
 cases of the shading core are tested there.
 
 A sphere of resolution 1 or 2 is drawn as 3 (as always); its range starts at 1 because scene
@@ -50,7 +50,7 @@ from .validation import Vector3, check_vector, shown
 RESOLUTION_RANGES: dict[str, tuple[int, int]] = {"sphere": (1, 512), "icosphere": (1, 7),
                                                  "torus": (3, 600), "plane": (1, 512),
                                                  "cylinder": (3, 1024)}
-#: What the resolution counts, per mesh (see :mod:`explorer.meshes`).
+#: What the resolution counts, per mesh (see :mod:`explorer.renderer.meshes`).
 RESOLUTION_MEANING: dict[str, str] = {"sphere": "θ = φ resolution", "icosphere": "subdivisions",
                                       "torus": "segments around the ring",
                                       "plane": "cells along each side", "cylinder": "facets"}

@@ -152,7 +152,7 @@ class AmbientLight:
 
 Light = PointLight | DirectionalLight
 
-# MAX_LIGHTS (imported above from :mod:`explorer.limits`) is the most lights a scene, the page
+# MAX_LIGHTS (imported above from :mod:`explorer.core.limits`) is the most lights a scene, the page
 # and one call of shade() take.
 
 
@@ -163,7 +163,7 @@ def _check_enabled(value: object) -> None:
 
 def check_lights(lights: object) -> tuple[Light, ...]:
     """Return ``lights`` as a tuple, checking each is a PointLight or DirectionalLight and that
-    there are at most :data:`~explorer.limits.MAX_LIGHTS` (positions: anything finite)."""
+    there are at most :data:`~explorer.core.limits.MAX_LIGHTS` (positions: anything finite)."""
     if isinstance(lights, (PointLight, DirectionalLight)):
         lights = (lights,)
     if not isinstance(lights, (list, tuple)):
@@ -178,7 +178,7 @@ def check_lights(lights: object) -> tuple[Light, ...]:
 
 def check_scene_lights(lights: object) -> tuple[Light, ...]:
     """:func:`check_lights`, and every point light of a *scene* within
-    :data:`~explorer.limits.MAX_LIGHT_DISTANCE` of the origin (``shade()`` takes farther ones).
+    :data:`~explorer.core.limits.MAX_LIGHT_DISTANCE` of the origin (``shade()`` takes farther ones).
 
     >>> check_scene_lights([PointLight(position=(0, 0, 2e4))])
     Traceback (most recent call last):

@@ -2,9 +2,9 @@
 
 For the built-in sphere (|p| = R) and torus ((√(x²+y²) − R)² + z² = r²) every pixel centre's ray is
 intersected with the exact surface, the exact normal is taken there, and the lecture's model is
-evaluated by the same :func:`explorer.shading.shade_columns` as the renderer.  What remains between
+evaluated by the same :func:`explorer.core.shading.shade_columns` as the renderer.  What remains between
 a rendered frame and the reference is therefore the error of the triangle mesh and of the shading
-frequency alone (:func:`explorer.compare.compare`).
+frequency alone (:func:`explorer.renderer.compare.compare`).
 
 - rays: the same as the renderer's (the inverse of VTK's composite projection of the camera);
 - sphere: t = −b ∓ √(b² − c) with b = d·(o − c₀), c = |o − c₀|² − R² (|d| = 1);
@@ -17,22 +17,20 @@ frequency alone (:func:`explorer.compare.compare`).
 
 from __future__ import annotations
 
-import sys
 import time
-import types
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from ..core.scene import MODELS, MeshSpec, Scene
+from ..core.shading import shade_columns
+from ..core.validation import check_choice
 from .frame import Frame, PixelSample
 from .meshes import SPHERE_RADIUS, TORUS_RING_RADIUS, TORUS_TUBE_RADIUS, sphere_normals, torus_normals
 from .raster import CameraMatrices, camera_matrices
 from .rays import pixel_rays
 from .render import check_window_size, shading_plan
-from .scene import MODELS, MeshSpec, Scene
-from .shading import shade_columns
-from .validation import check_choice
 
 #: Meshes with an analytic reference, and the exact surface each one approximates.
 ANALYTIC_SURFACES = {"sphere": "sphere", "icosphere": "sphere", "torus": "torus"}
@@ -53,7 +51,7 @@ def analytic_surface(mesh: Any) -> str:
 
 def reference(scene: Scene, model: str | None = None,
               window_size: Sequence[int] | None = None) -> Frame:
-    """The exact image of ``scene`` (sphere or torus): a :class:`~explorer.frame.Frame` with
+    """The exact image of ``scene`` (sphere or torus): a :class:`~explorer.renderer.frame.Frame` with
     ``shading="reference"``; ``model`` and ``window_size`` default to ``scene.view``."""
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an explorer.Scene, got {type(scene).__name__}")
@@ -170,14 +168,3 @@ def _enter_sphere(o: np.ndarray, d: np.ndarray, radius: float) -> np.ndarray:
     far = -b + root
     enter = np.maximum(-b - root, 0.0)
     return np.where((disc > 0) & (far > 0), enter, np.inf)
-
-
-class _CallableModule(types.ModuleType):
-    """``ex.reference(scene)`` works even after ``import explorer.reference`` bound the module."""
-
-    def __call__(self, scene: Scene, model: str | None = None,
-                 window_size: Sequence[int] | None = None) -> Frame:
-        return reference(scene, model, window_size)
-
-
-sys.modules[__name__].__class__ = _CallableModule

@@ -10,7 +10,7 @@ the web page or a scene therefore never meets VTK inside the caller:
    larger than the file's size can hold (PLY, legacy VTK, binary STL, VTK XML) — nothing is
    allocated from a count;
 2. :func:`read` parses the file with ``pv.read`` in a short-lived child process
-   (``python -m explorer.meshfile``, never a fork of a threaded server) under a memory limit
+   (``python -m explorer.io.meshfile``, never a fork of a threaded server) under a memory limit
    (``RLIMIT_AS``) and a time limit; the child hands back plain arrays only — points, triangle
    ids, optional point normals — as ``.npy`` files in a private temporary folder, read with
    ``allow_pickle=False``.  A crash, the memory or time limit, or a reader error becomes one
@@ -34,11 +34,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .limits import MAX_TRIANGLES
+from ..core.limits import MAX_TRIANGLES
 
 #: Largest mesh file accepted from the browser (the command line reads any size).
 MAX_MESH_BYTES = 20 * 1024 * 1024
-#: Most triangles a mesh may have (one number for every route: :mod:`explorer.limits`).
+#: Most triangles a mesh may have (one number for every route: :mod:`explorer.core.limits`).
 MAX_MESH_TRIANGLES = MAX_TRIANGLES
 #: Most points a file may declare (a triangle soup of MAX_MESH_TRIANGLES has 3 per triangle).
 MAX_MESH_POINTS = 3 * MAX_MESH_TRIANGLES
@@ -286,11 +286,11 @@ _HEADER_CHECKS = {".ply": _ply_problem, ".vtk": _vtk_problem, ".stl": _stl_probl
 # --- the child process --------------------------------------------------------------------------
 
 def _run_child(path: str, name: str, folder: str, memory: int, seconds: float) -> None:
-    """Run ``python -m explorer.meshfile`` on ``path``; raise the one ValueError for any failure."""
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    """Run ``python -m explorer.io.meshfile`` on ``path``; raise the one ValueError for any failure."""
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
            "PYTHONPATH": os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)}
-    command = [sys.executable, "-m", "explorer.meshfile", path, folder, str(memory), str(seconds)]
+    command = [sys.executable, "-m", "explorer.io.meshfile", path, folder, str(memory), str(seconds)]
     try:
         with open(os.path.join(folder, _STDERR_FILE), "wb") as err:
             done = subprocess.run(command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
@@ -397,7 +397,7 @@ def _parse(path: str) -> dict[str, np.ndarray]:
 
 
 def _child(argv: list[str]) -> int:
-    """``python -m explorer.meshfile PATH FOLDER MEMORY SECONDS``: write the arrays or error.txt."""
+    """``python -m explorer.io.meshfile PATH FOLDER MEMORY SECONDS``: write the arrays or error.txt."""
     path, folder, memory, seconds = argv[0], argv[1], int(argv[2]), float(argv[3])
     _limit_self(memory, seconds)
     try:

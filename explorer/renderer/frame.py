@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from .scene import DISPLAYS
-from .validation import check_choice
+from ..core.scene import DISPLAYS
+from ..core.validation import check_choice
 
 
 @dataclass(frozen=True, eq=False)

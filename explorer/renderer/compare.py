@@ -14,8 +14,6 @@ separately.
 
 from __future__ import annotations
 
-import sys
-import types
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,13 +82,3 @@ def compare(frame: Frame, reference: Frame) -> ErrorStats:
                       only_frame=int((frame.mask & ~reference.mask).sum()),
                       only_reference=int((reference.mask & ~frame.mask).sum()),
                       error=error, mask=both)
-
-
-class _CallableModule(types.ModuleType):
-    """``ex.compare(a, b)`` works even after ``import explorer.compare`` bound the module."""
-
-    def __call__(self, frame: Frame, reference: Frame) -> ErrorStats:
-        return compare(frame, reference)
-
-
-sys.modules[__name__].__class__ = _CallableModule

@@ -1,22 +1,22 @@
 """From the visibility buffer back to surface points: rays, barycentrics, interpolated attributes.
 
-For every covered pixel we know *which* triangle is seen (:mod:`explorer.raster`); here we find
+For every covered pixel we know *which* triangle is seen (:mod:`explorer.renderer.raster`); here we find
 *where* on it, exactly:
 
 1. the ray through the pixel centre (col + ½, row + ½) comes from the inverse of VTK's composite
-   projection matrix, so it is the ray VTK rasterized (:mod:`explorer.rays`);
+   projection matrix, so it is the ray VTK rasterized (:mod:`explorer.renderer.rays`);
 2. Möller–Trumbore intersects it with the triangle: p = o + t·d = w₀·p₀ + w₁·p₁ + w₂·p₂ with
    barycentric weights w₀ = 1 − w₁ − w₂;
 3. the normal is interpolated, n = w₀·n₀ + w₁·n₁ + w₂·n₂ (Phong shading re-normalizes it in
-   :func:`explorer.shading.shade_columns`), and flipped where it faces away from the camera
+   :func:`explorer.core.shading.shade_columns`), and flipped where it faces away from the camera
    (two-sided lighting: n·(−d) < 0 → n := −n).
 
 The ray is affine in the pixel's NDC (x, y), so per triangle Möller–Trumbore's determinant and
-numerators are affine maps of (x, y) (:func:`explorer.kernels.triangle_maps`): they are set up
+numerators are affine maps of (x, y) (:func:`explorer.renderer.kernels.triangle_maps`): they are set up
 once per visible triangle, and per pixel only their three coefficients are read and evaluated.
-Both steps are compiled loops (:mod:`explorer.kernels`); the results are kept structure-of-arrays
+Both steps are compiled loops (:mod:`explorer.renderer.kernels`); the results are kept structure-of-arrays
 — one float64 column per coordinate — and the per-pixel work runs in bands over the cores
-(:mod:`explorer.bands`).
+(:mod:`explorer.renderer.bands`).
 
 Barycentrics are not clamped: where VTK's rasterizer and the exact ray disagree on a shared
 edge (a tie within its sub-pixel precision) a weight can be slightly negative, which
@@ -32,11 +32,11 @@ from typing import Any
 
 import numpy as np
 
+from ..core.vectors import Columns, dot_columns
 from . import kernels
 from .bands import serial
 from .raster import CameraMatrices
 from .rays import Rays, camera_rays, ndc_axes
-from .vectors import Columns, dot_columns
 
 #: |d·N̂| below this fraction of max|d| (the ray within ~1e-12 rad of the triangle's plane) means
 #: the ray runs along it: such pixels (a triangle seen exactly edge-on, or a degenerate one, N = 0)
@@ -81,7 +81,7 @@ class TriangleTable:
 
 
 def triangle_table(mesh: Any) -> TriangleTable:
-    """Build the tables from a mesh prepared by :func:`explorer.meshes.build_mesh`."""
+    """Build the tables from a mesh prepared by :func:`explorer.renderer.meshes.build_mesh`."""
     points = np.asarray(mesh.points, dtype=np.float64)
     corners = np.asarray(mesh.faces, dtype=np.int64).reshape(-1, 4)[:, 1:]
     normals = np.asarray(mesh.point_data["Normals"], dtype=np.float64)
@@ -148,7 +148,8 @@ def coverage(ids: np.ndarray, n_triangles: int) -> Coverage:
     return Coverage(shape=ids.shape, pixel=pixel, triangle=triangle, faces=faces, local=local)
 
 
-#: Runs ``job(block)`` over blocks covering ``range(n)``: :class:`explorer.bands.Bands` or ``serial``.
+#: Runs ``job(block)`` over blocks covering ``range(n)``: :class:`~explorer.renderer.bands.Bands` or
+#: ``serial``.
 BandRunner = Callable[..., None]
 
 
@@ -156,7 +157,7 @@ BandRunner = Callable[..., None]
 class Reconstruction:
     """What each covered pixel sees: on first use, its barycentric weights w₀, w₁, w₂, its
     position p and its two-sided normal n (unnormalized) — each computed band by band by the
-    loops of :mod:`explorer.kernels`.
+    loops of :mod:`explorer.renderer.kernels`.
 
     ``inv_det``: 1/det of each pixel's ray and triangle, 0 where the ray runs along the triangle
     (|det| <= ``min_det``): those pixels, listed in ``along``, take their triangle's centroid.
@@ -212,8 +213,8 @@ class Reconstruction:
         return self._surface()[1]
 
     def maps(self, *, surface: bool) -> np.ndarray:
-        """The per-triangle affine maps of the visible triangles (:func:`explorer.kernels.triangle_maps`):
-        the :data:`~explorer.kernels.SURFACE_MAPS` or the :data:`~explorer.kernels.WEIGHT_MAPS`."""
+        """The per-triangle affine maps of the visible triangles (:func:`~.kernels.triangle_maps`):
+        the :data:`~.kernels.SURFACE_MAPS` or the :data:`~.kernels.WEIGHT_MAPS`."""
         key = "surface maps" if surface else "weight maps"
         if key not in self._cache:
             self._cache[key] = kernels.triangle_maps(self.cover.faces, self.table.frames,

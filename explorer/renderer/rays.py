@@ -2,7 +2,7 @@
 
 Pixel (row, col) has its centre at NDC x = 2(col + ½)/W − 1, y = 1 − 2(row + ½)/H (row 0 at
 the top, y up).  Its ray o + t·d comes from the inverse of VTK's composite projection matrix, and
-both o and d are *affine* functions of (x, y) — which is what lets :mod:`explorer.reconstruct`
+both o and d are *affine* functions of (x, y) — which is what lets :mod:`explorer.renderer.reconstruct`
 write barycentrics as ratios of affine maps per triangle.
 """
 
@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.vectors import Columns
 from .raster import CameraMatrices
-from .vectors import Columns
 
 
 def ndc_axes(width: int, height: int) -> tuple[np.ndarray, np.ndarray]:

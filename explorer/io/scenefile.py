@@ -1,17 +1,17 @@
-"""Scene files: a whole :class:`~explorer.scene.Scene` as human-editable TOML, text or a link.
+"""Scene files: a whole :class:`~explorer.core.scene.Scene` as human-editable TOML, text or a link.
 
 ``load_scene(path)`` / ``save_scene(scene, path)`` read and write files; ``scene_to_string``
-(:mod:`explorer.scenewriter`) / ``scene_from_string`` do the same with text (the payload of a
+(:mod:`explorer.io.scenewriter`) / ``scene_from_string`` do the same with text (the payload of a
 PNG text chunk), and
 ``scene_to_url_param`` / ``scene_from_url_param`` pack that text into a short link
-(zlib + URL-safe base64; :mod:`explorer.scenelink`).  Saving and loading round-trip exactly.
+(zlib + URL-safe base64; :mod:`explorer.io.scenelink`).  Saving and loading round-trip exactly.
 
 Reading only parses TOML (:mod:`tomllib`): nothing in a file is executed.  Before the parser
-sees the text, :func:`explorer.textlimits.check_toml` refuses text longer than
+sees the text, :func:`explorer.io.textlimits.check_toml` refuses text longer than
 :data:`MAX_SCENE_CHARS`, a key of more than 8 dotted parts and arrays or tables nested more
 than 8 deep (tomllib is quadratic in a key's parts, and even flat TOML costs it 0.7 s per MiB:
 this is what keeps a short link from taking seconds).  Only a regular file is read
-(:mod:`explorer.userfiles`).  Every mistake is one
+(:mod:`explorer.io.userfiles`).  Every mistake is one
 :class:`SceneFileError` naming the file, the field (``lights[1].attenuation``) and what is
 allowed.  An unknown field is an error (with the closest valid name: typos must not pass
 silently); a missing field takes its default.  Every field with its default -- an empty file
@@ -82,15 +82,25 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
-from .lights import MAX_LIGHTS, AmbientLight, DirectionalLight, PointLight
-from .limits import check_scene_point
-from .material import Material
-from .scene import BUILTIN_MESHES, DISPLAYS, MODELS, SHADINGS, VIEWERS, Camera, MeshSpec, Scene, ViewOptions
+from ..core.lights import MAX_LIGHTS, AmbientLight, DirectionalLight, PointLight
+from ..core.limits import check_scene_point
+from ..core.material import Material
+from ..core.scene import (
+    BUILTIN_MESHES,
+    DISPLAYS,
+    MODELS,
+    SHADINGS,
+    VIEWERS,
+    Camera,
+    MeshSpec,
+    Scene,
+    ViewOptions,
+)
+from ..core.validation import check_choice, check_vector
 from .scenelink import MAX_URL_PARAM_CHARS, scene_from_url_param, scene_to_url_param
 from .scenewriter import scene_to_string
 from .textlimits import TextLimitError, check_toml
 from .userfiles import UserFileError, read_user_file, write_atomic
-from .validation import check_choice, check_vector
 
 __all__ = ["FORMAT_VERSION", "MAX_SCENE_BYTES", "MAX_SCENE_CHARS", "MAX_URL_PARAM_CHARS", "SCENES_DIR",
            "SceneFileError", "example_path", "load_scene", "save_scene", "scene_from_bytes",
@@ -103,7 +113,7 @@ MAX_SCENE_BYTES = 1 << 20
 #: A scene file with every field and comment is under 3 kB; tomllib reads 64 KiB of the worst
 #: flat TOML (one long array) in about 45 ms, 1 MiB in 0.7 s.
 MAX_SCENE_CHARS = 64 * 1024
-SCENES_DIR = Path(__file__).with_name("scenes")
+SCENES_DIR = Path(__file__).resolve().parents[1] / "scenes"
 
 _TABLES: dict[str, type] = {"mesh": MeshSpec, "material": Material, "ambient": AmbientLight,
                             "camera": Camera, "view": ViewOptions}

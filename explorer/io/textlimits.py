@@ -75,10 +75,10 @@ def check_toml(text: str, source: str, *, what: str = "a scene file", max_chars:
     ``what`` names the kind of text in the message ("a scene file allows at most 8").
 
     >>> check_toml('name = "[[[[[[[[[[x]]]]]]]]]]"\\n[[lights]]\\ncolor = [1, 0, 0]', "s.toml")
-    >>> check_toml("a = " + "[" * 9, "s.toml")
+    >>> check_toml("a = " + "[" * 9, "s")
     Traceback (most recent call last):
     ...
-    explorer.textlimits.TextLimitError: s.toml: arrays or tables nested 9 deep; a scene file allows at most 8
+    explorer.io.textlimits.TextLimitError: s: arrays or tables nested 9 deep; a scene file allows at most 8
     """
     _check_str(text, source)
     check_size(text, source, max_chars, what)
@@ -113,7 +113,7 @@ def check_size(text: str | bytes, source: str, max_chars: int | None, what: str 
     >>> check_size("x" * 11, "note.txt", 10, "a note")
     Traceback (most recent call last):
     ...
-    explorer.textlimits.TextLimitError: note.txt: 11 characters long; a note allows at most 10
+    explorer.io.textlimits.TextLimitError: note.txt: 11 characters long; a note allows at most 10
     """
     if not isinstance(text, (str, bytes)):
         raise TextLimitError(source, f"expected text or bytes, got {type(text).__name__}")

@@ -1,6 +1,6 @@
-"""Writing scene files: a :class:`~explorer.scene.Scene` as TOML text, every field commented.
+"""Writing scene files: a :class:`~explorer.core.scene.Scene` as TOML text, every field commented.
 
-:func:`scene_to_string` (importable from :mod:`explorer.scenefile`, which documents the format
+:func:`scene_to_string` (importable from :mod:`explorer.io.scenefile`, which documents the format
 and reads it back) writes every field with a comment for people, or with ``compact=True`` only
 the fields that differ from their defaults (what a link carries).  Floats are written with
 ``repr``, so a scene read back is equal to the one written.
@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import MISSING, fields
 from typing import TYPE_CHECKING, Any
 
-from .scene import MeshSpec, Scene
+from ..core.scene import MeshSpec, Scene
 
 if TYPE_CHECKING:
     from .scenefile import SceneFileError
@@ -51,7 +51,7 @@ def scene_to_string(scene: Scene, *, compact: bool = False) -> str:
         raise _error("mesh", "a scene with an in-memory mesh cannot be saved; use a built-in name or "
                              "a file path (MeshSpec)")
     out = [] if compact else ["# Lighting Explorer scene (TOML); every field and its default is "
-                              "documented in explorer/scenefile.py"]
+                              "documented in explorer/io/scenefile.py"]
     out.append(f"version = {FORMAT_VERSION}")
     _put(out, "viewer", scene.viewer, "local", compact, "viewer")
     for name in _TABLES:

@@ -4,7 +4,7 @@ VTK draws the triangle mesh unlit, every triangle in its own colour RGB = id + 1
 so up to 16 777 214 triangles), on a black background, with **anti-aliasing off** (multisampling
 or FXAA would blend two ids into a third).  Reading the pixels back and decoding the colours gives
 the triangle id per pixel (−1 = background); nothing else is taken from VTK — the lighting is
-ours (:mod:`explorer.reconstruct`, :mod:`explorer.shading`).
+ours (:mod:`explorer.renderer.reconstruct`, :mod:`explorer.core.shading`).
 
 Orientation: ``ids[row, col]`` with row 0 at the **top**, like ``pyvista.Plotter.screenshot()``
 (VTK's buffers start at the bottom row).  The camera is copied into VTK on every render, and the
@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from .scene import Camera
+from ..core.scene import Camera
 
 #: Largest triangle count the 24-bit id colours can encode (0 is the background).
 MAX_TRIANGLES = 2**24 - 2

@@ -1,14 +1,14 @@
 """A scene packed into a link: compact scene-file TOML, zlib-compressed, URL-safe base64.
 
 ``scene_to_url_param(scene)`` gives the value of a ``?scene=`` parameter and
-``scene_from_url_param(param)`` reads it back (both importable from :mod:`explorer.scenefile`).
+``scene_from_url_param(param)`` reads it back (both importable from :mod:`explorer.io.scenefile`).
 Reading refuses a parameter longer than :data:`MAX_URL_PARAM_CHARS`, never inflates more than
-:data:`explorer.scenefile.MAX_SCENE_BYTES` (a zip bomb stops there), and hands the text to
-:func:`explorer.scenefile.scene_from_string`, whose size, key-depth and nesting checks
-(:mod:`explorer.textlimits`) run before the TOML parser: a short link cannot hold a scene that
+:data:`explorer.io.scenefile.MAX_SCENE_BYTES` (a zip bomb stops there), and hands the text to
+:func:`explorer.io.scenefile.scene_from_string`, whose size, key-depth and nesting checks
+(:mod:`explorer.io.textlimits`) run before the TOML parser: a short link cannot hold a scene that
 takes long to parse.
 
->>> from explorer.scene import Scene
+>>> from explorer.core.scene import Scene
 >>> s = Scene(viewer="infinite"); scene_from_url_param(scene_to_url_param(s)) == s
 True
 """
@@ -22,7 +22,7 @@ import zlib
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from .scene import Scene
+    from ..core.scene import Scene
 
 #: Longest link parameter accepted by :func:`scene_from_url_param`.
 MAX_URL_PARAM_CHARS = 64 * 1024

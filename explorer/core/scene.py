@@ -4,7 +4,7 @@
 :meth:`Scene.with_` for every change, and the renderer caches what does not change between two
 scenes (the VTK pipeline for the mesh, per-triangle tables, the visibility buffer).
 
-The same fields are stored in scene files (TOML), see :mod:`explorer.scenefile`.
+The same fields are stored in scene files (TOML), see :mod:`explorer.io.scenefile`.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ SHADINGS: tuple[str, ...] = ("flat", "vertex", "pixel")
 MODELS: tuple[str, ...] = ("phong", "blinn-phong")
 DISPLAYS: tuple[str, ...] = ("clamp", "tonemap")
 
-#: Built-in meshes by name (see :mod:`explorer.meshes`); ``resolution`` means, per mesh:
+#: Built-in meshes by name (see :mod:`explorer.renderer.meshes`); ``resolution`` means, per mesh:
 #: sphere → theta = phi resolution; icosphere → subdivisions; torus → segments around the ring;
 #: plane → cells along each side; cylinder → facets; the PyVista example meshes ignore it.
 BUILTIN_MESHES: tuple[str, ...] = ("sphere", "icosphere", "torus", "plane", "cube", "cylinder",
@@ -40,7 +40,7 @@ BUILTIN_MESHES: tuple[str, ...] = ("sphere", "icosphere", "torus", "plane", "cub
 class MeshSpec:
     """A mesh by name (a built-in, with its resolution) or by file path (any format PyVista reads).
 
-    The resolution's range depends on the mesh (:data:`explorer.limits.RESOLUTION_RANGES`).
+    The resolution's range depends on the mesh (:data:`explorer.core.limits.RESOLUTION_RANGES`).
 
     >>> MeshSpec("sphere", resolution=32)
     MeshSpec(name='sphere', resolution=32, path=None)
@@ -73,7 +73,7 @@ class Camera:
 
     ``view_angle`` is the vertical field of view in degrees (VTK's convention); with
     ``parallel_projection`` the visible height is 2·``parallel_scale``.  Position and focal point
-    stay within ±:data:`explorer.limits.MAX_SCENE_COORDINATE`.
+    stay within ±:data:`explorer.core.limits.MAX_SCENE_COORDINATE`.
 
     >>> Camera(position=(0, 0, 5)).direction
     (0.0, 0.0, -1.0)
@@ -133,8 +133,8 @@ class ViewOptions:
 
     ``blinn_exponent``: "same" uses the material's h for Blinn-Phong too; "matched" fits the
     Blinn exponent so that the highlight has Phong's size
-    (see :func:`explorer.shading.matched_blinn_exponent`).  ``size`` = (width, height) of each
-    view, each side in :data:`explorer.limits.VIEW_SIDE_RANGE`.
+    (see :func:`explorer.core.shading.matched_blinn_exponent`).  ``size`` = (width, height) of each
+    view, each side in :data:`explorer.core.limits.VIEW_SIDE_RANGE`.
     """
 
     shading: Shading = "pixel"

@@ -1,6 +1,6 @@
 """The integrated model evaluated on many points, block by block — the core's hot path.
 
-E = E_a + Σ_i (E_d,i + E_s,i)·f_att,i (:func:`explorer.shading.shade`) is a sum of terms, each a
+E = E_a + Σ_i (E_d,i + E_s,i)·f_att,i (:func:`explorer.core.shading.shade`) is a sum of terms, each a
 per-point **weight** times a constant **colour**:
 
 =========================  =====================================  ===========================
@@ -13,8 +13,8 @@ E_s,i (Phong or Blinn)     lobe·(W(α))·f_att                      I·C_s·k_s
 
 so a block of points is a (terms, k) weight matrix times the (terms, 3) colours.  The weights
 are formed from scalar products only — r and h⃗ are never built (see :func:`_term_weights`) —
-in float64, following a :class:`~explorer.plan.ShadingPlan`: a term the plan skips is not
-computed.  Every formula and guard comes from :mod:`explorer.shading`, which documents them.
+in float64, following a :class:`~explorer.core.plan.ShadingPlan`: a term the plan skips is not
+computed.  Every formula and guard comes from :mod:`explorer.core.shading`, which documents them.
 
 The weights depend only on the lighting's geometry (:func:`weight_key`), never on a colour: the
 renderer keeps a frame's weights, and when only colours change it forms just the product
@@ -63,7 +63,7 @@ def term_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Column
     """The weight of every term of E at every point: one (terms, N) array per plan, its rows in
     the order of :func:`term_colors` — 1 for E_a, cos α·f_att for each E_d,i, lobe·(W(α))·f_att for
     each E_s,i.  ``out``: arrays (or views) to write them into.  The plans must share their
-    geometry (:func:`explorer.shading.shade_columns_models` checks it); inputs are trusted.
+    geometry (:func:`explorer.core.shading.shade_columns_models` checks it); inputs are trusted.
 
     The weights depend only on what :func:`weight_key` lists, never on a colour or intensity.
     """

@@ -11,8 +11,8 @@ The data flow is the lecture's pipeline, one stage per module::
   lighting evaluated per pixel.
 
 The samples of each frequency, and how a pixel's colour is made from them, are in
-:mod:`explorer.samples`.  All three are lit by the same numpy core (the terms' weights of
-:func:`explorer.evaluate.term_weights` times their colours, as in :func:`explorer.shading.shade`),
+:mod:`explorer.renderer.samples`.  All three are lit by the same numpy core (the terms' weights of
+:func:`explorer.core.evaluate.term_weights` times their colours, as in :func:`explorer.core.shading.shade`),
 so they differ only where the lecture says they do.  Two-sided lighting: a surface seen from behind is
 shaded with its flipped normal (flat: per face; vertex: per triangle; pixel: per pixel).
 
@@ -24,10 +24,8 @@ rasterizes again (ids only).  The module-level :func:`render` uses one shared Re
 
 from __future__ import annotations
 
-import sys
 import threading
 import time
-import types
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -35,13 +33,16 @@ from typing import Any
 
 import numpy as np
 
+from ..core.evaluate import compose, term_colors, term_weights, weight_key
+from ..core.material import Material
+from ..core.plan import ShadingPlan, plan
+from ..core.scene import MODELS, SHADINGS, MeshSpec, Scene
+from ..core.shading import matched_blinn_exponent
+from ..core.validation import check_choice
 from . import kernels
 from .bands import Bands, serial
-from .evaluate import compose, term_colors, term_weights, weight_key
 from .frame import Frame, PixelSample
-from .material import Material
 from .meshes import build_mesh
-from .plan import ShadingPlan, plan
 from .raster import MAX_WINDOW_SIDE, CameraMatrices, Rasterizer
 from .reconstruct import (
     BandRunner,
@@ -53,9 +54,6 @@ from .reconstruct import (
     triangle_table,
 )
 from .samples import Samples, flat_samples, pixel_samples, sampler, vertex_samples
-from .scene import MODELS, SHADINGS, MeshSpec, Scene
-from .shading import matched_blinn_exponent
-from .validation import check_choice
 
 #: Visibility buffers with their reconstructions take ~80 bytes per pixel; the cache keeps at
 #: most this many pixels (six 512² buffers, ~130 MB) besides the one in use.
@@ -70,7 +68,7 @@ __all__ = ["Frame", "PixelSample", "Renderer", "effective_material", "render", "
 
 def effective_material(scene: Scene, model: str) -> Material:
     """The material shaded for ``model``: with Blinn-Phong and ``view.blinn_exponent == "matched"``
-    the exponent is h' = :func:`~explorer.shading.matched_blinn_exponent` (h), else the scene's."""
+    the exponent is h' = :func:`~explorer.core.shading.matched_blinn_exponent` (h), else the scene's."""
     check_choice("model", model, MODELS)
     if model == "blinn-phong" and scene.view.blinn_exponent == "matched":
         return scene.material.with_(shininess=matched_blinn_exponent(scene.material.shininess))
@@ -222,9 +220,9 @@ class Renderer:
         seconds spent on the samples' term weights (0 when the last frame's are re-used; None
         when a frame too large to keep them had them computed block by block with the colours).
 
-        E = Wᵀ·C: the weights W (:func:`~explorer.evaluate.term_weights`, the lighting's
+        E = Wᵀ·C: the weights W (:func:`~explorer.core.evaluate.term_weights`, the lighting's
         geometry) times the term colours C.  When only colours changed since the last frame (same
-        visibility buffer, same :func:`~explorer.evaluate.weight_key`), W is re-used and only the
+        visibility buffer, same :func:`~explorer.core.evaluate.weight_key`), W is re-used and only the
         product is formed.  Per pixel, the pixels go in bands, one per core, block by block (small
         matrix products: a large one would start OpenBLAS's own threads, which then spin against
         the bands)."""
@@ -367,15 +365,3 @@ def render_models(scene: Scene, models: Sequence[str] | None = None, shading: st
                   window_size: Sequence[int] | None = None) -> dict[str, Frame]:
     """:meth:`Renderer.render_models` on the shared renderer."""
     return default_renderer().render_models(scene, models, shading, window_size)
-
-
-class _CallableModule(types.ModuleType):
-    """``explorer.render`` is both this module and the function: importing the submodule binds
-    the name ``render`` on the package to the module, so ``ex.render(scene)`` must still work."""
-
-    def __call__(self, scene: Scene, shading: str | None = None, model: str | None = None,
-                 window_size: Sequence[int] | None = None) -> Frame:
-        return render(scene, shading, model, window_size)
-
-
-sys.modules[__name__].__class__ = _CallableModule

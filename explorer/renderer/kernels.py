@@ -17,13 +17,13 @@ arithmetic is the numpy formulation's, in the same order, with no fast-math (so 
 multiply-add): the images are bit-identical to the numpy version's.
 
 Nothing of the lecture's shading is here: the lighting stays in the numpy core
-(:mod:`explorer.shading`).  The loops release the GIL (``nogil``), so :mod:`explorer.bands`
+(:mod:`explorer.core.shading`).  The loops release the GIL (``nogil``), so :mod:`explorer.renderer.bands`
 runs one band of pixels per core.
 
 Conventions: a coefficient table is (F, 3·k) float64, one row per visible triangle, each affine
 map u(x, y) = u_x·x + u_y·y + u_1 stored as (u_x, u_y, u_1) and evaluated as (u_1 + u_x·x) + u_y·y.
 A pixel's index in ``pixel`` (row·W + col) gives its NDC through the tables ``xs`` (per column)
-and ``ys`` (per row) of :func:`explorer.rays.ndc_axes`; the pixels must ascend (as
+and ``ys`` (per row) of :func:`explorer.renderer.rays.ndc_axes`; the pixels must ascend (as
 :func:`coverage` lists them), so that the row is found by stepping forwards instead of by an
 integer division per pixel.  ``local`` is each pixel's row in the tables of visible triangles.
 """
@@ -170,7 +170,7 @@ def _inv_det(c: np.ndarray, x: float, y: float, min_det: float) -> float:
 @njit(nogil=True, inline="always")
 def _ray(varying: np.ndarray, j: int, x: float, y: float) -> float:
     """Component j of the ray's varying part at (x, y): (u_x·x + u_1) + u_y·y (as
-    :meth:`explorer.rays.Rays.tables` splits it: a per-column and a per-row term)."""
+    :meth:`explorer.renderer.rays.Rays.tables` splits it: a per-column and a per-row term)."""
     return (varying[0, j] * x + varying[2, j]) + varying[1, j] * y
 
 
@@ -228,7 +228,7 @@ def weights(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: 
 @njit(nogil=True)
 def coverage(ids: np.ndarray, n_triangles: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The covered pixels of the flat visibility buffer ``ids`` (−1 = background) in two passes:
-    (pixel, triangle, faces, local) as :class:`explorer.reconstruct.Coverage` defines them."""
+    (pixel, triangle, faces, local) as :class:`explorer.renderer.reconstruct.Coverage` defines them."""
     seen = np.zeros(n_triangles, dtype=np.bool_)
     covered = 0
     for i in range(ids.size):

@@ -18,11 +18,11 @@ from typing import Any
 
 import numpy as np
 
+from ..core.vectors import dot_columns
 from . import kernels
 from .frame import PixelSample
 from .raster import CameraMatrices
 from .reconstruct import Coverage, Reconstruction, TriangleTable
-from .vectors import dot_columns
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,7 +43,7 @@ class Samples:
 
     def compose_into(self, image: np.ndarray, e: np.ndarray, cover: Coverage, block: slice) -> None:
         """The colours of the covered pixels ``block`` from the (S, 3) colours E of the samples,
-        written into their rows of the (H·W, 3) ``image`` (compiled: :mod:`explorer.kernels`)."""
+        written into their rows of the (H·W, 3) ``image`` (compiled: :mod:`explorer.renderer.kernels`)."""
         args = (block.start, block.stop, cover.pixel, cover.local, self.corners)
         if self.weights is None:
             kernels.face_colours(*args, e, image)
