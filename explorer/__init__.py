@@ -22,6 +22,7 @@ if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
 
 from .core.balance import balance
+from .core.integrated import shade
 from .core.lights import AmbientLight, DirectionalLight, PointLight
 from .core.material import Material
 from .core.plan import LightPlan, ShadingPlan, plan
@@ -36,7 +37,6 @@ from .core.shading import (
     matched_blinn_exponent,
     phong_specular,
     reflect,
-    shade,
 )
 
 __version__ = "0.1.0"
@@ -48,8 +48,8 @@ _LAZY = {
     "scene_to_string": "explorer.io.scenefile",
     "scene_from_string": "explorer.io.scenefile",
     "SceneFileError": "explorer.io.scenefile",
-    "scene_to_url_param": "explorer.io.scenefile",
-    "scene_from_url_param": "explorer.io.scenefile",
+    "scene_to_url_param": "explorer.io.scenelink",
+    "scene_from_url_param": "explorer.io.scenelink",
     "render": "explorer.renderer.render",
     "Renderer": "explorer.renderer.render",
     "Frame": "explorer.renderer.render",

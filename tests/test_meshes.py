@@ -8,8 +8,8 @@ import pytest
 import pyvista as pv
 
 import explorer as ex
-from explorer.renderer import meshes
 from explorer.core.scene import BUILTIN_MESHES
+from explorer.renderer import meshes
 from explorer.renderer.meshes import build_mesh
 
 

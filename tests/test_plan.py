@@ -9,7 +9,7 @@ import pytest
 
 import explorer as ex
 import explorer.core.evaluate as evaluate
-import explorer.core.shading as shading
+from explorer.core.integrated import shade_columns
 
 MAT = ex.Material()
 N_UP = np.array([[0.0, 0.0, 1.0]])
@@ -122,7 +122,7 @@ def test_constant_attenuation_equals_per_point_evaluation():
         p = ex.plan(MAT, lights, eye=(0, 0, 5))
         forced = _replace_lights(p, attenuation="distance", scale=1.0)
         cols = tuple(np.ascontiguousarray(points.T)), tuple(np.ascontiguousarray(normals.T))
-        np.testing.assert_allclose(shading.shade_columns(forced, *cols), shading.shade_columns(p, *cols),
+        np.testing.assert_allclose(shade_columns(forced, *cols), shade_columns(p, *cols),
                                    rtol=1e-14, atol=1e-15)
 
 
@@ -175,7 +175,7 @@ def test_constant_halfway_equals_per_point_halfway():
                     model="blinn-phong")
         assert p.halfway_constant
         per_point = _replace_lights(p, halfway="per point")
-        a, b = shading.shade_columns(p, *cols), shading.shade_columns(per_point, *cols)
+        a, b = shade_columns(p, *cols), shade_columns(per_point, *cols)
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
         assert (a > 0.2).any()
 

@@ -20,7 +20,7 @@ from hypothesis.extra import numpy as hnp
 from numerics import strict
 
 import explorer as ex
-from explorer.core.shading import shade_columns
+from explorer.core.integrated import shade_columns
 
 MODELS = ("phong", "blinn-phong")
 MANY = settings(max_examples=600, deadline=None)

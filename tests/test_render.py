@@ -99,7 +99,7 @@ def test_every_pixel_blends_its_samples_as_documented(shading):
     """The compiled blending equals numpy's Σ_j w_j·E_j, (w₀E₀ + w₁E₁) + w₂E₂, bit for bit at
     every covered pixel (flat: the face's colour; pixel: its own sample's colour, shaded in
     bands and written block by block); the background stays exactly 0."""
-    from explorer.core.shading import shade_columns_models
+    from explorer.core.integrated import shade_columns_models
     from explorer.renderer.render import shading_plan
 
     renderer = Renderer(workers=2)

@@ -26,10 +26,9 @@ from explorer.io.scenefile import (
     load_scene,
     save_scene,
     scene_from_string,
-    scene_from_url_param,
     scene_to_string,
-    scene_to_url_param,
 )
+from explorer.io.scenelink import MAX_URL_PARAM_CHARS, scene_from_url_param, scene_to_url_param
 
 # ------------------------------------------------------------------------- random valid scenes
 
@@ -618,7 +617,7 @@ def test_url_param_is_compact():
     (_param(zlib.compress(b'viewer = "local"') + b"xx"), "damaged"),  # trailing bytes
     (_param(zlib.compress(b"\xff\xfe")), "not UTF-8"),
     (_param(zlib.compress(b'viewer = "lokal"')), "viewer"),
-    ("A" * (sf.MAX_URL_PARAM_CHARS + 1), "longer than"),
+    ("A" * (MAX_URL_PARAM_CHARS + 1), "longer than"),
 ])
 def test_bad_url_param_gives_one_error(param, words):
     with pytest.raises(SceneFileError) as info:
@@ -629,7 +628,7 @@ def test_bad_url_param_gives_one_error(param, words):
 def test_url_param_decompression_bomb_is_refused_without_inflating_it():
     bomb = zlib.compress(b"#" * (40 * sf.MAX_SCENE_BYTES), 9)      # 40 MiB of comment in 40 kB
     param = _param(bomb)
-    assert len(param) <= sf.MAX_URL_PARAM_CHARS                     # short enough to be tried
+    assert len(param) <= MAX_URL_PARAM_CHARS                     # short enough to be tried
     with pytest.raises(SceneFileError, match="unpacks to more than"):
         scene_from_url_param(param)
     with pytest.raises(SceneFileError, match="unpacks to more than"):

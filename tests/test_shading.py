@@ -389,7 +389,8 @@ def test_benchmark_script_runs_and_prints_a_table(capsys):
 def test_models_side_by_side_share_geometry_and_equal_separate_shading():
     """shade_columns_models (the renderer's path for Phong | Blinn-Phong) must give exactly what
     shading each plan alone gives — also with a matched Blinn exponent, Fresnel and attenuation."""
-    from explorer.core.shading import matched_blinn_exponent, shade_columns, shade_columns_models
+    from explorer.core.integrated import shade_columns, shade_columns_models
+    from explorer.core.shading import matched_blinn_exponent
 
     rng = np.random.default_rng(7)
     points = rng.normal(size=(20000, 3))
@@ -410,7 +411,7 @@ def test_models_side_by_side_share_geometry_and_equal_separate_shading():
 
 
 def test_models_side_by_side_refuse_plans_of_different_scenes():
-    from explorer.core.shading import shade_columns_models
+    from explorer.core.integrated import shade_columns_models
 
     cols = tuple(np.ones((3, 4)))
     a = ex.plan(ex.Material(), [ex.PointLight()], eye=(0, 0, 5))

@@ -249,7 +249,7 @@ def test_progress_bar_counts_to_the_end():
 
 
 @pytest.mark.parametrize("name", ["explorer.study.timing", "explorer.study.progress",
-                                  "explorer.study.report", "explorer.study.machine",
+                                  "explorer.study.rows", "explorer.study.machine",
                                   "explorer.study.live"])
 def test_study_docstring_examples(name):
     result = doctest.testmod(importlib.import_module(name))

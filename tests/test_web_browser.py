@@ -18,7 +18,7 @@ import pytest
 from PIL import Image
 
 import explorer as ex
-from explorer.io.scenefile import scene_from_url_param, scene_to_url_param
+from explorer.io.scenelink import scene_from_url_param, scene_to_url_param
 
 pytestmark = pytest.mark.browser
 

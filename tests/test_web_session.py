@@ -206,7 +206,7 @@ def test_state_of_a_session_is_what_the_scene_says():
 # --- mesh files and the page: opaque ids, never a server path (issue 12, items 3 and 6) ----------
 
 def _link(scene: ex.Scene) -> str:
-    from explorer.io.scenefile import scene_to_url_param
+    from explorer.io.scenelink import scene_to_url_param
 
     return "?scene=" + scene_to_url_param(scene)
 

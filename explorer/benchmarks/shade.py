@@ -24,7 +24,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 import explorer as ex
-from explorer.core.shading import shade_columns
+from explorer.core.integrated import shade_columns
 from explorer.core.validation import check_point_columns
 
 from ..core.limits import MAX_LIGHTS

@@ -223,7 +223,7 @@ async def soak(url: str, token: str, pid: int, args: argparse.Namespace) -> dict
 
 async def check_consistent(state: dict[str, Any]) -> None:
     """Every control reads back into one Scene, and that is the scene the views show."""
-    from ..io.scenefile import scene_from_url_param
+    from ..io.scenelink import scene_from_url_param
     from ..web.state import scene_from_state
 
     shown = scene_from_url_param(state["shown_param"])

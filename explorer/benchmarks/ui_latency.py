@@ -159,7 +159,7 @@ def run(repeat: int, size: int, drags: int, warmup: int = 5) -> dict[str, list[f
     from playwright.sync_api import sync_playwright
 
     import explorer as ex
-    from explorer.io.scenefile import scene_to_url_param
+    from explorer.io.scenelink import scene_to_url_param
 
     scene = ex.Scene(lights=(ex.PointLight(position=(3.0, 3.0, 3.0)),),
                      view=ex.ViewOptions(shading="pixel", size=(size, size)))

@@ -1,6 +1,6 @@
 """The integrated model evaluated on many points, block by block — the core's hot path.
 
-E = E_a + Σ_i (E_d,i + E_s,i)·f_att,i (:func:`explorer.core.shading.shade`) is a sum of terms, each a
+E = E_a + Σ_i (E_d,i + E_s,i)·f_att,i (:func:`explorer.core.integrated.shade`) is a sum of terms, each a
 per-point **weight** times a constant **colour**:
 
 =========================  =====================================  ===========================
@@ -63,7 +63,7 @@ def term_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Column
     """The weight of every term of E at every point: one (terms, N) array per plan, its rows in
     the order of :func:`term_colors` — 1 for E_a, cos α·f_att for each E_d,i, lobe·(W(α))·f_att for
     each E_s,i.  ``out``: arrays (or views) to write them into.  The plans must share their
-    geometry (:func:`explorer.core.shading.shade_columns_models` checks it); inputs are trusted.
+    geometry (:func:`explorer.core.integrated.shade_columns_models` checks it); inputs are trusted.
 
     The weights depend only on what :func:`weight_key` lists, never on a colour or intensity.
     """

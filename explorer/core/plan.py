@@ -12,7 +12,7 @@
 - whether the light vector l, the view vector v and Blinn's halfway vector h = (l + v)/|l + v| are
   constant (Blinn, 1977: directional lights and a viewer at infinity → h computed once per light).
 
-:func:`explorer.core.shading.shade` follows the plan: a term the plan skips is not computed.
+:func:`explorer.core.integrated.shade` follows the plan: a term the plan skips is not computed.
 """
 
 from __future__ import annotations

@@ -137,7 +137,7 @@ def check_points(name: str, value: Any, *, max_abs: float | None = None) -> np.n
 def check_point_rows(name: str, value: Any, *, max_abs: float | None = None) -> np.ndarray:
     """Validate an (N, 3) array of real, finite numbers (each |x| <= ``max_abs`` if given).
 
-    Returns the array as given (no copy; float32 stays float32): :func:`explorer.core.shading.shade`
+    Returns the array as given (no copy; float32 stays float32): :func:`explorer.core.integrated.shade`
     converts it to float64 one cache-sized block at a time.
 
     >>> check_point_rows("points", np.zeros((2, 3), dtype=np.float32)).dtype

@@ -2,9 +2,8 @@
 
 ``load_scene(path)`` / ``save_scene(scene, path)`` read and write files; ``scene_to_string``
 (:mod:`explorer.io.scenewriter`) / ``scene_from_string`` do the same with text (the payload of a
-PNG text chunk), and
-``scene_to_url_param`` / ``scene_from_url_param`` pack that text into a short link
-(zlib + URL-safe base64; :mod:`explorer.io.scenelink`).  Saving and loading round-trip exactly.
+PNG text chunk), and :mod:`explorer.io.scenelink` packs that text into a short link (zlib +
+URL-safe base64).  Saving and loading round-trip exactly.
 
 Reading only parses TOML (:mod:`tomllib`): nothing in a file is executed.  Before the parser
 sees the text, :func:`explorer.io.textlimits.check_toml` refuses text longer than
@@ -82,9 +81,8 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
-from ..core.lights import MAX_LIGHTS, AmbientLight, DirectionalLight, PointLight
+from ..core.lights import MAX_LIGHTS, DirectionalLight, PointLight
 from ..core.limits import check_scene_point
-from ..core.material import Material
 from ..core.scene import (
     BUILTIN_MESHES,
     DISPLAYS,
@@ -94,49 +92,26 @@ from ..core.scene import (
     Camera,
     MeshSpec,
     Scene,
-    ViewOptions,
 )
 from ..core.validation import check_choice, check_vector
-from .scenelink import MAX_URL_PARAM_CHARS, scene_from_url_param, scene_to_url_param
+from .sceneformat import FORMAT_VERSION, MAX_SCENE_BYTES, MAX_SCENE_CHARS, TABLES, SceneFileError
 from .scenewriter import scene_to_string
 from .textlimits import TextLimitError, check_toml
 from .userfiles import UserFileError, read_user_file, write_atomic
 
-__all__ = ["FORMAT_VERSION", "MAX_SCENE_BYTES", "MAX_SCENE_CHARS", "MAX_URL_PARAM_CHARS", "SCENES_DIR",
+__all__ = ["FORMAT_VERSION", "MAX_SCENE_BYTES", "MAX_SCENE_CHARS", "SCENES_DIR",
            "SceneFileError", "example_path", "load_scene", "save_scene", "scene_from_bytes",
-           "scene_from_string", "scene_from_url_param", "scene_to_string", "scene_to_url_param"]
+           "scene_from_string", "scene_to_string"]
 
-FORMAT_VERSION = 1
-#: Largest scene file (and decompressed link) accepted; a real scene is a few kilobytes.
-MAX_SCENE_BYTES = 1 << 20
-#: Longest scene text handed to the TOML parser (from a file, a link, an upload or a PNG chunk).
-#: A scene file with every field and comment is under 3 kB; tomllib reads 64 KiB of the worst
-#: flat TOML (one long array) in about 45 ms, 1 MiB in 0.7 s.
-MAX_SCENE_CHARS = 64 * 1024
 SCENES_DIR = Path(__file__).resolve().parents[1] / "scenes"
 
-_TABLES: dict[str, type] = {"mesh": MeshSpec, "material": Material, "ambient": AmbientLight,
-                            "camera": Camera, "view": ViewOptions}
+_TABLES = TABLES
 _LIGHT_KINDS: dict[str, type] = {"point": PointLight, "directional": DirectionalLight}
 _TOP_KEYS = ("version", "viewer", "mesh", "material", "ambient", "camera", "view", "lights")
 _CHOICES: dict[str, tuple[str, ...]] = {
     "mesh.name": BUILTIN_MESHES, "view.shading": SHADINGS, "view.display": DISPLAYS,
     "view.models": MODELS, "view.blinn_exponent": ("same", "matched"), "viewer": VIEWERS,
     "kind": tuple(_LIGHT_KINDS)}
-
-
-class SceneFileError(ValueError):
-    """A scene file, text or link that cannot be read (or a scene that cannot be saved).
-
-    ``source`` names the file (or ``"<string>"``, ``"<url>"``), ``field`` the dotted path of the
-    field (``"lights[1].attenuation"``, None for the file as a whole), ``reason`` what is wrong
-    and what is allowed; ``line``/``column`` are set for TOML syntax errors.
-    """
-
-    def __init__(self, source: str, field: str | None, reason: str, *, line: int | None = None,
-                 column: int | None = None) -> None:
-        self.source, self.field, self.reason, self.line, self.column = source, field, reason, line, column
-        super().__init__(f"{source}: {field}: {reason}" if field else f"{source}: {reason}")
 
 
 # ---------------------------------------------------------------------------------------- reading

@@ -1,7 +1,7 @@
 """Writing scene files: a :class:`~explorer.core.scene.Scene` as TOML text, every field commented.
 
-:func:`scene_to_string` (importable from :mod:`explorer.io.scenefile`, which documents the format
-and reads it back) writes every field with a comment for people, or with ``compact=True`` only
+:func:`scene_to_string` (importable from :mod:`explorer.io.scenefile` too, which documents the
+format and reads it back) writes every field with a comment for people, or with ``compact=True`` only
 the fields that differ from their defaults (what a link carries).  Floats are written with
 ``repr``, so a scene read back is equal to the one written.
 """
@@ -9,12 +9,10 @@ the fields that differ from their defaults (what a link carries).  Floats are wr
 from __future__ import annotations
 
 from dataclasses import MISSING, fields
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ..core.scene import MeshSpec, Scene
-
-if TYPE_CHECKING:
-    from .scenefile import SceneFileError
+from .sceneformat import FORMAT_VERSION, TABLES, SceneFileError
 
 _NOTES = {  # the comment written after each field by scene_to_string
     "viewer": '"local": v points to the camera; "infinite": v = -view direction',
@@ -43,8 +41,6 @@ def scene_to_string(scene: Scene, *, compact: bool = False) -> str:
     viewer = "infinite"
     <BLANKLINE>
     """
-    from .scenefile import _TABLES, FORMAT_VERSION
-
     if not isinstance(scene, Scene):
         raise _error(None, f"expected an explorer.Scene, got {_type_name(scene)}")
     if not isinstance(scene.mesh, MeshSpec):
@@ -54,7 +50,7 @@ def scene_to_string(scene: Scene, *, compact: bool = False) -> str:
                               "documented in explorer/io/scenefile.py"]
     out.append(f"version = {FORMAT_VERSION}")
     _put(out, "viewer", scene.viewer, "local", compact, "viewer")
-    for name in _TABLES:
+    for name in TABLES:
         _put_table(out, f"[{name}]", getattr(scene, name), compact, name)
     for light in scene.lights:
         _put_table(out, "[[lights]]", light, compact, light.kind)
@@ -113,8 +109,6 @@ def _string(text: str) -> str:
 
 
 def _error(field: str | None, reason: str) -> SceneFileError:
-    from .scenefile import SceneFileError
-
     return SceneFileError("<scene>", field, reason)
 
 

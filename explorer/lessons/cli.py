@@ -70,6 +70,7 @@ def _selected(course: Any, only: list[str]) -> list[Any]:
 
 def _list(course: Any) -> int:
     from .markdown import markdown_to_text
+    from .tasks import describe_task
 
     for n, lesson in enumerate(course.lessons, 1):
         print(f"{n:2d}. {lesson.title}  [{lesson.id}]")
@@ -78,7 +79,7 @@ def _list(course: Any) -> int:
             print(f"    step {step.index + 1}: {markdown_to_text(step.title)}")
             for task in step.tasks:
                 print(f"      [ ] {markdown_to_text(task.text)}")
-                print(f"          check: {task.describe()}")
+                print(f"          check: {describe_task(task)}")
     print(f"{len(course.lessons)} lesson(s), {sum(len(s.tasks) for s in course.lessons)} task(s)")
     return 0
 

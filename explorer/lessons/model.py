@@ -96,13 +96,6 @@ class Task:
         names = [self.model, self.model_b]
         return tuple(dict.fromkeys(m for m in names if m))
 
-    def describe(self) -> str:
-        """The check in short symbols, e.g. ``material.ks == 0`` or
-        ``highlight_radius (phong) / start <= 0.5``."""
-        from .tasks import describe_task
-
-        return describe_task(self)
-
 
 @dataclass(frozen=True)
 class TaskStatus:

@@ -201,7 +201,8 @@ def _need(task: Task) -> str:
 
 
 def describe_task(task: Task) -> str:
-    """The check in short symbols (for lists and logs)."""
+    """The check in short symbols (for lists and logs), e.g. ``material.ks == 0`` or
+    ``highlight_radius (phong) / start <= 0.5``."""
     if task.kind == "state":
         return f"{task.field} {_need(task)}"
     if task.kind == "plan":

@@ -8,7 +8,7 @@ For every covered pixel we know *which* triangle is seen (:mod:`explorer.rendere
 2. Möller–Trumbore intersects it with the triangle: p = o + t·d = w₀·p₀ + w₁·p₁ + w₂·p₂ with
    barycentric weights w₀ = 1 − w₁ − w₂;
 3. the normal is interpolated, n = w₀·n₀ + w₁·n₁ + w₂·n₂ (Phong shading re-normalizes it in
-   :func:`explorer.core.shading.shade_columns`), and flipped where it faces away from the camera
+   :func:`explorer.core.integrated.shade_columns`), and flipped where it faces away from the camera
    (two-sided lighting: n·(−d) < 0 → n := −n).
 
 The ray is affine in the pixel's NDC (x, y), so per triangle Möller–Trumbore's determinant and

@@ -2,7 +2,7 @@
 
 For the built-in sphere (|p| = R) and torus ((√(x²+y²) − R)² + z² = r²) every pixel centre's ray is
 intersected with the exact surface, the exact normal is taken there, and the lecture's model is
-evaluated by the same :func:`explorer.core.shading.shade_columns` as the renderer.  What remains between
+evaluated by the same :func:`explorer.core.integrated.shade_columns` as the renderer.  What remains between
 a rendered frame and the reference is therefore the error of the triangle mesh and of the shading
 frequency alone (:func:`explorer.renderer.compare.compare`).
 
@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from ..core.integrated import shade_columns
 from ..core.scene import MODELS, MeshSpec, Scene
-from ..core.shading import shade_columns
 from ..core.validation import check_choice
 from .frame import Frame, PixelSample
 from .meshes import SPHERE_RADIUS, TORUS_RING_RADIUS, TORUS_TUBE_RADIUS, sphere_normals, torus_normals

@@ -12,9 +12,10 @@ The data flow is the lecture's pipeline, one stage per module::
 
 The samples of each frequency, and how a pixel's colour is made from them, are in
 :mod:`explorer.renderer.samples`.  All three are lit by the same numpy core (the terms' weights of
-:func:`explorer.core.evaluate.term_weights` times their colours, as in :func:`explorer.core.shading.shade`),
-so they differ only where the lecture says they do.  Two-sided lighting: a surface seen from behind is
-shaded with its flipped normal (flat: per face; vertex: per triangle; pixel: per pixel).
+:func:`explorer.core.evaluate.term_weights` times their colours, as in
+:func:`explorer.core.integrated.shade`), so they differ only where the lecture says they do.
+Two-sided lighting: a surface seen from behind is shaded with its flipped normal (flat: per face;
+vertex: per triangle; pixel: per pixel).
 
 A :class:`Renderer` caches what does not change between two scenes: the prepared mesh and its
 triangle tables, the VTK actor, and per (mesh, camera, window size) the visibility buffer and its

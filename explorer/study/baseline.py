@@ -25,7 +25,7 @@ import numpy as np
 
 from ..core.lights import PointLight
 from ..core.scene import Scene
-from .runner import study_scene
+from .scenes import study_scene
 from .timing import CaseTimes, frame_sample, moved_camera
 
 DIFFERENCES = """\

@@ -30,6 +30,7 @@ from typing import Any
 
 from ..core.scene import MODELS, SHADINGS, MeshSpec, Scene
 from ..core.validation import check_choice
+from .rows import SHADING_NAMES
 
 #: progress(fraction in [0, 1], what is being done) → return False to stop the computation.
 Progress = Callable[[float, str], "bool | None"]
@@ -40,7 +41,6 @@ REFERENCE_RESOLUTION = {"sphere": 384, "icosphere": 7, "torus": 548, "plane": 25
 #: Largest side of the supersampled reference render (the renderer accepts up to 4096).
 MAX_REFERENCE_SIDE = 4096
 
-SHADING_NAMES = {"flat": "flat", "vertex": "per-vertex", "pixel": "per-pixel"}
 
 
 class PanelCancelled(Exception):

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from .report import SHADING_NAMES, crossover
+from .rows import SHADING_NAMES, crossover
 
 COLORS = {"flat": "#d95f02", "vertex": "#7570b3", "pixel": "#1b9e77"}
 DPI = 100

@@ -17,10 +17,11 @@ unclamped image (:func:`explorer.renderer.compare.compare`), over pixels both im
 from __future__ import annotations
 
 import csv
-import math
 import os
 from collections.abc import Iterable, Sequence
 from typing import Any
+
+from .rows import SHADING_NAMES, crossover, unique
 
 #: The CSV's columns, in order (a row leaves out what its section does not measure).
 COLUMNS: tuple[str, ...] = (
@@ -30,7 +31,6 @@ COLUMNS: tuple[str, ...] = (
     "reshade_ms", "reshade_ms_min", "reshade_ms_max", "vs", "frame_ratio", "shade_ratio",
     "reshade_ratio", "err_mean", "err_p99", "err_max")
 
-SHADING_NAMES = {"flat": "flat", "vertex": "per-vertex", "pixel": "per-pixel"}
 
 MEASURES = """\
 **What is timed.** *Frame* = one `Renderer.render` call after the camera moved (a new camera
@@ -179,9 +179,9 @@ def summary_section(recs: Sequence[dict[str, Any]]) -> str:
              "Mean / p99 error in 8-bit levels and time per frame (median, ms), Phong, "
              "two point lights, local viewer.", "",
              "| surface | triangles | flat | per-vertex | per-pixel |", "|---|---:|---|---|---|"]
-    for surface in _unique(r["surface"] for r in rows):
+    for surface in unique(r["surface"] for r in rows):
         by_res = [r for r in rows if r["surface"] == surface]
-        for tri in _unique(r["triangles"] for r in by_res):
+        for tri in unique(r["triangles"] for r in by_res):
             cells = []
             for s in ("flat", "vertex", "pixel"):
                 r = next((x for x in by_res if x["triangles"] == tri and x["shading"] == s), None)
@@ -220,40 +220,6 @@ def savings_table(recs: Sequence[dict[str, Any]]) -> str:
             f"| {_x(r.get('shade_ratio'))} | {_x(r.get('reshade_ratio'))} | {_x(r.get('frame_ratio'))} |"
             for r in rows]
     return "\n".join([head, *body]) + PAIRED
-
-
-def crossover(recs: Sequence[dict[str, Any]], surface: str = "sphere",
-              measure: str = "frame") -> float | None:
-    """Triangles above which per-vertex costs more than per-pixel, or None (never, in the range).
-
-    Uses the paired ratio per-vertex/per-pixel (``frame_ratio`` or ``shade_ratio``) where the rows
-    have it, else the ratio of the medians; the crossing of 1 is interpolated on log scales.
-
-    >>> rows = [{"section": "frontier", "surface": "sphere", "shading": s, "triangles": t,
-    ...          "frame_ms": 1.0, "frame_ratio": r} for s, t, r in
-    ...         [("vertex", 1000, 0.5), ("pixel", 1000, 1.0), ("vertex", 100000, 2.0),
-    ...          ("pixel", 100000, 1.0)]]
-    >>> round(crossover(rows))
-    10000
-    """
-    rows = [r for r in recs if r["section"] == "frontier" and r["surface"] == surface]
-    logs = []
-    for tri in sorted(_unique(r["triangles"] for r in rows)):
-        v = next((r for r in rows if r["triangles"] == tri and r["shading"] == "vertex"), None)
-        p = next((r for r in rows if r["triangles"] == tri and r["shading"] == "pixel"), None)
-        if v is None or p is None:
-            continue
-        ratio = v.get(f"{measure}_ratio")
-        if ratio in (None, ""):
-            ratio = v[f"{measure}_ms"] / p[f"{measure}_ms"]
-        logs.append((tri, math.log(ratio)))
-    for (t0, d0), (t1, d1) in zip(logs, logs[1:], strict=False):
-        if d0 <= 0 < d1:
-            a = d0 / (d0 - d1)
-            return math.exp(math.log(t0) + a * (math.log(t1) - math.log(t0)))
-    if logs and logs[0][1] > 0:
-        return float(logs[0][0])
-    return None
 
 
 def growth_text(recs: Sequence[dict[str, Any]]) -> str:
@@ -315,10 +281,6 @@ def _x(ratio: float | None) -> str:
 PAIRED = ("\n\nRatios (×): median over rounds of the per-round ratio — the compared cases were "
           "timed round-robin, one frame of each per round, so a burst of load from other "
           "processes slows both sides of a ratio.")
-
-
-def _unique(values: Iterable[Any]) -> list[Any]:
-    return list(dict.fromkeys(values))
 
 
 def _frontier_size(recs: Sequence[dict[str, Any]]) -> str:

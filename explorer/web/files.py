@@ -115,13 +115,13 @@ def scene_toml(scene: Scene) -> str:
 
 def link_param(scene: Scene) -> str:
     """The ``?scene=`` parameter of the share link (and the page's ``shown_param``) for ``scene``:
-    :func:`explorer.io.scenefile.scene_to_url_param` of :func:`page_scene`, so no server path leaves.
+    :func:`explorer.io.scenelink.scene_to_url_param` of :func:`page_scene`, so no server path leaves.
 
-    >>> from explorer.io.scenefile import scene_to_url_param
+    >>> from explorer.io.scenelink import scene_to_url_param
     >>> link_param(Scene()) == scene_to_url_param(Scene())
     True
     """
-    from ..io.scenefile import scene_to_url_param
+    from ..io.scenelink import scene_to_url_param
 
     return scene_to_url_param(page_scene(scene))
 
@@ -194,7 +194,7 @@ def scene_from_upload(file: Any) -> Scene:
 
 def scene_from_link(search: Any) -> Scene | None:
     """The scene in a page address's query (``?scene=…``), or None if there is none."""
-    from ..io.scenefile import scene_from_url_param
+    from ..io.scenelink import scene_from_url_param
 
     if not isinstance(search, str) or len(search) > 70_000:
         raise StateError("the page address is not a scene link")

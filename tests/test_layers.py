@@ -1,0 +1,127 @@
+"""The package's structure: no import cycles, and each layer imports only the layers below it.
+
+Every ``import`` in every module counts, the ones inside functions too (a lazy import is still a
+dependency: it only moves the cycle to run time).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1] / "explorer"
+#: What each layer may import besides itself (explorer's own top level may import anything).
+ALLOWED = {
+    "core": set(),
+    "io": {"core"},
+    "renderer": {"core", "io"},
+    "insight": {"core", "io", "renderer"},
+    "export": {"core", "io", "renderer"},
+    "lessons": {"core", "io", "renderer", "insight", "export"},
+    "study": {"core", "io", "renderer", "benchmarks"},
+    "web": {"core", "io", "renderer", "insight", "export", "lessons", "study"},
+    "benchmarks": {"core", "io", "renderer", "insight", "export", "lessons", "study", "web"},
+}
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def modules() -> dict[str, Path]:
+    return {module_name(p): p for p in PACKAGE.rglob("*.py")}
+
+
+def imports_of(name: str, path: Path, known: set[str]) -> set[str]:
+    """The explorer modules ``name`` imports (``from pkg import mod`` counts as ``pkg.mod``)."""
+    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            found.add(target)
+            found.update(f"{target}.{alias.name}" for alias in node.names)
+    out = set()
+    for target in found:
+        while target and target not in known:          # a name inside a module: that module
+            target = target.rpartition(".")[0]
+        if target and target != name and target != "explorer":
+            out.add(target)
+    return out
+
+
+def graph() -> dict[str, set[str]]:
+    mods = modules()
+    return {name: imports_of(name, path, set(mods)) for name, path in mods.items()}
+
+
+def cycles(edges: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(edges.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                out.append(sorted(component))
+
+    for v in sorted(edges):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def layer(name: str) -> str | None:
+    parts = name.split(".")
+    return parts[1] if len(parts) > 2 or (len(parts) == 2 and parts[1] in ALLOWED) else None
+
+
+def test_there_are_no_import_cycles():
+    assert cycles(graph()) == []
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_each_layer_imports_only_the_layers_below_it():
+    wrong = []
+    for name, targets in graph().items():
+        here = layer(name)
+        if here is None:
+            continue
+        for target in targets:
+            there = layer(target)
+            if there is not None and there != here and there not in ALLOWED[here]:
+                wrong.append(f"{name} imports {target}")
+    assert wrong == []
+
+
+def test_at_most_six_modules_sit_directly_in_the_package():
+    assert len(list(PACKAGE.glob("*.py"))) <= 6
