@@ -25,12 +25,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="explorer", description="Lighting Explorer: the Phong reflectance model, interactive.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (module, help_text) in COMMANDS.items():
-        try:
-            mod = importlib.import_module(module)
-        except ModuleNotFoundError as exc:
-            if exc.name and exc.name.startswith("explorer"):
-                continue              # that part of the explorer is not built yet
-            raise
+        mod = importlib.import_module(module)
         p = sub.add_parser(name, help=help_text, description=help_text)
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)

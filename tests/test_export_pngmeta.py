@@ -19,7 +19,6 @@ from explorer.export.pngmeta import (
     PngSceneError,
     png_bytes,
     read_embedded,
-    read_options,
     read_scene,
     save_png,
 )
@@ -206,11 +205,11 @@ def test_deeply_nested_options_are_refused_before_json(scene, monkeypatch) -> No
     nested = png_with_text(lighting_explorer_scene=scene_to_string(scene),
                            lighting_explorer_render='{"diff": {"x": 1}}')
     with pytest.raises(PngSceneError, match="nested 2 deep"):
-        read_options(nested)
+        read_embedded(nested)[1]
     long = png_with_text(lighting_explorer_scene=scene_to_string(scene),
                          lighting_explorer_render="{" + " " * 5000 + "}")
     with pytest.raises(PngSceneError, match="5002 characters long"):
-        read_options(long)
+        read_embedded(long)[1]
 
 
 # ------------------------------------------------------------------- what is read and how it is named
@@ -223,7 +222,7 @@ def test_bytes_and_binary_files_are_read_and_named_without_an_address(scene, ima
         read_scene(io.BytesIO(b"GIF89a not a png"))
     assert str(err.value) == "PNG data (BytesIO): not a PNG file (no PNG signature)"
     with pytest.raises(PngSceneError) as err:
-        read_options(io.BytesIO(b"\x89PNG\r\n\x1a\n"))
+        read_embedded(io.BytesIO(b"\x89PNG\r\n\x1a\n"))
     assert str(err.value).startswith("PNG data (BytesIO): damaged PNG file")
     path = tmp_path / "shot.png"
     path.write_bytes(data)

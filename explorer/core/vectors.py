@@ -29,15 +29,6 @@ TINY, HUGE = TINY2 ** 0.5, HUGE2 ** 0.5
 SMALLEST = float(np.finfo(np.float64).smallest_subnormal)
 
 
-def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a·b over the last axis of (..., 3) arrays.
-
-    >>> dot(np.array([1.0, 2.0, 3.0]), np.array([4.0, 5.0, 6.0]))
-    np.float64(32.0)
-    """
-    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
-
-
 def normalize(a: np.ndarray) -> np.ndarray:
     """a/|a| over the last axis; the zero vector stays zero (it has no direction).
 
@@ -66,12 +57,6 @@ def unit_vector(a: tuple[float, float, float] | np.ndarray) -> tuple[float, floa
         d = d / np.max(np.abs(d))                      # largest component ±1
         d = d / np.sqrt(d @ d) + 0.0                   # + 0.0 turns -0.0 into 0.0
     return (float(d[0]), float(d[1]), float(d[2]))
-
-
-def to_columns(a: np.ndarray) -> Columns:
-    """(N, 3) array → three contiguous float64 columns."""
-    t = np.ascontiguousarray(np.asarray(a, dtype=np.float64).T)
-    return t[0], t[1], t[2]
 
 
 def dot_columns(a: Columns, b: Columns | tuple[float, float, float]) -> np.ndarray:

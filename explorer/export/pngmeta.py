@@ -175,11 +175,6 @@ def read_scene(source: Source, name: str | None = None) -> Scene:
     return read_embedded(source, name)[0]
 
 
-def read_options(source: Source, name: str | None = None) -> dict[str, Any]:
-    """The composition options stored by :func:`png_bytes` (defaults if that chunk is absent)."""
-    return read_embedded(source, name)[1]
-
-
 def read_embedded(source: Source, name: str | None = None) -> tuple[Scene, dict[str, Any]]:
     """(scene, composition options) from one reading of the file; see :func:`read_scene`."""
     data, name = read_bytes(source, name)

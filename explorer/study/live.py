@@ -115,17 +115,6 @@ def accuracy_panel(scene: Scene, *, window_size: Sequence[int] | None = None,
     return rows
 
 
-def panel_text(rows: Sequence[dict[str, Any]]) -> list[str]:
-    """The rows as short lines for people, e.g. ``per-pixel phong: 21.3 ms, error 0.12 / 0.9 levels``.
-
-    >>> panel_text([{"shading_name": "flat", "model": "phong", "frame_ms": 4.0, "err_mean": 3.2,
-    ...              "err_p99": 20.0}])
-    ['flat phong: 4.0 ms per frame, error mean 3.2 / p99 20 levels']
-    """
-    return [f"{r['shading_name']} {r['model']}: {r['frame_ms']:.1f} ms per frame, "
-            f"error mean {r['err_mean']:.2g} / p99 {r['err_p99']:.2g} levels" for r in rows]
-
-
 # --- the reference ----------------------------------------------------------------------------
 
 def reference_frame(scene: Scene, model: str, size: tuple[int, int],

@@ -24,7 +24,6 @@ STAGES = ("raster", "reconstruct", "weights", "shade", "encode", "total")
 #: Stages the renderer skips when it can reuse its cache (then their time is 0): "weights" after
 #: a change of colours only (k_d, C_d, a light's intensity, …) — the frame is just re-coloured.
 CACHED = ("raster", "reconstruct", "weights")
-MODEL_NAMES = {"phong": "Phong", "blinn-phong": "Blinn-Phong"}
 
 
 def jpeg_data_url(pixels: np.ndarray, quality: int = JPEG_QUALITY) -> str:

@@ -68,7 +68,6 @@ for _i in range(LIGHT_SLOTS):
         f"l{_i}_distance": f"light {_i + 1} distance d", f"l{_i}_c1": f"light {_i + 1} c1",
         f"l{_i}_c2": f"light {_i + 1} c2", f"l{_i}_c3": f"light {_i + 1} c3"})
 
-LIGHT_FIELDS = ("kind", "on", "color", "intensity", "azimuth", "elevation", "distance", "c1", "c2", "c3")
 
 #: Every key that changes the scene (one change handler listens to all of them).
 SCENE_KEYS: tuple[str, ...] = tuple(LABELS)
