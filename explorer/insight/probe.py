@@ -41,10 +41,9 @@ from ..core.shading import (
     reflect,
     specular_lobe,
 )
-from ..core.validation import check_choice, check_vector
+from ..core.validation import Vector3, check_choice, check_vector
 from ..core.vectors import normalize
 
-Vec = tuple[float, float, float]
 SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
 SAMPLE_NAMES = {"point": "surface point", "pixel": "surface point", "flat": "face centroid",
                 "vertex": "vertex", "reference": "surface point"}
@@ -63,13 +62,13 @@ class LightProbe:
     kind: str
     active: bool
     skipped_because: str | None
-    l: Vec
+    l: Vector3
     d: float | None
     n_dot_l: float
     cos_alpha: float
-    r: Vec
+    r: Vector3
     r_dot_v: float
-    h: Vec
+    h: Vector3
     n_dot_h: float
     cos_beta: float
     lobe: float
@@ -78,9 +77,9 @@ class LightProbe:
     f_att: float
     diffuse_on: bool
     specular_on: bool
-    E_d: Vec
-    E_s: Vec
-    contribution: Vec  #: (E_d,i + E_s,i)·f_att,i
+    E_d: Vector3
+    E_s: Vector3
+    contribution: Vector3  #: (E_d,i + E_s,i)·f_att,i
 
     @property
     def incidence_deg(self) -> float:
@@ -92,12 +91,12 @@ class LightProbe:
 class SampleProbe:
     """All quantities at one surface point: p, n, v, E_a, one :class:`LightProbe` per light, E."""
 
-    point: Vec
-    normal: Vec
-    v: Vec
-    E_a: Vec
+    point: Vector3
+    normal: Vector3
+    v: Vector3
+    E_a: Vector3
     lights: tuple[LightProbe, ...]
-    total: Vec
+    total: Vector3
 
 
 @dataclass(frozen=True)
@@ -115,7 +114,7 @@ class ProbeResult:
     shininess: float
     samples: tuple[SampleProbe, ...]
     weights: tuple[float, ...]
-    total: Vec
+    total: Vector3
     fresnel: bool = False  #: k_s replaced by W(α)
     pixel: tuple[int, int] | None = None
     triangle: int | None = None
@@ -161,7 +160,7 @@ def fmt(x: float) -> str:
     return "0" if s in ("-0", "0") else s
 
 
-def fmt_vec(v: Vec) -> str:
+def fmt_vec(v: Vector3) -> str:
     """(x, y, z) with :func:`fmt` numbers."""
     return "(" + ", ".join(fmt(x) for x in v) + ")"
 
@@ -333,6 +332,6 @@ def _unit(a: np.ndarray) -> np.ndarray:
     return normalize(a[None])[0]
 
 
-def _vec(a: Any) -> Vec:
+def _vec(a: Any) -> Vector3:
     x, y, z = (float(c) + 0.0 for c in np.asarray(a, dtype=np.float64).reshape(3))
     return (x, y, z)

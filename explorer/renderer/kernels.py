@@ -3,7 +3,7 @@
 - :func:`coverage` lists the covered pixels and the visible triangles of a visibility buffer;
 - :func:`triangle_maps` sets up Möller–Trumbore once per visible triangle, as affine maps of the
   pixel's NDC (x, y);
-- :func:`surface` and :func:`weights` evaluate those maps per pixel: the ray's hit, the
+- :func:`surface` and :func:`barycentric` evaluate those maps per pixel: the ray's hit, the
   interpolated two-sided normal, the barycentric weights;
 - :func:`face_colours` and :func:`blend_corners` spread the colours of faces (flat) or corners
   (per vertex) over the pixels; :func:`put_rows` writes the per-pixel colours (Phong shading)
@@ -36,6 +36,8 @@ from typing import Any
 import numpy as np
 from numba import njit as _numba_njit
 
+from ..core.validation import Vector3
+
 
 def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
     """numba's ``njit(cache=True, **options)``; where numba finds no writable place for its
@@ -50,39 +52,38 @@ def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
 
 #: The columns of the surface table: the maps det, t and the normal's x, y, z numerators.
 SURFACE_MAPS = ("det", "t", "normal_x", "normal_y", "normal_z")
-#: The columns of the weights table: the maps det, w₁ and w₂ numerators.
-WEIGHT_MAPS = ("det", "w1", "w2")
+#: The columns of the barycentric table: the maps det, w₁ and w₂ numerators.
+BARYCENTRIC_MAPS = ("det", "w1", "w2")
 #: Their widths: three coefficients (u_x, u_y, u_1) per map.
-SURFACE_COLUMNS, WEIGHT_COLUMNS = 3 * len(SURFACE_MAPS), 3 * len(WEIGHT_MAPS)
+SURFACE_COLUMNS, BARYCENTRIC_COLUMNS = 3 * len(SURFACE_MAPS), 3 * len(BARYCENTRIC_MAPS)
 
 
-Vector = tuple[float, float, float]
 
 
 @njit(nogil=True, inline="always")
-def _dot(a: Vector, b: Vector) -> float:
+def _dot(a: Vector3, b: Vector3) -> float:
     return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]
 
 
 @njit(nogil=True, inline="always")
-def _cross(a: Vector, b: Vector) -> Vector:
+def _cross(a: Vector3, b: Vector3) -> Vector3:
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 @njit(nogil=True, inline="always")
-def _map(f: Vector, ux: Vector, uy: Vector, u1: Vector, k: float) -> Vector:
+def _map(f: Vector3, ux: Vector3, uy: Vector3, u1: Vector3, k: float) -> Vector3:
     """f·u(x, y)·k as a map's coefficients, u(x, y) = u_x·x + u_y·y + u_1."""
     return (_dot(f, ux) * k, _dot(f, uy) * k, _dot(f, u1) * k)
 
 
 @njit(nogil=True, inline="always")
-def _row(a: np.ndarray, i: int) -> Vector:
+def _column(a: np.ndarray, i: int) -> Vector3:
     """Column i of a (3, T) array as a vector."""
     return (a[0, i], a[1, i], a[2, i])
 
 
 @njit(nogil=True, inline="always")
-def _put(out: np.ndarray, f: int, k: int, m: Vector) -> None:
+def _put(out: np.ndarray, f: int, k: int, m: Vector3) -> None:
     """Map number k of row f: its coefficients u_x, u_y, u_1."""
     out[f, 3 * k], out[f, 3 * k + 1], out[f, 3 * k + 2] = m
 
@@ -104,16 +105,16 @@ def triangle_maps(faces: np.ndarray, frames: np.ndarray, parallel: bool, varying
 
     ``frames`` (6, 3, T): p₀, e₁, e₂, n₀, n₁ − n₀, n₂ − n₀ of every triangle; ``varying`` and
     ``constant`` as for :func:`surface`.  Returns the :data:`SURFACE_MAPS` (``surface``) or the
-    :data:`WEIGHT_MAPS` table, one row per triangle of ``faces``.
+    :data:`BARYCENTRIC_MAPS` table, one row per triangle of ``faces``.
     """
     ux = (varying[0, 0], varying[0, 1], varying[0, 2])
     uy = (varying[1, 0], varying[1, 1], varying[1, 2])
     u1 = (varying[2, 0], varying[2, 1], varying[2, 2])
     fixed = (constant[0], constant[1], constant[2])
-    out = np.empty((faces.size, SURFACE_COLUMNS if surface else WEIGHT_COLUMNS))
+    out = np.empty((faces.size, SURFACE_COLUMNS if surface else BARYCENTRIC_COLUMNS))
     for f in range(faces.size):
         tri = faces[f]
-        p0, e1, e2 = _row(frames[0], tri), _row(frames[1], tri), _row(frames[2], tri)
+        p0, e1, e2 = _column(frames[0], tri), _column(frames[1], tri), _column(frames[2], tri)
         n = _cross(e1, e2)
         n_len = np.sqrt(_dot(n, n))
         k = 1.0 / n_len if n_len > 0.0 else 1.0
@@ -135,7 +136,7 @@ def triangle_maps(faces: np.ndarray, frames: np.ndarray, parallel: bool, varying
             _put(out, f, 2, w2)
             continue
         _put(out, f, 1, t_map)
-        n0, dn1, dn2 = _row(frames[3], tri), _row(frames[4], tri), _row(frames[5], tri)
+        n0, dn1, dn2 = _column(frames[3], tri), _column(frames[4], tri), _column(frames[5], tri)
         for i in range(3):                           # n₀·det + (n₁ − n₀)·w₁ + (n₂ − n₀)·w₂
             for j in range(3):
                 c = dn1[i] * w1[j] + dn2[i] * w2[j]
@@ -212,11 +213,11 @@ def surface(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: 
 
 
 @njit(nogil=True)
-def weights(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: int,
+def barycentric(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: int,
             xs: np.ndarray, ys: np.ndarray, table: np.ndarray, min_det: float,
             inv_det: np.ndarray, w: np.ndarray) -> None:
     """Pixels ``start:stop``: 1/det into ``inv_det`` and the barycentric weights w₁, w₂ into the
-    rows of the (2, N) ``w``; ``table``: the :data:`WEIGHT_MAPS` per visible triangle."""
+    rows of the (2, N) ``w``; ``table``: the :data:`BARYCENTRIC_MAPS` per visible triangle."""
     row = pixel[start] // width if start < stop else 0
     for i in range(start, stop):
         row, x, y, c, r = _pixel(i, row, pixel, local, width, xs, ys, table, min_det)

@@ -181,7 +181,7 @@ class Reconstruction:
     @property
     def inv_det(self) -> np.ndarray:
         if "inv_det" not in self._cache:
-            self._weights()
+            self._barycentric()
         return self._cache["inv_det"]
 
     @property
@@ -196,11 +196,11 @@ class Reconstruction:
 
     @property
     def w1(self) -> np.ndarray:
-        return self._weights()[0]
+        return self._barycentric()[0]
 
     @property
     def w2(self) -> np.ndarray:
-        return self._weights()[1]
+        return self._barycentric()[1]
 
     @property
     def position(self) -> Columns:
@@ -214,7 +214,7 @@ class Reconstruction:
 
     def maps(self, *, surface: bool) -> np.ndarray:
         """The per-triangle affine maps of the visible triangles (:func:`~.kernels.triangle_maps`):
-        the :data:`~.kernels.SURFACE_MAPS` or the :data:`~.kernels.WEIGHT_MAPS`."""
+        the :data:`~.kernels.SURFACE_MAPS` or the :data:`~.kernels.BARYCENTRIC_MAPS`."""
         key = "surface maps" if surface else "weight maps"
         if key not in self._cache:
             self._cache[key] = kernels.triangle_maps(self.cover.faces, self.table.frames,
@@ -240,10 +240,10 @@ class Reconstruction:
         self._cache.setdefault("inv_det", inv_det)
         return inv_det
 
-    def _weights(self) -> tuple[np.ndarray, np.ndarray]:
+    def _barycentric(self) -> tuple[np.ndarray, np.ndarray]:
         if "w" not in self._cache:
             w = np.empty((2, self.pixel.size))
-            inv_det = self._per_pixel(kernels.weights, (self.maps(surface=False),), (w,))
+            inv_det = self._per_pixel(kernels.barycentric, (self.maps(surface=False),), (w,))
             w[:, inv_det == 0.0] = 1.0 / 3.0
             self._cache["w"] = (w[0], w[1])
         return self._cache["w"]
