@@ -140,49 +140,9 @@ def plan(material: Material, lights: Sequence[Light] | Light, *, ambient: Ambien
     if not isinstance(ambient, AmbientLight):
         raise ValueError(f"ambient must be an explorer.AmbientLight, got {ambient!r}")
     check_choice("model", model, MODELS)
-    if (eye is None) == (view_direction is None):
-        raise ValueError("give exactly one of eye (local viewer) and view_direction "
-                         "(viewer at infinity)")
-    if eye is not None:
-        eye = check_vector("eye", eye, max_abs=MAX_COORDINATE)
-        viewer, view_vector = "local", None
-    else:
-        d = check_vector("view_direction", view_direction, nonzero=True)
-        view_vector = unit_vector((-d[0], -d[1], -d[2]))      # v = −view_direction/|view_direction|
-        viewer = "infinite"
-
+    viewer, eye, view_vector = _viewer(eye, view_direction)
     has_color = any(c > 0 for c in material.color)
-    diffuse_on = material.kd > 0 and has_color
-    specular_on = (material.ks > 0 or material.fresnel) and any(c > 0 for c in material.specular_color)
-    plans = []
-    for i, light in enumerate(lights):
-        directional = isinstance(light, DirectionalLight)
-        reason = None
-        if not light.enabled:
-            reason = "switched off"
-        elif light.intensity == 0 or not any(c > 0 for c in light.color):
-            reason = "zero intensity"
-        elif not (diffuse_on or specular_on):
-            reason = "k_d = k_s = 0" if material.kd == 0 and material.ks == 0 else "no colour to reflect"
-        active = reason is None
-        att: Literal["none", "constant", "distance"] = "none"
-        scale = 1.0
-        if not directional:
-            c1, c2, c3 = light.attenuation
-            if c2 == 0 and c3 == 0:
-                att = "none" if c1 == 1 else "constant"
-                scale = 1.0 / max(c1, MIN_ATTENUATION_DENOMINATOR)   # as attenuation() floors it
-            else:
-                att = "distance"
-        constant_l = directional
-        spec = active and specular_on
-        halfway: Literal["none", "constant", "per point"] = "none"
-        if spec and model == "blinn-phong":
-            halfway = "constant" if constant_l and viewer == "infinite" else "per point"
-        plans.append(LightPlan(index=i, kind=light.kind, active=active, skipped_because=reason,
-                               diffuse=active and diffuse_on, specular=spec, attenuation=att,
-                               light_vector="constant" if constant_l else "per point",
-                               halfway=halfway, scale=scale))
+    plans = tuple(_light_plan(i, light, material, model, viewer) for i, light in enumerate(lights))
     active = [lp for lp in plans if lp.active]
     return ShadingPlan(
         model=model, viewer=viewer, eye=eye, view_vector=view_vector,  # type: ignore[arg-type]
@@ -192,4 +152,48 @@ def plan(material: Material, lights: Sequence[Light] | Light, *, ambient: Ambien
         halfway_constant=model == "blinn-phong" and bool(active)
         and all(lp.halfway == "constant" for lp in active if lp.specular)
         and any(lp.specular for lp in active),
-        lights=tuple(plans), material=material, light_sources=lights, ambient_light=ambient)
+        lights=plans, material=material, light_sources=lights, ambient_light=ambient)
+
+
+def _viewer(eye: Sequence[float] | None,
+            view_direction: Sequence[float] | None) -> tuple[str, Vector3 | None, Vector3 | None]:
+    """(viewer, eye, v): a local viewer at ``eye``, or one at infinity with v = −view_direction/|…|."""
+    if (eye is None) == (view_direction is None):
+        raise ValueError("give exactly one of eye (local viewer) and view_direction "
+                         "(viewer at infinity)")
+    if eye is not None:
+        return "local", check_vector("eye", eye, max_abs=MAX_COORDINATE), None
+    d = check_vector("view_direction", view_direction, nonzero=True)
+    return "infinite", None, unit_vector((-d[0], -d[1], -d[2]))
+
+
+def _light_plan(i: int, light: Light, material: Material, model: str, viewer: str) -> LightPlan:
+    """What light ``i`` needs: skipped (and why), its terms, its attenuation and its vectors."""
+    diffuse_on = material.kd > 0 and any(c > 0 for c in material.color)
+    specular_on = (material.ks > 0 or material.fresnel) and any(c > 0 for c in material.specular_color)
+    directional = isinstance(light, DirectionalLight)
+    reason = None
+    if not light.enabled:
+        reason = "switched off"
+    elif light.intensity == 0 or not any(c > 0 for c in light.color):
+        reason = "zero intensity"
+    elif not (diffuse_on or specular_on):
+        reason = "k_d = k_s = 0" if material.kd == 0 and material.ks == 0 else "no colour to reflect"
+    active = reason is None
+    att: Literal["none", "constant", "distance"] = "none"
+    scale = 1.0
+    if not directional:
+        c1, c2, c3 = light.attenuation
+        if c2 == 0 and c3 == 0:
+            att = "none" if c1 == 1 else "constant"
+            scale = 1.0 / max(c1, MIN_ATTENUATION_DENOMINATOR)   # as attenuation() floors it
+        else:
+            att = "distance"
+    spec = active and specular_on
+    halfway: Literal["none", "constant", "per point"] = "none"
+    if spec and model == "blinn-phong":                 # l and v both constant: h⃗ once (Blinn 1977)
+        halfway = "constant" if directional and viewer == "infinite" else "per point"
+    return LightPlan(index=i, kind=light.kind, active=active, skipped_because=reason,
+                     diffuse=active and diffuse_on, specular=spec, attenuation=att,
+                     light_vector="constant" if directional else "per point",
+                     halfway=halfway, scale=scale)
