@@ -262,5 +262,7 @@ def test_files_without_a_surface_keep_their_messages(tmp_path):
 
 
 def test_docstring_examples():
-    result = doctest.testmod(meshfile, optionflags=doctest.ELLIPSIS)
+    from explorer.io import meshheader
+
+    result = doctest.testmod(meshheader, optionflags=doctest.ELLIPSIS)
     assert result.attempted > 0 and result.failed == 0
