@@ -19,11 +19,9 @@ matplotlib: the picture does not depend on the system's fonts.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -32,6 +30,7 @@ from PIL import Image, ImageDraw, ImageFont
 from ..core.scene import DISPLAYS
 from ..core.validation import check_choice
 from .caption import SHADING_NAMES, caption_for
+from .text import centred, draw_rich, fitted, load_font, wrap
 
 __all__ = ["MODEL_TITLES", "SHADING_NAMES", "CLIPPED_COLOR", "Layout", "layout", "side_by_side",
            "caption_for", "difference", "heatmap", "nice_scale", "panel_title"]
@@ -93,7 +92,7 @@ class _Style:
 
     def font(self, role: str) -> ImageFont.FreeTypeFont:
         base, smallest = {"title": (26, 12), "sub": (19, 10), "caption": (16, 10), "tick": (15, 9)}[role]
-        return _font(max(smallest, self.px(base)), bold=role == "title")
+        return load_font(max(smallest, self.px(base)), bold=role == "title")
 
     def line(self, role: str) -> int:
         ascent, descent = self.font(role).getmetrics()
@@ -102,14 +101,6 @@ class _Style:
 
 def _style(panel_width: int, panel_height: int) -> _Style:
     return _Style(max(min(panel_width, panel_height) / 512.0, 0.5))
-
-
-@cache
-def _font(size: int, bold: bool = False) -> ImageFont.FreeTypeFont:
-    import matplotlib
-
-    name = "DejaVuSans-Bold.ttf" if bold else "DejaVuSans.ttf"
-    return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts" / "ttf" / name), size)
 
 
 def layout(n_panels: int, panel_size: tuple[int, int], *, footer: bool = False,
@@ -174,83 +165,6 @@ def _ticks(scale: float) -> list[float]:
     return [0.0, scale / 2.0, scale]
 
 
-# --- text -------------------------------------------------------------------------------------
-
-#: "^h" / "^h'" → superscript; "k_a", "I_a", "C_d" → subscript (a letter after a letter and "_")
-_MARKUP = re.compile(r"\^(\w+'?)|(?<=[A-Za-z])_([a-z])\b")
-
-
-def _segments(text: str) -> list[tuple[str, int]]:
-    """``text`` split into (part, position): 0 on the line, 1 superscript, -1 subscript."""
-    out: list[tuple[str, int]] = []
-    pos = 0
-    for m in _MARKUP.finditer(text):
-        if m.start() > pos:
-            out.append((text[pos:m.start()], 0))
-        out.append((m[1], 1) if m[1] is not None else (m[2], -1))
-        pos = m.end()
-    if pos < len(text):
-        out.append((text[pos:], 0))
-    return out
-
-
-def _small(font: ImageFont.FreeTypeFont) -> ImageFont.FreeTypeFont:
-    return _font(max(1, round(font.size * 0.7)), _is_bold(font))
-
-
-def _rich_width(text: str, font: ImageFont.FreeTypeFont) -> float:
-    small = _small(font)
-    return sum((small if where else font).getlength(p) for p, where in _segments(text))
-
-
-def _is_bold(font: ImageFont.FreeTypeFont) -> bool:
-    return "Bold" in (font.getname()[1] or "")
-
-
-def _draw_rich(draw: ImageDraw.ImageDraw, xy: tuple[float, float], text: str,
-               font: ImageFont.FreeTypeFont, fill: tuple[int, int, int]) -> None:
-    """Draw ``text`` with ``^h`` raised and ``k_a`` lowered, smaller: the lecture's notation."""
-    x, y = xy
-    small = _small(font)
-    for part, where in _segments(text):
-        f = small if where else font
-        dy = {0: 0.0, 1: -0.3 * font.size, -1: 0.45 * font.size}[where]
-        draw.text((x, y + dy), part, font=f, fill=fill)
-        x += f.getlength(part)
-
-
-def _fitted(text: str, font: ImageFont.FreeTypeFont, width: float) -> ImageFont.FreeTypeFont:
-    """``font``, or a smaller size of it, so that ``text`` fits in ``width`` pixels."""
-    size = font.size
-    while size > 7 and _rich_width(text, font) > width:
-        size -= 1
-        font = _font(size, _is_bold(font))
-    return font
-
-
-def _centred(draw: ImageDraw.ImageDraw, left: int, width: int, y: float, text: str,
-             font: ImageFont.FreeTypeFont, fill: tuple[int, int, int]) -> None:
-    font = _fitted(text, font, width)
-    _draw_rich(draw, (left + (width - _rich_width(text, font)) / 2.0, y), text, font, fill)
-
-
-def _wrap(text: str, font: ImageFont.FreeTypeFont, width: float) -> list[str]:
-    """Wrap caption lines to ``width`` pixels, between fields ("   " or "; "), else between words."""
-    out: list[str] = []
-    for line in text.splitlines():
-        pieces = re.split(r"(?<=   )|(?<=; )", line)
-        chunks = [w + " " for p in pieces for w in p.split(" ") if w] \
-            if max(_rich_width(p.rstrip(), font) for p in pieces) > width else pieces
-        current = ""
-        for chunk in chunks:
-            if current and _rich_width((current + chunk).rstrip(), font) > width:
-                out.append(current.rstrip())
-                current = ""
-            current += chunk
-        out.append(current.rstrip())
-    return out
-
-
 # --- composition ------------------------------------------------------------------------------
 
 def _as_list(frames: Mapping[str, Any] | Sequence[Any]) -> list[tuple[str, Any]]:
@@ -296,7 +210,7 @@ def side_by_side(frames: Mapping[str, Any] | Sequence[Any], *, display: str = "c
     footer = diff or mark_clipped
     cap_font = st.font("caption")
     probe = layout(n, (w, h))
-    lines = _wrap(caption, cap_font, probe.width - 2 * probe.margin) if caption else []
+    lines = wrap(caption, cap_font, probe.width - 2 * probe.margin) if caption else []
     lay = layout(n, (w, h), footer=footer, caption_lines=len(lines))
 
     image = Image.new("RGB", (lay.width, lay.height), PAGE)
@@ -328,7 +242,7 @@ def side_by_side(frames: Mapping[str, Any] | Sequence[Any], *, display: str = "c
     _labels(draw, lay, st, labels)
     y = lay.panel_top + lay.panel_height + lay.footer_height + st.px(10)
     for line in lines:
-        _draw_rich(draw, (lay.margin, y), line, cap_font, MUTED)
+        draw_rich(draw, (lay.margin, y), line, cap_font, MUTED)
         y += st.line("caption")
     return image
 
@@ -353,12 +267,12 @@ def _paste(image: Image.Image, pixels: np.ndarray, box: tuple[int, int, int, int
 def _labels(draw: ImageDraw.ImageDraw, lay: Layout, st: _Style, labels: list[tuple[str, str]]) -> None:
     """Title and subtitle centred over each panel; one font size for all titles (the one that fits)."""
     width = lay.panel_width
-    title_font = min((_fitted(t, st.font("title"), width) for t, _ in labels), key=lambda f: f.size)
-    sub_font = min((_fitted(s, st.font("sub"), width) for _, s in labels), key=lambda f: f.size)
+    title_font = min((fitted(t, st.font("title"), width) for t, _ in labels), key=lambda f: f.size)
+    sub_font = min((fitted(s, st.font("sub"), width) for _, s in labels), key=lambda f: f.size)
     for i, (title, sub) in enumerate(labels):
         left = lay.panel_box(i)[0]
-        _centred(draw, left, width, lay.margin, title, title_font, INK)
-        _centred(draw, left, width, lay.margin + st.line("title") + st.px(4), sub, sub_font, MUTED)
+        centred(draw, left, width, lay.margin, title, title_font, INK)
+        centred(draw, left, width, lay.margin + st.line("title") + st.px(4), sub, sub_font, MUTED)
 
 
 def _clipped_legend(draw: ImageDraw.ImageDraw, lay: Layout, st: _Style, i: int,
@@ -376,8 +290,8 @@ def _clipped_legend(draw: ImageDraw.ImageDraw, lay: Layout, st: _Style, i: int,
         text = f"clipped (a channel > 1): {amount} % of the mesh"
         if st.font("tick").getlength(text) > right - left:
             text = f"clipped: {amount} %"
-    font = _fitted(text, st.font("tick"), right - left)
-    draw.text((left, y), text, font=font, fill=INK)
+    tick_font = fitted(text, st.font("tick"), right - left)
+    draw.text((left, y), text, font=tick_font, fill=INK)
 
 
 def _colour_bar(image: Image.Image, draw: ImageDraw.ImageDraw, lay: Layout, st: _Style, i: int,
@@ -390,15 +304,15 @@ def _colour_bar(image: Image.Image, draw: ImageDraw.ImageDraw, lay: Layout, st: 
     image.paste(Image.fromarray(np.ascontiguousarray(np.broadcast_to(ramp, (thick, width, 3)))),
                 (left, y0))
     draw.rectangle((left, y0, right - 1, y0 + thick - 1), outline=INK)
-    font = st.font("tick")
+    tick_font = st.font("tick")
     y_text = y0 + thick + st.px(4)
     for k, value in enumerate(_ticks(top)):
         x = left + round(value / top * (width - 1))
         draw.line((x, y0 + thick, x, y0 + thick + st.px(3)), fill=INK)
         text = f"{value:g}"
-        tw = font.getlength(text)
+        tw = tick_font.getlength(text)
         tx = x - tw / 2 if 0 < k < 2 else (x if k == 0 else x - tw)
-        draw.text((tx, y_text), text, font=font, fill=INK)
+        draw.text((tx, y_text), text, font=tick_font, fill=INK)
     levels = largest * 255.0
     if largest <= 0:
         note = "identical: |Δ| = 0 everywhere"
@@ -406,4 +320,4 @@ def _colour_bar(image: Image.Image, draw: ImageDraw.ImageDraw, lay: Layout, st: 
         note = f"largest |Δ| = {largest:.3g} ≈ {levels:.2g}/255 (under one 8-bit level)"
     else:
         note = f"largest |Δ| = {largest:.3g} ≈ {levels:.0f}/255"
-    _centred(draw, left, width, y_text + st.line("tick"), note, font, MUTED)
+    centred(draw, left, width, y_text + st.line("tick"), note, tick_font, MUTED)
