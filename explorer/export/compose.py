@@ -228,23 +228,29 @@ def side_by_side(frames: Mapping[str, Any] | Sequence[Any], *, display: str = "c
         if mark_clipped:
             _clipped_legend(draw, lay, st, i, clipped, np.asarray(frame.mask, bool), display)
     if diff:
-        (name_a, a), (name_b, b) = items[0], items[1]
-        d = difference(a.rgb, b.rgb)
-        mask = np.asarray(a.mask, bool) | np.asarray(b.mask, bool)
-        largest = float(d[mask].max()) if mask.any() else 0.0
-        top = nice_scale(largest) if diff_scale is None else float(diff_scale)
-        if not np.isfinite(top) or top <= 0:
-            raise ValueError(f"diff_scale must be a positive number, got {diff_scale!r}")
-        i = len(items)
-        _paste(image, heatmap(d, top, mask), lay.panel_box(i), scale)
-        labels.append((f"|{_plain(name_a)} − {_plain(name_b)}|", "max over R, G, B · linear"))
-        _colour_bar(image, draw, lay, st, i, top, largest)
+        labels.append(_difference_panel(image, draw, lay, st, items, diff_scale, scale))
     _labels(draw, lay, st, labels)
     y = lay.panel_top + lay.panel_height + lay.footer_height + st.px(10)
     for line in lines:
         draw_rich(draw, (lay.margin, y), line, cap_font, MUTED)
         y += st.line("caption")
     return image
+
+
+def _difference_panel(image: Image.Image, draw: ImageDraw.ImageDraw, lay: Layout, st: _Style,
+                      items: list[tuple[str, Any]], diff_scale: float | None, scale: int) -> tuple[str, str]:
+    """The |first − second| heat-map in the panel after the frames, with its colour bar; its label."""
+    (name_a, a), (name_b, b) = items[0], items[1]
+    d = difference(a.rgb, b.rgb)
+    mask = np.asarray(a.mask, bool) | np.asarray(b.mask, bool)
+    largest = float(d[mask].max()) if mask.any() else 0.0
+    top = nice_scale(largest) if diff_scale is None else float(diff_scale)
+    if not np.isfinite(top) or top <= 0:
+        raise ValueError(f"diff_scale must be a positive number, got {diff_scale!r}")
+    i = len(items)
+    _paste(image, heatmap(d, top, mask), lay.panel_box(i), scale)
+    _colour_bar(image, draw, lay, st, i, top, largest)
+    return f"|{_plain(name_a)} − {_plain(name_b)}|", "max over R, G, B · linear"
 
 
 def _shared_white(items: list[tuple[str, Any]]) -> float | None:

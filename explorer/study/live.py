@@ -72,20 +72,9 @@ def accuracy_panel(scene: Scene, *, window_size: Sequence[int] | None = None,
     "supersampled"), ``reference_note`` (one line for people), ``triangles``, ``covered_pixels``,
     ``width``, ``height``, ``repeats``.
     """
-    from ..renderer.render import check_window_size
     from .timing import time_cases
 
-    if not isinstance(scene, Scene):
-        raise ValueError(f"scene must be an explorer.Scene, got {type(scene).__name__}")
-    size = check_window_size(scene.view.size if window_size is None else tuple(window_size))
-    models = tuple(scene.view.models if models is None else
-                   ((models,) if isinstance(models, str) else models))
-    if not models:
-        raise ValueError(f"models must name at least one of {MODELS!r}")
-    for m in models:
-        check_choice("model", m, MODELS)
-    if isinstance(repeats, bool) or not isinstance(repeats, int) or not 1 <= repeats <= 20:
-        raise ValueError(f"repeats must be a whole number in [1, 20], got {repeats!r}")
+    size, models = _checked(scene, window_size, models, repeats)
     if renderer is None:
         from ..renderer.render import default_renderer
         renderer = default_renderer("study")        # its own caches, apart from the UI's
@@ -113,6 +102,25 @@ def accuracy_panel(scene: Scene, *, window_size: Sequence[int] | None = None,
                      "triangles": triangles, "covered_pixels": int(frame.mask.sum()),
                      "width": size[0], "height": size[1], "repeats": repeats})
     return rows
+
+
+def _checked(scene: Any, window_size: Sequence[int] | None, models: Sequence[str] | str | None,
+             repeats: Any) -> tuple[tuple[int, int], tuple[str, ...]]:
+    """The panel's arguments checked: (window size, models)."""
+    from ..renderer.render import check_window_size
+
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene must be an explorer.Scene, got {type(scene).__name__}")
+    size = check_window_size(scene.view.size if window_size is None else tuple(window_size))
+    models = tuple(scene.view.models if models is None else
+                   ((models,) if isinstance(models, str) else models))
+    if not models:
+        raise ValueError(f"models must name at least one of {MODELS!r}")
+    for m in models:
+        check_choice("model", m, MODELS)
+    if isinstance(repeats, bool) or not isinstance(repeats, int) or not 1 <= repeats <= 20:
+        raise ValueError(f"repeats must be a whole number in [1, 20], got {repeats!r}")
+    return size, models
 
 
 # --- the reference ----------------------------------------------------------------------------
