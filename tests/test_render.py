@@ -100,7 +100,6 @@ def test_every_pixel_blends_its_samples_as_documented(shading):
     every covered pixel (flat: the face's colour; pixel: its own sample's colour, shaded in
     bands and written block by block); the background stays exactly 0."""
     from explorer.core.integrated import shade_columns_models
-    from explorer.renderer.render import shading_plan
 
     renderer = Renderer(workers=2)
     try:
@@ -112,7 +111,7 @@ def test_every_pixel_blends_its_samples_as_documented(shading):
         if shading == "pixel":
             assert raster.cover.pixel.size > 2 * bands.BAND_BLOCK   # each band has 2 blocks
         samples, cover = raster._samples[shading], raster.cover
-        (e,) = shade_columns_models([shading_plan(scene, "phong")], samples.points, samples.normals)
+        (e,) = shade_columns_models([scene.plan("phong")], samples.points, samples.normals)
         if shading == "pixel":
             expected = e
         elif shading == "flat":

@@ -17,6 +17,8 @@ from typing import Any, Literal
 from .lights import AmbientLight, Light, check_scene_lights
 from .limits import check_resolution, check_scene_point, check_view_size
 from .material import Material
+from .plan import ShadingPlan, plan
+from .shading import matched_blinn_exponent
 from .validation import Vector3, check_choice, check_real, check_vector, shown
 
 Viewer = Literal["local", "infinite"]
@@ -202,6 +204,31 @@ class Scene:
         if self.viewer == "local":
             return {"eye": self.camera.position}
         return {"view_direction": self.camera.direction}
+
+    def material_for(self, model: str) -> Material:
+        """The material shaded with ``model``: for Blinn-Phong with ``view.blinn_exponent ==
+        "matched"`` the exponent is h' = :func:`~explorer.core.shading.matched_blinn_exponent` (h)
+        (the highlight as large as Phong's), otherwise the scene's own.
+
+        >>> s = Scene(material=Material(shininess=50.0), view=ViewOptions(blinn_exponent="matched"))
+        >>> s.material_for("phong").shininess, round(s.material_for("blinn-phong").shininess)
+        (50.0, 201)
+        """
+        check_choice("model", model, MODELS)
+        if model == "blinn-phong" and self.view.blinn_exponent == "matched":
+            return self.material.with_(shininess=matched_blinn_exponent(self.material.shininess))
+        return self.material
+
+    def plan(self, model: str = "phong") -> ShadingPlan:
+        """What shading this scene with ``model`` computes (:func:`explorer.plan` with the scene's
+        material for that model, lights, ambient light and viewer) — the renderer, the probe, the
+        formula card and the lessons all read this one plan.
+
+        >>> print(Scene(lights=()).plan().summary()[0])
+        model: phong; terms: E_a
+        """
+        return plan(self.material_for(model), self.lights, ambient=self.ambient, model=model,
+                    **self.view_kwargs())
 
 
 def _check_mesh(mesh: Any) -> Any:

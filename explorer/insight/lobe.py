@@ -26,7 +26,7 @@ import numpy as np
 from ..core.lights import DirectionalLight
 from ..core.material import MAX_SHININESS, Material
 from ..core.scene import Scene
-from ..core.shading import halfway, matched_blinn_exponent, reflect, specular_lobe
+from ..core.shading import halfway, reflect, specular_lobe
 from ..core.validation import check_real
 from ..core.vectors import normalize
 
@@ -176,10 +176,8 @@ def highlight_incidence_deg(scene: Scene, light_index: int = 0) -> float:
 def scene_lobe_curves(scene: Scene, light_index: int = 0, *, n: int = 361) -> LobeCurves:
     """:func:`lobe_curves` for the scene's material, at :func:`highlight_incidence_deg`, with the
     Blinn exponent the renderer uses (h, or the matched h' for ``blinn_exponent="matched"``)."""
-    h = scene.material.shininess
-    h_b = matched_blinn_exponent(h) if scene.view.blinn_exponent == "matched" else h
     return lobe_curves(scene.material, highlight_incidence_deg(scene, light_index),
-                       blinn_shininess=h_b, n=n)
+                       blinn_shininess=scene.material_for("blinn-phong").shininess, n=n)
 
 
 def _vec(a: np.ndarray) -> tuple[float, float, float]:

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from ..core.lights import DirectionalLight
-from ..core.plan import ShadingPlan, plan
+from ..core.plan import ShadingPlan
 from ..core.scene import Scene
 from ..core.shading import (
     SPECULAR_MODELS,
@@ -37,7 +37,6 @@ from ..core.shading import (
     diffuse,
     fresnel,
     halfway,
-    matched_blinn_exponent,
     reflect,
     specular_lobe,
 )
@@ -206,19 +205,12 @@ def _plain(obj: Any) -> Any:
 # --- computing ------------------------------------------------------------------------------------
 
 def scene_plan(scene: Scene, model: str = "phong") -> ShadingPlan:
-    """The :class:`~explorer.core.plan.ShadingPlan` the renderer uses for ``scene`` and ``model``.
-
-    With ``scene.view.blinn_exponent == "matched"`` Blinn-Phong uses h' =
-    :func:`~explorer.core.shading.matched_blinn_exponent` (h) (as
-    ``explorer.renderer.render.effective_material``).
-    """
+    """The :class:`~explorer.core.plan.ShadingPlan` the renderer uses: :meth:`Scene.plan
+    <explorer.core.scene.Scene.plan>` (with Blinn's matched exponent where the view asks for it)."""
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an explorer.Scene, got {scene!r}")
     check_choice("model", model, SPECULAR_MODELS)
-    material = scene.material
-    if model == "blinn-phong" and scene.view.blinn_exponent == "matched":
-        material = material.with_(shininess=matched_blinn_exponent(material.shininess))
-    return plan(material, scene.lights, ambient=scene.ambient, model=model, **scene.view_kwargs())
+    return scene.plan(model)
 
 
 def probe_point(scene: Scene, point: Any, normal: Any, model: str = "phong") -> ProbeResult:

@@ -30,7 +30,7 @@ from .frame import Frame, PixelSample
 from .meshes import SPHERE_RADIUS, TORUS_RING_RADIUS, TORUS_TUBE_RADIUS, sphere_normals, torus_normals
 from .raster import CameraMatrices, camera_matrices
 from .rays import pixel_rays
-from .render import check_window_size, shading_plan
+from .render import check_window_size
 
 #: Meshes with an analytic reference, and the exact surface each one approximates.
 ANALYTIC_SURFACES = {"sphere": "sphere", "icosphere": "sphere", "torus": "torus"}
@@ -59,7 +59,7 @@ def reference(scene: Scene, model: str | None = None,
     model = scene.view.models[0] if model is None else model
     check_choice("model", model, MODELS)
     width, height = check_window_size(scene.view.size if window_size is None else window_size)
-    p = shading_plan(scene, model)
+    p = scene.plan(model)
     t0 = time.perf_counter()
     matrices = camera_matrices(scene.camera, width / height)
     pixel = np.arange(width * height)

@@ -36,9 +36,8 @@ import numpy as np
 
 from ..core.evaluate import compose, term_colors, term_weights, weight_key
 from ..core.material import Material
-from ..core.plan import ShadingPlan, plan
+from ..core.plan import ShadingPlan
 from ..core.scene import MODELS, SHADINGS, MeshSpec, Scene
-from ..core.shading import matched_blinn_exponent
 from ..core.validation import check_choice
 from . import kernels
 from .bands import Bands, serial
@@ -68,18 +67,8 @@ __all__ = ["Frame", "PixelSample", "Renderer", "effective_material", "render", "
 
 
 def effective_material(scene: Scene, model: str) -> Material:
-    """The material shaded for ``model``: with Blinn-Phong and ``view.blinn_exponent == "matched"``
-    the exponent is h' = :func:`~explorer.core.shading.matched_blinn_exponent` (h), else the scene's."""
-    check_choice("model", model, MODELS)
-    if model == "blinn-phong" and scene.view.blinn_exponent == "matched":
-        return scene.material.with_(shininess=matched_blinn_exponent(scene.material.shininess))
-    return scene.material
-
-
-def shading_plan(scene: Scene, model: str) -> ShadingPlan:
-    """The plan for shading ``scene`` with ``model`` (viewer from ``scene.viewer``)."""
-    return plan(effective_material(scene, model), scene.lights, ambient=scene.ambient,
-                model=model, **scene.view_kwargs())
+    """The material shaded for ``model``: :meth:`explorer.core.scene.Scene.material_for`."""
+    return scene.material_for(model)
 
 
 def check_window_size(window_size: object) -> tuple[int, int]:
@@ -178,7 +167,7 @@ class Renderer:
         shading = scene.view.shading if shading is None else shading
         check_choice("shading", shading, SHADINGS)
         size = check_window_size(scene.view.size if window_size is None else window_size)
-        plans = {m: shading_plan(scene, m) for m in models}     # validate before any work
+        plans = {m: scene.plan(m) for m in models}     # validate before any work
         with self._lock:
             t0 = time.perf_counter()
             # the black images are made while VTK draws (it releases the GIL), off the critical path
