@@ -156,7 +156,7 @@ def test_a_timed_frame_must_rasterize_and_a_reshade_must_not(monkeypatch):
             timing.frame_sample(renderer, scene, "pixel", "phong", (48, 48))
         renderer.render(scene, shading="pixel", model="phong", window_size=(48, 48))
         assert timing.reshade_sample(renderer, scene, "pixel", "phong", (48, 48), 0) > 0
-        moved = scene.with_(camera=timing.orbit(scene.camera, 30.0))
+        moved = scene.with_(camera=scene.camera.orbit(30.0, 0.0))
         with pytest.raises(RuntimeError, match="rasterized"):
             timing.reshade_sample(renderer, moved, "pixel", "phong", (48, 48), 0)
     finally:
@@ -176,12 +176,10 @@ def test_paired_ratio_survives_a_slow_round():
 def test_orbit_keeps_distance_and_turns_about_view_up():
     import numpy as np
 
-    from explorer.study.timing import orbit
-
     cam = ex.Camera(position=(0, 0, 4), focal_point=(0, 0, 0), view_up=(0, 1, 0))
-    turned = orbit(cam, 90.0)
+    turned = cam.orbit(90.0, 0.0)                       # what the study's timed frames use
     assert np.allclose(turned.position, (4, 0, 0), atol=1e-12)
-    assert turned.focal_point == cam.focal_point and turned.view_up == cam.view_up
+    assert turned.focal_point == cam.focal_point and np.allclose(turned.view_up, cam.view_up, atol=1e-15)
 
 
 # --- the report writer, on records made up here ------------------------------------------------

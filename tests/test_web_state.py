@@ -10,7 +10,7 @@ import pytest
 import explorer as ex
 from explorer.core import limits
 from explorer.core.validation import shown
-from explorer.web.orbit import drag, orbit, with_projection, zoom
+from explorer.web.orbit import drag, zoom
 from explorer.web.state import (
     LIGHT_SLOTS,
     MAX_DISTANCE,
@@ -215,9 +215,9 @@ def test_colour_and_angle_helpers():
 
 def test_orbit_turns_about_the_focal_point_and_keeps_the_distance():
     cam = ex.Camera(position=(0, 0, 5))
-    turned = orbit(cam, 90.0, 0.0)
+    turned = cam.orbit(90.0, 0.0)
     assert np.allclose(turned.position, (5, 0, 0), atol=1e-12)
-    up = orbit(cam, 0.0, 90.0)
+    up = cam.orbit(0.0, 90.0)
     assert np.allclose(up.position, (0, 5, 0), atol=1e-12)
     assert np.allclose(up.view_up, (0, 0, -1), atol=1e-12)      # view-up turned with the camera
     moved = drag(cam, 37.0, -12.0)
@@ -228,11 +228,11 @@ def test_orbit_turns_about_the_focal_point_and_keeps_the_distance():
 def test_zoom_dollies_or_scales_and_projection_keeps_the_size():
     cam = ex.Camera(position=(0, 0, 5))
     assert zoom(cam, -100).position[2] < 5 < zoom(cam, 100).position[2]
-    par = with_projection(cam, parallel=True)
+    par = cam.with_projection(parallel=True)
     assert par.parallel_projection
     assert math.isclose(par.parallel_scale, 5 * math.tan(math.radians(15)))
     assert zoom(par, -100).parallel_scale < par.parallel_scale
-    back = with_projection(par, parallel=False)
+    back = par.with_projection(parallel=False)
     assert not back.parallel_projection and np.allclose(back.position, cam.position)
 
 

@@ -48,11 +48,8 @@ def scene(resolution: int) -> ex.Scene:
 
 
 def orbit(base: ex.Scene, step: int) -> ex.Scene:
-    """The camera turned by ``step`` × 0.05° about the vertical axis (a new visibility buffer)."""
-    a = np.radians(0.05 * step)
-    x, y, z = base.camera.position
-    position = (x * np.cos(a) + z * np.sin(a), y, -x * np.sin(a) + z * np.cos(a))
-    return base.with_(camera=base.camera.with_(position=position))
+    """The camera turned by ``step`` × 0.05° about view-up (a new visibility buffer)."""
+    return base.with_(camera=base.camera.orbit(0.05 * step, 0.0))
 
 
 def measure(repeat: int, size: tuple[int, int],

@@ -14,6 +14,8 @@ import os
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
+import numpy as np
+
 from .lights import AmbientLight, Light, check_scene_lights
 from .limits import check_resolution, check_scene_point, check_view_size
 from .material import Material
@@ -34,6 +36,9 @@ DISPLAYS: tuple[str, ...] = ("clamp", "tonemap")
 #: Built-in meshes by name (see :mod:`explorer.renderer.meshes`); ``resolution`` means, per mesh:
 #: sphere → theta = phi resolution; icosphere → subdivisions; torus → segments around the ring;
 #: plane → cells along each side; cylinder → facets; the PyVista example meshes ignore it.
+#: Closest and farthest camera distance from the focal point when zooming or switching projection.
+DISTANCE_RANGE = (0.05, 1.0e3)
+
 BUILTIN_MESHES: tuple[str, ...] = ("sphere", "icosphere", "torus", "plane", "cube", "cylinder",
                                    "airplane", "nut", "ant", "hills")
 
@@ -127,6 +132,73 @@ class Camera:
     def with_(self, **changes: object) -> Camera:
         """A copy with some fields changed (validated again)."""
         return replace(self, **changes)
+
+    # --- moves: every orbit, zoom and projection switch of the explorer is one of these ---------
+
+    def orbit(self, azimuth: float, elevation: float) -> Camera:
+        """Turned about the focal point by ``azimuth`` and ``elevation`` degrees (VTK's sense):
+        azimuth about view-up, elevation about the camera's right axis (view-up turns with it,
+        so the camera can go over the top without a flip).
+
+        >>> c = Camera(position=(0, 0, 5)).orbit(90.0, 0.0)
+        >>> [round(x, 9) + 0.0 for x in c.position]
+        [5.0, 0.0, 0.0]
+        """
+        focal = np.asarray(self.focal_point)
+        offset = np.asarray(self.position) - focal
+        right = _unit(np.cross(-offset, _unit(np.asarray(self.view_up))))
+        up = _unit(np.cross(right, -offset))            # orthogonal view-up
+        offset = _rotate(offset, up, azimuth)            # VTK's Azimuth: right-handed about view-up
+        right = _rotate(right, up, azimuth)
+        offset = _rotate(offset, right, -elevation)      # VTK's Elevation: positive moves the camera up
+        up = _rotate(up, right, -elevation)
+        return self.with_(position=tuple(float(x) for x in focal + offset),
+                          view_up=tuple(float(x) for x in up))
+
+    def dolly(self, factor: float) -> Camera:
+        """``factor`` times closer (perspective: the distance to the focal point within
+        :data:`DISTANCE_RANGE`; parallel: the visible height, down to 10⁻³).
+
+        >>> Camera(position=(0, 0, 5)).dolly(2.0).position
+        (0.0, 0.0, 2.5)
+        """
+        if self.parallel_projection:
+            return self.with_(parallel_scale=max(self.parallel_scale / factor, 1e-3))
+        focal = np.asarray(self.focal_point)
+        offset = np.asarray(self.position) - focal
+        distance = float(np.linalg.norm(offset))
+        new = min(max(distance / factor, DISTANCE_RANGE[0]), DISTANCE_RANGE[1])
+        return self.with_(position=tuple(float(x) for x in focal + offset * (new / distance)))
+
+    def with_projection(self, *, parallel: bool) -> Camera:
+        """Perspective ⇄ parallel projection, keeping the object's size on screen: the parallel
+        scale is half the visible height at the focal point, d·tan(view_angle/2), and back."""
+        focal = np.asarray(self.focal_point)
+        offset = np.asarray(self.position) - focal
+        distance = float(np.linalg.norm(offset))
+        half = math.tan(math.radians(self.view_angle) / 2.0)
+        if parallel:
+            return self.with_(parallel_projection=True, parallel_scale=distance * half)
+        new = min(max(self.parallel_scale / half, DISTANCE_RANGE[0]), DISTANCE_RANGE[1])
+        return self.with_(parallel_projection=False,
+                          position=tuple(float(x) for x in focal + offset * (new / distance)))
+
+    def for_viewer(self, viewer: str) -> Camera:
+        """The camera a ``viewer`` calls for: a viewer at infinity sees in parallel projection (v
+        is the same everywhere), a local one in perspective.  Unchanged if it already does."""
+        parallel = check_choice("viewer", viewer, VIEWERS) == "infinite"
+        return self if self.parallel_projection == parallel else self.with_projection(parallel=parallel)
+
+
+def _rotate(v: np.ndarray, axis: np.ndarray, degrees: float) -> np.ndarray:
+    """Rodrigues' rotation of v about the unit ``axis``."""
+    t = math.radians(degrees)
+    c, s = math.cos(t), math.sin(t)
+    return v * c + np.cross(axis, v) * s + axis * (axis @ v) * (1.0 - c)
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
 
 
 @dataclass(frozen=True)

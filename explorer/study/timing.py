@@ -25,15 +25,12 @@ Times are kept in seconds and written in milliseconds.
 
 from __future__ import annotations
 
-import math
 import statistics
 import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
-
-import numpy as np
 
 from ..core.scene import Camera, Scene
 
@@ -122,16 +119,6 @@ class CaseTimes:
         return out
 
 
-def orbit(camera: Camera, degrees: float) -> Camera:
-    """``camera`` turned by ``degrees`` about the view-up axis through its focal point."""
-    f = np.asarray(camera.focal_point)
-    axis = np.asarray(camera.view_up) / np.linalg.norm(camera.view_up)
-    p = np.asarray(camera.position) - f
-    a = math.radians(degrees)
-    p = p * math.cos(a) + np.cross(axis, p) * math.sin(a) + axis * (axis @ p) * (1.0 - math.cos(a))
-    return camera.with_(position=tuple(float(x) for x in f + p))
-
-
 class _OrbitSteps:
     """1, 2, …, :data:`ORBIT_POSITIONS`, 1, 2, … — one per timed frame, so two timed frames never
     share a camera within the renderer's cache of recent visibility buffers."""
@@ -151,7 +138,7 @@ next_orbit_step = _OrbitSteps()
 
 def moved_camera(camera: Camera) -> Camera:
     """``camera`` at the next orbit position (see :data:`ORBIT_POSITIONS`)."""
-    return orbit(camera, ORBIT_STEP_DEGREES * next_orbit_step())
+    return camera.orbit(ORBIT_STEP_DEGREES * next_orbit_step(), 0.0)
 
 
 def frame_sample(renderer: Any, scene: Scene, shading: str, model: str,

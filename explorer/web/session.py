@@ -194,13 +194,8 @@ class Session:
 
     def reset_camera(self) -> dict[str, Any]:
         """Back to the camera the scene came with (projection kept as the viewer asks)."""
-        from .orbit import with_projection
-
         def home(_: Any) -> Any:
-            camera = self.home_camera
-            if camera.parallel_projection != (self.scene.viewer == "infinite"):
-                camera = with_projection(camera, parallel=self.scene.viewer == "infinite")
-            return camera
+            return self.home_camera.for_viewer(self.scene.viewer)
 
         try:
             return self._camera(home)

@@ -345,10 +345,7 @@ def scene_from_state(values: Mapping[str, Any], base: Scene) -> Scene:
                            display=_choice(values, "display", DISPLAYS),
                            blinn_exponent=_choice(values, "blinn_exponent", BLINN_EXPONENTS))
         viewer = _choice(values, "viewer", VIEWERS)
-        camera = base.camera
-        if camera.parallel_projection != (viewer == "infinite"):
-            from .orbit import with_projection
-            camera = with_projection(camera, parallel=viewer == "infinite")
+        camera = base.camera.for_viewer(viewer)
         return Scene(mesh=_mesh(values, ref, base.mesh), material=_material(values, ref, base.material),
                      lights=lights, ambient=ambient, camera=camera, viewer=viewer, view=view)
     except StateError:
