@@ -125,3 +125,16 @@ def test_each_layer_imports_only_the_layers_below_it():
 
 def test_at_most_six_modules_sit_directly_in_the_package():
     assert len(list(PACKAGE.glob("*.py"))) <= 6
+
+
+def test_architecture_md_names_only_modules_that_exist():
+    """ARCHITECTURE.md says where things live: every ``layer/module.py`` it names must exist."""
+    import re
+
+    text = (PACKAGE.parent / "ARCHITECTURE.md").read_text()
+    layer_names = "|".join(ALLOWED)
+    named = set(re.findall(rf"`((?:{layer_names})/[\w/]+\.py)", text))
+    assert len(named) > 15
+    assert sorted(p for p in named if not (PACKAGE / p).is_file()) == []
+    layers = {d.name for d in PACKAGE.iterdir() if d.is_dir() and (d / "__init__.py").is_file()}
+    assert layers <= set(ALLOWED) | {"scenes", "course"}, "a layer the table does not know"
