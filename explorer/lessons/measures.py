@@ -13,6 +13,10 @@ measure                      meaning
 ``highlight_radius``         √(highlight_area / π): the radius of a disc of that area, pixels
 ``clipped_fraction``         share of covered pixels where some channel > 1 (the "overflow")
 ``coverage``                 share of the region's pixels covered by the mesh
+``max_error``                largest error against the exact (analytic) render of the same
+                             scene, in 8-bit levels: |ΔE| = (|ΔR| + |ΔG| + |ΔB|)/3 × 255, over
+                             the pixels both cover (sphere and torus only; NaN for other meshes)
+``mean_error``               the mean of that error
 ============================ ==================================================================
 
 Regions: ``all``, ``left_half``, ``right_half``, ``top_half``, ``bottom_half`` and ``center``
@@ -45,7 +49,11 @@ MEASURES: dict[str, str] = {
     "highlight_radius": "highlight radius in pixels (of a disc with the highlight's area)",
     "clipped_fraction": "share of the object's pixels that overflow (a channel > 1)",
     "coverage": "share of the region covered by the object",
+    "max_error": "largest error against the exact render, in 8-bit levels (sphere and torus)",
+    "mean_error": "mean error against the exact render, in 8-bit levels (sphere and torus)",
 }
+#: Measures that need the exact reference render (:mod:`explorer.renderer.reference`).
+REFERENCE_MEASURES = ("max_error", "mean_error")
 
 
 def region_mask(name: str, shape: tuple[int, int]) -> np.ndarray:
@@ -120,9 +128,44 @@ def _coverage(frame: Any, region: str, threshold: float) -> float:
     return float(mask[region_mask(region, mask.shape)].mean())
 
 
+def has_reference(scene: Any) -> bool:
+    """True if the exact render exists for ``scene``'s mesh (the built-in sphere and torus)."""
+    from ..renderer.reference import analytic_surface
+
+    try:
+        analytic_surface(scene.mesh)
+    except ValueError:
+        return False
+    return True
+
+
+def _error(frame: Any, region: str) -> np.ndarray:
+    """|ΔE| in 8-bit levels against the exact render, on the region's pixels both frames cover."""
+    from ..renderer.compare import LEVELS, error_image
+    from ..renderer.reference import reference
+
+    if not has_reference(frame.scene):
+        return np.empty(0)
+    exact = reference(frame.scene, frame.model, frame.window_size)
+    both = np.asarray(frame.mask, bool) & np.asarray(exact.mask, bool)
+    inside = region_mask(region, both.shape) & both
+    return error_image(frame.rgb, exact.rgb, inside)[inside] * LEVELS
+
+
+def _max_error(frame: Any, region: str, threshold: float) -> float:
+    e = _error(frame, region)
+    return float(e.max()) if e.size else float("nan")
+
+
+def _mean_error(frame: Any, region: str, threshold: float) -> float:
+    e = _error(frame, region)
+    return float(e.mean()) if e.size else float("nan")
+
+
 _FUNCTIONS: dict[str, Callable[[Any, str, float], float]] = {
     "mean_brightness": _mean, "max_brightness": _max, "highlight_area": _highlight_area,
     "highlight_radius": _highlight_radius, "clipped_fraction": _clipped, "coverage": _coverage,
+    "max_error": _max_error, "mean_error": _mean_error,
 }
 
 
@@ -130,7 +173,8 @@ def measure(frame: Any, name: str, region: str = "all", threshold: float = 0.9) 
     """The named measure of ``frame`` in ``region``; NaN where the region shows no object.
 
     ``frame`` is an :class:`explorer.renderer.render.Frame` (or anything with ``rgb``, ``mask`` and
-    ``clipped`` arrays).
+    ``clipped`` arrays; the error measures also read its ``scene``, ``model`` and ``window_size``
+    and render the exact image of that scene the same size).
     """
     if name not in _FUNCTIONS:
         raise ValueError(f"unknown measure {name!r}; allowed: {', '.join(MEASURES)}")

@@ -30,7 +30,7 @@ from ..core.lights import DirectionalLight
 from ..core.plan import plan as make_plan
 from ..core.scene import Scene
 from ..core.shading import attenuation
-from .measures import REGIONS, measure
+from .measures import REFERENCE_MEASURES, REGIONS, has_reference, measure
 from .model import Lesson, Step, Task, TaskStatus
 from .taskspec import (  # noqa: F401  (re-exported: the task format lives in taskspec)
     COMPARES,
@@ -230,7 +230,11 @@ def _image_value(task: Task, frames: Frames | None, start_frames: Frames | None)
     def m(frame: Any, region: str) -> float:
         return measure(frame, task.measure, region, task.threshold)  # type: ignore[arg-type]
 
-    a = m(get(frames, task.model, "rendered"), task.region)  # type: ignore[arg-type]
+    frame = get(frames, task.model, "rendered")
+    if task.measure in REFERENCE_MEASURES and not has_reference(frame.scene):
+        raise _Missing(f"{task.measure.replace('_', ' ')} needs the exact render, which exists only "
+                       "for the built-in sphere and torus")
+    a = m(frame, task.region)  # type: ignore[arg-type]
     name = task.measure.replace("_", " ")  # type: ignore[union-attr]
     if math.isnan(a):
         raise _Missing(f"no object pixels in {REGIONS[task.region]}")
