@@ -52,13 +52,15 @@ def test_verify_reports_a_task_that_is_done_before_anything_changed():
 
 def test_the_live_checker_follows_the_students_changes():
     step = COURSE.get("03-specular").steps[0]           # "shrink the highlight to half its radius"
-    checker = TaskChecker(step, size=SMALL)
+    checker = TaskChecker(step)
     assert checker.needs_frames
     [start] = checker.evaluate(step.scene)
     assert start.state == "open" and start.value == pytest.approx(1.0)
-    glossy = apply_changes(step.scene, {"material": {"shininess": 200.0}})
+    [too_far] = checker.evaluate(apply_changes(step.scene, {"material": {"shininess": 200.0}}))
+    assert too_far.state == "open" and too_far.value < 0.4               # a quarter, not a half
+    glossy = apply_changes(step.scene, {"material": {"shininess": 40.0}})  # 4× h: half the radius
     [done] = checker.evaluate(glossy)
-    assert done.state == "done" and done.value < 0.5 and "done" in done.detail
+    assert done.state == "done" and abs(done.value - 0.5) <= 0.06 and "done" in done.detail
     # orbiting the view does not complete or undo a task: images are measured from the step's camera
     orbit = replace(glossy.camera, position=(4.0, 1.0, 3.0))
     [still] = checker.evaluate(glossy.with_(camera=orbit))
@@ -66,10 +68,10 @@ def test_the_live_checker_follows_the_students_changes():
 
 
 def test_state_tasks_do_not_render():
-    step = COURSE.get("10-accuracy-cost").steps[0]
+    step = COURSE.get("08-blinn-simplification").steps[0]
     checker = TaskChecker(step)
     assert not checker.needs_frames
-    [status] = checker.evaluate(apply_changes(step.scene, {"view": {"shading": "pixel"}}))
+    [status] = checker.evaluate(apply_changes(step.scene, {"viewer": "infinite"}))
     assert status.done
 
 
@@ -199,8 +201,8 @@ def test_lesson_session_walks_a_lesson_and_checks_its_tasks_live():
     assert 'class="done"' in state["step_html"]
     second = session.next()
     assert second == COURSE.get("03-specular").steps[1].scene
-    assert session.state()["tasks"][0]["state"] == "open"
-    assert not session.needs_frames                                    # state and plan tasks only
+    assert [t["state"] for t in session.state()["tasks"]] == ["open", "open"]
+    assert session.needs_frames                                        # an image and a plan task
     assert session.next() == second                                    # stays on the last step
     assert session.reset() == scene and session.step_index == 0
     with pytest.raises(ValueError, match="no lesson '99'"):
