@@ -71,6 +71,20 @@ def effective_material(scene: Scene, model: str) -> Material:
     return scene.material_for(model)
 
 
+def checked_models(scene: Scene, models: Sequence[str] | str | None) -> tuple[str, ...]:
+    """The reflection models to render for ``scene``: ``models`` (one name or several), or the
+    scene's own ``view.models``; each checked."""
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene must be an explorer.Scene, got {type(scene).__name__}")
+    models = tuple(scene.view.models if models is None else
+                   ((models,) if isinstance(models, str) else models))
+    if not models:
+        raise ValueError(f"models must name at least one of {MODELS!r}")
+    for m in models:
+        check_choice("model", m, MODELS)
+    return models
+
+
 def check_window_size(window_size: object) -> tuple[int, int]:
     """(width, height), whole numbers in [1, 4096]."""
     if not isinstance(window_size, (list, tuple)) or len(window_size) != 2 or any(
@@ -156,14 +170,7 @@ class Renderer:
                       window_size: Sequence[int] | None = None) -> dict[str, Frame]:
         """A frame per reflection model (default ``scene.view.models``), sharing raster and
         reconstruction; ``{model: Frame}``."""
-        if not isinstance(scene, Scene):
-            raise ValueError(f"scene must be an explorer.Scene, got {type(scene).__name__}")
-        models = tuple(scene.view.models if models is None else
-                       ((models,) if isinstance(models, str) else models))
-        if not models:
-            raise ValueError(f"models must name at least one of {MODELS!r}")
-        for m in models:
-            check_choice("model", m, MODELS)
+        models = checked_models(scene, models)
         shading = scene.view.shading if shading is None else shading
         check_choice("shading", shading, SHADINGS)
         size = check_window_size(scene.view.size if window_size is None else window_size)

@@ -28,8 +28,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from ..core.scene import MODELS, SHADINGS, MeshSpec, Scene
-from ..core.validation import check_choice
+from ..core.scene import SHADINGS, MeshSpec, Scene
 from .rows import SHADING_NAMES
 
 #: progress(fraction in [0, 1], what is being done) → return False to stop the computation.
@@ -107,17 +106,10 @@ def accuracy_panel(scene: Scene, *, window_size: Sequence[int] | None = None,
 def _checked(scene: Any, window_size: Sequence[int] | None, models: Sequence[str] | str | None,
              repeats: Any) -> tuple[tuple[int, int], tuple[str, ...]]:
     """The panel's arguments checked: (window size, models)."""
-    from ..renderer.render import check_window_size
+    from ..renderer.render import check_window_size, checked_models
 
-    if not isinstance(scene, Scene):
-        raise ValueError(f"scene must be an explorer.Scene, got {type(scene).__name__}")
+    models = checked_models(scene, models)
     size = check_window_size(scene.view.size if window_size is None else tuple(window_size))
-    models = tuple(scene.view.models if models is None else
-                   ((models,) if isinstance(models, str) else models))
-    if not models:
-        raise ValueError(f"models must name at least one of {MODELS!r}")
-    for m in models:
-        check_choice("model", m, MODELS)
     if isinstance(repeats, bool) or not isinstance(repeats, int) or not 1 <= repeats <= 20:
         raise ValueError(f"repeats must be a whole number in [1, 20], got {repeats!r}")
     return size, models
