@@ -22,24 +22,17 @@ barycentric weights w_j (per-vertex, Gouraud): E = Σ_j w_j·E(p_j).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 
+from ..core.evaluate import term_colors, term_weights
 from ..core.lights import DirectionalLight
 from ..core.plan import ShadingPlan
 from ..core.scene import Scene
-from ..core.shading import (
-    SPECULAR_MODELS,
-    ambient,
-    attenuation,
-    diffuse,
-    fresnel,
-    halfway,
-    reflect,
-    specular_lobe,
-)
+from ..core.shading import SPECULAR_MODELS, attenuation, fresnel, halfway, reflect, specular_lobe
 from ..core.validation import Vector3, check_choice, check_vector
 from ..core.vectors import normalize
 
@@ -273,22 +266,31 @@ def probe(frame: Any, row: int, col: int) -> ProbeResult | None:
 
 
 def _probe_sample(p: ShadingPlan, point: np.ndarray, normal: np.ndarray) -> SampleProbe:
-    """E_a and each light's terms at one point, summed as E = E_a + Σ_i (E_d,i + E_s,i)·f_att,i."""
-    mat = p.material
+    """E_a and each light's terms at one point, summed as E = E_a + Σ_i (E_d,i + E_s,i)·f_att,i.
+
+    The terms are the core's own: the term weights W and colours C of
+    :func:`~explorer.core.evaluate.term_weights` and :func:`~explorer.core.evaluate.term_colors`
+    at this point, the numbers the renderer composes (E = Wᵀ·C).  The vectors and scalar products
+    beside them (l, r, h⃗, n·l, r·v, n·h⃗, d, f_att, the lobe) explain where the weights come from.
+    """
     n = _unit(normal)                                      # unit normal (zero stays zero)
     if p.viewer == "infinite":
         v = np.asarray(p.view_vector, dtype=np.float64)
     else:
         v = _unit(np.asarray(p.eye, dtype=np.float64) - point)
-    e_a = ambient(p.ambient_light, mat) if p.ambient else np.zeros(3)
-    lights = tuple(_probe_light(p, i, point, n, v) for i in range(len(p.lights)))
+    w = term_weights([p], _columns(point), _columns(normal))[0][:, 0]
+    terms = iter(w[:, None] * term_colors(p))              # one RGB row per term, in the plan's order
+    e_a = next(terms) if p.ambient else np.zeros(3)
+    lights = tuple(_probe_light(p, i, point, n, v, terms) for i in range(len(p.lights)))
     total = e_a + sum((np.asarray(lp.contribution) for lp in lights), np.zeros(3))
     return SampleProbe(point=_vec(point), normal=_vec(n), v=_vec(v), E_a=_vec(e_a), lights=lights,
                        total=_vec(total))
 
 
-def _probe_light(p: ShadingPlan, i: int, point: np.ndarray, n: np.ndarray,
-                 v: np.ndarray) -> LightProbe:
+def _probe_light(p: ShadingPlan, i: int, point: np.ndarray, n: np.ndarray, v: np.ndarray,
+                 terms: Iterator[np.ndarray]) -> LightProbe:
+    """Light i at the point: its vectors for the reader, and its terms taken from ``terms``
+    (the core's attenuated E_d,i·f_att,i and E_s,i·f_att,i, when the plan has them)."""
     lp, light, mat = p.lights[i], p.light_sources[i], p.material
     if isinstance(light, DirectionalLight):
         l, d, f_att = np.asarray(light.to_light), None, 1.0   # at infinity: no compensation
@@ -309,14 +311,20 @@ def _probe_light(p: ShadingPlan, i: int, point: np.ndarray, n: np.ndarray,
         cos_beta = 0.0
     lobe = float(specular_lobe(cos_beta, mat.shininess, n_dot_l))
     weight = float(fresnel(mat.ks, n_dot_l)) if mat.fresnel else mat.ks
-    e_d = diffuse(light, mat, n_dot_l) if lp.diffuse else np.zeros(3)
-    e_s = SPECULAR_MODELS[p.model](light, mat, cos_beta, n_dot_l) if lp.specular else np.zeros(3)
+    e_d = next(terms) if lp.diffuse else np.zeros(3)           # E_d,i·f_att,i
+    e_s = next(terms) if lp.specular else np.zeros(3)          # E_s,i·f_att,i
     return LightProbe(
         index=i, kind=light.kind, active=lp.active, skipped_because=lp.skipped_because, l=_vec(l),
         d=d, n_dot_l=n_dot_l, cos_alpha=max(0.0, n_dot_l), r=_vec(r), r_dot_v=r_dot_v, h=_vec(hv),
         n_dot_h=n_dot_h, cos_beta=cos_beta, lobe=lobe, specular_weight=float(weight),
         attenuation=lp.attenuation, f_att=f_att, diffuse_on=lp.diffuse, specular_on=lp.specular,
-        E_d=_vec(e_d), E_s=_vec(e_s), contribution=_vec((e_d + e_s) * f_att))
+        E_d=_vec(e_d / f_att), E_s=_vec(e_s / f_att), contribution=_vec(e_d + e_s))
+
+
+def _columns(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One point as the core's three float64 columns."""
+    a = np.asarray(a, dtype=np.float64).reshape(3)
+    return a[0:1].copy(), a[1:2].copy(), a[2:3].copy()
 
 
 def _unit(a: np.ndarray) -> np.ndarray:
