@@ -26,7 +26,7 @@ from ..core.lights import AmbientLight, check_lights
 from ..core.material import Material
 from ..core.plan import ShadingPlan, plan
 from ..core.scene import Scene
-from ..core.shading import ambient
+from ..core.shading import ambient, attenuation
 from .mathimage import FORMATS, formula_data_url, formula_image
 from .probe import ProbeResult, SampleProbe, scene_plan
 
@@ -206,7 +206,8 @@ def _attenuation_lines(c: Sequence[float] | None, kind: str, i: int, lt: Any) ->
     if kind == "none" or c is None:
         return []
     if kind == "constant":
-        return [rf"$f_{{\mathrm{{att}},{i}}} = 1/c_1 = 1/{num(c[0])} = {num(1 / c[0])}$"
+        f_att = float(attenuation(np.zeros(1), c)[0])       # the core's 1/c1, floored as it shades
+        return [rf"$f_{{\mathrm{{att}},{i}}} = 1/c_1 = 1/{num(c[0])} = {num(f_att)}$"
                 " (constant: folded into the light's intensity)"]
     line = (rf"$f_{{\mathrm{{att}},{i}}} = \dfrac{{1}}{{c_1 + c_2\,d_{{{i}}} + c_3\,d_{{{i}}}^2}}"
             rf" = \dfrac{{1}}{{{_denominator(c, i)}}}")
