@@ -7,7 +7,7 @@ Starts ``explorer serve`` on a free loopback port and, through raw wslink connec
   control key with values of every JSON type — NaN, ±inf, 1e308, huge strings, nested lists and
   dicts, wrong colours, unknown keys — mixed with valid values, so the scene keeps changing;
 - it uploads ``--uploads`` hostile files (default 200) as meshes and scenes: the forged PLY
-  that used to crash VTK, headers that announce billions of elements, a 300³ legacy VTK volume,
+  that crashes VTK's reader, headers that announce billions of elements, a 300³ legacy VTK volume,
   TOML key and nesting bombs, server paths, bad PNG chunks, random bytes;
 - ``--followers`` follower connections (default 4) send changes, triggers and junk, and are
   checked to change nothing (a connection the server closes for junk is opened again).

@@ -9,12 +9,12 @@
   (per vertex) over the pixels; :func:`put_rows` writes the per-pixel colours (Phong shading)
   into the image.
 
-Why compiled: per pixel these steps are short formulas on a few gathered values.  In numpy each
-formula became a dozen whole-array passes and every coefficient a separate fancy-index gather —
-about forty passes per pixel, most of the reconstruction's time.  Here a loop reads a
-triangle's row of a packed table once and keeps every intermediate value in registers.  The
-arithmetic is the numpy formulation's, in the same order, with no fast-math (so no fused
-multiply-add): the images are bit-identical to the numpy version's.
+Why compiled: per pixel these steps are short formulas on a few gathered values.  Written as
+whole-array numpy, each formula would be a dozen passes and every coefficient a separate
+fancy-index gather — about forty passes per pixel.  Here a loop reads a triangle's row of a
+packed table once and keeps every intermediate value in registers.  The arithmetic is that of
+the formulas written out in numpy, in the same order, with no fast-math (so no fused
+multiply-add): bit for bit the same image.
 
 Nothing of the lecture's shading is here: the lighting stays in the numpy core
 (:mod:`explorer.core.shading`).  The loops release the GIL (``nogil``), so :mod:`explorer.renderer.bands`
