@@ -7,7 +7,8 @@
 
 It renders only what the step's tasks need: nothing for state and plan tasks; for image tasks a
 small frame (:data:`CHECK_SIZE`) of each model they read, and once the frames of the step's start
-for ``compare = "ratio"`` tasks.  Image tasks are measured from the **step's camera** (only the
+for ``compare = "ratio"`` tasks; a ``compare = "toggle"`` task renders the state twice, with its
+``on`` and its ``off`` change.  Image tasks are measured from the **step's camera** (only the
 projection — ``parallel_projection``/``parallel_scale`` — follows the state), so orbiting the view
 to look around never completes or undoes a task.  It uses its own :class:`explorer.renderer.render.Renderer`
 so the UI's big frames stay in the shared renderer's cache.
@@ -95,9 +96,11 @@ class TaskChecker:
 
     def evaluate(self, scene: Scene) -> list[TaskStatus]:
         """The status of every task of the step in state ``scene``."""
-        frames = self.frames(scene) if self.models else None
+        plain = [t for t in self.step.tasks if not t.needs_variants]
+        frames = self.frames(scene) if models_needed(plain) else None
         start = self.start_frames() if self.ratio_models else None
-        return evaluate_tasks(self.step, scene, frames, start)
+        render = self.frames if any(t.needs_variants for t in self.step.tasks) else None
+        return evaluate_tasks(self.step, scene, frames, start, render)
 
 
 def verify_lesson(lesson: Any, *, size: tuple[int, int] = CHECK_SIZE, renderer: Any = None) -> list[str]:

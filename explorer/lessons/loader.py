@@ -278,6 +278,13 @@ def _step(data: Table, i: int, title: str, text: str, before: Table, source: str
         except ValueError as exc:
             raise LessonError(source, f"{twhere}.solution", str(exc)) from None
         _scene(solved, source, f"{twhere}.solution", task.solution)
+        for key, variant in (("on", task.on), ("off", task.off)):
+            if variant is not None:
+                try:
+                    changed = merge(table, variant, f"{twhere}.{key}")
+                except ValueError as exc:
+                    raise LessonError(source, f"{twhere}.{key}", str(exc)) from None
+                _scene(changed, source, f"{twhere}.{key}", variant)
         tasks.append(task)
     return Step(index=i, title=title, text=text, look=look.strip(), changes=changes, tasks=tuple(tasks),
                 table=table, scene=scene)

@@ -17,7 +17,7 @@ from ..core.scene import Scene
 
 Table = dict[str, Any]
 TaskKind = Literal["state", "plan", "image"]
-Compare = Literal["value", "ratio", "relative_to"]
+Compare = Literal["value", "ratio", "relative_to", "toggle"]
 
 #: A lesson id: letters, digits, '-' and '_', starting with a letter or digit.  It names the
 #: handout's files and folder, so the whole text must match (``fullmatch``: ``$`` would let a
@@ -55,7 +55,10 @@ class Task:
     - ``"image"``: ``measure`` of the rendered frame of ``model`` in ``region``
       (:mod:`explorer.lessons.measures`); with ``compare = "ratio"`` divided by the same measure
       at the step's start, with ``compare = "relative_to"`` by the measure in ``region_b`` of
-      ``model_b``; the number is then compared with ``value`` by ``op``.
+      ``model_b``; with ``compare = "toggle"`` the measure of the current state with the partial
+      scene table ``on`` merged in, divided by the same with ``off`` merged in (what a switch does
+      *now*: ``on = {material = {fresnel = true}}``, ``off = {material = {fresnel = false}}``);
+      the number is then compared with ``value`` by ``op``.
 
     ``op`` ``"within"`` means |x − value| ≤ ``tolerance``.  ``solution`` is a partial scene table
     that completes the task from the step's start (the tests check both).
@@ -77,6 +80,8 @@ class Task:
     model_b: str | None = None
     tolerance: float | None = None
     hint: str = ""
+    on: Table | None = None              #: compare = "toggle": the change measured ...
+    off: Table | None = None             #: ... against this one, both on the current state
 
     @property
     def needs_frames(self) -> bool:
@@ -87,6 +92,12 @@ class Task:
     def needs_start_frames(self) -> bool:
         """True when the task compares with the step's start (``compare = "ratio"``)."""
         return self.kind == "image" and self.compare == "ratio"
+
+    @property
+    def needs_variants(self) -> bool:
+        """True when the task renders the current state twice, with ``on`` and with ``off``
+        (``compare = "toggle"``)."""
+        return self.kind == "image" and self.compare == "toggle"
 
     @property
     def models(self) -> tuple[str, ...]:

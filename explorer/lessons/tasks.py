@@ -21,7 +21,7 @@ leaves the task open, with the reason in :attr:`TaskStatus.detail`.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -212,12 +212,44 @@ def describe_task(task: Task) -> str:
         left += " / (same at the step's start)"
     elif task.compare == "relative_to":
         left += f" / {task.measure} [{task.region_b}, {task.model_b}]"
+    elif task.compare == "toggle":
+        left += " with on / (same with off)"
     return f"{left} {_need(task)}"
 
 
 # ---------------------------------------------------------------------------------- evaluating
 
 Frames = Mapping[str, Any]
+#: Renders the frames image tasks need of a scene: scene → dict model → Frame.
+Render = Callable[[Scene], Frames]
+
+
+def _toggle_value(task: Task, scene: Scene, render: Render | None) -> tuple[Any, str]:
+    """(x, what x is) for ``compare = "toggle"``: the measure with ``on`` over the measure with ``off``."""
+    from .tables import apply_changes
+
+    if render is None:
+        raise _Missing(f"needs rendered frames of {task.model} with and without the change")
+    values = []
+    for changes in (task.on, task.off):
+        try:
+            variant = apply_changes(scene, changes or {}, f"task {task.id}")
+        except ValueError as exc:
+            raise _Missing(f"the change cannot be made here: {exc}") from None
+        frame = render(variant)[task.model]
+        value = measure(frame, task.measure, task.region, task.threshold)  # type: ignore[arg-type]
+        if math.isnan(value):
+            raise _Missing(f"no object pixels in {REGIONS[task.region]}")
+        values.append(value)
+    a, b = values
+    name = task.measure.replace("_", " ")  # type: ignore[union-attr]
+    if b == 0:
+        if a == 0:
+            raise _Missing(f"{name} is 0 both ways: the ratio is undefined")
+        x = math.inf
+    else:
+        x = a / b
+    return x, f"{name} {_fmt(a)} with the change = {_fmt(x)}× without it ({_fmt(b)})"
 
 
 def _image_value(task: Task, frames: Frames | None, start_frames: Frames | None) -> tuple[Any, str]:
@@ -260,10 +292,13 @@ def _image_value(task: Task, frames: Frames | None, start_frames: Frames | None)
 
 
 def evaluate_task(task: Task, scene: Scene, frames: Frames | None = None,
-                  start_frames: Frames | None = None) -> TaskStatus:
-    """Check one task against ``scene`` (and its frames, for image tasks)."""
+                  start_frames: Frames | None = None, render: Render | None = None) -> TaskStatus:
+    """Check one task against ``scene`` (and its frames, for image tasks; ``render`` makes the
+    frames of the changed scenes a ``compare = "toggle"`` task measures)."""
     try:
-        if task.kind == "state":
+        if task.needs_variants:
+            x, what = _toggle_value(task, scene, render)
+        elif task.kind == "state":
             x = state_value(scene, task.field)  # type: ignore[arg-type]
             what = f"{task.field} = {_fmt(x)}"
         elif task.kind == "plan":
@@ -290,14 +325,16 @@ def tasks_of(lesson_or_step: Lesson | Step | Task | Sequence[Task]) -> tuple[Tas
 
 
 def evaluate_tasks(lesson_or_step: Lesson | Step | Task | Sequence[Task], scene: Scene,
-                   frames: Frames | None = None, start_frames: Frames | None = None) -> list[TaskStatus]:
+                   frames: Frames | None = None, start_frames: Frames | None = None,
+                   render: Render | None = None) -> list[TaskStatus]:
     """Check the tasks of a step (or lesson) against ``scene``.
 
     ``frames``: dict model → :class:`explorer.renderer.render.Frame` rendered from ``scene`` — only image
     tasks need them (``task.needs_frames``, ``task.models``); ``start_frames``: the same, rendered
-    from the step's start scene ``step.scene`` — only ``compare = "ratio"`` tasks need them.
+    from the step's start scene ``step.scene`` — only ``compare = "ratio"`` tasks need them;
+    ``render``: scene → frames, for ``compare = "toggle"`` tasks, which render the state twice.
     Render both the same size (small is fine: 128²).  A task whose frames are missing stays open
     with :attr:`TaskStatus.error` set.  :class:`explorer.lessons.checker.TaskChecker` does the
     rendering for you.
     """
-    return [evaluate_task(t, scene, frames, start_frames) for t in tasks_of(lesson_or_step)]
+    return [evaluate_task(t, scene, frames, start_frames, render) for t in tasks_of(lesson_or_step)]

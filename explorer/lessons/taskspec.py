@@ -23,7 +23,7 @@ from .model import Task
 
 KINDS: tuple[str, ...] = ("state", "plan", "image")
 OPS: tuple[str, ...] = ("==", "!=", "<", "<=", ">", ">=", "within")
-COMPARES: tuple[str, ...] = ("value", "ratio", "relative_to")
+COMPARES: tuple[str, ...] = ("value", "ratio", "relative_to", "toggle")
 HIGHLIGHT_MEASURES = ("highlight_area", "highlight_radius")
 
 # field type: "number" | "bool" | "vector" | "list" | ("text", choices or None)
@@ -67,7 +67,7 @@ _COMMON_KEYS = ("text", "kind", "solution", "hint")
 _KEYS = {"state": ("field", "op", "value", "tolerance"),
          "plan": ("field", "op", "value", "tolerance", "model"),
          "image": ("measure", "region", "threshold", "compare", "to", "region_b", "model_b", "model",
-                   "op", "value", "tolerance")}
+                   "on", "off", "op", "value", "tolerance")}
 _SEGMENT = re.compile(r"([A-Za-z_][A-Za-z0-9_+]*)(?:\[(\d+)\])?")   # fullmatch, not "$" ("ks\n")
 
 
@@ -240,6 +240,19 @@ def parse_task(data: Any, task_id: str, default_model: str) -> Task:
         for key in ("region_b", "model_b"):
             if key in data and compare != "relative_to":
                 raise TaskSpecError(key, "only compare = \"relative_to\" uses region_b and model_b")
+        for key in ("on", "off"):
+            if key in data and compare != "toggle":
+                raise TaskSpecError(key, "only compare = \"toggle\" uses on and off")
+            if compare == "toggle":
+                if key not in data:
+                    raise TaskSpecError(key, "missing; compare = \"toggle\" divides the measure with the "
+                                             "change 'on' by the measure with the change 'off', e.g. "
+                                             "on = {material = {fresnel = true}}, "
+                                             "off = {material = {fresnel = false}}")
+                if not isinstance(data[key], dict) or not data[key]:
+                    raise TaskSpecError(key, f"must be a table of scene changes, e.g. "
+                                             f"{{material = {{fresnel = true}}}}, got {data[key]!r}")
+                kw[key] = data[key]
         if compare == "relative_to":
             if "region_b" not in data and "model_b" not in data:
                 raise TaskSpecError("compare", "compare = \"relative_to\" needs region_b (another region) "
