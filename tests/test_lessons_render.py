@@ -4,7 +4,6 @@ solution, the live checker, the export (figures + offline handouts) and ``explor
 from __future__ import annotations
 
 import base64
-import html
 import io
 import re
 from dataclasses import replace
@@ -16,7 +15,7 @@ from PIL import Image
 from explorer.cli import main
 from explorer.export.compose import layout
 from explorer.export.pngmeta import read_scene
-from explorer.lessons import TaskChecker, apply_changes, load_lessons, verify_lesson
+from explorer.lessons import TaskChecker, apply_changes, inline_html, load_lessons, verify_lesson
 from explorer.lessons.checker import render_check_frames
 from explorer.lessons.loader import lesson_from_string
 
@@ -139,7 +138,7 @@ def test_handouts_are_self_contained(exported):
         images = re.findall(r'<img src="data:image/png;base64,([A-Za-z0-9+/=]+)"', page)
         assert len(images) == len(list((exported / lesson.id).glob("*.png"))), lesson.id
         Image.open(io.BytesIO(base64.b64decode(images[0]))).verify()
-        assert html.escape(lesson.steps[0].title) in page or lesson.steps[0].title.startswith("$")
+        assert inline_html(lesson.steps[0].title) in page, lesson.id            # formulas set
         assert 'href="index.html"' in page
     ambient = (exported / "01-ambient.html").read_text(encoding="utf-8")
     assert '<div class="formula display">E<sub>a</sub> = C<sub>d</sub>·k<sub>a</sub></div>' in ambient
