@@ -50,7 +50,7 @@ DERIVED = {
     "material.kd+ks": "k_d + k_s (kept constant for HDR)",
     "light_count": "number of lights", "enabled_lights": "number of lights switched on",
     "lights[i].distance": "d from the light to the camera's focal point (point lights; ∞ else)",
-    "lights[i].f_att": "1/(c1 + c2·d + c3·d²) at that distance (1 for directional lights)",
+    "lights[i].f_att": "1/(c_1 + c_2·d + c_3·d²) at that distance (1 for directional lights)",
     "lights[i].l_dot_v": "l·v at the focal point (−1: light exactly opposite the viewer)",
 }
 PLAN_FIELDS: dict[str, Any] = {
