@@ -8,6 +8,7 @@ views show exactly that scene (``shown_param == share_param``) before looking at
 from __future__ import annotations
 
 import base64
+import dataclasses
 import io
 import subprocess
 import sys
@@ -32,7 +33,12 @@ SETTLED = """() => {
   if (!s) return false;
   const ok = (id, key) => { const i = document.querySelector(id);   // a hidden view has no image
     return i ? i.complete && i.naturalWidth > 0 && i.getAttribute('src') === s.get(key) : !s.get(key); };
+  // a teacher's page waits until the server renders at the size this page measured (explorer.js)
+  const role = document.documentElement.dataset.role, fit = document.documentElement.dataset.viewFit;
+  const asked = s.get('view_fit');
+  if (!role || (role === 'teacher' && !fit) || document.documentElement.dataset.layoutPending) return false;
   return s.get('shown_param') && s.get('shown_param') === s.get('share_param') && !s.get('busy')
+         && !s.get('refining') && (!fit || (asked && asked.join('x') === fit))
          && ok('#img-phong', 'img_phong') && ok('#img-blinn', 'img_blinn');
 }"""
 
@@ -104,10 +110,12 @@ def page(browser, explorer_server):
 
 
 def test_page_loads_with_both_views_painted(page):
+    side = state(page, "view_full")                            # the size the page shows them at
+    assert side >= 420
     for view in ("phong", "blinn"):
-        assert page.evaluate(f"document.querySelector('#img-{view}').naturalWidth") == 256
+        assert page.evaluate(f"document.querySelector('#img-{view}').naturalWidth") == side
         image = pixels(page, f"img_{view}")
-        assert image.shape == (256, 256, 3)
+        assert image.shape == (side, side, 3)
         covered = image.sum(axis=2) > 30
         assert 0.3 < covered.mean() < 0.9                      # the sphere, on a black background
         assert page.inner_text(f"#time-{view}").endswith("ms")
@@ -188,7 +196,8 @@ def test_probe_numbers_match_the_core(page):
     assert np.allclose(probe["total"], expected, rtol=1e-9)
     assert np.allclose(probe["rendered"], expected, rtol=1e-9)
     row, col = probe["row"], probe["col"]
-    assert (row, col) == (int(0.4 * 256), int(0.55 * 256))
+    side = state(page, "view_full")
+    assert abs(row - 0.4 * side) <= 1 and abs(col - 0.55 * side) <= 1
     shown = pixels(page)[row, col]
     assert np.abs(shown - np.clip(expected, 0, 1) * 255).max() < 16  # the JPEG shows that value
     table = page.inner_text("#probe-table")
@@ -205,7 +214,10 @@ def test_screenshot_png_has_the_scene_and_renders_again_identically(page, tmp_pa
     image.load()
     from explorer.export.pngmeta import read_scene
 
-    assert read_scene(shot) == BASE
+    side = state(page, "view_full")                 # the PNG carries the scene at its pixels' size
+    shown = BASE.with_(view=dataclasses.replace(BASE.view, size=(side, side)))
+    assert image.size[0] >= 2 * side
+    assert read_scene(shot) == shown
     again = tmp_path / "again.png"
     subprocess.run([sys.executable, "-m", "explorer", "render", str(shot), "-o", str(again)], check=True,
                    capture_output=True, timeout=120)
@@ -214,7 +226,7 @@ def test_screenshot_png_has_the_scene_and_renders_again_identically(page, tmp_pa
     set_state(page, ks=0.9)
     settle(page, lambda scene: scene.material.ks == 0.9)
     page.set_input_files("#scene-upload input[type=file]", str(shot))
-    settle(page, lambda scene: scene == BASE)
+    settle(page, lambda scene: scene == shown)
     assert state(page, "ks") == BASE.material.ks
 
 
@@ -256,11 +268,11 @@ def test_projector_mode_folds_the_controls_and_widens_the_views(page):
     width = page.locator("#img-phong").bounding_box()["width"]
     page.click("#projector-toggle")
     page.wait_for_function("() => window.trame.state.get('projector') === true")
-    page.wait_for_timeout(400)
-    assert page.locator("#img-phong").bounding_box()["width"] > 1.5 * width
+    settle(page)
+    views = page.locator("#img-phong").bounding_box()
+    assert views["width"] > 1.25 * width
     assert page.locator(".view-title").first.evaluate("e => parseFloat(getComputedStyle(e).fontSize)") >= 32
-    side, views = page.locator("#content-side").bounding_box(), page.locator("#img-phong").bounding_box()
-    assert side is not None and side["y"] >= views["y"] + views["height"]   # the lesson column: below
+    assert not page.locator("#drawer").is_visible() or page.locator("#drawer").bounding_box()["x"] < -100
     page.click("#projector-toggle")
     page.wait_for_function("() => window.trame.state.get('drawer') === true")
 
@@ -281,8 +293,9 @@ def test_accuracy_panel_measures_with_progress_and_views_stay_live(page):
 
 def test_a_lesson_opens_and_its_task_is_marked_done_with_the_sliders(page):
     page.evaluate("window.trame.trigger('lesson_close')")
-    page.locator("#lesson-picker .v-field").click()
-    page.locator(".v-overlay .v-list-item", has_text="Ambient light").click()
+    page.wait_for_selector("#panel-lessons", state="detached")     # no lesson: no card
+    page.click("#lesson-picker")                                   # the app bar's menu
+    page.locator("#lesson-list .v-list-item", has_text="Ambient light").click()
     page.wait_for_selector(".lesson-task[data-state=open]")
     start = settle(page, lambda scene: scene.material.kd == 0.0 and scene.material.ks == 0.0)
     assert "Ambient light" in page.inner_text("#lesson")
@@ -296,7 +309,7 @@ def test_a_lesson_opens_and_its_task_is_marked_done_with_the_sliders(page):
     page.wait_for_function("() => window.trame.state.get('lesson').step_index === 1")
     page.click("#projector-toggle")                           # the class sees the lesson too
     page.wait_for_function("() => window.trame.state.get('projector') === true")
-    page.wait_for_timeout(400)
+    settle(page)
     lesson, views = page.locator("#lesson").bounding_box(), page.locator("#img-phong").bounding_box()
     assert lesson is not None and lesson["y"] >= views["y"] + views["height"]
     assert page.locator(".lesson-text").first.evaluate("e => parseFloat(getComputedStyle(e).fontSize)") >= 20
@@ -304,6 +317,7 @@ def test_a_lesson_opens_and_its_task_is_marked_done_with_the_sliders(page):
     page.wait_for_function("() => window.trame.state.get('drawer') === true")
     page.click("#lesson-close")
     page.wait_for_selector("#lesson", state="detached")
+    page.wait_for_selector("#panel-lessons", state="detached")
 
 
 def test_the_share_link_opens_the_same_scene(page, browser, explorer_server):
@@ -356,8 +370,10 @@ def test_a_follower_sees_the_teachers_frames_and_cannot_change_them(page, follow
     same_frame(follower, page)
     for view in ("#img-phong", "#img-blinn"):                  # painted and on screen, at full size
         box = follower.locator(view).bounding_box()
-        assert box["width"] >= 200 and box["height"] >= 200 and follower.locator(view).is_visible()
-        assert follower.evaluate(f"document.querySelector('{view}').naturalWidth") == 256
+        assert box["width"] >= 400 and box["height"] >= 400 and follower.locator(view).is_visible()
+        natural = follower.evaluate(f"document.querySelector('{view}').naturalWidth")
+        assert natural == state(page, "view_full") >= box["width"]   # the teacher's frame, never upscaled
+    assert follower.evaluate("document.documentElement.dataset.viewFit") is None   # it sends no size
     assert follower.locator("#follower-banner").is_visible()
     assert "view only" in follower.inner_text("#follower-banner")
     assert not page.locator("#follower-banner").is_visible()

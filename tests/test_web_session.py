@@ -72,12 +72,16 @@ def test_garbage_is_refused_the_scene_kept_and_the_controls_restored(page):
 def test_a_slider_change_renders_new_views_and_clears_the_error(page):
     page.change(ks="lots")
     old = page.pixels()
+    assert any("E_s" in line for line in page.values["plan_phong"])     # k_s > 0: the plan has E_s
     updates = page.change(ks=0.0)
     assert updates["error"] == ""
     assert page.session.scene.material.ks == 0.0
     assert not np.array_equal(page.pixels(), old)
     assert page.values["time_phong"].endswith("ms") and "shade" in page.values["time_phong"]
-    assert any("E_s" not in line for line in page.values["plan_phong"])
+    # k_s = 0: the shown plan drops E_s from its terms and from every light (no line names it)
+    plan_lines = page.values["plan_phong"]
+    assert plan_lines[0].startswith("model: phong; terms: ") and "E_d" in plan_lines[0]
+    assert not any("E_s" in line for line in plan_lines), plan_lines
 
 
 def test_log_slider_of_h_and_blinn_factor(page):
@@ -342,7 +346,7 @@ def test_a_scene_at_the_edge_of_the_limits_loads_and_the_next_change_renders():
 def quiet_page(scene: ex.Scene | None = None) -> Page:
     """A page whose session never renders (the checks are about values, not pixels)."""
     page = Page(scene)
-    page.session.request_render = lambda: None
+    page.session.request_render = lambda **_: None
     return page
 
 

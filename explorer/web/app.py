@@ -32,7 +32,8 @@ from trame.widgets import vuetify3 as v3
 from ..core.scene import Scene
 from . import files, views
 from .access import Access
-from .panels import Panel, plugin_panels, tip
+from .fit import MAX_SIDE_ITEMS
+from .panels import Panel, attrs, icon_button, plugin_panels
 from .panels.lights import ambient_card, lights_card
 from .panels.material import material_card
 from .panels.view import display_card, files_card, mesh_card, mesh_items, viewer_card
@@ -47,7 +48,8 @@ INITIAL_STATE: dict[str, Any] = {
     "img_phong": "", "img_blinn": "", "img_diff": "", "diff_bar": "", "diff_scale": 0, "diff_max": 0,
     "time_phong": "", "time_blinn": "", "plan_phong": [], "plan_blinn": [],
     "clipped_phong": "", "clipped_blinn": "", "frame_count": 0, "shown_param": "",
-    "view_w": 512, "view_h": 512,
+    "view_w": 512, "view_h": 512, "view_full": 512, "view_fit": None, "refining": False,
+    "max_side_items": MAX_SIDE_ITEMS, "trame__title": TITLE,
     "probe": None, "lobe_plot": "", "lobe_text": "", "formula_img": "", "formula_text": "",
     "formula_note": "", "mesh_upload": None, "scene_upload": None, "mesh_items": mesh_items(),
     "open_panels": ["material", "lights"], "follower_count": 0,
@@ -154,8 +156,17 @@ class App(TrameApp):
             early, self._early = self._early, []
         for updates in early:
             self._deliver(updates)
+        self._warm_up()
         self.session.request_render()
         print("\n".join(self.addresses()), flush=True)
+
+    def _warm_up(self) -> None:
+        """Compile the renderer's loops before the first visitor's frame (which waits behind it),
+        saying so on the page meanwhile."""
+        self._set({"busy": True, "busy_message": "warming up …"})
+        future = self.session.worker.call(self.session.warm_up)
+        future.add_done_callback(lambda f: self.publish(
+            {"busy_message": "" if f.exception() is None else f"warm-up failed: {f.exception()}"}))
 
     def addresses(self) -> list[str]:
         """What ``explorer serve`` prints: the teacher's URL first (exactly that line), then the rest."""
@@ -176,6 +187,11 @@ class App(TrameApp):
     @change(*SCENE_KEYS, *OPTION_KEYS)
     def _on_controls(self, **values: Any) -> None:
         self.state.update(self.session.on_change(values, set(self.state.modified_keys)))
+
+    @change("view_fit", "view_max")
+    def _on_fit(self, view_fit: Any = None, view_max: Any = None, **_: Any) -> None:
+        if view_fit is not None:              # None: no page has measured its views yet
+            self.state.update(self.session.set_fit(view_fit, view_max))
 
     @change("projector")
     def _on_projector(self, projector: Any, **_: Any) -> None:
@@ -290,35 +306,40 @@ class App(TrameApp):
                             views.lobe_card()
                             views.formula_card()
                         self._panels("below")
-                    if any(p.where == "side" for p in self.panels):
-                        # beside the views; in projector mode below them, full width (the lesson)
-                        with html.Div(classes="content-side", id="content-side"):
+                    side = [p.show or "true" for p in self.panels if p.where == "side"]
+                    if side:
+                        # beside the views only while there is something (an open lesson); in
+                        # projector mode below them, full width
+                        with html.Div(classes="content-side", id="content-side",
+                                      v_if=" || ".join(f"({s})" for s in side)):
                             self._panels("side")
             client.ClientTriggers(mounted="trigger('open_link', [window.location.search])")
 
     def _toolbar(self) -> None:
         with v3.VAppBar(density="compact", color="primary", id="toolbar"):
-            with v3.VAppBarNavIcon(click="drawer = !drawer",
-                                   raw_attrs=['aria-label="show or hide the controls"']):
-                tip("Show or hide the controls")
-            v3.VToolbarTitle(f"{TITLE} — the Phong reflection model")
+            icon_button("mdi-menu", "controls", "Show or hide the controls", click="drawer = !drawer",
+                        id="toolbar-drawer", variant="text")
+            v3.VToolbarTitle(TITLE, classes="toolbar-title")
+            html.Span("the Phong reflection model", classes="toolbar-subtitle")
             v3.VProgressLinear(indeterminate=True, absolute=True, location="bottom", color="amber",
-                               classes=("{'busy-bar': true, active: busy}",), id="busy")
-            html.Span("{{ busy_message }}", classes="busy-message mx-2")
+                               classes=("{'busy-bar': true, active: busy}",), id="busy",
+                               raw_attrs=attrs(aria_label="rendering"))
+            html.Span("{{ busy_message }}", classes="busy-message mx-2", id="busy-message", role="status")
             with v3.VChip(v_show="follower_count > 0", classes="teacher-only mx-2", id="follower-count",
                           prepend_icon="mdi-account-multiple", variant="elevated", color="white"):
                 html.Span("{{ follower_count }} following")
-            with v3.VBtn(icon="mdi-camera", id="toolbar-screenshot",
-                         click="utils.download('lighting-explorer.png', trigger('screenshot'), 'image/png')",
-                         raw_attrs=['aria-label="screenshot PNG"']):
-                tip("Screenshot: the views side by side with a caption, scene embedded")
-            with v3.VBtn(icon="mdi-camera-retake-outline", click="trigger('reset_camera')",
-                         raw_attrs=['aria-label="reset camera"']):
-                tip("Reset the camera")
-            with v3.VBtn(icon=("projector ? 'mdi-projector-off' : 'mdi-projector'",),
-                         click="projector = !projector", id="projector-toggle",
-                         raw_attrs=['aria-label="projector mode"']):
-                tip("Projector mode: views fill the width, large labels, controls folded (one click away)")
+            for panel in (p for p in self.panels if p.where == "toolbar"):
+                panel.build(self)
+            icon_button("mdi-camera", "screenshot", "Screenshot: the views side by side with a caption, "
+                        "scene embedded (PNG)", id="toolbar-screenshot", variant="text",
+                        click="utils.download('lighting-explorer.png', trigger('screenshot'), 'image/png')")
+            icon_button("mdi-camera-retake-outline", "reset camera", "Reset the camera (key 0 on a view)",
+                        id="toolbar-reset-camera", variant="text", click="trigger('reset_camera')")
+            icon_button(("projector ? 'mdi-projector-off' : 'mdi-projector'",), "projector mode",
+                        "Projector mode: the views fill the screen, large labels; the controls one click "
+                        "away (the menu button)", id="projector-toggle", variant="text",
+                        click="projector = !projector",
+                        raw_attrs=[':aria-pressed="projector ? \'true\' : \'false\'"'])
 
     def _panels(self, where: str) -> None:
         mine = [p for p in self.panels if p.where == where]
@@ -326,7 +347,8 @@ class App(TrameApp):
             return
         if where != "drawer":
             for panel in mine:
-                with v3.VCard(variant="outlined", classes="insight", id=f"panel-{panel.key}"):
+                with v3.VCard(variant="outlined", classes="insight", id=f"panel-{panel.key}",
+                              v_if=panel.show or "true"):
                     v3.VCardTitle(panel.title, classes="text-subtitle-1 py-1")
                     with v3.VCardText():
                         panel.build(self)

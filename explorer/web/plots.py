@@ -10,6 +10,7 @@ from __future__ import annotations
 import base64
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -80,3 +81,45 @@ def attenuation_svg(c: Sequence[float], d_range: tuple[float, float] | None) -> 
 def svg_data_url(svg: str) -> str:
     """SVG text → ``data:image/svg+xml;base64,…`` for an ``<img>``."""
     return "data:image/svg+xml;base64," + base64.b64encode(svg.encode("utf-8")).decode("ascii")
+
+
+class AttenuationPlots:
+    """Per point light of a scene: the plot of 1/(c1 + c2·d + c3·d²) with the mesh's distances.
+
+    The distance range [d_near, d_far] from each point light to the mesh's vertices is cached per
+    mesh and light positions (a slider of c1, c2 or c3 re-draws only the curve).
+    """
+
+    def __init__(self) -> None:
+        self._ranges: dict[Any, list[tuple[float, float] | None]] = {}
+
+    def updates(self, scene: Any) -> dict[str, Any]:
+        """Page-state updates ``l{i}_att_plot`` (an SVG data URL) and ``l{i}_att_text`` per light."""
+        ranges = self._distance_ranges(scene)
+        out: dict[str, Any] = {}
+        for i, light in enumerate(scene.lights):
+            if light.kind != "point":
+                out[f"l{i}_att_plot"], out[f"l{i}_att_text"] = "", "directional: no attenuation"
+                continue
+            r = ranges[i]
+            out[f"l{i}_att_plot"] = svg_data_url(attenuation_svg(light.attenuation, r))
+            out[f"l{i}_att_text"] = "" if r is None else f"mesh at d = {r[0]:.3g} … {r[1]:.3g}"
+        return out
+
+    def _distance_ranges(self, scene: Any) -> list[tuple[float, float] | None]:
+        from ..renderer.meshes import build_mesh
+
+        key = (scene.mesh, tuple(getattr(light, "position", None) for light in scene.lights))
+        if key not in self._ranges:
+            points = np.asarray(build_mesh(scene.mesh).points, dtype=np.float64)
+            out: list[tuple[float, float] | None] = []
+            for light in scene.lights:
+                if light.kind != "point":
+                    out.append(None)
+                    continue
+                d = np.linalg.norm(points - np.asarray(light.position), axis=1)
+                out.append((float(d.min()), float(d.max())))
+            if len(self._ranges) > 32:
+                self._ranges.clear()
+            self._ranges[key] = out
+        return self._ranges[key]

@@ -22,7 +22,9 @@ from ..core.shading import matched_blinn_exponent
 from ..core.validation import shown
 from . import files, present
 from .coupling import couple, h_to_slider
+from .fit import MAX_SIDES, REFINE_DELAY, check_fit, check_max_side, fitted_size, interactive_size
 from .orbit import drag, zoom
+from .plots import AttenuationPlots
 from .state import (
     LIGHT_SLOTS,
     StateError,
@@ -66,7 +68,9 @@ class FrameJob:
     scene: Scene
     show_clipped: bool
     show_diff: bool
-    probe_at: tuple[str, int, int] | None
+    probe_at: tuple[str, float, float] | None     #: (model, row, column) as fractions of the view
+    size: tuple[int, int] | None = None           #: frame size; None: the scene's own
+    final: bool = True                            #: False: a smaller frame while something moves
 
 
 class Session:
@@ -80,12 +84,14 @@ class Session:
         self.options = {"show_clipped": False, "show_diff": False}
         self.lock = "off"
         self.lock_total = 1.0
-        self.probe_at: tuple[str, int, int] | None = None
+        self.probe_at: tuple[str, float, float] | None = None   # (model, row, column) in [0, 1)
         self.frames: dict[str, Any] | None = None
         self._publish = publish
         self._renderer = renderer
         self._owns_renderer = renderer is None            # made here: closed by close()
-        self._ranges: dict[Any, list[tuple[float, float] | None]] = {}
+        self._plots = AttenuationPlots()
+        self.fit: tuple[int, int] | None = None          #: the teacher's view box (device px)
+        self.max_side = MAX_SIDES[-1]                    #: the "largest view size" menu
         self._insight_key: Any = None
         self.worker: Worker[FrameJob, tuple[FrameJob, dict[str, Any], dict[str, Any]]] = Worker(
             self._render, self._rendered, self._failed)
@@ -96,7 +102,7 @@ class Session:
         """Every page key the scene and options decide."""
         out = state_from_scene(self.scene)
         out.update(self.derived(self.scene))
-        out.update(self.options, lock=self.lock)
+        out.update(self.options, lock=self.lock, view_max=self.max_side)
         return out
 
     def derived(self, scene: Scene) -> dict[str, Any]:
@@ -142,7 +148,7 @@ class Session:
         self.scene = scene
         if changed:
             updates["error"] = ""
-            self.request_render()
+            self.request_render(interactive=True)
         return updates
 
     def refused(self, exc: StateError) -> dict[str, Any]:
@@ -208,7 +214,7 @@ class Session:
             self.scene = self.scene.with_(camera=move(self.scene.camera))
         except ValueError as exc:       # e.g. past the scene's coordinate limit
             raise StateError(f"the camera cannot go there: {exc}") from exc
-        self.request_render()
+        self.request_render(interactive=True)
         return {"share_param": self.derived(self.scene)["share_param"]}
 
     # --- lights ---------------------------------------------------------------------------------
@@ -239,25 +245,64 @@ class Session:
 
     # --- rendering (worker thread) ----------------------------------------------------------------
 
-    def request_render(self) -> None:
-        """Ask for frames of the current scene; a newer request replaces a waiting one."""
+    def request_render(self, *, interactive: bool = False) -> None:
+        """Ask for frames of the current scene; a newer request replaces a waiting one.
+
+        ``interactive`` (a slider or the camera moves): at most 512² (:func:`fit.interactive_size`),
+        rendered again at full size once the changes pause (:data:`fit.REFINE_DELAY`).
+        """
+        full = self.render_size()
+        size = interactive_size(full) if interactive else full
         self._publish({"busy": True})
         self.worker.submit(FrameJob(self.scene, self.options["show_clipped"], self.options["show_diff"],
-                                    self.probe_at))
+                                    self.probe_at, size=size, final=size == full))
+
+    def render_size(self) -> tuple[int, int]:
+        """The size of a full frame: fitted to the teacher's view box, else the scene's own."""
+        return self.scene.view.size if self.fit is None else fitted_size(self.fit, self.max_side)
+
+    def set_fit(self, fit: Any, max_side: Any) -> dict[str, Any]:
+        """The teacher's page measured its view box ``fit`` (device pixels) or picked ``max_side``:
+        render at the new size (nothing happens if it is the same)."""
+        try:
+            fit, max_side = check_fit(fit), check_max_side(max_side)
+        except StateError as exc:
+            return {"error": str(exc), "view_max": self.max_side}
+        before = self.render_size()
+        self.fit, self.max_side = fit, max_side
+        if self.render_size() != before:
+            self.request_render()
+        return {}
+
+    def warm_up(self) -> None:
+        """Compile and warm the renderer (numba's loops, VTK's context) with small frames of every
+        shading, so that the first visitor's first frame is as fast as any other (worker thread)."""
+        from dataclasses import replace
+
+        scene = self.scene
+        for shading in ("flat", "vertex", "pixel"):
+            small = scene.with_(view=replace(scene.view, size=(64, 64), shading=shading))
+            self._render(FrameJob(small, True, True, None))
 
     def _render(self, job: FrameJob) -> tuple[FrameJob, dict[str, Any], dict[str, Any]]:
+        from dataclasses import replace
+
         if self._renderer is None:
             from ..renderer.render import Renderer
             self._renderer = Renderer()
-        scene = job.scene
-        frames = self._renderer.render_models(scene, models=scene.view.models,
-                                              shading=scene.view.shading, window_size=scene.view.size)
+        scene = job.scene                 # drawn at the job's size: the frames carry that size
+        drawn = scene if job.size in (None, scene.view.size) else scene.with_(
+            view=replace(scene.view, size=job.size))
+        frames = self._renderer.render_models(drawn, models=scene.view.models,
+                                              shading=scene.view.shading, window_size=drawn.view.size)
         updates = present.present(frames, display=scene.view.display, mark_clipped=job.show_clipped,
                                   show_diff=job.show_diff, keys=VIEW_KEYS)
-        updates.update(self._attenuation_plots(scene))
+        updates.update(self._plots.updates(scene))
         updates["shown_param"] = files.link_param(scene)   # which scene the views show (= share_param)
+        updates["refining"] = not job.final                # a smaller frame: the full one follows
+        updates["view_full"] = self.render_size()[0]
         if job.probe_at is not None:
-            updates["probe"] = self._probe(frames, *job.probe_at)
+            updates["probe"] = self._probe(frames, *self._probe_pixel(frames, job.probe_at))
         return job, frames, updates
 
     def _rendered(self, job: FrameJob, result: tuple[FrameJob, dict[str, Any], dict[str, Any]]) -> None:
@@ -266,8 +311,12 @@ class Session:
         updates["busy"] = self.worker.frame_pending
         updates["frame_count"] = self.worker.completed
         self._publish(updates)
+        if not job.final:                 # the full size once the motion pauses
+            self.worker.when_idle(self.request_render, REFINE_DELAY)
+            return
         # the insight cards (a mathtext formula: ~0.1 s) once the user pauses: never before a frame
-        self.worker.when_idle(lambda: self._publish_insight(job.scene, frames, job.probe_at), INSIGHT_DELAY)
+        at = None if job.probe_at is None else self._probe_pixel(frames, job.probe_at)
+        self.worker.when_idle(lambda: self._publish_insight(job.scene, frames, at), INSIGHT_DELAY)
 
     def _publish_insight(self, scene: Scene, frames: Mapping[str, Any], probe_at: Any) -> None:
         from .insights import insight_updates
@@ -284,66 +333,47 @@ class Session:
         self._publish({"error": f"could not render this scene: {files.public_message(str(exc))}",
                        "busy": self.worker.frame_pending})
 
-    def _attenuation_plots(self, scene: Scene) -> dict[str, Any]:
-        """Per point light: the plot of 1/(c1 + c2·d + c3·d²) with the mesh's distance range."""
-        from .plots import attenuation_svg, svg_data_url
-
-        ranges = self._distance_ranges(scene)
-        out: dict[str, Any] = {}
-        for i, light in enumerate(scene.lights):
-            if light.kind != "point":
-                out[f"l{i}_att_plot"], out[f"l{i}_att_text"] = "", "directional: no attenuation"
-                continue
-            r = ranges[i]
-            out[f"l{i}_att_plot"] = svg_data_url(attenuation_svg(light.attenuation, r))
-            out[f"l{i}_att_text"] = "" if r is None else f"mesh at d = {r[0]:.3g} … {r[1]:.3g}"
-        return out
-
-    def _distance_ranges(self, scene: Scene) -> list[tuple[float, float] | None]:
-        """[d_near, d_far] from each point light to the mesh's vertices (cached per mesh and lights)."""
-        import numpy as np
-
-        from ..renderer.meshes import build_mesh
-
-        key = (scene.mesh, tuple(getattr(light, "position", None) for light in scene.lights))
-        if key not in self._ranges:
-            points = np.asarray(build_mesh(scene.mesh).points, dtype=np.float64)
-            out: list[tuple[float, float] | None] = []
-            for light in scene.lights:
-                if light.kind != "point":
-                    out.append(None)
-                    continue
-                d = np.linalg.norm(points - np.asarray(light.position), axis=1)
-                out.append((float(d.min()), float(d.max())))
-            if len(self._ranges) > 32:
-                self._ranges.clear()
-            self._ranges[key] = out
-        return self._ranges[key]
-
     # --- the pixel probe ------------------------------------------------------------------------
 
     def probe(self, view: Any, row: Any, col: Any) -> dict[str, Any]:
-        """Probe pixel (row, col) of a view ("phong" or "blinn"): every term, computed by the core."""
+        """Probe pixel (row, col) of a view ("phong" or "blinn") as the page shows it now: every
+        term, computed by the core.  Later frames (another size) probe the same spot."""
         try:
             self.probe_at = self._pixel(view, row, col)
         except StateError as exc:
             return self.refused(exc)
         if self.frames is None:
             return {}
-        frames, scene, at = self.frames, self.scene, self.probe_at
+        frames, scene = self.frames, self.scene
+        at = self._probe_pixel(frames, self.probe_at)
         self.worker.call(lambda: self._publish_insight(scene, frames, at))   # formula with its numbers
         return {"probe": self._probe(frames, *at), "error": ""}
 
-    def _pixel(self, view: Any, row: Any, col: Any) -> tuple[str, int, int]:
-        """(model, row, column) of a pixel of a view, checked (StateError naming what is wrong)."""
+    def _shown_size(self) -> tuple[int, int]:
+        """(width, height) of the frames the page shows (before any: the size they will have)."""
+        if self.frames:
+            rows, cols = next(iter(self.frames.values())).rgb.shape[:2]
+            return cols, rows
+        return self.render_size()
+
+    def _pixel(self, view: Any, row: Any, col: Any) -> tuple[str, float, float]:
+        """(model, row, column) of a pixel of a view, checked (StateError naming what is wrong),
+        as fractions of the shown frame's height and width (the pixel's centre)."""
         models = {v: m for m, v in VIEW_KEYS.items()}
         if not isinstance(view, str) or view not in models:
             raise StateError(f"probe view must be one of {', '.join(map(repr, models))}, got {shown(view)}")
-        w, h = self.scene.view.size
+        w, h = self._shown_size()
         for name, value, size in (("row", row, h), ("column", col, w)):
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < size:
                 raise StateError(f"probe {name} must be a pixel index in [0, {size - 1}], got {shown(value)}")
-        return models[view], int(row), int(col)
+        return models[view], (int(row) + 0.5) / h, (int(col) + 0.5) / w
+
+    @staticmethod
+    def _probe_pixel(frames: Mapping[str, Any], at: tuple[str, float, float]) -> tuple[str, int, int]:
+        """The pixel (model, row, column) of ``frames`` at the fractions ``at``."""
+        model, v, u = at
+        rows, cols = next(iter(frames.values())).rgb.shape[:2]
+        return model, min(int(v * rows + 1e-9), rows - 1), min(int(u * cols + 1e-9), cols - 1)
 
     @staticmethod
     def _probe(frames: Mapping[str, Any], model: str, row: int, col: int) -> dict[str, Any] | None:

@@ -10,11 +10,13 @@ from __future__ import annotations
 from trame.widgets import html
 from trame.widgets import vuetify3 as v3
 
-from .panels import attrs, tip
+from .panels import attrs, icon_button
 
 VIEW_TITLES = {"phong": ("Phong", "reflection model (r·v)^h, r = 2n(n·l) − l"),
                "blinn": ("Blinn-Phong", "reflection model (n·h)^h, h = (l + v)/|l + v|")}
-VIEW_WIDTH = "{maxWidth: view_w + 'px'}"
+#: What a view does, for assistive technology (its name is short: "Phong view").
+VIEW_HELP = ("drag or arrow keys to orbit, wheel or + and − to zoom, 0 resets the camera; click a pixel, "
+             "or Enter, to probe it (Shift + arrows move the probe)")
 SHADING_TEXT = ("{{ {flat: 'flat shading (one normal per face)', vertex: 'per-vertex shading (Gouraud)', "
                 "pixel: 'per-pixel shading (Phong shading)'}[shading] }}")
 
@@ -42,15 +44,15 @@ def model_view(view: str) -> None:
     """One view: title (model and shading), the image with the probe marker, timings, plan."""
     name, formula = VIEW_TITLES[view]
     hidden = "blinn-phong" if view == "phong" else "phong"
-    with html.Div(classes="view", id=f"view-{view}", v_if=f"models !== '{hidden}'", style=(VIEW_WIDTH,)):
+    with html.Div(classes="view", id=f"view-{view}", v_if=f"models !== '{hidden}'"):
         html.Div(f"{name}", classes="view-title")
         html.Div(formula, classes="view-formula")
         html.Div(SHADING_TEXT, classes="view-shading")
         with html.Div(classes="view-box"):
             html.Img(src=(f"img_{view}",), id=f"img-{view}", classes="view-img", draggable="false",
                      tabindex="0", alt=f"{name} view",
-                     raw_attrs=[*attrs(aria_label=f"{name} view: drag or arrow keys to orbit, wheel or "
-                                                  "+ and − to zoom, click to probe a pixel"), *_events(view)])
+                     raw_attrs=[*attrs(aria_label=f"{name} view", aria_describedby="view-help"),
+                                *_events(view)])
             html.Div(v_if=f"probe && probe.view === '{view}'", classes="probe-marker",
                      style=("{left: (100 * (probe.col + 0.5) / view_w) + '%', "
                             "top: (100 * (probe.row + 0.5) / view_h) + '%'}",))
@@ -62,8 +64,7 @@ def model_view(view: str) -> None:
 
 def diff_view() -> None:
     """|Phong − Blinn-Phong| per pixel, max over R, G, B, as a heat-map with its scale."""
-    with html.Div(classes="view", id="view-diff", v_if="show_diff && img_diff && models === 'both'",
-                  style=(VIEW_WIDTH,)):
+    with html.Div(classes="view", id="view-diff", v_if="show_diff && img_diff && models === 'both'"):
         html.Div("|Phong − Blinn-Phong|", classes="view-title")
         html.Div("difference per pixel, largest over R, G, B (linear units)", classes="view-formula")
         html.Div("\u00a0", classes="view-shading")
@@ -79,6 +80,7 @@ def diff_view() -> None:
 
 def views_row() -> None:
     """The views side by side (wrap on narrow screens; fill the width in projector mode)."""
+    html.Span(VIEW_HELP, id="view-help", classes="sr-only")
     with html.Div(classes="views", id="views"):
         model_view("phong")
         model_view("blinn")
@@ -97,9 +99,8 @@ def probe_card() -> None:
         with v3.VCardTitle(classes="text-subtitle-1 py-1 d-flex align-center"):
             html.Span("pixel probe")
             v3.VSpacer()
-            with v3.VBtn(icon="mdi-close", size="x-small", variant="text", v_if="probe",
-                         click="trigger('clear_probe')", raw_attrs=['aria-label="clear the probe"']):
-                tip("Clear the probe")
+            icon_button("mdi-close", "clear the probe", "Clear the probe", size="small", variant="text",
+                        v_if="probe", click="trigger('clear_probe')", id="clear-probe")
         with v3.VCardText():
             html.Div("click a pixel of a view: n, l, v, r, h, n·l, r·v, n·h, d, f_att and E_a, E_d, E_s "
                      "per light, computed by the core for that pixel", v_if="!probe", classes="note")

@@ -4,7 +4,8 @@ A :class:`Panel` is a titled card: the explorer builds the built-in ones (materi
 shading & mesh, viewer, display, scene files) and then every panel that an optional module offers
 (:data:`PLUGIN_MODULES`: a module with a function ``panels(app) -> list[Panel]``), so the
 lessons and the accuracy panel plug in without editing the web UI.  ``where="drawer"`` puts a
-panel in the controls drawer, ``where="side"`` beside the views, ``where="below"`` under them.
+panel in the controls drawer, ``where="side"`` beside the views, ``where="below"`` under them,
+``where="toolbar"`` in the app bar (no card: ``build`` adds a button or a menu).
 
 The helpers here (:func:`slider`, :func:`toggle`, :func:`colour`, :func:`tip`) give every control
 a label in the lecture's symbols and a tooltip with its meaning and range.
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import html as _html
 import importlib
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -34,9 +36,10 @@ class Panel:
     title: str
     build: Callable[[Any], None]
     icon: str = "mdi-tune"
-    where: Literal["drawer", "side", "below"] = "drawer"
+    where: Literal["drawer", "side", "below", "toolbar"] = "drawer"
     order: int = 100
     open: bool = False          #: expanded when the page opens
+    show: str | None = None     #: a page expression: the card is there only while it is true
 
 
 def plugin_panels(app: Any, modules: Sequence[str] = PLUGIN_MODULES) -> list[Panel]:
@@ -62,18 +65,63 @@ def attrs(**values: str) -> list[str]:
 
 def tip(text: str) -> None:
     """A tooltip for the enclosing element (hover or keyboard focus shows it)."""
-    v3.VTooltip(activator="parent", text=text, location="end", max_width=340, open_delay=350)
+    # the tooltip's own element has role=tooltip and stays in the page: it needs a name too
+    v3.VTooltip(activator="parent", text=text, location="end", max_width=340, open_delay=350,
+                raw_attrs=attrs(aria_label=text))
+
+
+def icon_button(icon: str | tuple[str], label: str, tooltip: str, **kwargs: Any) -> None:
+    """A round icon button: its glyph (a ``VIcon`` in the slot — in Vuetify 3 slot content replaces
+    ``VBtn(icon=…)``'s own icon, so a tooltip there would leave the button blank), a short
+    accessible name ``label`` and a ``tooltip``.  ``icon`` may be a binding ``("expression",)``."""
+    extra = kwargs.pop("raw_attrs", [])
+    with v3.VBtn(icon=True, raw_attrs=[*attrs(aria_label=label), *extra], **kwargs):
+        v3.VIcon(icon=icon, raw_attrs=['aria-hidden="true"'])
+        tip(tooltip)
+
+
+def short_name(label: str, tooltip: str) -> str:
+    """A control's accessible name: its symbol and a few words ("k_d, diffuse coefficient"), taken
+    from a tooltip "k_d — diffuse coefficient, 0…1: …" (the tooltip itself is its description).
+
+    >>> short_name("k_d", "k_d — diffuse coefficient, 0…1: E_d = I·C_d·k_d·cos α")
+    'k_d, diffuse coefficient'
+    >>> short_name("C_d", "C_d — diffuse (material) colour, RGB; used by E_a and E_d")
+    'C_d, diffuse colour'
+    >>> short_name("azimuth", "direction towards the light: angle around the vertical axis")
+    'azimuth'
+    """
+    symbol, sep, rest = tooltip.partition(" — ")
+    if not sep or symbol != label:
+        return label
+    rest = re.sub(r"\s*\([^)]*\)", "", rest)          # "(material)", "(scales the colour)"
+    words = re.split(r"[,:;]", rest, maxsplit=1)[0].strip()
+    return f"{label}, {words}" if words else label
+
+
+def describe(key: str, tooltip: str, valuetext: str | None = None) -> list[str]:
+    """Attributes of a control's wrapper that ``static/explorer.js`` hands to the slider's thumb
+    (which Vuetify renders): the description (an element ``desc-<key>``) and ``aria-valuetext``."""
+    out = attrs(data_tip=tooltip, data_desc=f"desc-{key}")
+    if valuetext is not None:
+        out.append(f':data-valuetext="{_html.escape(valuetext, quote=True)}"')
+    return out
 
 
 def slider(key: str, label: str, tooltip: str, low: float, high: float, step: float, *,
-           digits: int = 2, **kwargs: Any) -> None:
-    """A labelled slider bound to ``key`` with its value shown and a tooltip."""
-    with html.Div(classes="control", id=f"ctl-{key}", raw_attrs=attrs(data_tip=tooltip)):
+           digits: int = 2, name: str | None = None, **kwargs: Any) -> None:
+    """A labelled slider bound to ``key`` with its value shown and a tooltip; its accessible name
+    is ``name`` (default :func:`short_name`), it announces "label = value", its tooltip is its
+    description."""
+    value = f"Number({key}).toFixed({digits})"
+    with html.Div(classes="control", id=f"ctl-{key}",
+                  raw_attrs=describe(key, tooltip, f"'{label} = ' + {value}")):
         with v3.VSlider(v_model=(key,), label=label, min=low, max=high, step=step,
                         density="compact", hide_details=True, color="primary",
-                        raw_attrs=attrs(aria_label=f"{label}: {tooltip}"), **kwargs):
+                        name=name or short_name(label, tooltip), **kwargs):
             with v3.Template(v_slot_append=True):
-                html.Span(f"{{{{ Number({key}).toFixed({digits}) }}}}", classes="value")
+                html.Span(f"{{{{ {value} }}}}", classes="value", raw_attrs=['aria-hidden="true"'])
+        html.Span(tooltip, id=f"desc-{key}", classes="sr-only")
         tip(tooltip)
 
 
@@ -100,7 +148,9 @@ def colour(key: str, label: str, tooltip: str) -> None:
     """A native colour picker (keyboard operable, no extra assets) bound to '#rrggbb' ``key``."""
     with html.Label(classes="control colour", id=f"ctl-{key}", raw_attrs=attrs(data_tip=tooltip)):
         html.Span(label, classes="control-label")
-        html.Input(type="color", v_model=(key,), raw_attrs=attrs(aria_label=f"{label}: {tooltip}"))
+        html.Input(type="color", v_model=(key,),
+                   raw_attrs=attrs(aria_label=short_name(label, tooltip), aria_describedby=f"desc-{key}"))
+        html.Span(tooltip, id=f"desc-{key}", classes="sr-only")
         tip(tooltip)
 
 

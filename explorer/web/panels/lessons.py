@@ -19,7 +19,7 @@ from typing import Any
 from trame.widgets import html
 from trame.widgets import vuetify3 as v3
 
-from . import Panel, tip
+from . import Panel, attrs, icon_button, tip
 
 DONE_ICON, OPEN_ICON = "mdi-checkbox-marked-circle", "mdi-checkbox-blank-circle-outline"
 
@@ -98,26 +98,34 @@ class LessonsPanel:
         self.app.session.worker.call(check)
 
 
+def lesson_menu(app: Any) -> None:
+    """The app bar's "lessons" menu: the course's lessons; picking one opens it beside the views."""
+    with v3.VMenu(location="bottom end", id="lesson-menu"):
+        with v3.Template(v_slot_activator="{ props }"):
+            with v3.VBtn("lessons", prepend_icon="mdi-school", v_bind="props", variant="text",
+                         classes="text-none", id="lesson-picker",
+                         raw_attrs=attrs(aria_label="lessons: open a lesson")):
+                tip("Open a lesson: the scene and sliders jump to its starting state")
+        with v3.VList(density="compact", id="lesson-list", nav=True):
+            v3.VListItem(v_for="item in lessons_catalogue", key="item.value", title=("item.title",),
+                         active=("lesson.lesson_id === item.value",), click="lesson_pick = item.value")
+            v3.VListItem(v_for="e in lesson.errors", key="e", title=("e",), classes="text-error")
+
+
 def lessons_card(app: Any) -> None:
-    """Picker, lesson text, step navigation and the live task list."""
-    with html.Div(id="lesson-picker", classes="control"):
-        v3.VSelect(v_model=("lesson_pick",), items=("lessons_catalogue",), label="lesson", density="compact",
-                   hide_details=True, clearable=True)
-        tip("Open a lesson: the scene and sliders jump to its starting state")
+    """The open lesson: its text, step navigation and the live task list (shown only when a lesson
+    is open; the lessons menu is in the app bar)."""
     html.Div("{{ e }}", v_for="e in lesson.errors", key="e", classes="note text-error")
     with html.Div(v_if="lesson.lesson_id", classes="lesson", id="lesson"):
         html.Div(v_html="lesson.intro_html", classes="lesson-text")
         with html.Div(classes="d-flex flex-wrap align-center ga-1 my-1"):
-            with v3.VBtn(icon="mdi-chevron-left", size="small", variant="text", id="lesson-previous",
-                         disabled=("!lesson.has_previous",), click="trigger('lesson_previous')",
-                         raw_attrs=['aria-label="previous step"']):
-                tip("Previous step")
+            icon_button("mdi-chevron-left", "previous step", "Previous step", size="small", variant="text",
+                        id="lesson-previous", disabled=("!lesson.has_previous",),
+                        click="trigger('lesson_previous')")
             html.Span("step {{ lesson.step_index + 1 }} of {{ lesson.step_count }}",
                       classes="note step-count")
-            with v3.VBtn(icon="mdi-chevron-right", size="small", variant="text", id="lesson-next",
-                         disabled=("!lesson.has_next",), click="trigger('lesson_next')",
-                         raw_attrs=['aria-label="next step"']):
-                tip("Next step")
+            icon_button("mdi-chevron-right", "next step", "Next step", size="small", variant="text",
+                        id="lesson-next", disabled=("!lesson.has_next",), click="trigger('lesson_next')")
             v3.VSpacer()
             with v3.VBtn("restart step", size="x-small", variant="text", click="trigger('lesson_restart')",
                          id="lesson-restart"):
@@ -134,7 +142,8 @@ def lessons_card(app: Any) -> None:
             html.Div("{{ task.detail }}", classes="note")
             with v3.VBtn("show me", size="x-small", variant="text", v_if="task.state !== 'done'",
                          click="trigger('lesson_solution', [task.id])"):
-                v3.VTooltip(activator="parent", text=("task.hint || 'apply the solution'",), location="end")
+                v3.VTooltip(activator="parent", text=("task.hint || 'apply the solution'",), location="end",
+                            raw_attrs=[":aria-label=\"task.hint || 'apply the solution'\""])
         v3.VAlert(v_if="lesson.all_done", text="Every task of this step is done.", type="success",
                   density="compact", variant="tonal", id="lesson-done")
         v3.VBtn("close lesson", size="x-small", variant="text", click="trigger('lesson_close')",
@@ -152,5 +161,7 @@ def panels(app: Any) -> list[Panel]:
     except ValueError as exc:
         message = f"lessons unavailable: {exc}"
         return [Panel("lessons", "Lessons", lambda app: html.Div(message, classes="note text-error"),
-                      "mdi-school", where="side", order=5)]
-    return [Panel("lessons", "Lessons", lessons_card, "mdi-school", where="side", order=5)]
+                      "mdi-school", where="drawer", order=5)]
+    return [Panel("lessons", "Lesson", lessons_card, "mdi-school", where="side", order=5,
+                  show="lesson.lesson_id"),
+            Panel("lesson-menu", "Lessons", lesson_menu, "mdi-school", where="toolbar", order=5)]

@@ -7,9 +7,11 @@ import math
 from trame.widgets import html
 from trame.widgets import vuetify3 as v3
 
-from . import colour, note, slider, switch, tip, toggle
+from . import colour, describe, note, slider, switch, tip, toggle
 
 #: Marks on the log slider of h (position log10 h → label); the lecture's range is 5 … 500.
+#: One key step of the h slider in log10 h: h changes by 2.3 % (0.001 left most steps invisible).
+H_STEP = 0.01
 H_TICKS = {0: "1", round(math.log10(5), 3): "5", 1: "10", 2: "100", round(math.log10(500), 3): "500"}
 
 
@@ -30,15 +32,16 @@ def material_card() -> None:
 def exponent_control() -> None:
     """h on a log slider 1 … 1000 with the lecture's 5 … 500 marked, and the exact value."""
     text = "h — highlight/specularity exponent: (cos β)^h; lecture: 5 … 500 (larger h, smaller highlight)"
-    with html.Div(classes="control", id="ctl-h", raw_attrs=[f'data-tip="{text}"']):
-        with v3.VSlider(v_model=("h_log",), label="h", min=0, max=3, step=0.001, ticks=(H_TICKS,),
+    with html.Div(classes="control", id="ctl-h", raw_attrs=describe("h", text, "'h = ' + h")):
+        with v3.VSlider(v_model=("h_log",), label="h", min=0, max=3, step=H_STEP, ticks=(H_TICKS,),
                         show_ticks="always", tick_size=3, density="compact", hide_details=True,
-                        color="primary", classes="h-slider lecture-range",
-                        raw_attrs=['aria-label="h, highlight exponent, log scale 1 to 1000"']):
+                        color="primary", classes="h-slider lecture-range", name="h, highlight exponent"):
             with v3.Template(v_slot_append=True):
                 v3.VTextField(v_model_number=("h",), type="number", min=0, density="compact",
                               hide_details=True, variant="outlined", classes="h-field ctl-h-exact",
-                              raw_attrs=['aria-label="h exact value"'])
+                              raw_attrs=['aria-label="h, exact value"'])
+        html.Span(text + "; the slider is logarithmic: one step multiplies h by 1.023",
+                  id="desc-h", classes="sr-only")
         tip(text)
     note("log scale 1 … 1000; the lecture's range 5 … 500 is shaded")
 

@@ -8,7 +8,7 @@ from trame.widgets import vuetify3 as v3
 from ...core.limits import VIEW_SIDE_RANGE
 from ...core.scene import BUILTIN_MESHES
 from ..files import MAX_MESH_BYTES, MESH_EXTENSIONS
-from . import note, select, slider, switch, tip, toggle
+from . import icon_button, note, select, slider, switch, tip, toggle
 
 #: The page's address with the scene; trame serves the page as /index.html, the link says "/"
 LINK = ("window.location.origin + window.location.pathname.replace(/index\\.html$/, '') "
@@ -50,8 +50,10 @@ def viewer_card() -> None:
         with v3.VBtn("reset camera", prepend_icon="mdi-camera-retake-outline", size="small",
                      click="trigger('reset_camera')", id="reset-camera"):
             tip("Back to the scene's camera (keys on a focused view: arrows orbit, + / − zoom, 0 resets)")
-    select("size", "view size", "pixels per side of each view (larger = slower); a scene file may give "
-           f"any width × height in {VIEW_SIDE_RANGE[0]} … {VIEW_SIDE_RANGE[1]}", items=("size_items",))
+    select("view_max", "largest view size", "The views are rendered at the size the teacher's screen shows "
+           "them (× its pixel ratio), at most this many pixels a side; smaller is faster. Scene files "
+           f"and links keep the scene's own size ({VIEW_SIDE_RANGE[0]} … {VIEW_SIDE_RANGE[1]}) for "
+           "'explorer render'", items=("max_side_items",))
     note("drag a view to orbit, wheel to zoom, click a pixel to probe it")
 
 
@@ -94,10 +96,9 @@ def files_card() -> None:
         v3.VTextField(model_value=(LINK,),
                       label="link to this scene", readonly=True, density="compact", hide_details=True,
                       id="share-link")
-        with v3.VBtn(icon="mdi-content-copy", size="small", variant="text", id="copy-link",
-                     click=f"navigator.clipboard && navigator.clipboard.writeText({LINK})",
-                     raw_attrs=['aria-label="copy the link"']):
-            tip("Copy the link: opening it restores this scene")
+        icon_button("mdi-content-copy", "copy the link", "Copy the link: opening it restores this scene",
+                    size="small", variant="text", id="copy-link",
+                    click=f"navigator.clipboard && navigator.clipboard.writeText({LINK})")
 
 
 def mesh_items() -> list[dict[str, str]]:

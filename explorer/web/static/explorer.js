@@ -1,8 +1,142 @@
-// Lighting Explorer: mark the page with its role (teacher or follower), which the server knows from
-// the teacher's cookie. Only styling depends on it: what a follower may do is decided on the server.
+// Lighting Explorer: what the page does by itself (served with the package; nothing is fetched).
+//
+// - marks the page with its role (teacher or follower), which the server knows from the teacher's
+//   cookie; only styling depends on it: what a follower may do is decided on the server;
+// - lets the page be zoomed (trame's index.html forbids it: maximum-scale=1);
+// - sizes the views to the first screen (--view-side) and, on the teacher's page only, tells the
+//   server the size in device pixels (view_fit), debounced, so the frames are rendered at the
+//   size they are shown: a view is never shown larger than its frame (--view-max);
+// - gives each slider's thumb (which Vuetify renders) its description and the value it sets
+//   (aria-describedby, aria-valuetext "h = 50"); PageUp / PageDown move a slider ten steps;
+// - Enter or Space on a focused view probes a pixel (the middle, or the last probed one), and
+//   Shift + arrows move the probe.
 (function () {
+  "use strict";
+  const FIT_DELAY = 150;       // ms of quiet before the new size is sent (a window drag sends once)
+  const MIN_SIDE = 64;         // CSS px: the smallest view the layout makes
+
+  // --- role -------------------------------------------------------------------------------------
+  let role = null;
   fetch("explorer-role", { credentials: "same-origin", cache: "no-store" })
     .then((r) => (r.ok ? r.json() : { role: "follower" }))
-    .then((j) => { document.documentElement.dataset.role = j.role === "teacher" ? "teacher" : "follower"; })
-    .catch(() => { document.documentElement.dataset.role = "follower"; });
+    .then((j) => j.role === "teacher" ? "teacher" : "follower")
+    .catch(() => "follower")
+    .then((r) => { role = r; document.documentElement.dataset.role = r; schedule(); });
+
+  // --- zoom -------------------------------------------------------------------------------------
+  const viewport = document.querySelector("meta[name=viewport]");
+  if (viewport) viewport.setAttribute("content", "width=device-width, initial-scale=1");
+
+  const trame = () => window.trame && window.trame.state ? window.trame : null;
+
+  // --- the views' size --------------------------------------------------------------------------
+  let sent = "", timer = 0;
+
+  function layout() {
+    const row = document.getElementById("views");
+    const t = trame();
+    if (!row || !t) return;
+    const views = Array.from(row.children).filter((v) => v.classList.contains("view"));
+    const n = Math.max(1, views.length);
+    const gap = parseFloat(getComputedStyle(row).columnGap) || 0;
+    const perWidth = Math.floor((row.clientWidth - gap * (n - 1)) / n);
+    const box = (views[0] && views[0].querySelector(".view-box")) || row;
+    const projector = !!document.querySelector(".explorer-projector");
+    const below = projector ? 40 : 52;          // the timing line stays on the first screen
+    const top = box.getBoundingClientRect().top + window.scrollY;
+    const perHeight = Math.floor(window.innerHeight - top - below);
+    const side = Math.max(MIN_SIDE, Math.min(perWidth, perHeight));
+    row.style.setProperty("--view-side", side + "px");
+    viewMax();
+    if (role !== "teacher") return;
+    const dpr = window.devicePixelRatio || 1;
+    const fit = [Math.round(side * dpr), Math.round(side * dpr)];
+    const key = fit.join("x");
+    if (key !== sent) {
+      sent = key;
+      t.state.set("view_fit", fit);
+    }
+    document.documentElement.dataset.viewFit = key;   // what this page asked for (tests wait for it)
+  }
+
+  function viewMax() {
+    const row = document.getElementById("views"), t = trame();
+    if (!row || !t) return;
+    const full = Number(t.state.get("view_full")) || 1024;
+    row.style.setProperty("--view-max", full / (window.devicePixelRatio || 1) + "px");
+  }
+
+  function schedule() {
+    clearTimeout(timer);
+    document.documentElement.dataset.layoutPending = "1";   // tests and scripts wait for the layout
+    timer = setTimeout(() => { layout(); delete document.documentElement.dataset.layoutPending; }, FIT_DELAY);
+  }
+
+  let watching = false;
+  function watch() {
+    const t = trame(), main = document.getElementById("main");
+    if (!t || !main) return false;
+    if (!watching) {
+      watching = true;
+      new ResizeObserver(schedule).observe(main);
+      window.addEventListener("resize", schedule);
+      t.state.watch(["view_full"], viewMax);
+      t.state.watch(["projector", "drawer", "models", "show_diff", "error"], () => setTimeout(schedule, 0));
+    }
+    schedule();
+    return true;
+  }
+  const waiting = setInterval(() => { if (watch()) clearInterval(waiting); }, 100);
+
+  // --- sliders: description, the value they set, ten steps a page -------------------------------
+  function describeSliders(root) {
+    root.querySelectorAll(".control[data-desc]").forEach((control) => {
+      const thumb = control.querySelector("[role=slider]");
+      if (!thumb) return;
+      if (thumb.getAttribute("aria-describedby") !== control.dataset.desc) {
+        thumb.setAttribute("aria-describedby", control.dataset.desc);
+      }
+      const text = control.dataset.valuetext;
+      if (text && thumb.getAttribute("aria-valuetext") !== text) thumb.setAttribute("aria-valuetext", text);
+    });
+  }
+  new MutationObserver(() => describeSliders(document)).observe(document.documentElement, {
+    subtree: true, childList: true, attributes: true, attributeFilter: ["data-valuetext", "aria-valuenow"],
+  });
+
+  document.addEventListener("keydown", (event) => {
+    const thumb = event.target;
+    if (!(thumb instanceof Element) || thumb.getAttribute("role") !== "slider" || event.isTrusted === false) return;
+    if (event.key !== "PageUp" && event.key !== "PageDown") return;
+    event.preventDefault();
+    event.stopImmediatePropagation();
+    const key = event.key === "PageUp" ? "ArrowRight" : "ArrowLeft";
+    for (let i = 0; i < 10; i++) {
+      thumb.dispatchEvent(new KeyboardEvent("keydown", { key, code: key, bubbles: true, cancelable: true }));
+    }
+  }, true);
+
+  // --- the probe from the keyboard --------------------------------------------------------------
+  const PROBE_MOVES = { ArrowLeft: [0, -1], ArrowRight: [0, 1], ArrowUp: [-1, 0], ArrowDown: [1, 0] };
+  document.addEventListener("keydown", (event) => {
+    const img = event.target, t = trame();
+    if (!t || !(img instanceof HTMLImageElement) || !img.classList.contains("view-img")) return;
+    const view = img.id.replace("img-", "");
+    if (view !== "phong" && view !== "blinn") return;
+    const move = event.shiftKey ? PROBE_MOVES[event.key] : null;
+    if (!move && event.key !== "Enter" && event.key !== " ") return;
+    event.preventDefault();
+    event.stopImmediatePropagation();
+    const h = img.naturalHeight, w = img.naturalWidth;
+    if (!h || !w) return;
+    const probe = t.state.get("probe");
+    let row = Math.floor(h / 2), col = Math.floor(w / 2);
+    if (probe && probe.view === view && probe.row < h && probe.col < w) { row = probe.row; col = probe.col; }
+    if (move) {
+      const step = Math.max(1, Math.round(w / 32));
+      row = Math.min(h - 1, Math.max(0, row + move[0] * step));
+      col = Math.min(w - 1, Math.max(0, col + move[1] * step));
+    }
+    t.trigger("probe", [view, row, col]);
+  }, true);
 })();
