@@ -16,3 +16,157 @@ def strict() -> Iterator[None]:
         warnings.simplefilter("error")
         with np.errstate(all="raise"):
             yield
+
+
+# --- an independent evaluation of the lecture's model, for the property tests ----------------
+
+NORMAL_MIN = float(np.finfo(np.float64).tiny)   #: 2⁻¹⁰²²
+#: |l + v|² at or below this: h⃗ undefined, no Blinn highlight (the documented |l + v| <= 1e-6)
+HALFWAY_LIMIT2 = 1.0e-12
+#: the documented floor of the attenuation denominator
+ATTENUATION_FLOOR = 1.0e-12
+
+
+def _unit_rows(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(a/|a|, |a|) per row, rescaled by the largest component first (any finite a); 0 stays 0."""
+    a = np.asarray(a, dtype=np.float64)
+    big = np.abs(a).max(axis=1)
+    safe = np.where(big > 0, big, 1.0)
+    s = a / safe[:, None]
+    with np.errstate(under="ignore"):
+        s_len = np.sqrt(np.einsum("ij,ij->i", s, s))
+    unit = np.where(big[:, None] > 0, s / np.where(s_len > 0, s_len, 1.0)[:, None], 0.0)
+    return unit, big * s_len
+
+
+def _lobe(c: np.ndarray, h: float) -> np.ndarray:
+    """min(c, 1)^h where c > 0, else 0 (h = 0: 1 inside); monotone in c."""
+    with np.errstate(under="ignore"):
+        return np.where(c > 0, np.minimum(np.maximum(c, 0.0), 1.0) ** h, 0.0)
+
+
+def _schlick(ks: float, cos_alpha: np.ndarray) -> np.ndarray:
+    with np.errstate(under="ignore"):
+        return ks + (1.0 - ks) * (1.0 - np.clip(cos_alpha, 0.0, 1.0)) ** 5
+
+
+class Reference:
+    """E = E_a + Σ_i (E_d,i + E_s,i)·f_att,i evaluated row by row from the vectors themselves.
+
+    Written from the lecture's formulas and the guards documented in explorer/core/shading.py,
+    not from the core's code: n, l, v are normalized explicitly, r = 2n(n·l) − l and
+    h⃗ = (l + v)/|l + v| are built as vectors.
+
+    Each term is an interval [lo, hi] per row and channel.  Where a decision (n·l > 0, cos β > 0,
+    |l + v|² > 1e-12) is within its rounding error ``delta`` of its threshold, the interval holds
+    both outcomes; elsewhere lo and hi differ only by the rounding of cos β raised to h.
+    ``sharp`` rows are built so that n·l is computed exactly (axis-aligned or zero normals, points
+    and lights on a binary grid): there the decision n·l > 0 is taken with no slack at all — so
+    n·l = 0 exactly must give no highlight.
+    """
+
+    def __init__(self, points, normals, material, lights, *, eye=None, view_direction=None,
+                 model="phong", ambient=None, sharp=None):
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        k = p.shape[0]
+        n, _ = _unit_rows(np.asarray(normals, dtype=np.float64).reshape(-1, 3))
+        sharp = np.zeros(k, bool) if sharp is None else np.asarray(sharp, bool)
+        amb = ambient if ambient is not None else type_ambient()
+        color_d, color_s = np.asarray(material.color), np.asarray(material.specular_color)
+        self.ambient = np.tile(amb.intensity * np.asarray(amb.color) * color_d * material.ka, (k, 1))
+        self.diffuse_lo = np.zeros((k, 3))
+        self.diffuse_hi = np.zeros((k, 3))
+        self.specular_lo = np.zeros((k, 3))
+        self.specular_hi = np.zeros((k, 3))
+        if eye is not None:
+            v, v_len = _unit_rows(np.asarray(eye, dtype=np.float64) - p)
+            v_defined = v_len > 0
+        else:
+            vd = -np.asarray(view_direction, dtype=np.float64)
+            v = np.tile(_unit_rows(vd[None])[0], (k, 1))
+            v_defined = np.ones(k, bool)
+        h = material.shininess
+        for light in lights:
+            if not light.enabled:
+                continue
+            radiance = light.intensity * np.asarray(light.color)
+            if light.kind == "point":
+                l, d = _unit_rows(np.asarray(light.position, dtype=np.float64) - p)
+                here = d > 0                                       # d = 0: this light adds nothing
+                c1, c2, c3 = light.attenuation
+                with np.errstate(under="ignore"):
+                    f_att = 1.0 / np.maximum(c1 + c2 * d + c3 * d * d, ATTENUATION_FLOOR)
+            else:
+                l = np.tile(_unit_rows(-np.asarray(light.direction, dtype=np.float64)[None])[0], (k, 1))
+                here = np.ones(k, bool)
+                f_att = np.ones(k)
+            f_att = np.where(here, f_att, 0.0)
+            # 0 < d < 2⁻¹⁰²² (a subnormal distance): the core scales L − p by 1/max(d, 2⁻¹⁰²²), so l is
+            # shorter than a unit vector and the light counts only d/2⁻¹⁰²² of itself (reported in
+            # issue 17; test_hard_cases.test_a_light_at_a_subnormal_distance…): anything from nothing
+            # to the full light is accepted there.
+            subnormal_d = (d > 0) & (d < NORMAL_MIN) if light.kind == "point" else np.zeros(k, bool)
+            n_dot_l = np.einsum("ij,ij->i", n, l)
+            delta = np.where(sharp, 0.0, 1e-13)
+            nl_lo, nl_hi = n_dot_l - delta, n_dot_l + delta
+            front_sure = nl_lo > 0                                 # certainly in front
+            front_maybe = nl_hi > 0
+            with np.errstate(under="ignore"):
+                self.diffuse_lo += np.outer(np.where(subnormal_d, 0.0, np.maximum(nl_lo, 0) * f_att),
+                                            radiance * color_d * material.kd)
+                self.diffuse_hi += np.outer(np.maximum(nl_hi, 0) * f_att, radiance * color_d * material.kd)
+            if model == "phong":
+                r = 2.0 * n * n_dot_l[:, None] - l
+                c = np.einsum("ij,ij->i", r, v)
+                c_delta = np.full(k, 1e-13)
+                defined_sure = defined_maybe = v_defined
+            else:
+                s = l + v
+                len2 = np.einsum("ij,ij->i", s, s)
+                hv = s / np.sqrt(np.where(len2 > 0, len2, 1.0))[:, None]
+                c = np.einsum("ij,ij->i", n, hv)
+                # |l + v|² = 2 + 2 l·v as the core forms it is off by ~1e-15: n·h⃗ by ~1e-15/|l + v|²
+                c_delta = 1e-13 + 1e-15 / np.sqrt(np.maximum(len2, 1e-300)) + 4e-15 / np.maximum(len2, 1e-300)
+                defined_sure = v_defined & (len2 > HALFWAY_LIMIT2 + 1e-14)
+                defined_maybe = v_defined & (len2 > HALFWAY_LIMIT2 - 1e-14)
+            lobe_lo, lobe_hi = _lobe(c - c_delta, h), _lobe(c + c_delta, h)
+            if material.fresnel:
+                weight_lo, weight_hi = _schlick(material.ks, nl_hi), _schlick(material.ks, nl_lo)
+                color = radiance * color_s
+            else:
+                weight_lo = weight_hi = np.ones(k)
+                color = radiance * color_s * material.ks
+            sure = front_sure & defined_sure & here & ~subnormal_d
+            maybe = front_maybe & defined_maybe & here
+            lobe_hi = np.where(subnormal_d, 1.0, lobe_hi)
+            weight_hi = np.where(subnormal_d, 1.0, weight_hi)
+            maybe |= subnormal_d
+            with np.errstate(under="ignore"):
+                self.specular_lo += np.outer(np.where(sure, lobe_lo * weight_lo * f_att, 0.0), color)
+                self.specular_hi += np.outer(np.where(maybe, lobe_hi * weight_hi * f_att, 0.0), color)
+
+    @property
+    def lo(self) -> np.ndarray:
+        return self.ambient + self.diffuse_lo + self.specular_lo
+
+    @property
+    def hi(self) -> np.ndarray:
+        return self.ambient + self.diffuse_hi + self.specular_hi
+
+    def check(self, rgb, part: str = "all", rtol: float = 1e-12) -> None:
+        """Assert lo·(1 − rtol) <= rgb <= hi·(1 + rtol) (+1e-300) per row and channel, naming the rows."""
+        lo, hi = {"all": (self.lo, self.hi),
+                  "ambient+diffuse": (self.ambient + self.diffuse_lo, self.ambient + self.diffuse_hi),
+                  "specular": (self.specular_lo, self.specular_hi)}[part]
+        rgb = np.asarray(rgb)
+        bad = ~((rgb >= lo * (1 - rtol) - 1e-300) & (rgb <= hi * (1 + rtol) + 1e-300))
+        rows = np.flatnonzero(bad.any(axis=1))
+        assert rows.size == 0, (f"{part}: rows {rows[:8].tolist()} outside the reference: "
+                                f"got {rgb[rows[:3]].tolist()}, expected between {lo[rows[:3]].tolist()} "
+                                f"and {hi[rows[:3]].tolist()}")
+
+
+def type_ambient():
+    """The default ambient light: white, intensity 1 (the lecture's I_a)."""
+    from explorer import AmbientLight
+    return AmbientLight()

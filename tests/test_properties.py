@@ -12,19 +12,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
-from numerics import strict
+from numerics import Reference, strict
 
 import explorer as ex
 from explorer.core.integrated import shade_columns
 
 MODELS = ("phong", "blinn-phong")
-MANY = settings(max_examples=600, deadline=None)
-SOME = settings(max_examples=250, deadline=None)
+MANY = settings(max_examples=300, deadline=None)
+SOME = settings(max_examples=150, deadline=None)
+#: hard scenes hold every edge in every example, so fewer examples reach them all many times
+HARD = settings(max_examples=150, deadline=None)
 
 
 # --- strategies -------------------------------------------------------------------------------
@@ -48,6 +51,7 @@ directional_lights = st.builds(ex.DirectionalLight, direction=direction, color=c
 light_lists = st.lists(point_lights | directional_lights, max_size=4)
 viewers = (st.builds(lambda e: {"eye": e}, vec3) | st.builds(lambda d: {"view_direction": d}, direction))
 ambients = st.builds(ex.AmbientLight, color=colors, intensity=st.floats(0.0, 2.0))
+unit_signed = st.floats(-1.0, 1.0)
 normal_entries = (st.floats(-1e3, 1e3) | st.sampled_from([0.0, 1e-200, -1e-200, 1e200, -1e300, 5e-324]))
 
 
@@ -57,7 +61,7 @@ def scenes(draw, n_max: int = 24):
     tiny and huge normals, normals at right angles to a light."""
     mat, lights, viewer = draw(materials), draw(light_lists), draw(viewers)
     model = draw(st.sampled_from(MODELS))
-    n = draw(st.integers(0, n_max))
+    n = draw(st.integers(1, n_max))         # always points (none: test_any_number_of_points)
     points = draw(hnp.arrays(np.float64, (n, 3), elements=coordinate))
     normals = draw(hnp.arrays(np.float64, (n, 3), elements=normal_entries))
     for i in range(n):
@@ -77,7 +81,210 @@ def scenes(draw, n_max: int = 24):
     return points, normals, mat, lights, viewer, model, draw(ambients)
 
 
-# --- finite, non-negative, quiet ----------------------------------------------------------------
+# --- hard scenes: every edge of the model, exactly, in every scene ------------------------------
+
+#: Row kinds of :func:`hard_scenes`; every scene has each of them at least once.
+EDGES = ("generic", "axis normal", "terminator", "terminator ± tiny", "at light", "near light", "at eye",
+         "zero normal", "subnormal normal", "huge normal", "mirror", "r·v = 0", "opposite")
+#: Kinds whose point is on the binary grid, so translating the scene by an integer moves it exactly.
+ON_GRID = ("generic", "axis normal", "terminator", "terminator ± tiny", "at light", "near light", "at eye",
+           "zero normal", "subnormal normal", "huge normal", "mirror", "r·v = 0")
+
+grid = st.integers(-64, 64).map(lambda k: k / 16.0)          # multiples of 1/16 in [−4, 4]: exact
+grid3 = st.tuples(grid, grid, grid)
+small_ints = st.tuples(*[st.integers(-3, 3)] * 3).filter(any)
+hard_shininess = st.sampled_from([0.0, 0.5, 1.0, 2.0, 50.0, 1e4, 1e5, 1e6]) | st.floats(0.0, 1e6)
+bright = st.tuples(*[st.floats(0.25, 1.0)] * 3) | st.just((1.0, 1.0, 1.0))
+
+
+class HardScene(NamedTuple):
+    points: np.ndarray
+    normals: np.ndarray
+    material: ex.Material
+    lights: list
+    viewer: dict
+    model: str
+    ambient: ex.AmbientLight
+    sharp: np.ndarray          #: rows whose n·l is computed exactly (axis-aligned or zero normal)
+    kinds: list                #: the EDGES kind of each row
+
+    def shade(self, points=None, normals=None, **changes):
+        kw = dict(material=self.material, lights=self.lights, model=self.model, ambient=self.ambient,
+                  **self.viewer)
+        kw.update(changes)
+        viewer = {k: kw.pop(k) for k in ("eye", "view_direction") if k in kw}
+        with strict():
+            return ex.shade(self.points if points is None else points,
+                            self.normals if normals is None else normals,
+                            kw.pop("material"), kw.pop("lights"), **viewer, **kw)
+
+    def reference(self, points=None, normals=None, **changes):
+        kw = dict(material=self.material, lights=self.lights, model=self.model, ambient=self.ambient,
+                  **self.viewer)
+        kw.update(changes)
+        return Reference(self.points if points is None else points,
+                         self.normals if normals is None else normals, kw.pop("material"), kw.pop("lights"),
+                         sharp=self.sharp, **kw)
+
+
+def _unit(a) -> np.ndarray:
+    a = np.asarray(a, dtype=np.float64)
+    return a / np.linalg.norm(a)
+
+
+@st.composite
+def hard_scenes(draw, materials=None):
+    """A scene whose rows put each edge of the model on purpose (:data:`EDGES`), exactly where
+    it can be exact: points, lights and eye on multiples of 1/16, so every L − p and E − p is
+    computed without rounding and n·l = 0 *is* 0 for an axis-aligned normal.
+
+    Light 0 is the edge light (on, with a colour): the terminator rows have n·l = 0 exactly for
+    it, the "± tiny" rows n·l = ±2^-q·(…) (q up to 1000: just either side), "mirror" rows
+    n ∝ l + v (r·v and n·h⃗ at 1, rounding may put them above), "r·v = 0" rows l = n ⟂ v, and
+    "opposite" rows |l + v| between 0 and ~1e-6 with n·l > 0 and n·h⃗ > 0 (where Blinn's h⃗ is
+    undefined).  With a directional light 0 and a viewer at infinity, the whole view may be
+    opposite the light instead (|l + v| = 0, 1e-9 or 1e-7)."""
+    edge_light_is_point = draw(st.booleans())
+    if edge_light_is_point:
+        light0 = ex.PointLight(position=draw(grid3), color=draw(bright), intensity=draw(st.floats(0.25, 2.0)),
+                               attenuation=draw(attenuation))
+    else:
+        zero_axes = draw(st.sets(st.integers(0, 2), min_size=1, max_size=2))
+        d = list(draw(small_ints.filter(lambda u: sum(1 for c in u if c) >= 2)))
+        for j in zero_axes:
+            d[j] = 0
+        if not any(d):
+            d[min({0, 1, 2} - zero_axes)] = 1
+        light0 = ex.DirectionalLight(direction=tuple(float(c) for c in d), color=draw(bright),
+                                     intensity=draw(st.floats(0.25, 2.0)))
+    others = draw(st.lists(st.builds(ex.PointLight, position=grid3, color=colors, intensity=intensity,
+                                     attenuation=attenuation, enabled=st.booleans())
+                           | st.builds(ex.DirectionalLight, direction=grid3.filter(any), color=colors,
+                                       intensity=intensity, enabled=st.booleans()), max_size=2))
+    lights = [light0, *others]
+    if draw(st.booleans()):
+        viewer = {"eye": draw(grid3)}
+    elif not edge_light_is_point and draw(st.booleans()):      # the whole view opposite light 0
+        tau = draw(st.sampled_from([0.0, 1e-9, 1e-7]))
+        viewer = {"view_direction": tuple(np.asarray(light0.to_light) - tau * np.asarray(draw(small_ints)))}
+    else:
+        viewer = {"view_direction": draw(grid3.filter(any))}
+    mat = draw(materials if materials is not None else st.builds(
+        ex.Material, color=colors, ka=unit, kd=unit, ks=unit | st.just(0.5), shininess=hard_shininess,
+        specular_color=bright | colors, fresnel=st.booleans()))
+    model = draw(st.sampled_from(MODELS))
+    kinds = list(EDGES) + draw(st.lists(st.sampled_from(EDGES), max_size=10))
+    eye = np.asarray(viewer["eye"]) if "eye" in viewer else None
+    v_inf = None if eye is not None else -_unit(viewer["view_direction"])
+    points, normals, sharp, built = [], [], [], []   # built: the kind each row became
+
+    def to_light(light, p):                                   # unit l at p (None where undefined)
+        if light.kind == "directional":
+            return np.asarray(light.to_light)
+        t = np.subtract(light.position, p)
+        return _unit(t) if t.any() else None
+
+    def to_eye(p):
+        if eye is None:
+            return v_inf
+        t = eye - p
+        return _unit(t) if t.any() else None
+
+    for kind in kinds:
+        p = np.array(draw(grid3))
+        n = np.array(draw(st.tuples(unit_signed, unit_signed, unit_signed)))
+        is_sharp = False
+        j = draw(st.integers(0, 2))
+        if kind == "axis normal":
+            n = np.zeros(3)
+            n[j] = draw(st.sampled_from([1.0, -1.0, 3.0, -1e-300, 5e-324, 1e300]))
+            is_sharp = True
+        elif kind in ("terminator", "terminator ± tiny"):
+            if light0.kind == "point":
+                p[j] = light0.position[j]                     # (L − p)_j = 0 exactly
+            else:
+                j = draw(st.sampled_from([a for a in range(3) if light0.direction[a] == 0]))
+            n = np.zeros(3)
+            n[j] = draw(st.sampled_from([1.0, -1.0, 1e-300, 5e-324, 1e300]))
+            if kind == "terminator ± tiny":
+                n[j] = math.copysign(1.0, n[j])
+                n[(j + draw(st.integers(1, 2))) % 3] = draw(st.sampled_from([1.0, -1.0])) * 2.0 ** -draw(
+                    st.sampled_from([30, 60, 200, 1000]))
+            is_sharp = True
+        elif kind == "at light":
+            point_lights = [lt for lt in lights if lt.kind == "point"]
+            if point_lights:
+                p = np.array(draw(st.sampled_from(point_lights)).position)
+            else:
+                kind = "generic"
+        elif kind == "near light":
+            point_lights = [lt for lt in lights if lt.kind == "point"]
+            if point_lights:
+                u = np.array(draw(small_ints), dtype=float)
+                p = np.array(draw(st.sampled_from(point_lights)).position) + 2.0 ** -draw(
+                    st.sampled_from([8, 20, 32])) * u
+                if draw(st.booleans()):
+                    n = -u                                    # facing the light
+            else:
+                kind = "generic"
+        elif kind == "at eye" and eye is not None:
+            p = eye.copy()
+            l0 = to_light(light0, p)
+            n = np.zeros(3) if l0 is None else (np.subtract(light0.position, p) if light0.kind == "point"
+                                                else np.asarray(light0.to_light))
+        elif kind == "at eye":
+            kind = "generic"
+        elif kind == "zero normal":
+            n = np.zeros(3)
+            is_sharp = True
+        elif kind == "subnormal normal":
+            n = np.array(draw(small_ints), dtype=float) * 5e-324
+        elif kind == "huge normal":
+            n = n * 1e300
+        elif kind == "mirror":
+            l0, v = to_light(light0, p), to_eye(p)
+            if l0 is not None and v is not None and l0 @ v > -0.99:
+                n = l0 + v                                    # n ∝ h⃗: r·v = n·h⃗ = 1
+            else:
+                kind = "generic"
+        elif kind == "r·v = 0" and light0.kind == "point" and eye is not None:
+            j = draw(st.integers(0, 2))
+            p = np.array(light0.position)
+            p[j] = eye[j]                                     # l ∥ e_j, v ⟂ e_j: r·v = 0 exactly
+            if p[j] != light0.position[j]:
+                n = np.zeros(3)
+                n[j] = math.copysign(1.0, light0.position[j] - p[j])
+                is_sharp = True
+            else:
+                kind = "generic"
+        elif kind == "r·v = 0":
+            kind = "generic"
+        elif kind == "opposite":
+            w = np.array(draw(small_ints), dtype=float) * 2.0 ** -draw(st.sampled_from([24, 27, 30]))
+            if light0.kind == "point" and eye is not None:
+                p = (np.asarray(light0.position) + eye) / 2 + w   # l ≈ −v, on a finer grid: exact
+            elif light0.kind == "point":
+                p = np.asarray(light0.position) + 2 * v_inf + w
+            elif eye is not None:
+                p = eye + 2 * np.asarray(light0.to_light) + w
+            else:
+                w = None
+            l0, v = (None, None) if w is None else (to_light(light0, p), to_eye(p))
+            if l0 is not None and v is not None:
+                s = l0 + v
+                n = l0 + 0.5 * s / np.linalg.norm(s) if s.any() else l0   # n·l > 0 and n·h⃗ > 0
+            else:
+                kind = "generic"
+        points.append(p)
+        normals.append(n)
+        sharp.append(is_sharp)
+        built.append(kind)
+    amb = draw(ambients)
+    return HardScene(np.array(points), np.array(normals), mat, lights, viewer, model, amb,
+                     np.array(sharp), built)
+
+
+# --- finite, non-negative, quiet, and the lecture's values ------------------------------------
 
 @MANY
 @given(scenes())
@@ -90,6 +297,8 @@ def test_any_scene_gives_finite_non_negative_numbers_without_warnings(scene):
     # never below the ambient term, which every point receives
     e_a = amb.intensity * np.asarray(amb.color) * np.asarray(mat.color) * mat.ka
     assert (rgb >= e_a * (1 - 1e-15)).all()
+    # and the value of the lecture's formulas (an independent evaluation: tests/numerics.py)
+    Reference(points, normals, mat, lights, **viewer, model=model, ambient=amb).check(rgb)
 
 
 @SOME
@@ -104,41 +313,130 @@ def test_float32_input_is_accepted_and_quiet(scene):
     assert rgb.dtype == np.float64 and np.isfinite(rgb).all() and (rgb >= 0).all()
 
 
+# --- the guards: every edge, in every scene, has its defined value --------------------------------
+
+@HARD
+@given(hard_scenes())
+def test_hard_scenes_give_the_lectures_values(scene):
+    """Every row — the edges of EDGES included, none left out — is finite, quiet, >= E_a and
+    within the independent evaluation's interval (exactly 0 where that is certain)."""
+    rgb = scene.shade()
+    assert np.isfinite(rgb).all() and (rgb >= 0).all()
+    scene.reference().check(rgb)
+
+
+def _only(scene, light, **material):
+    """``scene`` lit by ``light`` alone, with the material's coefficients changed."""
+    return scene.shade(lights=[light], material=scene.material.with_(**material))
+
+
+@HARD
+@given(hard_scenes())
+def test_the_edges_get_their_defined_values(scene):
+    """The guards of explorer/core/shading.py, row by row, for light 0 (on, with a colour):
+
+    - n·l = 0 exactly (terminator rows): no E_d and no E_s, although r·v or n·h⃗ may be > 0;
+    - a zero normal: ambient only, whatever the lights;
+    - the viewer exactly at the point: no E_s (E_d does not need v);
+    - a point light exactly at the point (d = 0): it adds nothing there;
+    - Blinn with |l + v| <= 1e-6 (light opposite the viewer): no E_s, though n·l > 0 and n·h⃗ > 0;
+    - n·l of either sign but tiny: E_s = 0 behind, and in front the highlight is what r·v gives.
+    """
+    light0, kinds = scene.lights[0], np.array(scene.kinds)
+    amb, mat = scene.ambient, scene.material
+    e_a = amb.intensity * np.asarray(amb.color) * np.asarray(mat.color) * mat.ka
+    lit = _only(scene, light0)
+    spec = _only(scene, light0, ka=0.0, kd=0.0, ks=max(mat.ks, 0.25))
+    assert (scene.shade()[kinds == "zero normal"] == e_a).all()
+    assert (lit[kinds == "terminator"] == e_a).all()
+    assert (spec[kinds == "terminator"] == 0).all()
+    if "eye" in scene.viewer:
+        assert (spec[(scene.points == scene.viewer["eye"]).all(axis=1)] == 0).all()
+    if light0.kind == "point":
+        at_light = (scene.points == light0.position).all(axis=1)
+        assert (lit[at_light] == e_a).all()
+    if scene.model == "blinn-phong":
+        v = (np.asarray(scene.viewer["eye"]) - scene.points if "eye" in scene.viewer
+             else np.broadcast_to(-np.asarray(scene.viewer["view_direction"]), scene.points.shape))
+        l = (np.asarray(light0.position) - scene.points if light0.kind == "point"
+             else np.broadcast_to(light0.to_light, scene.points.shape))
+        with np.errstate(invalid="ignore"):
+            s = (l / np.linalg.norm(l, axis=1, keepdims=True) + v / np.linalg.norm(v, axis=1, keepdims=True))
+        opposite = np.linalg.norm(s, axis=1) < 0.5e-6                 # NaN (l or v undefined): False
+        assert (spec[opposite] == 0).all()
+    tiny = kinds == "terminator ± tiny"
+    behind = tiny & (np.einsum("ij,ij->i", scene.normals,
+                               np.asarray(light0.position) - scene.points if light0.kind == "point"
+                               else np.broadcast_to(light0.to_light, scene.points.shape)) < 0)
+    assert (spec[behind] == 0).all()
+    scene.reference(lights=[light0], material=mat.with_(ka=0.0, kd=0.0, ks=max(mat.ks, 0.25))).check(spec)
+
+
+@HARD
+@given(hard_scenes(), st.sampled_from([1e4, 1e5, 1e6]) | st.floats(1e3, 1e6), unit.filter(lambda k: k > 0))
+def test_a_highlight_never_exceeds_its_colour(scene, h, ks):
+    """E_s = I·C_s·k_s·(cos β)^h <= I·C_s·k_s exactly: cos β is clamped to <= 1 before the power,
+    so the rounding that puts r·v or n·h⃗ at 1 + 2⁻⁵² on the mirror rows (n ∝ l + v) cannot give
+    (1 + 2⁻⁵²)^h.  With one white light of intensity 1, C_s = 1 and no attenuation, E = k_s·lobe
+    must be <= k_s with no tolerance at all; on the mirror rows it is the full k_s (to 1e-6)."""
+    light = scene.lights[0].with_(color=(1.0, 1.0, 1.0), intensity=1.0)
+    if light.kind == "point":
+        light = light.with_(attenuation=(1.0, 0.0, 0.0))
+    mat = ex.Material(color=(1, 1, 1), ka=0.0, kd=0.0, ks=ks, shininess=h, specular_color=(1, 1, 1))
+    rgb = scene.shade(lights=[light], material=mat)
+    assert (rgb <= ks).all(), rgb.max() - ks
+    mirror = np.array(scene.kinds) == "mirror"
+    assert (rgb[mirror] >= ks * (1 - 1e-6)).all()
+
+
+@HARD
+@given(hard_scenes())
+def test_float32_hard_scenes_give_the_values_of_their_float32_numbers(scene):
+    """float32 input is widened, never computed in: on the hard scenes (edges included) the result
+    is bit for bit that of the same numbers in float64, and the lecture's value for them."""
+    with np.errstate(under="ignore", over="ignore"):          # 5e-324 → 0, 1e300 → clipped: new numbers
+        points32 = scene.points.astype(np.float32)
+        normals32 = np.clip(scene.normals, -1e38, 1e38).astype(np.float32)
+    rgb32 = scene.shade(points32, normals32)
+    assert (rgb32 == scene.shade(points32.astype(np.float64), normals32.astype(np.float64))).all()
+    scene.reference(points32.astype(np.float64), normals32.astype(np.float64)).check(rgb32)
+
+
 # --- the consistency rule as physics ----------------------------------------------------------
 
-consistent_materials = st.builds(ex.Material, color=colors, ka=unit, kd=unit, ks=unit, shininess=shininess,
-                                 specular_color=colors, fresnel=st.just(False)).filter(
+consistent_materials = st.builds(ex.Material, color=colors, ka=unit, kd=unit, ks=unit,
+                                 shininess=hard_shininess, specular_color=colors,
+                                 fresnel=st.just(False)).filter(
     lambda m: m.ka + m.kd + m.ks <= 1.0)
-white = st.just((1.0, 1.0, 1.0))
-unit_point_lights = st.builds(ex.PointLight, position=vec3, color=white, intensity=unit,
-                              attenuation=st.tuples(st.floats(1.0, 5.0), st.floats(0, 2), st.floats(0, 2))
-                              | st.just((1.0, 0.0, 0.0)))
-unit_directional_lights = st.builds(ex.DirectionalLight, direction=direction, color=white, intensity=unit)
-bright_spots = st.sampled_from(["none", "mirror"])
 
 
-@MANY
-@given(consistent_materials, st.lists(unit_point_lights | unit_directional_lights, min_size=1, max_size=4),
-       viewers, st.sampled_from(MODELS), st.floats(0.0, 1.0), scenes(n_max=16), bright_spots)
-def test_no_surface_reflects_more_than_it_receives(mat, lights, viewer, model, i_a, scene, spot):
+@HARD
+@given(hard_scenes(materials=consistent_materials), st.floats(0.0, 1.0),
+       st.lists(unit, min_size=3, max_size=3))
+def test_no_surface_reflects_more_than_it_receives(scene, i_a, intensities):
     """E <= I_a·k_a + Σ_i I_i·(k_d + k_s) per channel (colours <= 1, f_att <= 1, Fresnel off).
 
     E_a = I_a·C_d·k_a <= I_a·k_a; E_d = I·C_d·k_d·cos α <= I·k_d; E_s = I·C_s·k_s·c^h <= I·k_s
     since c is clamped to <= 1.  With one light of intensity <= 1 this is the lecture's rule:
-    k_a + k_d + k_s <= 1 keeps E <= 1 — no overflow.
+    k_a + k_d + k_s <= 1 keeps E <= 1 — no overflow.  The scene's lights become white, of
+    intensity <= 1 and c1 >= 1, where they were: its mirror, terminator and opposite rows were
+    built from these very lights.
     """
-    points, normals = scene[0], scene[1]
-    if spot == "mirror" and len(points) and lights[0].kind == "directional" and "view_direction" in viewer:
-        v = ex.plan(mat, lights, **viewer).view_vector
-        normals[0] = np.add(lights[0].to_light, v)           # n along h = l + v: the brightest spot
+    lights = []
+    for lt, i in zip(scene.lights, intensities, strict=False):
+        lt = lt.with_(color=(1.0, 1.0, 1.0), intensity=i)
+        if lt.kind == "point":
+            c1, c2, c3 = lt.attenuation
+            lt = lt.with_(attenuation=(max(c1, 1.0), c2, c3))
+        lights.append(lt)
     amb = ex.AmbientLight(intensity=i_a)
-    with strict():
-        rgb = ex.shade(points, normals, mat, lights, **viewer, model=model, ambient=amb)
-    bound = i_a * mat.ka + sum(lt.intensity for lt in lights) * (mat.kd + mat.ks)
+    mat = scene.material
+    rgb = scene.shade(lights=lights, ambient=amb)
+    bound = i_a * mat.ka + sum(lt.intensity for lt in lights if lt.enabled) * (mat.kd + mat.ks)
     assert (rgb <= bound * (1 + 1e-12) + 1e-300).all()
-    with strict():
-        one = ex.shade(points, normals, mat, lights[:1], **viewer, model=model, ambient=amb)
+    one = scene.shade(lights=lights[:1], ambient=amb)
     assert (one <= 1.0 + 1e-12).all()
+    scene.reference(lights=lights, ambient=amb).check(rgb)
 
 
 @SOME
@@ -189,7 +487,12 @@ def _far_from_edges(points, normals, lights, viewer, model, shininess, margin):
 
 @st.composite
 def unit_scenes(draw, n_max: int = 30):
-    """Points in [−1, 1]³, lights and eye at distance >= 2 (so d >= 0.27), h <= 1000."""
+    """Points in [−1, 1]³ off any grid, lights and eye at distance >= 2 (so d >= 0.27), h <= 10⁴.
+
+    These scenes test the rounding of p + t and of float32 *off* the grid, where it changes the
+    numbers; rows within a rounding of a step of the model are left out (_far_from_edges), since
+    there the moved scene is a different scene.  The steps themselves are met exactly, with no
+    row left out, by the hard scenes (test_translating_a_hard_scene_…, test_float32_hard_scenes_…)."""
     n = draw(st.integers(1, n_max))
     points = draw(hnp.arrays(np.float64, (n, 3), elements=st.floats(-1, 1)))
     normals = draw(hnp.arrays(np.float64, (n, 3), elements=st.floats(-1, 1)))
@@ -199,7 +502,7 @@ def unit_scenes(draw, n_max: int = 30):
         return shell.map(lambda d: tuple(radius * np.asarray(d) / math.hypot(*d)))
 
     mat = draw(st.builds(ex.Material, color=colors, ka=unit, kd=unit, ks=unit,
-                         shininess=st.floats(0, 1000) | st.sampled_from([0.0, 1.0, 1000.0]),
+                         shininess=st.floats(0, 1e4) | st.sampled_from([0.0, 1.0, 1000.0, 1e4]),
                          specular_color=colors, fresnel=st.booleans()))
     point = st.builds(ex.PointLight, position=far(draw(st.floats(2, 5))), color=colors,
                       intensity=st.floats(0, 2), attenuation=attenuation.filter(lambda c: c[0] >= 0.1))
@@ -240,29 +543,99 @@ def test_float32_inputs_agree_with_float64_at_unit_scale(scene):
     assert _relative_error(rgb32[keep], rgb64[keep]) <= 1e-5
 
 
+
+
+# --- translation and float32 on the hard scenes: no row left out -------------------------------
+
+whole_translations = st.tuples(*[st.integers(-2**20, 2**20) | st.sampled_from([10**6, -10**6])] * 3).map(
+    lambda t: tuple(float(c) for c in t))
+
+
+def _moved_scene(scene, t):
+    lights = [lt.with_(position=tuple(np.add(lt.position, t))) if lt.kind == "point" else lt
+              for lt in scene.lights]
+    viewer = {"eye": tuple(np.add(scene.viewer["eye"], t))} if "eye" in scene.viewer else scene.viewer
+    return lights, viewer
+
+
+def _exactly_moved(moved, points, t):
+    """Rows whose moved coordinates are exactly ``points + t`` (the same scene, moved)."""
+    return (np.asarray(moved, dtype=np.float64) - t == points).all(axis=1)
+
+
+@HARD
+@given(hard_scenes(), whole_translations)
+def test_translating_a_hard_scene_by_a_million_changes_nothing(scene, t):
+    """All of it — terminator, d = 0, eye at the point, opposite light, zero and subnormal
+    normals, h up to 10⁶ — moved by up to ±2²⁰ (> 10⁶).  On the 1/16 grid (and 2⁻³² near the
+    lights) p + t is exact, so the moved scene is the same scene: every such row must agree
+    within 1e-4 relative (in fact bit for bit, as the core works from L − p and E − p), and
+    every row must have the lecture's value for the numbers it was given."""
+    lights, viewer = _moved_scene(scene, t)
+    for lt, old in zip(lights, scene.lights, strict=True):
+        assert lt.kind == "directional" or np.subtract(lt.position, t).tolist() == list(old.position)
+    if "eye" in viewer:
+        assert np.subtract(viewer["eye"], t).tolist() == list(scene.viewer["eye"])
+    moved_points = scene.points + t
+    same = _exactly_moved(moved_points, scene.points, t)
+    on_grid = np.isin(scene.kinds, ON_GRID)
+    assert same[on_grid].all()                                # the premise: the grid rows move exactly
+    base = scene.shade()
+    moved = scene.shade(moved_points, lights=lights, **viewer)
+    assert _relative_error(moved[same], base[same]) <= 1e-4
+    scene.reference(moved_points, lights=lights, **viewer).check(moved)
+
+
+@HARD
+@given(hard_scenes(), st.tuples(*[st.integers(-2**19 + 8, 2**19 - 8)] * 3).map(
+    lambda t: tuple(map(float, t))))
+def test_translating_a_float32_hard_scene_changes_nothing(scene, t):
+    """float32 points near 5·10⁵ (spacing 2⁻⁵ there): the grid rows are representable at both
+    places, so the core must add no float32 error of its own there; every row, representable or
+    not, gets the lecture's value for its float32 numbers."""
+    lights, viewer = _moved_scene(scene, t)
+    with np.errstate(under="ignore", over="ignore"):
+        normals32 = np.clip(scene.normals, -1e38, 1e38).astype(np.float32)
+        points32 = scene.points.astype(np.float32)
+        moved32 = (scene.points + t).astype(np.float32)
+    same = _exactly_moved(moved32, points32.astype(np.float64), t)
+    assert same[np.isin(scene.kinds, ON_GRID) & ~np.isin(scene.kinds, ["near light"])].all()
+    base = scene.shade(points32, normals32)
+    moved = scene.shade(moved32, normals32, lights=lights, **viewer)
+    assert _relative_error(moved[same], base[same]) <= 1e-4
+    scene.reference(moved32.astype(np.float64), normals32.astype(np.float64), lights=lights,
+                    **viewer).check(moved)
+
+
 # --- the terms: model independence, superposition, plan consistency ----------------------------
 
-@MANY
-@given(scenes())
+@HARD
+@given(hard_scenes())
 def test_diffuse_and_ambient_do_not_depend_on_the_model(scene):
-    points, normals, mat, lights, viewer, _, amb = scene
-    no_spec = mat.with_(ks=0.0, fresnel=False)
-    phong = ex.shade(points, normals, no_spec, lights, **viewer, model="phong", ambient=amb)
-    blinn = ex.shade(points, normals, no_spec, lights, **viewer, model="blinn-phong", ambient=amb)
+    """Without E_s, Phong and Blinn-Phong give the same numbers — and those are E_a + Σ E_d of
+    the independent evaluation (which has no model in it), edges included."""
+    no_spec = scene.material.with_(ks=0.0, fresnel=False)
+    phong = scene.shade(material=no_spec, model="phong")
+    blinn = scene.shade(material=no_spec, model="blinn-phong")
     assert (phong == blinn).all()
+    scene.reference(material=no_spec, model="phong").check(phong, "ambient+diffuse")
 
 
-@MANY
-@given(scenes())
+@HARD
+@given(hard_scenes())
 def test_the_terms_add_up(scene):
-    # E(k_a, k_d, k_s) = E(k_a, k_d, 0) + E(0, 0, k_s): skipping E_s removes exactly E_s
-    points, normals, mat, lights, viewer, model, amb = scene
-    full = ex.shade(points, normals, mat, lights, **viewer, model=model, ambient=amb)
-    without_spec = ex.shade(points, normals, mat.with_(ks=0.0, fresnel=False), lights, **viewer, model=model,
-                            ambient=amb)
-    only_spec = ex.shade(points, normals, mat.with_(ka=0.0, kd=0.0), lights, **viewer, model=model,
-                         ambient=amb)
+    """E(k_a, k_d, k_s) = E(k_a, k_d, 0) + E(0, 0, k_s), and each part is its own term of the
+    independent evaluation: E(k_a, k_d, 0) is E_a + Σ E_d, E(0, 0, k_s) is Σ E_s — skipping E_s
+    removes exactly E_s, and k_a = k_d = 0 leaves exactly E_s."""
+    mat = scene.material
+    full = scene.shade()
+    without_spec = scene.shade(material=mat.with_(ks=0.0, fresnel=False))
+    only_spec = scene.shade(material=mat.with_(ka=0.0, kd=0.0))
     np.testing.assert_allclose(full, without_spec + only_spec, rtol=1e-12, atol=1e-300)
+    ref = scene.reference()
+    ref.check(full)
+    ref.check(without_spec, "ambient+diffuse")
+    ref.check(only_spec, "specular")
 
 
 @MANY
