@@ -1,4 +1,10 @@
-"""The analytic reference (exact sphere and torus) and how the shading frequencies converge to it."""
+"""The analytic reference (exact sphere and torus) and how the shading frequencies converge to it.
+
+The reference shades its exact points and normals with the same core ``shade`` as the renderer,
+so every comparison here measures geometry — the mesh, rasterization, interpolation per vertex or
+per pixel, reconstruction — never the lighting formulas themselves; those are tested against
+values computed apart in tests/test_shading.py, tests/test_hard_cases.py and tests/test_properties.py.
+"""
 
 import numpy as np
 import pytest
@@ -64,6 +70,7 @@ def test_torus_hole_is_empty_and_first_hit_is_the_near_side():
 
 
 def test_reference_shading_is_the_core_shading():
+    """The reference colours are ``ex.shade`` at the reference's points (by design: the same core)."""
     ref = reference(scene(), model="blinn-phong", window_size=(40, 40))
     rows, cols = np.nonzero(ref.mask)
     for r, c in list(zip(rows, cols, strict=True))[::37]:
@@ -94,6 +101,8 @@ def errors(name, resolution, shading, model="blinn-phong", size=SIZE):
 
 
 def test_per_pixel_sphere_matches_the_reference():
+    """Per-pixel shading of a fine mesh is close to the exact sphere.  Both sides are shaded by the
+    same ``shade``: this measures the mesh and the per-pixel interpolation, not the lighting."""
     stats = errors("sphere", 100, "pixel")                        # 19 600 triangles
     assert isinstance(stats, ErrorStats)
     assert stats.pixels > 0.3 * SIZE[0] * SIZE[1]
@@ -105,18 +114,23 @@ def test_per_pixel_sphere_matches_the_reference():
 
 @pytest.mark.parametrize("shading", ["pixel", "vertex", "flat"])
 def test_error_falls_as_the_mesh_is_refined(shading):
+    """Convergence under refinement.  The expected values are the same ``shade`` at exact points and
+    normals, so this tests geometry (mesh, interpolation), not lighting."""
     coarse, medium, fine = (errors("sphere", r, shading).mean for r in (12, 24, 100))
     assert coarse > medium > fine
     assert fine < 0.5 * coarse
 
 
 def test_per_pixel_beats_per_vertex_beats_flat():
+    """The shading frequencies rank by error.  Both images come from the same ``shade``: a test of
+    where each frequency evaluates it (geometry), not of the lighting."""
     for resolution in (24, 100):
         pixel, vertex, flat = (errors("sphere", resolution, sh).mean for sh in ("pixel", "vertex", "flat"))
         assert pixel < vertex < flat
 
 
 def test_torus_converges_too():
+    """As test_error_falls_as_the_mesh_is_refined, on the torus: geometry, not lighting."""
     coarse, fine = (errors("torus", r, "pixel", model="phong", size=(96, 96)).mean for r in (24, 96))
     assert fine < 0.5 * coarse and fine < 3e-3
 

@@ -54,6 +54,11 @@ def test_sphere_coverage_is_the_projected_disc():
 @pytest.mark.parametrize("viewer", ["local", "infinite"])
 @pytest.mark.parametrize("model", ["phong", "blinn-phong"])
 def test_pixel_sample_reproduces_the_pixel(shading, viewer, model):
+    """A pixel's sample (its points, normals and weights) shaded again by ``ex.shade`` gives the
+    pixel's colour.  The expected colour comes from the same core ``shade`` the renderer uses, so
+    this tests the geometry — which points, normals and weights a pixel is made of, and that the
+    probe and the image agree — not the lighting (that is tests/test_shading.py,
+    tests/test_hard_cases.py and tests/test_properties.py, against values computed apart)."""
     scene = sphere_scene(24, viewer=viewer, view=ex.ViewOptions(blinn_exponent="matched"))
     frame = ex.render(scene, shading=shading, model=model, window_size=(80, 80))
     rng = np.random.default_rng(3)
@@ -98,7 +103,10 @@ def test_flat_shading_is_constant_per_triangle():
 def test_every_pixel_blends_its_samples_as_documented(shading):
     """The compiled blending equals numpy's Σ_j w_j·E_j, (w₀E₀ + w₁E₁) + w₂E₂, bit for bit at
     every covered pixel (flat: the face's colour; pixel: its own sample's colour, shaded in
-    bands and written block by block); the background stays exactly 0."""
+    bands and written block by block); the background stays exactly 0.
+
+    The colours E_j are the core's own (``shade_columns_models``, as the renderer calls it): this
+    tests how the renderer spreads and writes them — geometry and bookkeeping — not the lighting."""
     from explorer.core.integrated import shade_columns_models
 
     renderer = Renderer(workers=2)
