@@ -6,7 +6,8 @@
 - k_s  ``ks``              specular coefficient, 0.0 … 1.0
 - h    ``shininess``       highlight/specularity exponent (lecture: 5 … 500; any h >= 0 allowed)
 - C_s  ``specular_color``  highlight colour (white by default: the highlight takes the light's colour)
-- W(α) ``fresnel``         replace the constant C_s·k_s by Schlick's W(α) (the seed's note 2)
+- W(α) ``fresnel``         replace the constant k_s by Schlick's W(α) (the seed's note 2 replaces
+                           C_s·k_s; here C_s stays, and E_d keeps k_d: no (1 − W) on it)
 """
 
 from __future__ import annotations

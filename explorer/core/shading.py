@@ -17,8 +17,9 @@ Guards (each hard case of the lecture's model, and what we return):
 
 - n·l ≤ 0: the light is behind the surface — no E_d **and no E_s** (a highlight must not leak past
   the terminator, even though r·v can be positive there);
-- cos β ≤ 0 → E_s = 0; cos β is clamped to ≤ 1 before the power (rounding must not give
-  1.0000001^h, which grows without bound for large h);
+- cos β ≤ 0 → E_s = 0 (never pow of a negative number: (−0.5)^2.5 is NaN); cos β is clamped to
+  ≤ 1 before the power, so rounding cannot make the lobe exceed 1 (1.0000001^h is 1.1 at h = 10⁶
+  — small, but a highlight brighter than I·C_s·k_s breaks the consistency rule);
 - h = 0: (cos β)^0 = 1 where cos β > 0 and 0 elsewhere — never pow(0, 0) = 1 behind the lobe;
 - large h (10⁴ and more) underflows cleanly to 0;
 - l + v = 0 (light exactly opposite the viewer, |l + v| <= 10⁻⁶): h⃗ is undefined → Blinn's
