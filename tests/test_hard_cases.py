@@ -443,13 +443,11 @@ def test_extreme_valid_inputs_stay_finite_and_quiet(model):
 
 # --- found by the property tests, not fixed yet ---------------------------------------------------
 
-@pytest.mark.xfail(strict=True, reason="issue 17: a point light 0 < d < 2⁻¹⁰²² from the point counts only "
-                                       "d/2⁻¹⁰²² of itself (l = (L − p)/max(d, 2⁻¹⁰²²) is not a unit vector)")
 @pytest.mark.parametrize("x", [5e-324, 1e-310])
 def test_a_light_at_a_subnormal_distance_is_either_there_or_not(x):
     # the light at the origin, the point x away along +x, facing it: n·l = 1, no attenuation.
-    # d = 0 gives nothing (documented); any d > 0 the lecture's E_d = k_d·I; the core gives
-    # 2.2e-16 (x = 5e-324) and 0.0045 (x = 1e-310) — neither.
+    # d = 0 gives nothing (documented); any d > 0 the lecture's E_d = k_d·I (l = (L − p)/d must
+    # be a unit vector even where 1/d overflows: found by test_properties' hard scenes)
     mat = ex.Material(color=(1, 1, 1), ka=0.0, kd=1.0, ks=0.0)
     rgb = shade(np.array([[x, 0.0, 0.0]]), np.array([[-1.0, 0.0, 0.0]]), mat,
                 [ex.PointLight(position=(0, 0, 0))], eye=(0.0, 0.0, 5.0))

@@ -212,17 +212,26 @@ def _view(plans: Sequence[ShadingPlan], position: Columns, n: Columns) -> _View:
     return _View(v, n_dot_v, n_dot_v * 2.0 if phong else None, defined)
 
 
+#: Scales a subnormal L − p (and its length) into the normal range: 2⁻¹⁰⁷⁴·2⁶⁰⁰ ≈ 10⁻¹⁴³.
+_SUBNORMAL_SCALE = 2.0 ** 600
+
+
 def _towards_light(light_position: Vector3, position: Columns) -> tuple[Columns, np.ndarray, np.ndarray]:
-    """L − p, its length d and 1/d per point.
+    """L − p, its length d and 1/d per point, such that l = (L − p)·(1/d) is a unit vector.
 
     d = 0 (the light exactly at the point): L − p = 0 there, and (L − p)·(1/tiny) = 0 — that
-    light contributes nothing at that point.
+    light contributes nothing at that point.  0 < d < 2⁻¹⁰²² (subnormal): 1/d would overflow, so
+    there L − p and d are both scaled by 2⁶⁰⁰ first — the light is there, at full strength.
     """
     lx, ly, lz = light_position
     to_light = (lx - position[0], ly - position[1], lz - position[2])
     d = length_columns(to_light)
     inv_d = np.maximum(d, TINY)
     np.reciprocal(inv_d, out=inv_d)
+    subnormal = (d < TINY) & (d > 0.0)
+    if subnormal.any():
+        to_light = tuple(np.where(subnormal, c * _SUBNORMAL_SCALE, c) for c in to_light)
+        inv_d = np.where(subnormal, 1.0 / (d * _SUBNORMAL_SCALE), inv_d)
     return to_light, d, inv_d
 
 
