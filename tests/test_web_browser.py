@@ -35,10 +35,10 @@ SETTLED = """() => {
     return i ? i.complete && i.naturalWidth > 0 && i.getAttribute('src') === s.get(key) : !s.get(key); };
   // a teacher's page waits until the server renders at the size this page measured (explorer.js)
   const role = document.documentElement.dataset.role, fit = document.documentElement.dataset.viewFit;
-  const asked = s.get('view_fit');
-  if (!role || (role === 'teacher' && !fit) || document.documentElement.dataset.layoutPending) return false;
+  if (!role || (role === 'teacher' && (!fit || s.get('view_fit_shown') !== fit))
+      || document.documentElement.dataset.layoutPending) return false;
   return s.get('shown_param') && s.get('shown_param') === s.get('share_param') && !s.get('busy')
-         && !s.get('refining') && (!fit || (asked && asked.join('x') === fit))
+         && !s.get('refining')
          && ok('#img-phong', 'img_phong') && ok('#img-blinn', 'img_blinn');
 }"""
 

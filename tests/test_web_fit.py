@@ -82,7 +82,9 @@ def test_frames_follow_the_teachers_box_and_refuse_nonsense(rec):
     rec.session.request_render()
     rec.settle()
     assert rec.values["view_w"] == 64                   # no page measured yet: the scene's size
-    assert rec.session.set_fit([300, 280], 1024) == {}
+    assert rec.session.set_fit([300, 280], 1024) == {}            # a new size: frames follow
+    assert rec.settle()["view_fit_shown"] == "300x280"
+    assert rec.session.set_fit([290, 280], 1024) == {"view_fit_shown": "290x280"}   # the same size
     assert rec.settle()["view_w"] == 280 and rec.values["view_full"] == 280 and not rec.values["refining"]
     updates = rec.session.set_fit([300, "x"], 1024)
     assert "view_fit" in updates["error"] and rec.session.render_size() == (280, 280)

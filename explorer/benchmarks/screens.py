@@ -27,8 +27,7 @@ SETTLED_JS = """() => { const s = window.trame && window.trame.state;
   if (!s || !s.get('shown_param') || s.get('shown_param') !== s.get('share_param') || s.get('busy')
       || s.get('refining')) return false;
   const role = document.documentElement.dataset.role, fit = document.documentElement.dataset.viewFit;
-  const asked = s.get('view_fit');
-  if (!role || (role === 'teacher' && !fit) || (fit && (!asked || asked.join('x') !== fit))
+  if (!role || (role === 'teacher' && (!fit || s.get('view_fit_shown') !== fit))
       || document.documentElement.dataset.layoutPending) return false;
   return ['#img-phong', '#img-blinn'].every(id => { const i = document.querySelector(id);
     return !i || (i.complete && i.naturalWidth > 0 && i.getAttribute('src') === s.get(id === '#img-phong'

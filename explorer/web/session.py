@@ -272,7 +272,8 @@ class Session:
         self.fit, self.max_side = fit, max_side
         if self.render_size() != before:
             self.request_render()
-        return {}
+            return {}
+        return {"view_fit_shown": "x".join(map(str, fit))}    # the views already have that size
 
     def warm_up(self) -> None:
         """Compile and warm the renderer (numba's loops, VTK's context) with small frames of every
@@ -301,6 +302,7 @@ class Session:
         updates["shown_param"] = files.link_param(scene)   # which scene the views show (= share_param)
         updates["refining"] = not job.final                # a smaller frame: the full one follows
         updates["view_full"] = self.render_size()[0]
+        updates["view_fit_shown"] = None if self.fit is None else "x".join(map(str, self.fit))
         if job.probe_at is not None:
             updates["probe"] = self._probe(frames, *self._probe_pixel(frames, job.probe_at))
         return job, frames, updates

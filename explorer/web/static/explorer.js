@@ -111,9 +111,12 @@
     event.preventDefault();
     event.stopImmediatePropagation();
     const key = event.key === "PageUp" ? "ArrowRight" : "ArrowLeft";
-    for (let i = 0; i < 10; i++) {
-      thumb.dispatchEvent(new KeyboardEvent("keydown", { key, code: key, bubbles: true, cancelable: true }));
-    }
+    (async () => {            // one step at a time: Vuetify steps from the value it was last given
+      for (let i = 0; i < 10; i++) {
+        thumb.dispatchEvent(new KeyboardEvent("keydown", { key, code: key, bubbles: true, cancelable: true }));
+        await new Promise((resolve) => setTimeout(resolve, 0));
+      }
+    })();
   }, true);
 
   // --- the probe from the keyboard --------------------------------------------------------------
