@@ -311,7 +311,9 @@ def test_a_lesson_opens_and_its_task_is_marked_done_with_the_sliders(page):
     page.wait_for_function("() => window.trame.state.get('projector') === true")
     settle(page)
     lesson, views = page.locator("#lesson").bounding_box(), page.locator("#img-phong").bounding_box()
-    assert lesson is not None and lesson["y"] >= views["y"] + views["height"]
+    width, height = page.viewport_size["width"], page.viewport_size["height"]
+    assert lesson is not None and lesson["x"] >= views["x"] + views["width"]   # beside the views,
+    assert lesson["x"] + lesson["width"] <= width and lesson["y"] < 0.3 * height  # on the first screen
     assert page.locator(".lesson-text").first.evaluate("e => parseFloat(getComputedStyle(e).fontSize)") >= 20
     page.click("#projector-toggle")
     page.wait_for_function("() => window.trame.state.get('drawer') === true")

@@ -16,7 +16,7 @@ import sys
 import numpy as np
 import pytest
 from PIL import Image
-from test_web_browser import BASE, pixels, set_state, settle, shown_scene, state
+from test_web_browser import ALL_PANELS, BASE, pixels, set_state, settle, shown_scene, state
 
 import explorer as ex
 from explorer.io.scenelink import scene_to_url_param
@@ -184,10 +184,12 @@ SLIDERS_JS = """() => Array.from(document.querySelectorAll('.control[data-desc]'
 def test_every_slider_is_named_by_its_symbol_and_one_arrow_key_changes_its_view(open_page):
     scene = BASE.with_(material=ex.Material(color=(0.8, 0.4, 0.2), ka=0.2, kd=0.6, ks=0.3, shininess=50.0))
     page = open_page(1366, 768, scene)
-    set_state(page, open_panels=["material", "lights", "ambient"])
-    page.wait_for_selector("#ctl-ambient_intensity [role=slider]")
+    page.evaluate(f"window.trame.state.set('open_panels', {ALL_PANELS})")     # every slider there is
+    for key in ("ambient_intensity", "mesh_resolution", "l0_c3"):
+        page.wait_for_selector(f"#ctl-{key} [role=slider]")
+    page.wait_for_timeout(300)
     sliders = page.evaluate(SLIDERS_JS)
-    assert len(sliders) >= 12
+    assert len(sliders) >= 13
     for s in sliders:
         assert s["name"].startswith(s["label"]) and len(s["name"]) <= 40, s    # "k_d, diffuse coefficient"
         assert s["valuetext"].startswith(s["label"] + " = "), s                 # "h = 50"

@@ -124,7 +124,8 @@ def take(browser: Any, url: str, shot: Shot, out: Path) -> dict[str, Any]:
         settle(page)
         if shot.action is not None:
             shot.action(page)
-            page.mouse.move(shot.width / 2, shot.height - 2)     # no tooltip left open
+            title = page.locator(".view-title").first.bounding_box()      # no tooltip left open
+            page.mouse.move(title["x"] + title["width"] + 20, title["y"] + 4)
             settle(page)
         path = out / f"{shot.name}.png"
         page.screenshot(path=str(path))

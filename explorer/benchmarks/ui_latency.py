@@ -1,6 +1,7 @@
 """Latency of the web explorer as a user feels it: slider change → both views repainted in Chromium.
 
     python -m explorer.benchmarks.ui_latency [--repeat N] [--size 512] [--drags N]
+    python -m explorer.benchmarks.ui_latency --size 1024     # large views: 512² while moving, then refined
 
 Starts ``explorer serve --port 0`` (a subprocess), opens the page in headless Chromium (Debian's
 ``/usr/bin/chromium`` through Playwright) on this machine, and measures, in the page's own clock:
@@ -12,6 +13,11 @@ Starts ``explorer serve --port 0`` (a subprocess), opens the page in headless Ch
   and h typed as 30 or 60 (the lighting is evaluated again).
 - **drag**: a 1-second drag on a view at 60 Hz (pointer events every 16.7 ms, orbiting), from the
   release until the views show the camera of the last pointer event (decoded and painted).
+
+The views are rendered at the size the page shows them (``explorer.web.fit``): the window is made
+large enough and the "largest view size" menu set to ``--size``.  Above 512² a change is first
+shown at 512² (scaled) and refined to the full size once changes pause; the "→ full size" lines
+time that refined frame.
 
 Goal (issue 4): slider median ≤ 80 ms and p95 ≤ 150 ms; a 60 Hz drag settles ≤ 200 ms after
 release.  Prints medians, p95, min/max and the machine.  Never run as a test (timings on a shared
@@ -31,6 +37,8 @@ import time
 from collections.abc import Sequence
 
 import numpy as np
+
+from ..web.fit import INTERACTIVE_SIDE, MAX_SIDES
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",
@@ -68,7 +76,14 @@ SLIDER_JS = """async ([control, key, name, value]) => {
   await done;
   await decoded(a, b);
   await new Promise(r => requestAnimationFrame(() => r()));
-  return performance.now() - t0;
+  const first = performance.now() - t0;
+  const full = window.trame.state.get('view_full');
+  while (a.naturalWidth !== full || b.naturalWidth !== full || window.trame.state.get('refining')) {
+    await new Promise(r => setTimeout(r, 2));
+  }
+  await decoded(a, b);
+  await new Promise(r => requestAnimationFrame(() => r()));
+  return [first, performance.now() - t0];
 }"""
 
 # a 60 Hz drag of `moves` pointer events; → ms from release until the last camera is painted
@@ -105,7 +120,8 @@ DRAG_JS = """async (moves) => {
 }"""
 
 SETTLED_JS = """() => { const s = window.trame && window.trame.state;
-  return s && s.get('shown_param') && s.get('shown_param') === s.get('share_param') && !s.get('busy'); }"""
+  return s && s.get('shown_param') && s.get('shown_param') === s.get('share_param') && !s.get('busy')
+         && !s.get('refining'); }"""
 
 
 def start_server(extra: Sequence[str] = ()) -> tuple[subprocess.Popen[str], str]:
@@ -164,12 +180,16 @@ def run(repeat: int, size: int, drags: int, warmup: int = 5) -> dict[str, list[f
     scene = ex.Scene(lights=(ex.PointLight(position=(3.0, 3.0, 3.0)),),
                      view=ex.ViewOptions(shading="pixel", size=(size, size)))
     proc, url = start_server()
-    results: dict[str, list[float]] = {"slider": [], "h slider": [], "drag": []}
+    results: dict[str, list[float]] = {"slider": [], "h slider": [], "drag": [], "slider full": [],
+                                       "h slider full": []}
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
             page = browser.new_page(viewport={"width": 2 * size + 520, "height": size + 500})
             page.goto(url + "&scene=" + scene_to_url_param(scene))
+            page.wait_for_function(SETTLED_JS, timeout=120_000)
+            page.evaluate("size => window.trame.state.set('view_max', size)", size)
+            page.wait_for_function(f"() => window.trame.state.get('view_full') === {size}", timeout=60_000)
             page.wait_for_function(SETTLED_JS, timeout=120_000)
             page.wait_for_selector("#ctl-ks [role=slider]")
             for i in range(warmup + repeat):
@@ -178,9 +198,10 @@ def run(repeat: int, size: int, drags: int, warmup: int = 5) -> dict[str, list[f
                 changes = (("slider", ["ctl-ks", "ArrowRight" if i % 2 == 0 else "ArrowLeft", None, None]),
                            ("h slider", [None, None, "h", 30.0 if i % 2 == 0 else 60.0]))
                 for name, change in changes:
-                    ms = page.evaluate(SLIDER_JS, change)
+                    first, full = page.evaluate(SLIDER_JS, change)
                     if i >= warmup:
-                        results[name].append(ms)
+                        results[name].append(first)
+                        results[name + " full"].append(full)
                     page.wait_for_function(SETTLED_JS, timeout=60_000)
                     page.wait_for_timeout(60)
             frames0 = page.evaluate("window.trame.state.get('frame_count')")
@@ -197,6 +218,9 @@ def run(repeat: int, size: int, drags: int, warmup: int = 5) -> dict[str, list[f
           f"{scene.mesh.name} (default resolution), 1 point light")
     print(summary("k_s slider → both views painted", results["slider"]))
     print(summary("h typed → both views painted", results["h slider"]))
+    if size > INTERACTIVE_SIDE:
+        print(summary("k_s slider → full size painted", results["slider full"]))
+        print(summary("h typed → full size painted", results["h slider full"]))
     print(summary("60 Hz drag: release → settled", results["drag"]))
     print(f"{'frames shown per 1 s drag (of 60 moves)':<34} {frames / max(drags, 1):.1f} "
           "(latest wins: moves that arrive while a frame computes replace each other)")
@@ -213,9 +237,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--size", type=int, default=512, help="pixels per side of each view (default 512)")
     parser.add_argument("--drags", type=int, default=5, help="60 Hz drags measured (default 5)")
     args = parser.parse_args(argv)
-    if not 1 <= args.repeat <= 1000 or args.size not in (256, 384, 512, 640, 768) \
-            or not 1 <= args.drags <= 50:
-        parser.error("--repeat in 1…1000, --size one of 256 384 512 640 768, --drags in 1…50")
+    if not 1 <= args.repeat <= 1000 or args.size not in MAX_SIDES or not 1 <= args.drags <= 50:
+        parser.error(f"--repeat in 1…1000, --size one of {' '.join(map(str, MAX_SIDES))}, --drags in 1…50")
     t0 = time.perf_counter()
     run(args.repeat, args.size, args.drags)
     print(f"({time.perf_counter() - t0:.0f} s)")

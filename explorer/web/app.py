@@ -309,8 +309,8 @@ class App(TrameApp):
                         self._panels("below")
                     side = [p.show or "true" for p in self.panels if p.where == "side"]
                     if side:
-                        # beside the views only while there is something (an open lesson); in
-                        # projector mode below them, full width
+                        # beside the views (in projector mode too) only while there is something:
+                        # an open lesson
                         with html.Div(classes="content-side", id="content-side",
                                       v_if=" || ".join(f"({s})" for s in side)):
                             self._panels("side")

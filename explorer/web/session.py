@@ -25,6 +25,7 @@ from .coupling import couple, h_to_slider
 from .fit import MAX_SIDES, REFINE_DELAY, check_fit, check_max_side, fitted_size, interactive_size
 from .orbit import drag, zoom
 from .plots import AttenuationPlots
+from .probing import VIEW_KEYS, pixel_at, probe_view
 from .state import (
     LIGHT_SLOTS,
     StateError,
@@ -36,8 +37,6 @@ from .state import (
 )
 from .worker import Worker
 
-#: State suffix of each model's view.
-VIEW_KEYS = {"phong": "phong", "blinn-phong": "blinn"}
 #: Page keys the session listens to besides the scene's own (see :data:`state.SCENE_KEYS`).
 OPTION_KEYS = ("h_log", "lock", "show_clipped", "show_diff")
 #: Seconds without a new frame before the insight cards (lobe, formula) are brought up to date:
@@ -304,7 +303,7 @@ class Session:
         updates["view_full"] = self.render_size()[0]
         updates["view_fit_shown"] = None if self.fit is None else "x".join(map(str, self.fit))
         if job.probe_at is not None:
-            updates["probe"] = self._probe(frames, *self._probe_pixel(frames, job.probe_at))
+            updates["probe"] = probe_view(frames, *pixel_at(frames, job.probe_at))
         return job, frames, updates
 
     def _rendered(self, job: FrameJob, result: tuple[FrameJob, dict[str, Any], dict[str, Any]]) -> None:
@@ -317,7 +316,7 @@ class Session:
             self.worker.when_idle(self.request_render, REFINE_DELAY)
             return
         # the insight cards (a mathtext formula: ~0.1 s) once the user pauses: never before a frame
-        at = None if job.probe_at is None else self._probe_pixel(frames, job.probe_at)
+        at = None if job.probe_at is None else pixel_at(frames, job.probe_at)
         self.worker.when_idle(lambda: self._publish_insight(job.scene, frames, at), INSIGHT_DELAY)
 
     def _publish_insight(self, scene: Scene, frames: Mapping[str, Any], probe_at: Any) -> None:
@@ -347,9 +346,9 @@ class Session:
         if self.frames is None:
             return {}
         frames, scene = self.frames, self.scene
-        at = self._probe_pixel(frames, self.probe_at)
+        at = pixel_at(frames, self.probe_at)
         self.worker.call(lambda: self._publish_insight(scene, frames, at))   # formula with its numbers
-        return {"probe": self._probe(frames, *at), "error": ""}
+        return {"probe": probe_view(frames, *at), "error": ""}
 
     def _shown_size(self) -> tuple[int, int]:
         """(width, height) of the frames the page shows (before any: the size they will have)."""
@@ -369,28 +368,6 @@ class Session:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < size:
                 raise StateError(f"probe {name} must be a pixel index in [0, {size - 1}], got {shown(value)}")
         return models[view], (int(row) + 0.5) / h, (int(col) + 0.5) / w
-
-    @staticmethod
-    def _probe_pixel(frames: Mapping[str, Any], at: tuple[str, float, float]) -> tuple[str, int, int]:
-        """The pixel (model, row, column) of ``frames`` at the fractions ``at``."""
-        model, v, u = at
-        rows, cols = next(iter(frames.values())).rgb.shape[:2]
-        return model, min(int(v * rows + 1e-9), rows - 1), min(int(u * cols + 1e-9), cols - 1)
-
-    @staticmethod
-    def _probe(frames: Mapping[str, Any], model: str, row: int, col: int) -> dict[str, Any] | None:
-        from ..insight.probe import probe
-
-        frame = frames.get(model)
-        if frame is None or row >= frame.rgb.shape[0] or col >= frame.rgb.shape[1]:
-            return None
-        result = probe(frame, row, col)
-        if result is None:
-            return {"view": VIEW_KEYS[model], "row": row, "col": col, "background": True, "rows": []}
-        out = result.to_dict()
-        out.update(view=VIEW_KEYS[model], row=row, col=col, background=False,
-                   rendered=[float(x) for x in frame.rgb[row, col]])
-        return out
 
     def clear_probe(self) -> dict[str, Any]:
         """Forget the probed pixel (the formula goes back to symbols)."""

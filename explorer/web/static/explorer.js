@@ -42,7 +42,7 @@
     const perWidth = Math.floor((row.clientWidth - gap * (n - 1)) / n);
     const box = (views[0] && views[0].querySelector(".view-box")) || row;
     const projector = !!document.querySelector(".explorer-projector");
-    const below = projector ? 40 : 52;          // the timing line stays on the first screen
+    const below = projector ? 64 : 52;          // the timing line stays on the first screen
     const top = box.getBoundingClientRect().top + window.scrollY;
     const perHeight = Math.floor(window.innerHeight - top - below);
     const side = Math.max(MIN_SIDE, Math.min(perWidth, perHeight));
@@ -74,10 +74,11 @@
 
   let watching = false;
   function watch() {
-    const t = trame(), main = document.getElementById("main");
-    if (!t || !main) return false;
+    const t = trame(), main = document.getElementById("main"), drawer = document.getElementById("drawer");
+    if (!t || !main || !drawer) return false;
     if (!watching) {
       watching = true;
+      watchSliders(drawer);
       new ResizeObserver(schedule).observe(main);
       window.addEventListener("resize", schedule);
       t.state.watch(["view_full"], viewMax);
@@ -100,9 +101,13 @@
       if (text && thumb.getAttribute("aria-valuetext") !== text) thumb.setAttribute("aria-valuetext", text);
     });
   }
-  new MutationObserver(() => describeSliders(document)).observe(document.documentElement, {
-    subtree: true, childList: true, attributes: true, attributeFilter: ["data-valuetext", "aria-valuenow"],
-  });
+  // only the drawer holds sliders: the views' frequent changes are not watched
+  function watchSliders(drawer) {
+    describeSliders(drawer);
+    new MutationObserver(() => describeSliders(drawer)).observe(drawer, {
+      subtree: true, childList: true, attributes: true, attributeFilter: ["data-valuetext", "aria-valuenow"],
+    });
+  }
 
   document.addEventListener("keydown", (event) => {
     const thumb = event.target;

@@ -1,0 +1,42 @@
+"""The pixel probe of a view: every term of the lecture at one pixel, computed by the core.
+
+A probed spot is kept as fractions of the view's height and width, so that frames of another
+size (smaller while something moves, another window) probe the same spot of the picture.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+#: State suffix of each model's view.
+VIEW_KEYS = {"phong": "phong", "blinn-phong": "blinn"}
+
+
+def pixel_at(frames: Mapping[str, Any], at: tuple[str, float, float]) -> tuple[str, int, int]:
+    """The pixel (model, row, column) of ``frames`` at ``at`` = (model, row, column) as fractions.
+
+    >>> import numpy as np, types
+    >>> frames = {"phong": types.SimpleNamespace(rgb=np.zeros((400, 200, 3)))}
+    >>> pixel_at(frames, ("phong", 100.5 / 200, 60.5 / 100))
+    ('phong', 201, 121)
+    """
+    model, v, u = at
+    rows, cols = next(iter(frames.values())).rgb.shape[:2]
+    return model, min(int(v * rows + 1e-9), rows - 1), min(int(u * cols + 1e-9), cols - 1)
+
+
+def probe_view(frames: Mapping[str, Any], model: str, row: int, col: int) -> dict[str, Any] | None:
+    """The page's ``probe`` value for pixel (row, col) of ``model``'s frame (None: no such pixel)."""
+    from ..insight.probe import probe
+
+    frame = frames.get(model)
+    if frame is None or row >= frame.rgb.shape[0] or col >= frame.rgb.shape[1]:
+        return None
+    result = probe(frame, row, col)
+    if result is None:
+        return {"view": VIEW_KEYS[model], "row": row, "col": col, "background": True, "rows": []}
+    out = result.to_dict()
+    out.update(view=VIEW_KEYS[model], row=row, col=col, background=False,
+               rendered=[float(x) for x in frame.rgb[row, col]])
+    return out
