@@ -5,9 +5,10 @@
 Starts ``explorer serve --port 0`` (a subprocess), opens the teacher's page in headless Chromium
 (Debian's ``/usr/bin/chromium`` through Playwright) at each screen size, brings the page into a
 state and saves ``DIR/<name>.png``: the first view at 1366×768 and 1920×1080, projector mode at
-1280×720, 1920×1080 and 3840×2160, a lesson open, the probe after a click, the difference view,
-four lights, an error message.  Every shot starts from the same scene link, so the images differ
-only in what each shows.  Prints one line per image (its size and where the views are).
+1280×720, 1920×1080 and 3840×2160, a lesson open (also in projector mode), the probe after a
+click, the difference view, four lights, an error message, and a student's laptop following.
+Every shot starts from the same scene link, so the images differ only in what each shows.
+Prints one line per image (its size and where the views are).
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ class Shot:
     width: int
     height: int
     action: Callable[[Any], None] | None = None
+    follower: bool = False      #: a student's page (plain address) next to the teacher's at 1920×1080
 
 
 def settle(page: Any, timeout: float = 90.0) -> None:
@@ -99,6 +101,7 @@ SHOTS: tuple[Shot, ...] = (
                                                        lambda page: (lesson(page), projector(page))),
     Shot("probe-1366x768", 1366, 768, probe), Shot("difference-1920x1080", 1920, 1080, difference),
     Shot("four-lights-1920x1080", 1920, 1080, four_lights), Shot("error-1366x768", 1366, 768, error),
+    Shot("follower-1366x768", 1366, 768, follower=True),
 )
 
 
@@ -113,6 +116,8 @@ def scene_link() -> str:
 
 def take(browser: Any, url: str, shot: Shot, out: Path) -> dict[str, Any]:
     """One screenshot into ``out``; returns its file and the views' boxes."""
+    if shot.follower:
+        return take_follower(browser, url, shot, out)
     context = browser.new_context(viewport={"width": shot.width, "height": shot.height})
     try:
         page = context.new_page()
@@ -132,6 +137,28 @@ def take(browser: Any, url: str, shot: Shot, out: Path) -> dict[str, Any]:
         return {"path": path, "boxes": page.evaluate(BOXES_JS)}
     finally:
         context.close()
+
+
+def take_follower(browser: Any, url: str, shot: Shot, out: Path) -> dict[str, Any]:
+    """A follower's page at the shot's size while the teacher's page is open at 1920×1080."""
+    teacher = browser.new_context(viewport={"width": 1920, "height": 1080})
+    student = browser.new_context(viewport={"width": shot.width, "height": shot.height})
+    try:
+        page = teacher.new_page()
+        page.goto(url)
+        page.wait_for_function("() => window.trame && window.trame.state "
+                               "&& window.trame.state.get('share_param')")
+        settle(page)
+        follower = student.new_page()
+        follower.goto(url.split("?", 1)[0])                  # the plain address: no token
+        follower.wait_for_function("() => document.documentElement.dataset.role === 'follower'")
+        settle(follower)
+        path = out / f"{shot.name}.png"
+        follower.screenshot(path=str(path))
+        return {"path": path, "boxes": follower.evaluate(BOXES_JS)}
+    finally:
+        student.close()
+        teacher.close()
 
 
 def run(out: Path, only: Sequence[str] = ()) -> list[dict[str, Any]]:
