@@ -195,6 +195,11 @@ def test_every_slider_is_named_by_its_symbol_and_one_arrow_key_changes_its_view(
         assert s["valuetext"].startswith(s["label"] + " = "), s                 # "h = 50"
         assert len(s["description"]) > len(s["name"]), s                        # the tooltip's words
     assert page.get_attribute("#ctl-h [role=slider]", "aria-valuetext") == "h = 50"
+    assert page.get_attribute("#ctl-kd [role=slider]", "aria-label") == "k_d, diffuse coefficient"
+    assert page.get_attribute("#ctl-h [role=slider]", "aria-label") == "h, highlight exponent"
+    for view, name in (("phong", "Phong view"), ("blinn", "Blinn-Phong view")):
+        assert page.get_attribute(f"#img-{view}", "aria-label") == name
+        assert "orbit" in page.inner_text("#" + page.get_attribute(f"#img-{view}", "aria-describedby"))
     for s in sliders:
         thumb = page.locator(f"#{s['id']} [role=slider]")
         before_scene, before = shown_scene(page), pixels(page)
@@ -284,6 +289,8 @@ def test_the_first_visitor_does_not_wait_for_the_compiler(browser, monkeypatch, 
         context = browser.new_context(viewport={"width": 1366, "height": 768})
         page = context.new_page()
         page.goto(server.teacher_url)
+        # the compiler takes seconds with a cold cache: the page connects meanwhile and says so
+        page.wait_for_selector("#busy-message:has-text('warming up')", timeout=60_000)
         page.wait_for_function("() => window.trame && window.trame.state "
                                "&& window.trame.state.get('time_phong')", timeout=120_000)
         first = state(page, "time_phong")                      # the first frame this visitor sees
