@@ -101,7 +101,7 @@ def page(browser, explorer_server):
     pg = context.new_page()
     pg.goto(explorer_server.teacher_url + "&scene=" + scene_to_url_param(BASE))
     pg.wait_for_function("() => window.trame && window.trame.state && window.trame.state.get('share_param')")
-    set_state(pg, lock="off", show_diff=False, show_clipped=False, open_panels=None)
+    set_state(pg, lock="off", show_diff=False, show_clipped=False, open_panels=None, view_max=1024)
     pg.evaluate(f"window.trame.state.set('open_panels', {ALL_PANELS})")
     pg.evaluate("window.trame.trigger('clear_probe')")
     settle(pg, lambda scene: scene == BASE)
