@@ -20,7 +20,6 @@ def strict() -> Iterator[None]:
 
 # --- an independent evaluation of the lecture's model, for the property tests ----------------
 
-NORMAL_MIN = float(np.finfo(np.float64).tiny)   #: 2⁻¹⁰²²
 #: |l + v|² at or below this: h⃗ undefined, no Blinn highlight (the documented |l + v| <= 1e-6)
 HALFWAY_LIMIT2 = 1.0e-12
 #: the documented floor of the attenuation denominator
@@ -101,19 +100,13 @@ class Reference:
                 here = np.ones(k, bool)
                 f_att = np.ones(k)
             f_att = np.where(here, f_att, 0.0)
-            # 0 < d < 2⁻¹⁰²² (a subnormal distance): the core scales L − p by 1/max(d, 2⁻¹⁰²²), so l is
-            # shorter than a unit vector and the light counts only d/2⁻¹⁰²² of itself (reported in
-            # issue 17; test_hard_cases.test_a_light_at_a_subnormal_distance…): anything from nothing
-            # to the full light is accepted there.
-            subnormal_d = (d > 0) & (d < NORMAL_MIN) if light.kind == "point" else np.zeros(k, bool)
             n_dot_l = np.einsum("ij,ij->i", n, l)
             delta = np.where(sharp, 0.0, 1e-13)
             nl_lo, nl_hi = n_dot_l - delta, n_dot_l + delta
             front_sure = nl_lo > 0                                 # certainly in front
             front_maybe = nl_hi > 0
             with np.errstate(under="ignore"):
-                self.diffuse_lo += np.outer(np.where(subnormal_d, 0.0, np.maximum(nl_lo, 0) * f_att),
-                                            radiance * color_d * material.kd)
+                self.diffuse_lo += np.outer(np.maximum(nl_lo, 0) * f_att, radiance * color_d * material.kd)
                 self.diffuse_hi += np.outer(np.maximum(nl_hi, 0) * f_att, radiance * color_d * material.kd)
             if model == "phong":
                 r = 2.0 * n * n_dot_l[:, None] - l
@@ -136,11 +129,8 @@ class Reference:
             else:
                 weight_lo = weight_hi = np.ones(k)
                 color = radiance * color_s * material.ks
-            sure = front_sure & defined_sure & here & ~subnormal_d
+            sure = front_sure & defined_sure & here
             maybe = front_maybe & defined_maybe & here
-            lobe_hi = np.where(subnormal_d, 1.0, lobe_hi)
-            weight_hi = np.where(subnormal_d, 1.0, weight_hi)
-            maybe |= subnormal_d
             with np.errstate(under="ignore"):
                 self.specular_lo += np.outer(np.where(sure, lobe_lo * weight_lo * f_att, 0.0), color)
                 self.specular_hi += np.outer(np.where(maybe, lobe_hi * weight_hi * f_att, 0.0), color)

@@ -441,7 +441,7 @@ def test_extreme_valid_inputs_stay_finite_and_quiet(model):
         assert (rgb >= 0).all()
 
 
-# --- found by the property tests, not fixed yet ---------------------------------------------------
+# --- found by the property tests -----------------------------------------------------------------
 
 @pytest.mark.parametrize("x", [5e-324, 1e-310])
 def test_a_light_at_a_subnormal_distance_is_either_there_or_not(x):
@@ -452,3 +452,19 @@ def test_a_light_at_a_subnormal_distance_is_either_there_or_not(x):
     rgb = shade(np.array([[x, 0.0, 0.0]]), np.array([[-1.0, 0.0, 0.0]]), mat,
                 [ex.PointLight(position=(0, 0, 0))], eye=(0.0, 0.0, 5.0))
     assert rgb[0, 0] == 0.0 or rgb[0, 0] == pytest.approx(1.0, rel=1e-12)
+
+
+@pytest.mark.xfail(strict=True, raises=FloatingPointError,
+                   reason="issue 17: 1/(d·2⁶⁰⁰) is evaluated for every row of a block that has a subnormal "
+                          "d, d = 0 rows included: divide by zero (since 247d9b6)")
+@pytest.mark.parametrize("model", MODELS)
+def test_a_light_at_one_point_and_a_subnormal_distance_from_another_is_quiet(model):
+    # one block, two points: the light exactly at the second (d = 0: nothing there) and 5e-324
+    # from the first (d subnormal: full strength, n·l = 1 with the normal pointing at the light)
+    points = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 5e-324]])
+    normals = np.tile(N_UP, (2, 1))
+    mat = ex.Material(color=(1, 1, 1), ka=0.1, kd=0.5, ks=0.0)
+    rgb = shade(points, normals, mat, [ex.PointLight(position=(0.0, 0.0, 5e-324))], eye=(0.0, 0.0, 5.0),
+                model=model)
+    assert rgb[0].tolist() == pytest.approx([0.6] * 3, rel=1e-12)
+    assert rgb[1].tolist() == [0.1, 0.1, 0.1]

@@ -1,11 +1,25 @@
 """Property-based tests (hypothesis): random scenes plus the hard edges, several thousand cases.
 
-- every scene, edges included, gives finite, non-negative numbers without a warning;
+Two kinds of scene: :func:`scenes` (anything valid: tiny, huge and subnormal numbers) and
+:func:`hard_scenes`, in which every example holds every edge of the model on purpose and exactly
+(:data:`EDGES`: n·l = 0 and ±2^-q, d = 0 and d → 0, the eye at the point, |l + v| → 0, mirror
+rows at r·v = n·h⃗ = 1, r·v = 0, zero, subnormal and huge normals; h from 0 to 10⁶).  Values are
+compared with an independent float64 evaluation written in tests/numerics.py (:class:`Reference`).
+
+- every scene, edges included, gives finite, non-negative numbers without a warning, and the
+  lecture's value; each guard of explorer/core/shading.py gives its defined value on its edge;
+- a highlight never exceeds I·C_s·k_s (cos β clamped to <= 1), to the last bit;
 - the lecture's consistency rule as physics: with k_a + k_d + k_s <= 1 no surface reflects more
   than it receives, E <= I_a·k_a + Σ_i I_i·(k_d + k_s) per channel;
-- moving the whole scene does not change the picture; diffuse light does not depend on the
-  specular model; the terms add up; what the plan skips contributes exactly 0;
+- moving the whole scene (by up to 2²⁰, float64 and float32) does not change the picture, on the
+  hard scenes with no row left out; float32 input is evaluated exactly in float64;
+- diffuse light does not depend on the specular model; the terms add up, each being its term of
+  the reference; what the plan skips contributes exactly 0;
 - any number of points (0, 1, many), float32 as well as float64.
+
+With every guard of the five that issue 17 found unguarded by this file broken in turn (the n·l > 0
+gate removed or made >= 0, the clamp of cos β dropped, the |l + v| threshold 0, the eye-at-point
+guard removed), several of these properties fail.
 """
 
 from __future__ import annotations
@@ -84,8 +98,9 @@ def scenes(draw, n_max: int = 24):
 # --- hard scenes: every edge of the model, exactly, in every scene ------------------------------
 
 #: Row kinds of :func:`hard_scenes`; every scene has each of them at least once.
-EDGES = ("generic", "axis normal", "terminator", "terminator ± tiny", "at light", "near light", "at eye",
-         "zero normal", "subnormal normal", "huge normal", "mirror", "r·v = 0", "opposite")
+EDGES = ("generic", "axis normal", "terminator", "terminator ± tiny", "at light", "near light",
+         "very near light", "at eye", "zero normal", "subnormal normal", "huge normal", "mirror", "r·v = 0",
+         "opposite")
 #: Kinds whose point is on the binary grid, so translating the scene by an integer moves it exactly.
 ON_GRID = ("generic", "axis normal", "terminator", "terminator ± tiny", "at light", "near light", "at eye",
            "zero normal", "subnormal normal", "huge normal", "mirror", "r·v = 0")
@@ -217,12 +232,14 @@ def hard_scenes(draw, materials=None):
                 p = np.array(draw(st.sampled_from(point_lights)).position)
             else:
                 kind = "generic"
-        elif kind == "near light":
+        elif kind in ("near light", "very near light"):
             point_lights = [lt for lt in lights if lt.kind == "point"]
             if point_lights:
+                # 2^-q·u: exact on the grid for q <= 32; q = 500, 1000 survive only beside a zero
+                # coordinate of the light (elsewhere p rounds onto the light: d = 0)
                 u = np.array(draw(small_ints), dtype=float)
                 p = np.array(draw(st.sampled_from(point_lights)).position) + 2.0 ** -draw(
-                    st.sampled_from([8, 20, 32])) * u
+                    st.sampled_from([8, 20, 32] if kind == "near light" else [500, 1000])) * u
                 if draw(st.booleans()):
                     n = -u                                    # facing the light
             else:
