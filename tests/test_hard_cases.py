@@ -454,9 +454,6 @@ def test_a_light_at_a_subnormal_distance_is_either_there_or_not(x):
     assert rgb[0, 0] == 0.0 or rgb[0, 0] == pytest.approx(1.0, rel=1e-12)
 
 
-@pytest.mark.xfail(strict=True, raises=FloatingPointError,
-                   reason="issue 17: 1/(d·2⁶⁰⁰) is evaluated for every row of a block that has a subnormal "
-                          "d, d = 0 rows included: divide by zero (since 247d9b6)")
 @pytest.mark.parametrize("model", MODELS)
 def test_a_light_at_one_point_and_a_subnormal_distance_from_another_is_quiet(model):
     # one block, two points: the light exactly at the second (d = 0: nothing there) and 5e-324

@@ -229,9 +229,11 @@ def _towards_light(light_position: Vector3, position: Columns) -> tuple[Columns,
     inv_d = np.maximum(d, TINY)
     np.reciprocal(inv_d, out=inv_d)
     subnormal = (d < TINY) & (d > 0.0)
-    if subnormal.any():
-        to_light = tuple(np.where(subnormal, c * _SUBNORMAL_SCALE, c) for c in to_light)
-        inv_d = np.where(subnormal, 1.0 / (d * _SUBNORMAL_SCALE), inv_d)
+    if subnormal.any():                                  # only those rows: others may be 0 or huge
+        to_light = tuple(c.copy() for c in to_light)
+        for c in to_light:
+            c[subnormal] *= _SUBNORMAL_SCALE
+        inv_d[subnormal] = 1.0 / (d[subnormal] * _SUBNORMAL_SCALE)
     return to_light, d, inv_d
 
 
