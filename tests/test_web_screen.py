@@ -19,6 +19,7 @@ from PIL import Image
 from test_web_browser import ALL_PANELS, BASE, pixels, set_state, settle, shown_scene, state
 
 import explorer as ex
+from explorer.core.limits import VIEW_SIDE_RANGE
 from explorer.io.scenelink import scene_to_url_param
 
 pytestmark = pytest.mark.browser
@@ -48,8 +49,8 @@ def open_page(browser, explorer_server):
     """``open_page(width, height, scene=BASE)``: the teacher's page in a window of that size, settled."""
     contexts = []
 
-    def open_(width: int, height: int, scene: ex.Scene = BASE):
-        context = browser.new_context(viewport={"width": width, "height": height})
+    def open_(width: int, height: int, scene: ex.Scene = BASE, dpr: float = 1):
+        context = browser.new_context(viewport={"width": width, "height": height}, device_scale_factor=dpr)
         contexts.append(context)
         pg = context.new_page()
         pg.goto(explorer_server.teacher_url + "&scene=" + scene_to_url_param(scene))
@@ -81,7 +82,8 @@ def projector_on(page) -> None:
 
 def assert_views_on_screen(page, min_width: float) -> list[dict]:
     """Every view wholly inside the window below the app bar, at least ``min_width`` wide, square,
-    and never shown larger than its pixels."""
+    rendered at its size on the screen (device pixels, up to the core's limit) and never shown
+    larger than its pixels."""
     width, height = page.viewport_size["width"], page.viewport_size["height"]
     top = toolbar_bottom(page)
     dpr = page.evaluate("window.devicePixelRatio")
@@ -91,7 +93,8 @@ def assert_views_on_screen(page, min_width: float) -> list[dict]:
         assert b["x"] >= 0 and b["right"] <= width and b["y"] >= top and b["bottom"] <= height, b
         assert b["width"] >= min_width, b
         assert abs(b["width"] - b["height"]) <= 1, b
-        assert b["natural"] >= b["width"] * dpr - 0.5 and b["natural"] == state(page, "view_full"), b
+        assert b["natural"] >= min(b["width"] * dpr, VIEW_SIDE_RANGE[1]) - 0.5, b
+        assert b["natural"] >= b["width"] and b["natural"] == state(page, "view_full"), b
     return boxes
 
 
@@ -134,6 +137,15 @@ def test_both_views_fill_the_first_screen_and_are_never_upscaled(open_page, widt
         assert pixels(page, key).shape == (state(page, "view_full"),) * 2 + (3,)
     for view in ("phong", "blinn"):                             # the timing line too
         assert page.locator(f"#time-{view}").bounding_box()["y"] < height
+
+
+def test_a_hidpi_screen_gets_its_device_pixels_up_to_the_limit(open_page):
+    page = open_page(1366, 768, dpr=2)                      # 936 device pixels a side: crisp
+    assert [b["natural"] for b in assert_views_on_screen(page, 420)] == [936, 936]
+    page.set_viewport_size({"width": 1920, "height": 1080})   # 1490 wanted: 1024, the core's limit,
+    settle(page, lambda _: state(page, "view_full") == VIEW_SIDE_RANGE[1])
+    boxes = assert_views_on_screen(page, 600)               # shown at the view's size, not at 512
+    assert all(b["natural"] == 1024 for b in boxes)
 
 
 def test_the_views_follow_the_window_and_the_layout(open_page):

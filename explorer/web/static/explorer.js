@@ -5,7 +5,7 @@
 // - lets the page be zoomed (trame's index.html forbids it: maximum-scale=1);
 // - sizes the views to the first screen (--view-side) and, on the teacher's page only, tells the
 //   server the size in device pixels (view_fit), debounced, so the frames are rendered at the
-//   size they are shown: a view is never shown larger than its frame (--view-max);
+//   size they are shown: a view is never shown larger than its frame (--view-max, see viewMax);
 // - gives each slider's thumb (which Vuetify renders) its description and the value it sets
 //   (aria-describedby, aria-valuetext "h = 50"); PageUp / PageDown move a slider ten steps;
 // - Enter or Space on a focused view probes a pixel (the middle, or the last probed one), and
@@ -51,6 +51,8 @@
     if (role !== "teacher") return;
     const dpr = window.devicePixelRatio || 1;
     const fit = [Math.round(side * dpr), Math.round(side * dpr)];
+    asked = fit[0];
+    viewMax();
     const key = fit.join("x");
     if (key !== sent) {
       sent = key;
@@ -59,11 +61,17 @@
     document.documentElement.dataset.viewFit = key;   // what this page asked for (tests wait for it)
   }
 
+  // never more than one CSS pixel per image pixel; on the teacher's page, when the frame has the
+  // device pixels it asked for, one device pixel per image pixel (crisp on a HiDPI screen too).
+  // A frame capped below that (the core's 1024, the menu) and a follower's page (the teacher's
+  // frame) are shown at up to one CSS pixel per image pixel rather than at a fraction of the view.
+  let asked = 0;
   function viewMax() {
     const row = document.getElementById("views"), t = trame();
     if (!row || !t) return;
     const full = Number(t.state.get("view_full")) || 1024;
-    row.style.setProperty("--view-max", full / (window.devicePixelRatio || 1) + "px");
+    const crisp = role === "teacher" && full >= asked;
+    row.style.setProperty("--view-max", (crisp ? full / (window.devicePixelRatio || 1) : full) + "px");
   }
 
   function schedule() {
