@@ -120,7 +120,7 @@ class HardScene(NamedTuple):
     viewer: dict
     model: str
     ambient: ex.AmbientLight
-    sharp: np.ndarray          #: rows whose n·l is computed exactly (axis-aligned or zero normal)
+    sharp: np.ndarray          #: rows whose n·l is computed exactly (axis-aligned, ± tiny or zero n)
     kinds: list                #: the EDGES kind of each row
 
     def shade(self, points=None, normals=None, **changes):
@@ -157,8 +157,12 @@ def hard_scenes(draw, materials=None):
     it, the "± tiny" rows n·l = ±2^-q·(…) (q up to 1000: just either side), "mirror" rows
     n ∝ l + v (r·v and n·h⃗ at 1, rounding may put them above), "r·v = 0" rows l = n ⟂ v, and
     "opposite" rows |l + v| between 0 and ~1e-6 with n·l > 0 and n·h⃗ > 0 (where Blinn's h⃗ is
-    undefined).  With a directional light 0 and a viewer at infinity, the whole view may be
-    opposite the light instead (|l + v| = 0, 1e-9 or 1e-7)."""
+    undefined).  "at light" / "at eye" rows sit exactly on a point light (d = 0) or the eye (v
+    undefined); "near light" rows 2^-8…2^-32 from a light (exact on the grid), "very near light"
+    rows 2^-500 or 2^-1000 (d → 0).  With a directional light 0 and a viewer at infinity, the
+    whole view may be opposite the light instead (|l + v| = 0, 1e-9 or 1e-7).  ``kinds`` says
+    what each row became: one that cannot be built in this scene (no point light, no eye, l = −v
+    for a mirror) is "generic"."""
     edge_light_is_point = draw(st.booleans())
     if edge_light_is_point:
         light0 = ex.PointLight(position=draw(grid3), color=draw(bright), intensity=draw(st.floats(0.25, 2.0)),
