@@ -27,7 +27,6 @@ from typing import Any
 import numpy as np
 
 from ..core.lights import DirectionalLight
-from ..core.plan import plan as make_plan
 from ..core.scene import Scene
 from ..core.shading import attenuation
 from .measures import REFERENCE_MEASURES, REGIONS, has_reference, measure
@@ -127,13 +126,9 @@ def state_value(scene: Scene, field: str) -> Any:
 
 
 def scene_plan(scene: Scene, model: str) -> Any:
-    """The :class:`~explorer.core.plan.ShadingPlan` for ``scene`` and ``model`` (the material the
-    renderer uses: with ``blinn_exponent = "matched"`` Blinn-Phong gets the matched h)."""
-    material = scene.material
-    if model == "blinn-phong" and scene.view.blinn_exponent == "matched":
-        from ..core.shading import matched_blinn_exponent
-        material = material.with_(shininess=matched_blinn_exponent(material.shininess))
-    return make_plan(material, scene.lights, ambient=scene.ambient, model=model, **scene.view_kwargs())
+    """The :class:`~explorer.core.plan.ShadingPlan` the renderer uses: :meth:`Scene.plan
+    <explorer.core.scene.Scene.plan>` (with Blinn's matched h where the view asks for it)."""
+    return scene.plan(model)
 
 
 def plan_value(scene: Scene, field: str, model: str) -> Any:
@@ -243,12 +238,7 @@ def _toggle_value(task: Task, scene: Scene, render: Render | None) -> tuple[Any,
         values.append(value)
     a, b = values
     name = task.measure.replace("_", " ")  # type: ignore[union-attr]
-    if b == 0:
-        if a == 0:
-            raise _Missing(f"{name} is 0 both ways: the ratio is undefined")
-        x = math.inf
-    else:
-        x = a / b
+    x = _ratio(a, b, f"{name} is 0 both ways")
     return x, f"{name} {_fmt(a)} with the change = {_fmt(x)}× without it ({_fmt(b)})"
 
 
@@ -282,13 +272,17 @@ def _image_value(task: Task, frames: Frames | None, start_frames: Frames | None)
         label = f"{name} {_fmt(a)} = {{x}}× that of {', '.join(str(o) for o in other)} ({_fmt(b)})"
     if math.isnan(b):
         raise _Missing("nothing to compare with: no object pixels there")
+    x = _ratio(a, b, f"{name} is 0 in both")
+    return x, label.format(x=_fmt(x))
+
+
+def _ratio(a: float, b: float, both_zero: str) -> float:
+    """a/b, infinite for b = 0 < a; 0/0 cannot be measured (``both_zero`` says so)."""
     if b == 0:
         if a == 0:
-            raise _Missing(f"{name} is 0 in both: the ratio is undefined")
-        x = math.inf
-    else:
-        x = a / b
-    return x, label.format(x=_fmt(x))
+            raise _Missing(f"{both_zero}: the ratio is undefined")
+        return math.inf
+    return a / b
 
 
 def evaluate_task(task: Task, scene: Scene, frames: Frames | None = None,
