@@ -114,16 +114,28 @@ def scene_link() -> str:
     return "&scene=" + scene_to_url_param(scene)
 
 
+def _open(context: Any, url: str) -> Any:
+    """A new page of ``context`` at ``url``, once trame's state has arrived."""
+    page = context.new_page()
+    page.goto(url)
+    page.wait_for_function("() => window.trame && window.trame.state "
+                           "&& window.trame.state.get('share_param')")
+    return page
+
+
+def _save(page: Any, path: Path) -> dict[str, Any]:
+    """The page's screenshot into ``path``; the file and the views' boxes."""
+    page.screenshot(path=str(path))
+    return {"path": path, "boxes": page.evaluate(BOXES_JS)}
+
+
 def take(browser: Any, url: str, shot: Shot, out: Path) -> dict[str, Any]:
     """One screenshot into ``out``; returns its file and the views' boxes."""
     if shot.follower:
         return take_follower(browser, url, shot, out)
     context = browser.new_context(viewport={"width": shot.width, "height": shot.height})
     try:
-        page = context.new_page()
-        page.goto(url)
-        page.wait_for_function("() => window.trame && window.trame.state "
-                               "&& window.trame.state.get('share_param')")
+        page = _open(context, url)
         page.evaluate("window.trame.trigger('lesson_close')")
         page.evaluate("window.trame.state.update({projector: false, show_diff: false})")
         settle(page)
@@ -132,9 +144,7 @@ def take(browser: Any, url: str, shot: Shot, out: Path) -> dict[str, Any]:
             title = page.locator(".view-title").first.bounding_box()      # no tooltip left open
             page.mouse.move(title["x"] + title["width"] + 20, title["y"] + 4)
             settle(page)
-        path = out / f"{shot.name}.png"
-        page.screenshot(path=str(path))
-        return {"path": path, "boxes": page.evaluate(BOXES_JS)}
+        return _save(page, out / f"{shot.name}.png")
     finally:
         context.close()
 
@@ -144,18 +154,13 @@ def take_follower(browser: Any, url: str, shot: Shot, out: Path) -> dict[str, An
     teacher = browser.new_context(viewport={"width": 1920, "height": 1080})
     student = browser.new_context(viewport={"width": shot.width, "height": shot.height})
     try:
-        page = teacher.new_page()
-        page.goto(url)
-        page.wait_for_function("() => window.trame && window.trame.state "
-                               "&& window.trame.state.get('share_param')")
+        page = _open(teacher, url)
         settle(page)
         follower = student.new_page()
         follower.goto(url.split("?", 1)[0])                  # the plain address: no token
         follower.wait_for_function("() => document.documentElement.dataset.role === 'follower'")
         settle(follower)
-        path = out / f"{shot.name}.png"
-        follower.screenshot(path=str(path))
-        return {"path": path, "boxes": follower.evaluate(BOXES_JS)}
+        return _save(follower, out / f"{shot.name}.png")
     finally:
         student.close()
         teacher.close()
