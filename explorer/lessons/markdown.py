@@ -118,12 +118,8 @@ def markdown_to_html(text: str, *, heading_offset: int = 0) -> str:
             i += 1
         elif stripped.startswith("```"):
             flush()
-            j = i + 1
-            while j < len(lines) and not lines[j].strip().startswith("```"):
-                j += 1
-            code = "\n".join(lines[i + 1:j])
-            out.append(f"<pre><code>{html.escape(code, quote=False)}</code></pre>")
-            i = j + 1
+            block, i = _code_block(lines, i)
+            out.append(block)
         elif stripped.startswith("$$") and stripped.endswith("$$") and len(stripped) > 4:
             flush()
             out.append(f'<div class="formula display">{formula_to_html(stripped[2:-2].strip())}</div>')
@@ -135,32 +131,51 @@ def markdown_to_html(text: str, *, heading_offset: int = 0) -> str:
             i += 1
         elif stripped.startswith(">"):
             flush()
-            quote = []
-            while i < len(lines) and lines[i].strip().startswith(">"):
-                quote.append(lines[i].strip()[1:].strip())
-                i += 1
-            out.append("<blockquote>" + markdown_to_html("\n".join(quote)) + "</blockquote>")
+            block, i = _quote_block(lines, i)
+            out.append(block)
         elif m := _LIST_ITEM.match(line):
             flush()
-            tag = "ol" if m.group(1) else "ul"
-            items: list[str] = []
-            while i < len(lines):
-                m = _LIST_ITEM.match(lines[i])
-                if m:
-                    items.append(m.group(2).strip())
-                elif lines[i].strip() and lines[i].startswith((" ", "\t")) and items:
-                    items[-1] += " " + lines[i].strip()          # continuation line
-                else:
-                    break
-                i += 1
-            out.append(f"<{tag}>")
-            out.extend(f"<li>{inline_to_html(item)}</li>" for item in items)
-            out.append(f"</{tag}>")
+            block, i = _list_block(lines, i, ordered=bool(m.group(1)))
+            out.append(block)
         else:
             para.append(line)
             i += 1
     flush()
     return "\n".join(out)
+
+
+def _code_block(lines: list[str], i: int) -> tuple[str, int]:
+    """The fenced code block opening at line i, escaped; and the line after its closing fence."""
+    j = i + 1
+    while j < len(lines) and not lines[j].strip().startswith("```"):
+        j += 1
+    code = "\n".join(lines[i + 1:j])
+    return f"<pre><code>{html.escape(code, quote=False)}</code></pre>", j + 1
+
+
+def _quote_block(lines: list[str], i: int) -> tuple[str, int]:
+    """The block quote starting at line i (its lines converted as Markdown); the line after it."""
+    quote = []
+    while i < len(lines) and lines[i].strip().startswith(">"):
+        quote.append(lines[i].strip()[1:].strip())
+        i += 1
+    return "<blockquote>" + markdown_to_html("\n".join(quote)) + "</blockquote>", i
+
+
+def _list_block(lines: list[str], i: int, *, ordered: bool) -> tuple[str, int]:
+    """The list starting at line i (items with indented continuation lines); the line after it."""
+    tag = "ol" if ordered else "ul"
+    items: list[str] = []
+    while i < len(lines):
+        m = _LIST_ITEM.match(lines[i])
+        if m:
+            items.append(m.group(2).strip())
+        elif lines[i].strip() and lines[i].startswith((" ", "\t")) and items:
+            items[-1] += " " + lines[i].strip()          # continuation line
+        else:
+            break
+        i += 1
+    return "\n".join([f"<{tag}>", *(f"<li>{inline_to_html(item)}</li>" for item in items), f"</{tag}>"]), i
 
 
 def markdown_to_text(text: str) -> str:

@@ -197,6 +197,23 @@ def parse_task(data: Any, task_id: str, default_model: str) -> Task:
         if key not in allowed:
             raise TaskSpecError(key, f"unknown key for a {kind} task{_close(key, allowed)}; "
                                      f"allowed: {', '.join(allowed)}")
+    kw: dict[str, Any] = {"id": task_id, "kind": kind, **_common(data)}
+    if kind in ("state", "plan"):
+        kw.update(_field_check(data, kind, default_model))
+    else:
+        kw.update(_image_check(data, default_model))
+    if kw["op"] == "within":
+        if "tolerance" not in data:
+            raise TaskSpecError("tolerance", "op = \"within\" needs tolerance = ... "
+                                             "(done when |x − value| ≤ tolerance)")
+        kw["tolerance"] = _number(data, "tolerance", low=0.0)
+    elif "tolerance" in data:
+        raise TaskSpecError("tolerance", "only op = \"within\" uses a tolerance")
+    return Task(**kw)
+
+
+def _common(data: dict[str, Any]) -> dict[str, Any]:
+    """What every task has: the student's text, the solution (a scene change), a hint."""
     text = data.get("text")
     if not isinstance(text, str) or not text.strip():
         raise TaskSpecError("text", "missing; every task needs text = \"...\" telling the student what to do")
@@ -208,70 +225,75 @@ def parse_task(data: Any, task_id: str, default_model: str) -> Task:
     hint = data.get("hint", "")
     if not isinstance(hint, str):
         raise TaskSpecError("hint", f"must be a string, got {hint!r}")
-    kw: dict[str, Any] = {"id": task_id, "text": text.strip(), "kind": kind, "solution": solution,
-                          "hint": hint.strip()}
-    if kind in ("state", "plan"):
-        if "field" not in data:
-            raise TaskSpecError("field", "missing; name what to check, e.g. field = \"material.ks\"")
-        try:
-            ftype = field_type(STATE_FIELDS if kind == "state" else PLAN_FIELDS, data["field"])
-        except ValueError as exc:
-            raise TaskSpecError("field", str(exc)) from None
-        op = _choice(data, "op", OPS, "==")
-        if "value" not in data:
-            raise TaskSpecError("value", "missing; the value to compare the field with")
-        _check_value(ftype, op, data["value"], data["field"])
-        kw.update(field=data["field"], op=op, value=data["value"])
-        if kind == "plan":
-            kw["model"] = _choice(data, "model", MODELS, default_model)
-    else:
-        kw["measure"] = _choice(data, "measure", tuple(MEASURES))
-        kw["region"] = _choice(data, "region", tuple(REGIONS), "all")
+    return {"text": text.strip(), "solution": solution, "hint": hint.strip()}
+
+
+def _field_check(data: dict[str, Any], kind: str, default_model: str) -> dict[str, Any]:
+    """A state or plan task: the field, the comparison and the value (and a plan's model)."""
+    if "field" not in data:
+        raise TaskSpecError("field", "missing; name what to check, e.g. field = \"material.ks\"")
+    try:
+        ftype = field_type(STATE_FIELDS if kind == "state" else PLAN_FIELDS, data["field"])
+    except ValueError as exc:
+        raise TaskSpecError("field", str(exc)) from None
+    op = _choice(data, "op", OPS, "==")
+    if "value" not in data:
+        raise TaskSpecError("value", "missing; the value to compare the field with")
+    _check_value(ftype, op, data["value"], data["field"])
+    kw: dict[str, Any] = {"field": data["field"], "op": op, "value": data["value"]}
+    if kind == "plan":
         kw["model"] = _choice(data, "model", MODELS, default_model)
-        compare = kw["compare"] = _choice(data, "compare", COMPARES, "value")
-        if "threshold" in data:
-            if kw["measure"] not in HIGHLIGHT_MEASURES:
-                raise TaskSpecError("threshold", f"only {' and '.join(HIGHLIGHT_MEASURES)} use a threshold")
-            kw["threshold"] = _number(data, "threshold", low=0.0, high=1.0)
-        if "to" in data:
-            if compare != "ratio":
-                raise TaskSpecError("to", "only compare = \"ratio\" compares to something (to = \"start\")")
-            _choice(data, "to", ("start",))
-        for key in ("region_b", "model_b"):
-            if key in data and compare != "relative_to":
-                raise TaskSpecError(key, "only compare = \"relative_to\" uses region_b and model_b")
-        for key in ("on", "off"):
-            if key in data and compare != "toggle":
-                raise TaskSpecError(key, "only compare = \"toggle\" uses on and off")
-            if compare == "toggle":
-                if key not in data:
-                    raise TaskSpecError(key, "missing; compare = \"toggle\" divides the measure with the "
-                                             "change 'on' by the measure with the change 'off', e.g. "
-                                             "on = {material = {fresnel = true}}, "
-                                             "off = {material = {fresnel = false}}")
-                if not isinstance(data[key], dict) or not data[key]:
-                    raise TaskSpecError(key, f"must be a table of scene changes, e.g. "
-                                             f"{{material = {{fresnel = true}}}}, got {data[key]!r}")
-                kw[key] = data[key]
-        if compare == "relative_to":
-            if "region_b" not in data and "model_b" not in data:
-                raise TaskSpecError("compare", "compare = \"relative_to\" needs region_b (another region) "
-                                               "or model_b (another model), or both")
-            kw["region_b"] = _choice(data, "region_b", tuple(REGIONS), kw["region"])
-            kw["model_b"] = _choice(data, "model_b", MODELS, kw["model"])
-        default_op = "within" if compare == "relative_to" else None
-        kw["op"] = _choice(data, "op", OPS, default_op)
-        if "value" in data:
-            kw["value"] = _number(data, "value")
-        elif compare == "relative_to":
-            kw["value"] = 1.0
-        else:
-            raise TaskSpecError("value", "missing; the number to compare the measure with")
-    if kw["op"] == "within":
-        if "tolerance" not in data:
-            raise TaskSpecError("tolerance", "op = \"within\" needs tolerance = ... "
-                                             "(done when |x − value| ≤ tolerance)")
-        kw["tolerance"] = _number(data, "tolerance", low=0.0)
-    elif "tolerance" in data:
-        raise TaskSpecError("tolerance", "only op = \"within\" uses a tolerance")
-    return Task(**kw)
+    return kw
+
+
+def _image_check(data: dict[str, Any], default_model: str) -> dict[str, Any]:
+    """An image task: the measure, its region and model, and how it is compared."""
+    kw: dict[str, Any] = {"measure": _choice(data, "measure", tuple(MEASURES)),
+                          "region": _choice(data, "region", tuple(REGIONS), "all"),
+                          "model": _choice(data, "model", MODELS, default_model)}
+    compare = kw["compare"] = _choice(data, "compare", COMPARES, "value")
+    if "threshold" in data:
+        if kw["measure"] not in HIGHLIGHT_MEASURES:
+            raise TaskSpecError("threshold", f"only {' and '.join(HIGHLIGHT_MEASURES)} use a threshold")
+        kw["threshold"] = _number(data, "threshold", low=0.0, high=1.0)
+    if "to" in data:
+        if compare != "ratio":
+            raise TaskSpecError("to", "only compare = \"ratio\" compares to something (to = \"start\")")
+        _choice(data, "to", ("start",))
+    for key in ("region_b", "model_b"):
+        if key in data and compare != "relative_to":
+            raise TaskSpecError(key, "only compare = \"relative_to\" uses region_b and model_b")
+    kw.update(_toggle(data, compare))
+    if compare == "relative_to":
+        if "region_b" not in data and "model_b" not in data:
+            raise TaskSpecError("compare", "compare = \"relative_to\" needs region_b (another region) "
+                                           "or model_b (another model), or both")
+        kw["region_b"] = _choice(data, "region_b", tuple(REGIONS), kw["region"])
+        kw["model_b"] = _choice(data, "model_b", MODELS, kw["model"])
+    kw["op"] = _choice(data, "op", OPS, "within" if compare == "relative_to" else None)
+    if "value" in data:
+        kw["value"] = _number(data, "value")
+    elif compare == "relative_to":
+        kw["value"] = 1.0
+    else:
+        raise TaskSpecError("value", "missing; the number to compare the measure with")
+    return kw
+
+
+def _toggle(data: dict[str, Any], compare: str) -> dict[str, Any]:
+    """``on`` and ``off`` of a toggle comparison (both required there, refused elsewhere)."""
+    kw: dict[str, Any] = {}
+    for key in ("on", "off"):
+        if key in data and compare != "toggle":
+            raise TaskSpecError(key, "only compare = \"toggle\" uses on and off")
+        if compare == "toggle":
+            if key not in data:
+                raise TaskSpecError(key, "missing; compare = \"toggle\" divides the measure with the "
+                                         "change 'on' by the measure with the change 'off', e.g. "
+                                         "on = {material = {fresnel = true}}, "
+                                         "off = {material = {fresnel = false}}")
+            if not isinstance(data[key], dict) or not data[key]:
+                raise TaskSpecError(key, f"must be a table of scene changes, e.g. "
+                                         f"{{material = {{fresnel = true}}}}, got {data[key]!r}")
+            kw[key] = data[key]
+    return kw
