@@ -124,6 +124,26 @@ def test_page_loads_with_both_views_painted(page):
     assert "k_s — specular coefficient, 0…1" in page.get_attribute("#ctl-ks", "data-tip")
 
 
+def test_the_screen_shows_the_cores_pixels_at_their_size(page):
+    """What is on the screen — an element screenshot of each view, not the state's data URL — is
+    the core's frame of the shown scene, one screen pixel per image pixel (JPEG's error allowed)."""
+    from explorer.renderer.render import render_models
+
+    side = state(page, "view_full")
+    frames = render_models(shown_scene(page), window_size=(side, side))
+    for view, model in (("phong", "phong"), ("blinn", "blinn-phong")):
+        locator = page.locator(f"#img-{view}")
+        box = locator.bounding_box()
+        assert locator.is_visible() and round(box["width"]) == side and round(box["height"]) == side
+        shot = np.asarray(Image.open(io.BytesIO(locator.screenshot())).convert("RGB")).astype(int)
+        core = frames[model].to_uint8(display=BASE.view.display).astype(int)
+        h, w = core.shape[:2]
+        assert shot.shape[0] - h in (0, 1) and shot.shape[1] - w in (0, 1)   # a fractional position
+        diff = min((np.abs(shot[dy:dy + h, dx:dx + w] - core) for dy in (0, shot.shape[0] - h)
+                    for dx in (0, shot.shape[1] - w)), key=lambda d: d.mean())
+        assert diff.mean() < 2.0 and np.percentile(diff, 99.9) < 40, (view, diff.mean())
+
+
 def test_keyboard_slider_changes_the_image(page):
     before = pixels(page)
     thumb = page.locator("#ctl-kd [role=slider]")
