@@ -486,3 +486,57 @@ class OtherSite:
     def close(self) -> None:
         self.httpd.shutdown()
         self.httpd.server_close()
+
+
+# --- every card and button shows something and does something ------------------------------------
+
+def non_blank(page, selector: str) -> np.ndarray:
+    """The element's pixels on the screen, checked to be visible, of a real size and not one colour."""
+    locator = page.locator(selector)
+    locator.scroll_into_view_if_needed()
+    box = locator.bounding_box()
+    assert locator.is_visible() and box["width"] >= 100 and box["height"] >= 40, (selector, box)
+    shot = np.asarray(Image.open(io.BytesIO(locator.screenshot())).convert("L")).astype(float)
+    assert shot.std() > 10, f"{selector} shows (almost) one colour"
+    return shot
+
+
+def test_the_cards_show_their_plots_and_the_difference_view(page):
+    page.wait_for_selector("#lobe-plot")
+    non_blank(page, "#lobe-plot")
+    page.wait_for_function("() => window.trame.state.get('formula_img')")
+    non_blank(page, "#formula-img")
+    non_blank(page, "#att-plot-0")
+    page.locator("#ctl-show_diff input").check()                # the widget, not set_state
+    page.wait_for_selector("#img-diff")
+    settle(page)
+    page.wait_for_function("() => document.querySelector('#img-diff').naturalWidth > 0")
+    non_blank(page, "#img-diff")
+
+
+def test_save_scene_downloads_the_shown_scene_and_reset_camera_brings_it_home(page, tmp_path):
+    drag(page, "#img-phong")
+    moved = settle(page, lambda scene: scene.camera != BASE.camera)
+    with page.expect_download() as download:
+        page.click("#save-scene")
+    saved = tmp_path / "scene.toml"
+    download.value.save_as(saved)
+    assert ex.load_scene(saved) == moved                       # what the views show, camera included
+    page.click("#reset-camera")
+    settle(page, lambda scene: scene.camera == BASE.camera)
+
+
+def test_the_lock_buttons_hold_the_rule_while_a_slider_moves(page):
+    page.locator("#ctl-lock button", has_text="k_a+k_d+k_s = 1").click()
+    page.wait_for_function("() => window.trame.state.get('lock') === 'sum-to-one'")
+    thumb = page.locator("#ctl-ks [role=slider]")
+    thumb.focus()
+    for _ in range(5):
+        page.keyboard.press("ArrowRight")
+    scene = settle(page, lambda s: s.material.ks > BASE.material.ks)
+    m = scene.material
+    assert m.ka + m.kd + m.ks == pytest.approx(1.0, abs=1e-12)
+    assert "k_a + k_d + k_s = 1.00" in page.inner_text("#ctl-lock").replace("\n", " ") or \
+        "1.00" in page.inner_text("#lock-sum")
+    page.locator("#ctl-lock button", has_text="off").click()
+    page.wait_for_function("() => window.trame.state.get('lock') === 'off'")
