@@ -27,7 +27,6 @@ import math
 import random
 import re
 import struct
-import subprocess
 import sys
 import time
 from collections.abc import Iterator
@@ -124,18 +123,6 @@ def rss_mb(pid: int) -> float:
             if line.startswith("VmRSS:"):
                 return int(line.split()[1]) / 1024.0
     return math.nan
-
-
-def start_server() -> tuple[subprocess.Popen[str], str, str]:
-    proc = subprocess.Popen([sys.executable, "-m", "explorer", "serve", "--port", "0"],
-                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-    assert proc.stdout is not None
-    line = proc.stdout.readline().strip()
-    match = TEACHER_URL.fullmatch(line)
-    if not match:
-        proc.kill()
-        raise RuntimeError(f"explorer serve printed {line!r}, not the teacher's URL")
-    return proc, match[1], match[2]
 
 
 async def settle(teacher: Client, timeout: float = 120.0) -> dict[str, Any]:
@@ -239,17 +226,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--followers", type=int, default=4, help="noisy follower connections (default 4)")
     parser.add_argument("--seed", type=int, default=12)
     args = parser.parse_args(argv)
-    proc, url, token = start_server()
+    from .ui_latency import start_server, stop_server
+
+    proc, teacher_url = start_server()
+    url, token = TEACHER_URL.fullmatch(teacher_url).groups()
     started = time.monotonic()
     try:
         result = asyncio.run(soak(url, token, proc.pid, args))
         result["alive"] = proc.poll() is None
     finally:
-        proc.terminate()
-        try:
-            proc.wait(15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        stop_server(proc)
     result["seconds"] = round(time.monotonic() - started, 1)
     print("| sample | server RSS (MB) |\n|---|---:|")
     for label, mb in result["rss_mb"]:

@@ -42,6 +42,8 @@ from dataclasses import dataclass, field
 from typing import Any
 from urllib.parse import urlsplit
 
+from ..io.meshheader import MAX_MESH_BYTES
+
 TEACHER, FOLLOWER = "teacher", "follower"
 #: What a token may look like: printed in a URL, so URL-safe characters only.
 TOKEN_PATTERN = re.compile(r"[A-Za-z0-9._~-]{8,256}")
@@ -56,8 +58,8 @@ FOLLOWER_LIFECYCLE = frozenset({"client_connected", "client_exited", "client_unm
 #: Triggers that only read the scene (the share link and the scene file of what is shown).
 FOLLOWER_TRIGGERS = frozenset({"scene_link", "scene_toml"})
 #: Largest message a connection may announce: a follower only reads; the teacher uploads meshes
-#: (≤ 20 MiB, see explorer.web.files) with a little msgpack around them.
-MAX_MESSAGE_BYTES = {TEACHER: 22 * 1024 * 1024, FOLLOWER: 64 * 1024}
+#: (at most MAX_MESH_BYTES) with a little msgpack around them.
+MAX_MESSAGE_BYTES = {TEACHER: MAX_MESH_BYTES + 2 * 1024 * 1024, FOLLOWER: 64 * 1024}
 #: Followers at once; one more is refused (its page says the class is full).
 DEFAULT_MAX_FOLLOWERS = 100
 #: A follower's messages: a burst of ``FOLLOWER_BURST``, then ``FOLLOWER_RATE`` per second.

@@ -111,7 +111,7 @@ class GuardedHandler(AioHttpWsHandler):
             await super().onCompleteMessage(rpc, client_id)
             role = access.roles.get(client_id)
             if role is not None:
-                self.unchunkers[client_id].set_max_message_size(self.guard.message_limit(role))
+                self.unchunkers[client_id].set_max_message_size(MAX_MESSAGE_BYTES[role])
             elif rpc["method"] == "wslink.hello":
                 full = access.role_of_secret(_hello_secret(rpc)) == FOLLOWER
                 await self._close(client_id, "the class is full" if full else "authentication failed")
@@ -167,10 +167,6 @@ class Guard:
         self._on_followers = on_followers
         self._get_port = get_port
         self._handlers: list[GuardedHandler] = []
-
-    @staticmethod
-    def message_limit(role: str) -> int:
-        return MAX_MESSAGE_BYTES[role]
 
     def followers_changed(self) -> None:
         self._on_followers(self.access.followers)
