@@ -184,6 +184,8 @@ class App(TrameApp):
                 f"students open {base} and follow (view only)"]
 
     # --- page events: all delegate ----------------------------------------------------------------
+        if getattr(self, "classroom", None) is not None:       # explorer serve --sessions
+            return [f"{base}?token={self.access.token}", self.classroom.addresses(base)]
 
     @change(*SCENE_KEYS, *OPTION_KEYS)
     def _on_controls(self, **values: Any) -> None:

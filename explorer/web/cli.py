@@ -5,6 +5,7 @@
     explorer serve --host 0.0.0.0       # reachable from the classroom network (an explicit choice)
     explorer serve --token my-class-token --scene explorer/scenes/sphere.toml
     explorer serve --lessons my-lessons/   # add a teacher's lessons to the picker
+    explorer serve --sessions 25        # a class: every student their own explorer (explorer.web.classroom)
 
 The first line printed on stdout is the teacher's URL, ``http://HOST:PORT/?token=TOKEN``: the
 page opened with it can change the scene.  Pages opened without the token follow it, view only
@@ -57,6 +58,23 @@ def _followers(text: str) -> int:
     return n
 
 
+def _sessions(text: str) -> int:
+    from .classroom import MAX_SESSIONS
+
+    n = int(text) if text.isdigit() else -1
+    if not 1 <= n <= MAX_SESSIONS:
+        raise argparse.ArgumentTypeError(f"sessions must be a whole number in [1, {MAX_SESSIONS}], "
+                                         f"got {text!r}")
+    return n
+
+
+def _seconds(text: str) -> int:
+    n = int(text) if text.isdigit() else -1
+    if not 1 <= n <= 86_400:
+        raise argparse.ArgumentTypeError(f"idle timeout must be whole seconds in [1, 86400], got {text!r}")
+    return n
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``explorer serve``."""
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -80,6 +98,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "proxy; repeatable)")
     parser.add_argument("--max-followers", type=_followers, default=None, metavar="N",
                         help="followers at once (default 100); one more is refused")
+    parser.add_argument("--sessions", type=_sessions, default=0, metavar="N",
+                        help="a class of students: every page without the token gets its own explorer "
+                             "(a process each, started by wslink's launcher), at most N at once")
+    parser.add_argument("--idle-timeout", type=_seconds, default=600, metavar="SECONDS",
+                        help="with --sessions: a student's explorer ends after this long without use "
+                             "(default 600), or soon after its page is closed")
+    for hidden in ("--student-of", "--ticket"):       # how the launcher starts a student's explorer
+        parser.add_argument(hidden, help=argparse.SUPPRESS)
+    parser.add_argument("--class-port", type=_port, default=0, help=argparse.SUPPRESS)
     parser.add_argument("--no-browser", action="store_true",
                         help="accepted for compatibility: the explorer never opens a browser itself")
 
@@ -126,11 +153,24 @@ def run(args: argparse.Namespace) -> int:
 
     _log_to_stderr()
     os.environ["WSLINK_READY_MSG"] = ""      # wslink's own start-up note would follow our first line
+    if args.student_of:
+        from .student import run_student
+
+        return run_student(args)
+    followers = DEFAULT_MAX_FOLLOWERS if args.max_followers is None else args.max_followers
     access = Access(args.token or new_token(), allowed_origins=tuple(args.allow_origin),
-                    max_followers=DEFAULT_MAX_FOLLOWERS if args.max_followers is None else args.max_followers)
+                    max_followers=0 if args.sessions else followers)
     server = get_server("lighting-explorer", client_type="vue3")
+    classroom = None
     try:
-        app = App(server, scene=scene, lessons_dirs=args.lessons, access=access)
+        if args.sessions:
+            from .classroom import Classroom, teacher_panels
+
+            app = App(server, scene=scene, lessons_dirs=args.lessons, access=access, panels=teacher_panels())
+            classroom = app.classroom = Classroom(app, access, sessions=args.sessions, host=args.host,
+                                                  idle_timeout=args.idle_timeout, lessons_dirs=args.lessons)
+        else:
+            app = App(server, scene=scene, lessons_dirs=args.lessons, access=access)
     except StateError as exc:
         print(f"explorer serve: {args.scene}: {exc}", file=sys.stderr)
         return 2
@@ -138,5 +178,7 @@ def run(args: argparse.Namespace) -> int:
         server.start(host=args.host, port=args.port, open_browser=False, show_connection_info=False,
                      timeout=0, disable_logging=True)
     finally:
+        if classroom is not None:
+            classroom.close()        # every student's explorer ends with the class's server
         app.session.close()
     return 0

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import inspect
 import logging
+import time
 from collections.abc import Callable
 from typing import Any
 from urllib.parse import urlencode
@@ -93,6 +94,7 @@ class GuardedHandler(AioHttpWsHandler):
         return True
 
     async def onMessage(self, is_binary: bool, msg: Any, client_id: str) -> None:
+        self.guard.access.last_message = time.monotonic()     # a student's idle timeout counts from here
         try:
             await super().onMessage(is_binary, msg, client_id)
         except (ValueError, TypeError, KeyError, AttributeError, msgpack.UnpackException) as exc:

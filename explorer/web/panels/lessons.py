@@ -67,6 +67,20 @@ class LessonsPanel:
             return
         await self._show(lambda: self.lessons.open(lesson_pick))
 
+    async def show_step(self, lesson_id: str, step: int, scene: Any) -> None:
+        """Open ``lesson_id`` at ``step`` (unless it is open there) and show ``scene`` instead of the
+        step's own (a student's explorer gets the teacher's scene this way); "" closes the lesson."""
+        def go() -> Any:
+            if not lesson_id:
+                self.lessons.close()
+                return scene
+            if self.lessons.lesson is None or self.lessons.lesson.id != lesson_id:
+                self.lessons.open(lesson_id)
+            if self.lessons.step_index != step:
+                self.lessons.go(step)
+            return scene
+        await self._show(go)
+
     def _navigator(self, fn: Any) -> Any:
         async def navigate() -> None:
             await self._show(fn)
@@ -157,7 +171,7 @@ def panels(app: Any) -> list[Panel]:
     so; the explorer itself still starts.
     """
     try:
-        LessonsPanel(app)
+        app.lessons_panel = LessonsPanel(app)
     except ValueError as exc:
         message = f"lessons unavailable: {exc}"
         return [Panel("lessons", "Lessons", lambda app: html.Div(message, classes="note text-error"),

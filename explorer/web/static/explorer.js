@@ -1,7 +1,7 @@
 // Lighting Explorer: what the page does by itself (served with the package; nothing is fetched).
 //
-// - marks the page with its role (teacher or follower), which the server knows from the teacher's
-//   cookie; only styling depends on it: what a follower may do is decided on the server;
+// - marks the page with its role (teacher; student in sessions mode; follower), which the server knows
+//   from the teacher's cookie; only styling depends on it: what a follower may do is decided on the server;
 // - lets the page be zoomed (trame's index.html forbids it: maximum-scale=1);
 // - sizes the views to the first screen (--view-side) and, on the teacher's page only, tells the
 //   server the size in device pixels (view_fit), debounced, so the frames are rendered at the
@@ -17,9 +17,11 @@
 
   // --- role -------------------------------------------------------------------------------------
   let role = null;
+  // a student (sessions mode) drives their own explorer, as the teacher drives theirs
+  const controls = () => role === "teacher" || role === "student";
   fetch("explorer-role", { credentials: "same-origin", cache: "no-store" })
     .then((r) => (r.ok ? r.json() : { role: "follower" }))
-    .then((j) => j.role === "teacher" ? "teacher" : "follower")
+    .then((j) => j.role === "teacher" || j.role === "student" ? j.role : "follower")
     .catch(() => "follower")
     .then((r) => { role = r; document.documentElement.dataset.role = r; schedule(); });
 
@@ -48,7 +50,7 @@
     const side = Math.max(MIN_SIDE, Math.min(perWidth, perHeight));
     row.style.setProperty("--view-side", side + "px");
     viewMax();
-    if (role !== "teacher") return;
+    if (!controls()) return;
     const dpr = window.devicePixelRatio || 1;
     const fit = [Math.round(side * dpr), Math.round(side * dpr)];
     asked = fit[0];
@@ -70,7 +72,7 @@
     const row = document.getElementById("views"), t = trame();
     if (!row || !t) return;
     const full = Number(t.state.get("view_full")) || 1024;
-    const crisp = role === "teacher" && full >= asked;
+    const crisp = controls() && full >= asked;
     row.style.setProperty("--view-max", (crisp ? full / (window.devicePixelRatio || 1) : full) + "px");
   }
 
