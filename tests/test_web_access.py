@@ -119,7 +119,7 @@ def test_the_token_sets_a_cookie_and_leaves_the_address(explorer_server):
     with pytest.raises(urllib.error.HTTPError) as found:
         opener.open(explorer_server.teacher_url + "&scene=abc", timeout=10)
     assert found.value.code == 302
-    assert found.value.headers["Location"] == "/?scene=abc"           # the token is gone
+    assert found.value.headers["Location"] == "./?scene=abc"          # the token is gone
     cookie = found.value.headers["Set-Cookie"]
     assert "HttpOnly" in cookie and "SameSite=Strict" in cookie and explorer_server.token not in cookie
     with pytest.raises(urllib.error.HTTPError) as wrong:

@@ -91,6 +91,28 @@ def _same(a: Any, b: str) -> bool:
     return isinstance(a, str) and hmac.compare_digest(a.encode(), b.encode())
 
 
+#: What a proxy's ``X-Forwarded-Prefix`` may be: up to 16 path segments of URL-safe characters.
+FORWARDED_PREFIX = re.compile(r"(/[A-Za-z0-9._~%@+-]+){1,16}")
+
+
+def forwarded_prefix(value: Any) -> str:
+    """The path a reverse proxy serves the explorer under, from its ``X-Forwarded-Prefix`` header
+    (jupyter-server-proxy sends ``/user/NAME/proxy/PORT``), or ``""``: no header, or not a plain path.
+
+    Only a page's own redirect and websocket address are built from it, so a forged one misleads
+    only the client that sent it; ``//host`` and ``..`` never pass.
+
+    >>> forwarded_prefix("/user/ada/proxy/8123/"), forwarded_prefix("//evil.example"), forwarded_prefix(None)
+    ('/user/ada/proxy/8123', '', '')
+    """
+    if not isinstance(value, str) or len(value) > 512:
+        return ""
+    value = value.rstrip("/")
+    if not FORWARDED_PREFIX.fullmatch(value) or any(part in (".", "..") for part in value.split("/")):
+        return ""
+    return value
+
+
 def normalize_origin(origin: str) -> str:
     """``scheme://host[:port]`` in lower case, for comparing origins (``ValueError`` if it is none)."""
     parts = urlsplit(origin.strip().rstrip("/").lower())

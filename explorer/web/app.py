@@ -160,6 +160,11 @@ class App(TrameApp):
         self._warm_up()
         self.session.request_render()
         print("\n".join(self.addresses()), flush=True)
+        self.announce()
+
+    def announce(self) -> None:
+        """Say where the page is, once serving: ``explorer serve`` prints :meth:`addresses`
+        (:mod:`explorer.web.notebook` shows an iframe instead)."""
 
     def _warm_up(self) -> None:
         """Compile the renderer's loops before the first visitor's frame (which waits behind it),

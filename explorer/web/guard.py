@@ -33,7 +33,7 @@ from aiohttp import WSCloseCode, web
 from wslink.backends.aiohttp import AioHttpWsHandler
 from wslink.chunking import HEADER_LENGTH, UnChunker, _decode_header
 
-from .access import FOLLOWER, MAX_MESSAGE_BYTES, TEACHER, Access, changed_keys, malformed
+from .access import FOLLOWER, MAX_MESSAGE_BYTES, TEACHER, Access, changed_keys, forwarded_prefix, malformed
 
 log = logging.getLogger("explorer.web")
 
@@ -210,7 +210,8 @@ class Guard:
         if not self.access.is_token(request.query.get("token")):
             return web.Response(status=403, text=FORBIDDEN_PAGE, content_type="text/html")
         rest = [(k, v) for k, v in request.query.items() if k != "token"]
-        location = request.path + ("?" + urlencode(rest) if rest else "")
+        # relative ("./?…"): right behind a proxy that serves us under a path of its own too
+        location = (request.path.rsplit("/", 1)[-1] or "./") + ("?" + urlencode(rest) if rest else "")
         response = web.HTTPFound(location)
         response.set_cookie(self.access.cookie_name(self._get_port()), self.access.cookie_value(),
                             path="/", httponly=True, samesite="Strict", secure=request.secure)
@@ -222,7 +223,9 @@ class Guard:
         if not self.access.origin_allowed(request.headers.get("Origin"), request.host):
             return web.json_response({"error": "request from another origin refused"}, status=403)
         teacher = self._is_teacher(request)
-        return web.json_response({"sessionURL": "ws://use_host/ws",
+        prefix = forwarded_prefix(request.headers.get("X-Forwarded-Prefix"))
+        # trame's client puts the page's host (and ws/wss) in place of use_host, and lower-cases it
+        return web.json_response({"sessionURL": f"ws://use_host{prefix}/ws",
                                   "secret": self.access.secret_for(teacher=teacher)},
                                  headers={"Cache-Control": "no-store"})
 

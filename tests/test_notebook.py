@@ -1,0 +1,174 @@
+"""``ex.show()`` in a real Jupyter kernel (issue 14, item 4), seen in headless Chromium.
+
+The kernel (ipykernel on this interpreter, run by nbclient: :mod:`notebook_kernel`) runs
+``v = ex.show(…)``; the cell's HTML output is put into a page served from another loopback port,
+as a notebook server would show it, so the explorer runs in an iframe of another origin (the same
+site) through its guard: the token, the HttpOnly SameSite=Strict cookie, the Origin check.  The
+page in the iframe must paint both views and follow ``v.scene = …`` from the kernel; the kernel
+must read what the page changed; ``v.close()`` must stop the server.
+"""
+
+from __future__ import annotations
+
+import http.server
+import io
+import re
+import socket
+import threading
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+from notebook_kernel import Kernel, html_outputs
+from PIL import Image
+
+from explorer.web.notebook import HEIGHT_RANGE, frame_url, show
+
+pytestmark = pytest.mark.browser
+
+SRC = re.compile(r'<iframe id="[\w-]+" src="(http://127\.0\.0\.1:(\d+)/\?token=[\w.~-]+)"')
+
+#: Every view shows a complete image that is the page's latest frame (the views' own class).
+PAINTED = """() => { const s = window.trame && window.trame.state;
+  const imgs = Array.from(document.querySelectorAll('img.view-img'));
+  return !!s && document.documentElement.dataset.role === 'teacher' && imgs.length >= 2
+    && !s.get('busy') && !s.get('refining') && s.get('shown_param') === s.get('share_param')
+    && imgs.every(i => i.complete && i.naturalWidth > 0 && i.getBoundingClientRect().width > 50); }"""
+
+
+class HostPage:
+    """A page on its own loopback port holding the notebook cell's HTML (as JupyterLab shows it)."""
+
+    def __init__(self, body: str) -> None:
+        page = f"<!doctype html><meta charset='utf-8'><title>notebook</title><body>{body}</body>".encode()
+
+        class Handler(http.server.BaseHTTPRequestHandler):
+            def do_GET(self) -> None:  # noqa: N802 - http.server's name
+                self.send_response(200)
+                self.send_header("Content-Type", "text/html; charset=utf-8")
+                self.send_header("Content-Length", str(len(page)))
+                self.end_headers()
+                self.wfile.write(page)
+
+            def log_message(self, *_: object) -> None:
+                pass
+
+        self.server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.port = self.server.server_address[1]
+        threading.Thread(target=self.server.serve_forever, daemon=True).start()
+
+    def close(self) -> None:
+        self.server.shutdown()
+        self.server.server_close()
+
+
+@pytest.fixture(scope="module")
+def kernel(tmp_path_factory) -> Iterator[Kernel]:
+    k = Kernel(tmp_path_factory.mktemp("kernelspec"))
+    yield k
+    k.close()
+
+
+def views(frame) -> list[np.ndarray]:
+    """Each view as it is on the screen (an element screenshot), checked to be a real picture."""
+    shots = []
+    for i in range(frame.locator("img.view-img").count()):
+        view = frame.locator("img.view-img").nth(i)
+        box = view.bounding_box()
+        assert view.is_visible() and box["width"] > 50 and box["height"] > 50, box
+        shot = np.asarray(Image.open(io.BytesIO(view.screenshot())).convert("RGB")).astype(float)
+        lit = shot.sum(axis=2) > 30
+        assert shot.std() > 10 and 0.02 < lit.mean() < 0.98, "a view is blank or one colour"
+        shots.append(shot)
+    return shots
+
+
+def change_on_the_page(frame, **values) -> None:
+    """Set page values as the page's controls do, and wait until the views show the new scene."""
+    before = frame.evaluate("window.trame.state.get('share_param')")
+    frame.evaluate("values => window.trame.state.update(values)", values)
+    frame.wait_for_function(f"before => window.trame.state.get('share_param') !== before && ({PAINTED})()",
+                            arg=before, timeout=60_000)
+
+
+def open_frame(browser, html: str, host: str = "127.0.0.1"):
+    """Chromium opens the host page; returns (context, host page, the iframe's frame once painted)."""
+    page_server = HostPage(html)
+    context = browser.new_context(viewport={"width": 1400, "height": 900})
+    page = context.new_page()
+    page.goto(f"http://{host}:{page_server.port}/")
+    page.wait_for_selector("iframe")
+    handle = page.query_selector("iframe")
+    frame = handle.content_frame()
+    frame.wait_for_function(PAINTED, timeout=120_000)
+    context.on("close", lambda _: page_server.close())
+    return context, page, frame
+
+
+def test_show_in_a_kernel_paints_both_views_and_follows_the_kernel(kernel, browser, tmp_path):
+    outputs = kernel.run("import explorer as ex\n"
+                         "v = ex.show(ex.load_scene('explorer/scenes/sphere.toml'), height=720)")
+    (html,) = html_outputs(outputs)
+    src, port = SRC.search(html).groups()
+    assert 'height: 720px' in html
+    context, page, frame = open_frame(browser, html)
+    try:
+        before = views(frame)
+        assert len(before) >= 2
+        page.screenshot(path=str(tmp_path / "notebook-iframe.png"))
+        # the kernel changes the scene: the page's pixels change
+        kernel.run("s = ex.load_scene('explorer/scenes/torus_two_lights.toml')\nv.scene = s")
+        frame.wait_for_function(f"() => ({PAINTED})() && window.trame.state.get('mesh_name') === 'torus'",
+                                timeout=120_000)
+        after = views(frame)
+        page.screenshot(path=str(tmp_path / "notebook-iframe-torus.png"))
+        for a, b in zip(before, after, strict=True):
+            assert a.shape != b.shape or np.abs(a - b).mean() > 5
+        assert kernel.text("print(v.scene == s)") == "True"
+        assert "scene must be an explorer.Scene, got str" in kernel.text(
+            "try:\n    v.scene = 'torus'\nexcept ValueError as e:\n    print(e)")
+        # the page changes the scene: the kernel reads it
+        change_on_the_page(frame, ks=0.05)
+        assert kernel.text("print(v.scene.material.ks)") == "0.05"
+    finally:
+        context.close()
+    assert kernel.text("v.close(); print(v.closed, v._thread.is_alive())") == "True False"
+    with pytest.raises(OSError):
+        socket.create_connection(("127.0.0.1", int(port)), timeout=5).close()
+    assert "closed" in html_outputs(kernel.run("v"))[0]
+    assert src
+
+
+def test_a_notebook_on_localhost_gets_a_frame_on_localhost_that_can_change_the_scene(kernel, browser):
+    (html,) = html_outputs(kernel.run("import explorer as ex\nw = ex.show()"))
+    context, page, frame = open_frame(browser, html, host="localhost")
+    try:
+        assert frame.url.startswith("http://localhost:")            # the same site as the notebook
+        change_on_the_page(frame, ks=0.07)                          # a teacher's page, not a follower's
+        assert kernel.text("print(w.scene.material.ks)") == "0.07"
+    finally:
+        context.close()
+        kernel.run("w.close()")
+
+
+def test_show_names_bad_arguments():
+    low, high = HEIGHT_RANGE
+    for height in (0, -5, 12.5, True, "600", high + 1, low - 1):
+        with pytest.raises(ValueError, match=r"height must be a whole number of pixels in \[120, 4000\]"):
+            show(height=height)
+    with pytest.raises(ValueError, match="scene must be an explorer.Scene or None, got str .*load_scene"):
+        show("explorer/scenes/sphere.toml")
+
+
+def test_on_jupyterhub_the_frame_goes_through_the_server_proxy(monkeypatch):
+    monkeypatch.setenv("JUPYTERHUB_SERVICE_PREFIX", "/user/ada/")
+    assert frame_url(8123, "tok-en-value") == "/user/ada/proxy/8123/?token=tok-en-value"
+
+
+@pytest.mark.parametrize("name", ["explorer.web.notebook", "explorer.web.access"])
+def test_the_docstring_examples_hold(name):
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0
