@@ -19,7 +19,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-from notebook_kernel import Kernel, html_outputs
+from notebook_kernel import ROOT, Kernel, html_outputs, notebook_client
 from PIL import Image
 
 from explorer.web.notebook import HEIGHT_RANGE, frame_url, show
@@ -172,3 +172,32 @@ def test_the_docstring_examples_hold(name):
 
     result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)
     assert result.attempted > 0 and result.failed == 0
+
+
+# --- the classroom notebook (issue 14, item 5) ----------------------------------------------------
+
+CLASSROOM = ROOT / "lessons" / "classroom.ipynb"
+ROW = re.compile(r"\| per (face|vertex|pixel) \([^)]*\) \| ([\d.]+) \| (\d+) \| ([\d.]+) \|")
+
+
+def test_the_classroom_notebook_runs_in_a_kernel(tmp_path):
+    import nbformat
+
+    nb = nbformat.read(CLASSROOM, as_version=4)
+    nbformat.validate(nb)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert all(not c.outputs and c.execution_count is None for c in code)   # shipped clean: no old token
+    assert any("ex.show(" in c.source for c in code) and any("ex.render(" in c.source for c in code)
+    notebook_client(nb, tmp_path).execute()                   # raises on the first failing cell
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    frames = [h for h in html_outputs(outputs) if "<iframe" in h]
+    assert len(frames) == 1 and SRC.search(frames[0])
+    tables = [o.data["text/markdown"] for o in outputs if "text/markdown" in o.get("data", {})]
+    assert len(tables) == 2
+    coarse, fine = ({shading: (float(mean), int(top), float(ms)) for shading, mean, top, ms in ROW.findall(t)}
+                    for t in tables)
+    assert set(coarse) == set(fine) == {"face", "vertex", "pixel"}
+    assert all(ms > 0 for _, _, ms in [*coarse.values(), *fine.values()])
+    # the lesson's point: per pixel beats per vertex on the same coarse mesh, and a finer mesh helps
+    assert coarse["pixel"][1] < coarse["vertex"][1] and fine["vertex"][1] < coarse["vertex"][1]
+    assert any("image/png" in o.get("data", {}) for o in outputs)
