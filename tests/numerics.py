@@ -49,6 +49,12 @@ def _schlick(ks: float, cos_alpha: np.ndarray) -> np.ndarray:
         return ks + (1.0 - ks) * (1.0 - np.clip(cos_alpha, 0.0, 1.0)) ** 5
 
 
+#: What each registered reflection model means, written here from the lecture and independently
+#: of explorer.core.models: which cosine the lobe raises to h (r·v or n·h⃗) and whether Phong's
+#: W(α) replaces the constant k_s.  A model registered without an entry here fails the tests.
+MODEL_MEANINGS = {"phong": ("r·v", False), "blinn-phong": ("n·h", False), "phong-fresnel": ("r·v", True)}
+
+
 class Reference:
     """E = E_a + Σ_i (E_d,i + E_s,i)·f_att,i evaluated row by row from the vectors themselves.
 
@@ -85,6 +91,8 @@ class Reference:
             v = np.tile(_unit_rows(vd[None])[0], (k, 1))
             v_defined = np.ones(k, bool)
         h = material.shininess
+        cosine, w_alpha = MODEL_MEANINGS[model]
+        fresnel = material.fresnel or w_alpha
         for light in lights:
             if not light.enabled:
                 continue
@@ -108,7 +116,7 @@ class Reference:
             with np.errstate(under="ignore"):
                 self.diffuse_lo += np.outer(np.maximum(nl_lo, 0) * f_att, radiance * color_d * material.kd)
                 self.diffuse_hi += np.outer(np.maximum(nl_hi, 0) * f_att, radiance * color_d * material.kd)
-            if model == "phong":
+            if cosine == "r·v":
                 r = 2.0 * n * n_dot_l[:, None] - l
                 c = np.einsum("ij,ij->i", r, v)
                 c_delta = np.full(k, 1e-13)
@@ -123,7 +131,7 @@ class Reference:
                 defined_sure = v_defined & (len2 > HALFWAY_LIMIT2 + 1e-14)
                 defined_maybe = v_defined & (len2 > HALFWAY_LIMIT2 - 1e-14)
             lobe_lo, lobe_hi = _lobe(c - c_delta, h), _lobe(c + c_delta, h)
-            if material.fresnel:
+            if fresnel:
                 weight_lo, weight_hi = _schlick(material.ks, nl_hi), _schlick(material.ks, nl_lo)
                 color = radiance * color_s
             else:

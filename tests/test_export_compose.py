@@ -111,7 +111,7 @@ def test_each_panel_is_labelled_within_its_own_column() -> None:
 
 def test_panel_titles_and_shading_names_are_the_lectures() -> None:
     assert compose.panel_title("phong") == "Phong (r·v)^h"
-    assert compose.panel_title("blinn-phong") == "Blinn-Phong (n·h)^h"
+    assert compose.panel_title("blinn-phong") == "Blinn-Phong (n·h⃗)^h"
     assert compose.SHADING_NAMES == {"pixel": "per-pixel (Phong shading)",
                                      "vertex": "per-vertex (Gouraud)", "flat": "flat"}
 

@@ -9,12 +9,21 @@ import math
 
 import numpy as np
 import pytest
-from numerics import strict
+from numerics import MODEL_MEANINGS, strict
 
 import explorer as ex
+from explorer.core.models import MODELS  # every registered reflection model
 from explorer.core.shading import specular_lobe
 
-MODELS = ["phong", "blinn-phong"]
+
+def uses_r_dot_v(model: str) -> bool:
+    """The model's lobe is Phong's (r·v)^h (else Blinn's (n·h⃗)^h) — the tests' own table."""
+    return MODEL_MEANINGS[model][0] == "r·v"
+
+
+def uses_w_alpha(model: str) -> bool:
+    """W(α) replaces k_s in the model — the tests' own table."""
+    return MODEL_MEANINGS[model][1]
 N_UP = np.array([[0.0, 0.0, 1.0]])
 ORIGIN = np.zeros((1, 3))
 
@@ -48,9 +57,9 @@ def test_no_highlight_behind_the_terminator(model):
     # v = unit(−1, 0, 0.1), sees r·v ≈ 0.96 > 0 — without the guard that is a highlight
     # 0.5·0.96² ≈ 0.46 on the dark side.  Blinn: with v = n, n·h = (n·l + 1)/|l + v| > 0.
     l = np.array(at(100.0))
-    v = np.array(unit(-1.0, 0.0, 0.1)) if model == "phong" else np.array([0.0, 0.0, 1.0])
+    v = np.array(unit(-1.0, 0.0, 0.1)) if uses_r_dot_v(model) else np.array([0.0, 0.0, 1.0])
     n = np.array([0.0, 0.0, 1.0])
-    if model == "phong":
+    if uses_r_dot_v(model):
         unguarded = (2 * n * (n @ l) - l) @ v
     else:
         unguarded = n @ ((l + v) / np.linalg.norm(l + v))
@@ -86,7 +95,7 @@ def test_negative_cosine_gives_no_highlight(h, model, v_degrees):
     # v at 150°: r·v = cos 210° = −0.87; Blinn: n·h = (n·l + n·v)/|l + v| = (0.5 − 0.87)/|l + v| < 0.
     # pow(c, 2) would be positive, pow(c, 0) = 1, pow(c, 4.5) NaN — all must give 0
     l, v, n = np.array(at(60.0)), np.array(at(v_degrees)), np.array([0.0, 0.0, 1.0])
-    c = (2 * n * (n @ l) - l) @ v if model == "phong" else n @ (l + v) / np.linalg.norm(l + v)
+    c = (2 * n * (n @ l) - l) @ v if uses_r_dot_v(model) else n @ (l + v) / np.linalg.norm(l + v)
     assert n @ l > 0 and c < -0.1
     mat = SPECULAR_ONLY.with_(shininess=h)
     rgb = shade(ORIGIN, N_UP, mat, [ex.DirectionalLight(direction=tuple(-l))], view_direction=tuple(-v),
@@ -141,13 +150,17 @@ def test_zero_exponent_gives_ks_inside_and_zero_outside(model):
     rgb = shade(np.zeros_like(normals), normals, mat, [ex.DirectionalLight(direction=tuple(-l))],
                 view_direction=tuple(-v), model=model)
     n_dot_l = normals @ l
-    if model == "phong":
+    if uses_r_dot_v(model):
         c = 2 * n_dot_l * (normals @ v) - l @ v
     else:
         c = normals @ ((l + v) / np.linalg.norm(l + v))
     inside = (n_dot_l > 0) & (c > 0)
     assert 300 < inside.sum() < 2700                           # both kinds of point are there
-    assert (rgb[inside] == 0.5).all()
+    if uses_w_alpha(model):                                    # W(α) = k_s + (1 − k_s)(1 − cos α)^5
+        w = 0.5 + 0.5 * (1 - n_dot_l[inside]) ** 5
+        np.testing.assert_allclose(rgb[inside], np.repeat(w[:, None], 3, axis=1), rtol=1e-14)
+    else:
+        assert (rgb[inside] == 0.5).all()
     assert (rgb[~inside] == 0.0).all()
 
 

@@ -11,6 +11,7 @@ import pytest
 
 import explorer as ex
 import explorer.insight.lobe as lobe_module
+from explorer.core.models import MODELS, REFLECTION_MODELS
 from explorer.insight.lobe import (
     highlight_incidence_deg,
     lobe_curves,
@@ -31,12 +32,13 @@ def closed_form(theta_deg, alpha_deg, h, half=False):
 
 @pytest.mark.parametrize("alpha", [0.0, 20.0, 45.0, 70.0, -35.0])
 def test_lobes_match_the_closed_forms(alpha):
-    c = lobe_curves(ex.Material(shininess=40.0), alpha, blinn_shininess=25.0)
+    c = lobe_curves(ex.Material(shininess=40.0), alpha, shininess={"blinn-phong": 25.0})
     assert c.mirror_deg == pytest.approx(alpha, abs=1e-9)
     assert c.light == pytest.approx((-math.sin(math.radians(alpha)), 0.0, math.cos(math.radians(alpha))))
     assert c.mirror == pytest.approx((math.sin(math.radians(alpha)), 0.0, math.cos(math.radians(alpha))))
-    np.testing.assert_allclose(c.phong, closed_form(c.angles_deg, alpha, 40.0), atol=1e-12)
-    np.testing.assert_allclose(c.blinn, closed_form(c.angles_deg, alpha, 25.0, half=True), atol=1e-12)
+    np.testing.assert_allclose(c["phong"].values, closed_form(c.angles_deg, alpha, 40.0), atol=1e-12)
+    np.testing.assert_allclose(c["blinn-phong"].values, closed_form(c.angles_deg, alpha, 25.0, half=True),
+                               atol=1e-12)
     assert c.angles_deg[0] == -90.0 and c.angles_deg[-1] == 90.0
     assert np.all(np.diff(c.angles_deg) > 0)
 
@@ -45,9 +47,9 @@ def test_lobes_match_the_closed_forms(alpha):
 def test_phong_peaks_at_the_mirror_direction(alpha):
     for h in (5.0, 50.0, 500.0):
         c = lobe_curves(ex.Material(shininess=h), alpha)
-        assert c.angles_deg[np.argmax(c.phong)] == pytest.approx(alpha, abs=1e-9)
-        assert c.angles_deg[np.argmax(c.blinn)] == pytest.approx(alpha, abs=1e-9)
-        assert c.phong.max() == pytest.approx(1.0)
+        assert c.angles_deg[np.argmax(c["phong"].values)] == pytest.approx(alpha, abs=1e-9)
+        assert c.angles_deg[np.argmax(c["blinn-phong"].values)] == pytest.approx(alpha, abs=1e-9)
+        assert c["phong"].values.max() == pytest.approx(1.0)
 
 
 @pytest.mark.parametrize("h", [2.0, 10.0, 50.0, 200.0, 1000.0])
@@ -56,30 +58,31 @@ def test_half_maximum_widths(h):
     # (r·v)^h = ½ at θ − α = ±arccos(2^(−1/h)); Blinn at twice the angle: cos^h(Δ/2) = ½
     theta_half = math.degrees(math.acos(2.0 ** (-1.0 / h)))
     if 10.0 + theta_half < 90.0:
-        assert c.phong_fwhm_deg == pytest.approx(2 * theta_half, rel=1e-6)
-    assert c.blinn_fwhm_deg > c.phong_fwhm_deg                  # Blinn is wider at the same h
+        assert c["phong"].fwhm_deg == pytest.approx(2 * theta_half, rel=1e-6)
+    assert c["blinn-phong"].fwhm_deg > c["phong"].fwhm_deg                  # Blinn is wider at the same h
     if 10.0 + 2 * theta_half < 90.0:
-        assert c.blinn_fwhm_deg == pytest.approx(4 * theta_half, rel=1e-6)
-    matched = lobe_curves(ex.Material(shininess=h), 10.0, blinn_shininess=ex.matched_blinn_exponent(h))
-    assert matched.blinn_fwhm_deg == pytest.approx(matched.phong_fwhm_deg, rel=0.03)
+        assert c["blinn-phong"].fwhm_deg == pytest.approx(4 * theta_half, rel=1e-6)
+    matched = lobe_curves(ex.Material(shininess=h), 10.0,
+                          shininess={"blinn-phong": ex.matched_blinn_exponent(h)})
+    assert matched["blinn-phong"].fwhm_deg == pytest.approx(matched["phong"].fwhm_deg, rel=0.03)
 
 
 def test_width_is_cut_by_the_horizon():
     c = lobe_curves(ex.Material(shininess=1.0), 60.0)   # cos(θ − 60°) > ½ up to θ = 90°
-    assert c.phong_fwhm_deg == pytest.approx(90.0 - 0.0, abs=1e-6)
+    assert c["phong"].fwhm_deg == pytest.approx(90.0 - 0.0, abs=1e-6)
 
 
 def test_grazing_light_gives_no_lobe():
     for alpha in (90.0, -90.0):
         c = lobe_curves(ex.Material(shininess=20.0), alpha)
-        assert not c.phong.any() and not c.blinn.any()
-        assert c.phong_fwhm_deg is None and c.blinn_fwhm_deg is None
+        assert not c["phong"].values.any() and not c["blinn-phong"].values.any()
+        assert c["phong"].fwhm_deg is None and c["blinn-phong"].fwhm_deg is None
 
 
 def test_exponent_zero_is_a_step():
     c = lobe_curves(ex.Material(shininess=0.0), 20.25)     # no sample exactly on the edge (cos = 0)
     inside = np.abs(c.angles_deg - 20.25) < 90.0
-    np.testing.assert_array_equal(c.phong, np.where(inside, 1.0, 0.0))
+    np.testing.assert_array_equal(c["phong"].values, np.where(inside, 1.0, 0.0))
 
 
 def test_bad_input_is_refused():
@@ -87,8 +90,8 @@ def test_bad_input_is_refused():
         lobe_curves(ex.Material(), 120.0)
     with pytest.raises(ValueError, match="n must"):
         lobe_curves(ex.Material(), 10.0, n=2)
-    with pytest.raises(ValueError, match="blinn_shininess"):
-        lobe_curves(ex.Material(), 10.0, blinn_shininess=-1.0)
+    with pytest.raises(ValueError, match="shininess of blinn-phong"):
+        lobe_curves(ex.Material(), 10.0, shininess={"blinn-phong": -1.0})
     with pytest.raises(ValueError, match="material"):
         lobe_curves("shiny", 10.0)
     with pytest.raises(ValueError, match="width"):
@@ -105,7 +108,7 @@ def test_highlight_incidence_of_a_scene():
     assert highlight_incidence_deg(point) == pytest.approx(45.0)
     c = scene_lobe_curves(scene)
     assert c.incidence_deg == pytest.approx(30.0)
-    assert c.blinn_shininess == pytest.approx(ex.matched_blinn_exponent(30.0))
+    assert c["blinn-phong"].shininess == pytest.approx(ex.matched_blinn_exponent(30.0))
     with pytest.raises(ValueError, match="light_index"):
         highlight_incidence_deg(scene, 1)
     with pytest.raises(ValueError, match="no lights"):
@@ -125,9 +128,9 @@ def test_svg_is_wellformed_and_draws_both_lobes():
     assert root.tag == f"{SVG}svg" and root.get("viewBox") == "0 0 360 220"
     texts = ["".join(t.itertext()) for t in root.iter(f"{SVG}text")]
     assert any(t.startswith("Phong (r·v)h") for t in texts)
-    assert any(t.startswith("Blinn-Phong (n·h)h") for t in texts)
+    assert any(t.startswith("Blinn-Phong (n·h⃗)h") for t in texts)
     assert {"n", "l", "r"} <= set(texts)
-    for key in ("phong", "blinn"):
+    for key in ("phong", "blinn-phong"):
         origin, pts = _lobe_points(root, key)
         assert len(pts) == len(c.angles_deg)
         d = pts - origin
@@ -135,7 +138,7 @@ def test_svg_is_wellformed_and_draws_both_lobes():
         # the farthest point of the lobe lies along the mirror direction, measured from n (up)
         assert math.degrees(math.atan2(far[0], -far[1])) == pytest.approx(35.0, abs=0.5)
     _, phong = _lobe_points(root, "phong")
-    _, blinn = _lobe_points(root, "blinn")
+    _, blinn = _lobe_points(root, "blinn-phong")
     assert not np.allclose(phong, blinn)
 
 
@@ -156,9 +159,34 @@ def test_png_decodes():
 
 def test_dict_is_json():
     d = json.loads(json.dumps(lobe_curves(ex.Material(), 90.0).to_dict(), allow_nan=False))
-    assert d["phong_fwhm_deg"] is None and len(d["angles_deg"]) == len(d["phong"])
+    (phong, blinn) = d["lobes"]
+    assert phong["model"] == "phong" and blinn["model"] == "blinn-phong"
+    assert phong["fwhm_deg"] is None and len(d["angles_deg"]) == len(phong["values"])
 
 
 def test_docstring_examples():
     result = doctest.testmod(lobe_module)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_every_registered_model_is_plotted():
+    """Each model of the registry gets its lobe, its polygon and its legend line; Phong with W(α)
+    has Phong's lobe and names its weight W(α) = k_s + (1 − k_s)(1 − cos α)⁵ (0.07 at α = 60°)."""
+    c = lobe_curves(ex.Material(shininess=30.0, ks=0.04), 60.0, models=MODELS)
+    assert [lobe.model for lobe in c.lobes] == list(MODELS)
+    root = ET.fromstring(lobe_plot_svg(c, width=480, height=300))
+    for model in MODELS:
+        origin, pts = _lobe_points(root, model)
+        assert len(pts) == len(c.angles_deg) and np.ptp(pts[:, 1]) > 10      # drawn, not flat
+        (legend,) = [t for t in root.iter(f"{SVG}text") if t.get("class") == f"legend-{model}"]
+        assert "".join(legend.itertext()).startswith(REFLECTION_MODELS[model].title + " (")
+    np.testing.assert_array_equal(c["phong-fresnel"].values, c["phong"].values)
+    assert c["phong"].weight == 0.04
+    assert c["phong-fresnel"].weight == pytest.approx(0.04 + 0.96 * 0.5 ** 5, rel=1e-12)
+    text = "".join(next(t for t in root.iter(f"{SVG}text") if t.get("class") == "legend-phong-fresnel")
+                   .itertext())
+    assert "W(α) = 0.07" in text
+    with pytest.raises(KeyError, match="no lobe of model"):
+        lobe_curves(ex.Material(), 10.0, models=("phong",))["blinn-phong"]
+    with pytest.raises(ValueError, match="models must list different"):
+        lobe_curves(ex.Material(), 10.0, models=("phong", "phong"))

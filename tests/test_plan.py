@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 import explorer as ex
 import explorer.core.evaluate as evaluate
 from explorer.core.integrated import shade_columns
+from explorer.core.models import REFLECTION_MODELS
 
 MAT = ex.Material()
 N_UP = np.array([[0.0, 0.0, 1.0]])
@@ -107,8 +109,8 @@ def test_nothing_to_compute_is_black_and_says_so():
 def test_attenuation_modes(light, mode, scale):
     lp = plan([light]).lights[0]
     assert lp.attenuation == mode and lp.scale == scale
-    text = {"none": "no attenuation", "constant": "constant attenuation 1/c1",
-            "distance": "1/(c1+c2·d+c3·d²) per point"}[mode]
+    text = {"none": "no attenuation", "constant": "constant attenuation 1/c₁",
+            "distance": "1/(c₁ + c₂·d + c₃·d²) per point"}[mode]
     assert text in lp.describe()
 
 
@@ -155,7 +157,7 @@ def test_halfway_constant_only_for_blinn_directional_lights_and_viewer_at_infini
     if model == "phong":
         assert modes <= {"none"}
     elif constant:
-        assert modes == {"constant"} and "h constant: computed once per light (Blinn 1977)" in str(p)
+        assert modes == {"constant"} and "h⃗ constant: computed once per light (Blinn 1977)" in str(p)
     elif lights and viewer.get("eye"):
         assert modes == {"per point"}
 
@@ -208,10 +210,10 @@ def test_str_plan_is_a_readable_report():
         "model: blinn-phong; terms: E_a + E_d + E_s",
         "viewer: local, v per point",
         "specular weight: Fresnel W(α) (Schlick) instead of k_s",
-        "h = (l+v)/|l+v| per point",
-        "light 1 (point): E_d + E_s, no attenuation, h per point",
-        "light 2 (point): E_d + E_s, 1/(c1+c2·d+c3·d²) per point, h per point",
-        "light 3 (directional): E_d + E_s, no attenuation, h per point",
+        "h⃗ = (l+v)/|l+v| per point",
+        "light 1 (point): E_d + E_s, no attenuation, h⃗ per point",
+        "light 2 (point): E_d + E_s, 1/(c₁ + c₂·d + c₃·d²) per point, h⃗ per point",
+        "light 3 (directional): E_d + E_s, no attenuation, h⃗ per point",
         "light 4 (point): skipped — switched off",
     ]
     assert p.summary() == str(p).splitlines()
@@ -255,10 +257,14 @@ def test_no_per_point_halfway_when_it_is_constant(monkeypatch):
     points, normals = _scene()
     lights = [ex.DirectionalLight(), ex.DirectionalLight(direction=(1, -1, 0))]
     full = ex.shade(points, normals, MAT, lights, view_direction=(0, 0, -1), model="blinn-phong")
-    _forbid(monkeypatch, "_n_dot_halfway")
+
+    def forbidden(*args):
+        raise AssertionError("n·h⃗ per point was computed although the plan has h⃗ constant")
+    blinn = REFLECTION_MODELS["blinn-phong"]
+    monkeypatch.setitem(REFLECTION_MODELS, "blinn-phong", dataclasses.replace(blinn, cosine=forbidden))
     again = ex.shade(points, normals, MAT, lights, view_direction=(0, 0, -1), model="blinn-phong")
     assert (again == full).all()
-    with pytest.raises(AssertionError, match="_n_dot_halfway"):      # a local eye needs it per point
+    with pytest.raises(AssertionError, match="per point was computed"):   # a local eye needs it per point
         ex.shade(points, normals, MAT, lights, eye=(0, 0, 5), model="blinn-phong")
 
 

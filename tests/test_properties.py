@@ -32,12 +32,12 @@ import numpy as np
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
-from numerics import Reference, strict
+from numerics import MODEL_MEANINGS, Reference, strict
 
 import explorer as ex
 from explorer.core.integrated import shade_columns
+from explorer.core.models import MODELS  # every registered reflection model
 
-MODELS = ("phong", "blinn-phong")
 MANY = settings(max_examples=300, deadline=None)
 SOME = settings(max_examples=150, deadline=None)
 #: hard scenes hold every edge in every example, so fewer examples reach them all many times
@@ -376,7 +376,7 @@ def test_the_edges_get_their_defined_values(scene):
     if light0.kind == "point":
         at_light = (scene.points == light0.position).all(axis=1)
         assert (lit[at_light] == e_a).all()
-    if scene.model == "blinn-phong":
+    if MODEL_MEANINGS[scene.model][0] == "n·h":
         v = (np.asarray(scene.viewer["eye"]) - scene.points if "eye" in scene.viewer
              else np.broadcast_to(-np.asarray(scene.viewer["view_direction"]), scene.points.shape))
         l = (np.asarray(light0.position) - scene.points if light0.kind == "point"
@@ -399,13 +399,15 @@ def test_a_highlight_never_exceeds_its_colour(scene, h, ks):
     """E_s = I·C_s·k_s·(cos β)^h <= I·C_s·k_s exactly: cos β is clamped to <= 1 before the power,
     so the rounding that puts r·v or n·h⃗ at 1 + 2⁻⁵² on the mirror rows (n ∝ l + v) cannot give
     (1 + 2⁻⁵²)^h.  With one white light of intensity 1, C_s = 1 and no attenuation, E = k_s·lobe
-    must be <= k_s with no tolerance at all; on the mirror rows it is the full k_s (to 1e-6)."""
+    must be <= k_s with no tolerance at all; on the mirror rows it is the full k_s (to 1e-6).
+    A model with W(α) in place of k_s has the weight k_s <= W(α) <= 1: there E <= I·C_s = 1."""
     light = scene.lights[0].with_(color=(1.0, 1.0, 1.0), intensity=1.0)
     if light.kind == "point":
         light = light.with_(attenuation=(1.0, 0.0, 0.0))
     mat = ex.Material(color=(1, 1, 1), ka=0.0, kd=0.0, ks=ks, shininess=h, specular_color=(1, 1, 1))
     rgb = scene.shade(lights=[light], material=mat)
-    assert (rgb <= ks).all(), rgb.max() - ks
+    bound = 1.0 if MODEL_MEANINGS[scene.model][1] else ks
+    assert (rgb <= bound).all(), rgb.max() - bound
     mirror = np.array(scene.kinds) == "mirror"
     assert (rgb[mirror] >= ks * (1 - 1e-6)).all()
 
@@ -441,7 +443,8 @@ def test_no_surface_reflects_more_than_it_receives(scene, i_a, intensities):
     since c is clamped to <= 1.  With one light of intensity <= 1 this is the lecture's rule:
     k_a + k_d + k_s <= 1 keeps E <= 1 — no overflow.  The scene's lights become white, of
     intensity <= 1 and c1 >= 1, where they were: its mirror, terminator and opposite rows were
-    built from these very lights.
+    built from these very lights.  A model with W(α) in place of k_s has k_s <= W(α) <= 1, so
+    there the bound has 1 for k_s and the rule does not hold (near grazing light W → 1).
     """
     lights = []
     for lt, i in zip(scene.lights, intensities, strict=False):
@@ -453,10 +456,13 @@ def test_no_surface_reflects_more_than_it_receives(scene, i_a, intensities):
     amb = ex.AmbientLight(intensity=i_a)
     mat = scene.material
     rgb = scene.shade(lights=lights, ambient=amb)
-    bound = i_a * mat.ka + sum(lt.intensity for lt in lights if lt.enabled) * (mat.kd + mat.ks)
+    w_alpha = MODEL_MEANINGS[scene.model][1]
+    weight = 1.0 if w_alpha else mat.ks
+    bound = i_a * mat.ka + sum(lt.intensity for lt in lights if lt.enabled) * (mat.kd + weight)
     assert (rgb <= bound * (1 + 1e-12) + 1e-300).all()
     one = scene.shade(lights=lights[:1], ambient=amb)
-    assert (one <= 1.0 + 1e-12).all()
+    if not w_alpha:
+        assert (one <= 1.0 + 1e-12).all()
     scene.reference(lights=lights, ambient=amb).check(rgb)
 
 
@@ -495,7 +501,7 @@ def _far_from_edges(points, normals, lights, viewer, model, shininess, margin):
         l = l / np.linalg.norm(l, axis=1, keepdims=True)
         n_dot_l = np.sum(n * l, axis=1)
         keep &= np.abs(n_dot_l) > margin
-        if model == "blinn-phong":
+        if MODEL_MEANINGS[model][0] == "n·h":
             s = np.linalg.norm(l + v, axis=1)
             keep &= s > 1e-3
             c = np.sum(n * (l + v), axis=1) / np.maximum(s, 1e-3)
@@ -650,7 +656,9 @@ def test_the_terms_add_up(scene):
     removes exactly E_s, and k_a = k_d = 0 leaves exactly E_s."""
     mat = scene.material
     full = scene.shade()
-    without_spec = scene.shade(material=mat.with_(ks=0.0, fresnel=False))
+    # k_s = 0 turns E_s off — unless the model puts W(α) in its place: then no C_s does
+    without_spec = scene.shade(material=mat.with_(specular_color=(0.0, 0.0, 0.0))
+                               if MODEL_MEANINGS[scene.model][1] else mat.with_(ks=0.0, fresnel=False))
     only_spec = scene.shade(material=mat.with_(ka=0.0, kd=0.0))
     np.testing.assert_allclose(full, without_spec + only_spec, rtol=1e-12, atol=1e-300)
     ref = scene.reference()

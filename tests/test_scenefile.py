@@ -59,7 +59,7 @@ file_meshes = st.builds(lambda p, r: ex.MeshSpec(path=p, resolution=r), st.text(
                         resolutions("file"))
 view_side = st.integers(*limits.VIEW_SIDE_RANGE)
 views = st.builds(ex.ViewOptions, shading=st.sampled_from(SHADINGS),
-                  models=st.lists(st.sampled_from(MODELS), min_size=1, max_size=2).map(tuple),
+                  models=st.lists(st.sampled_from(MODELS), min_size=1, max_size=2, unique=True).map(tuple),
                   size=st.tuples(view_side, view_side),
                   display=st.sampled_from(DISPLAYS), blinn_exponent=st.sampled_from(["same", "matched"]))
 

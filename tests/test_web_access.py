@@ -51,7 +51,7 @@ def test_the_cookie_is_not_the_token():
     ({"method": "trame.trigger", "args": ["screenshot", [], {}]}, False),
     ({"method": "trame.trigger", "args": [["scene_link"], [], {}]}, False),
     ({"method": "trame.state.update", "args": [[{"key": "ks", "value": 0.5}]]}, False),
-    ({"method": "trame.force.push", "args": ["img_phong"]}, False),
+    ({"method": "trame.force.push", "args": ["img_a"]}, False),
     ({"method": "application.exit", "args": []}, False),
     ({"method": "trame.error.client", "args": ["x" * 1000]}, False),
 ])
@@ -160,7 +160,7 @@ def test_a_raw_follower_can_read_but_not_change(explorer_server):
                 await Client.open(explorer_server.url) as follower:
             await teacher.update({"ka": 0.25})
             state = (await follower.call("trame.state.get"))["state"]
-            assert state["ka"] == 0.25 and state["img_phong"] is not None
+            assert state["ka"] == 0.25 and state["img_a"] is not None
             upload = {"name": "x.stl", "content": b"x"}
             assert await follower.update({"ka": 0.9, "mesh_upload": upload}) is None
             await asyncio.sleep(0.5)
@@ -226,7 +226,7 @@ def chunk(data: bytes) -> bytes:
 @pytest.mark.parametrize("rpc", [
     {"method": "application.exit", "args": []},
     {"method": "application.exit.later", "args": [0]},
-    {"method": "trame.force.push", "args": ["img_phong"]},
+    {"method": "trame.force.push", "args": ["img_a"]},
     {"method": "trame.state.update", "args": ["ks"]},
     {"method": "trame.state.update", "args": [[{"value": 1}]]},
     {"method": "trame.state.update", "args": [[{"key": "ks", "value": 1}]], "kwargs": {"x": 1}},

@@ -39,14 +39,14 @@ SETTLED = """() => {
       || document.documentElement.dataset.layoutPending) return false;
   return s.get('shown_param') && s.get('shown_param') === s.get('share_param') && !s.get('busy')
          && !s.get('refining')
-         && ok('#img-phong', 'img_phong') && ok('#img-blinn', 'img_blinn');
+         && ok('#img-a', 'img_a') && ok('#img-b', 'img_b');
 }"""
 
 
 FACTS = """() => { const s = window.trame.state, src = id => document.querySelector(id)?.getAttribute('src');
   return {busy: s.get('busy'), error: s.get('error'), same: s.get('shown_param') === s.get('share_param'),
-          phong: src('#img-phong') === s.get('img_phong'), blinn: src('#img-blinn') === s.get('img_blinn'),
-          models: s.get('models')}; }"""
+          phong: src('#img-a') === s.get('img_a'), blinn: src('#img-b') === s.get('img_b'),
+          models: [s.get('model_a'), s.get('model_b')]}; }"""
 
 
 def settle(page, until=None, timeout: float = 60.0) -> ex.Scene:
@@ -74,7 +74,7 @@ def set_state(page, **values) -> None:
     page.evaluate("values => window.trame.state.update(values)", values)
 
 
-def pixels(page, key: str = "img_phong") -> np.ndarray:
+def pixels(page, key: str = "img_a") -> np.ndarray:
     url = state(page, key)
     assert url.startswith("data:image/jpeg;base64,")
     image = Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1])))
@@ -112,7 +112,7 @@ def page(browser, explorer_server):
 def test_page_loads_with_both_views_painted(page):
     side = state(page, "view_full")                            # the size the page shows them at
     assert side >= 420
-    for view in ("phong", "blinn"):
+    for view in ("a", "b"):
         assert page.evaluate(f"document.querySelector('#img-{view}').naturalWidth") == side
         image = pixels(page, f"img_{view}")
         assert image.shape == (side, side, 3)
@@ -131,17 +131,48 @@ def test_the_screen_shows_the_cores_pixels_at_their_size(page):
 
     side = state(page, "view_full")
     frames = render_models(shown_scene(page), window_size=(side, side))
-    for view, model in (("phong", "phong"), ("blinn", "blinn-phong")):
-        locator = page.locator(f"#img-{view}")
-        box = locator.bounding_box()
-        assert locator.is_visible() and round(box["width"]) == side and round(box["height"]) == side
-        shot = np.asarray(Image.open(io.BytesIO(locator.screenshot())).convert("RGB")).astype(int)
-        core = frames[model].to_uint8(display=BASE.view.display).astype(int)
-        h, w = core.shape[:2]
-        assert shot.shape[0] - h in (0, 1) and shot.shape[1] - w in (0, 1)   # a fractional position
-        diff = min((np.abs(shot[dy:dy + h, dx:dx + w] - core) for dy in (0, shot.shape[0] - h)
-                    for dx in (0, shot.shape[1] - w)), key=lambda d: d.mean())
-        assert diff.mean() < 2.0 and np.percentile(diff, 99.9) < 40, (view, diff.mean())
+    for view, model in (("a", "phong"), ("b", "blinn-phong")):
+        assert_screen_shows(page, view, frames[model])
+
+
+def assert_screen_shows(page, view: str, frame) -> None:
+    """The element screenshot of view ``view`` is ``frame``'s image, one screen pixel per image
+    pixel (JPEG's error allowed)."""
+    side = frame.rgb.shape[0]
+    locator = page.locator(f"#img-{view}")
+    box = locator.bounding_box()
+    assert locator.is_visible() and round(box["width"]) == side and round(box["height"]) == side
+    shot = np.asarray(Image.open(io.BytesIO(locator.screenshot())).convert("RGB")).astype(int)
+    core = frame.to_uint8(display=BASE.view.display).astype(int)
+    h, w = core.shape[:2]
+    assert shot.shape[0] - h in (0, 1) and shot.shape[1] - w in (0, 1)   # a fractional position
+    diff = min((np.abs(shot[dy:dy + h, dx:dx + w] - core) for dy in (0, shot.shape[0] - h)
+                for dx in (0, shot.shape[1] - w)), key=lambda d: d.mean())
+    assert diff.mean() < 2.0 and np.percentile(diff, 99.9) < 40, (view, diff.mean())
+
+
+def test_a_view_shows_any_registered_model_picked_in_its_menu(page):
+    """The second view's menu lists every registered model; picking Phong with W(α) there titles
+    the view with it and puts the core's frame of that model on the screen; "none" leaves one view."""
+    from explorer.core.models import REFLECTION_MODELS
+    from explorer.renderer.render import render_models
+
+    page.locator("#ctl-model_b .v-field").click()
+    options = page.get_by_role("option")
+    titles = [options.nth(i).inner_text().strip() for i in range(options.count())]
+    assert titles == [m.title for m in REFLECTION_MODELS.values()] + ["none (one view)"]
+    page.get_by_role("option", name="Phong with W(α)").click()
+    scene = settle(page, until=lambda s: s.view.models == ("phong", "phong-fresnel"))
+    assert page.inner_text("#view-b .view-title") == "Phong with W(α)"
+    assert "W(α)·(r·v)^h" in page.inner_text("#view-b .view-formula")
+    assert page.get_attribute("#img-b", "aria-label") == "Phong with W(α) view"
+    side = state(page, "view_full")
+    assert_screen_shows(page, "b", render_models(scene, window_size=(side, side))["phong-fresnel"])
+    page.locator("#ctl-model_b .v-field").click()
+    page.get_by_role("option", name="none (one view)").click()
+    settle(page, until=lambda s: s.view.models == ("phong",))
+    page.wait_for_selector("#view-b", state="detached")
+    assert page.locator("#view-a").is_visible()
 
 
 def test_keyboard_slider_changes_the_image(page):
@@ -161,31 +192,31 @@ def test_ks_zero_removes_the_highlight(page):
     page.locator("#ctl-ks [role=slider]").focus()
     page.keyboard.press("Home")
     settle(page, lambda scene: scene.material.ks == 0.0)
-    for view in ("img_phong", "img_blinn"):
+    for view in ("img_a", "img_b"):
         assert pixels(page, view)[..., 2].max() < 60
-    assert "E_s" not in page.inner_text("#plan-phong").split("\n")[0]
+    assert "E_s" not in page.inner_text("#plan-a").split("\n")[0]
 
 
 def test_drag_rotates_both_views(page):
-    phong, blinn = pixels(page), pixels(page, "img_blinn")
-    drag(page, "#img-phong")
+    phong, blinn = pixels(page), pixels(page, "img_b")
+    drag(page, "#img-a")
     camera = settle(page, lambda scene: scene.camera != BASE.camera).camera
     assert camera != BASE.camera
     assert np.linalg.norm(camera.position) == pytest.approx(np.linalg.norm(BASE.camera.position))
-    assert not np.array_equal(pixels(page), phong) and not np.array_equal(pixels(page, "img_blinn"), blinn)
+    assert not np.array_equal(pixels(page), phong) and not np.array_equal(pixels(page, "img_b"), blinn)
     assert state(page, "probe") is None                        # a drag is not a click
 
 
 def test_wheel_zooms_in(page):
     covered = (pixels(page).sum(axis=2) > 30).sum()
-    page.locator("#img-blinn").hover()
+    page.locator("#img-b").hover()
     page.mouse.wheel(0, -400)
     distance = np.linalg.norm(settle(page, lambda scene: scene.camera != BASE.camera).camera.position)
     assert distance < np.linalg.norm(BASE.camera.position)
     assert (pixels(page).sum(axis=2) > 30).sum() > 1.3 * covered
     # keyboard alone: a focused view orbits with the arrow keys, 0 resets the camera
     zoomed = shown_scene(page).camera
-    page.focus("#img-phong")
+    page.focus("#img-a")
     page.keyboard.press("ArrowLeft")
     turned = settle(page, lambda scene: scene.camera != zoomed).camera
     assert np.linalg.norm(turned.position) == pytest.approx(distance)
@@ -205,7 +236,7 @@ def test_adding_a_light_changes_the_image(page):
 
 
 def test_probe_numbers_match_the_core(page):
-    box = page.locator("#img-phong").bounding_box()
+    box = page.locator("#img-a").bounding_box()
     page.mouse.click(box["x"] + 0.55 * box["width"], box["y"] + 0.4 * box["height"])
     page.wait_for_selector("#probe-table")
     probe = state(page, "probe")
@@ -285,11 +316,11 @@ def test_garbage_state_is_refused_with_a_message(page):
 
 
 def test_projector_mode_folds_the_controls_and_widens_the_views(page):
-    width = page.locator("#img-phong").bounding_box()["width"]
+    width = page.locator("#img-a").bounding_box()["width"]
     page.click("#projector-toggle")
     page.wait_for_function("() => window.trame.state.get('projector') === true")
     settle(page)
-    views = page.locator("#img-phong").bounding_box()
+    views = page.locator("#img-a").bounding_box()
     assert views["width"] > 1.25 * width
     assert page.locator(".view-title").first.evaluate("e => parseFloat(getComputedStyle(e).fontSize)") >= 32
     assert not page.locator("#drawer").is_visible() or page.locator("#drawer").bounding_box()["x"] < -100
@@ -330,7 +361,7 @@ def test_a_lesson_opens_and_its_task_is_marked_done_with_the_sliders(page):
     page.click("#projector-toggle")                           # the class sees the lesson too
     page.wait_for_function("() => window.trame.state.get('projector') === true")
     settle(page)
-    lesson, views = page.locator("#lesson").bounding_box(), page.locator("#img-phong").bounding_box()
+    lesson, views = page.locator("#lesson").bounding_box(), page.locator("#img-a").bounding_box()
     width, height = page.viewport_size["width"], page.viewport_size["height"]
     assert lesson is not None and lesson["x"] >= views["x"] + views["width"]   # beside the views,
     assert lesson["x"] + lesson["width"] <= width and lesson["y"] < 0.3 * height  # on the first screen
@@ -372,25 +403,25 @@ def follower(browser, explorer_server, page):
     pg = context.new_page()
     pg.goto(explorer_server.url)
     pg.wait_for_function("() => document.documentElement.dataset.role === 'follower' && window.trame "
-                         "&& window.trame.state && window.trame.state.get('img_phong')")
+                         "&& window.trame.state && window.trame.state.get('img_a')")
     yield pg
     context.close()
 
 
 def same_frame(follower, page) -> None:
     """Wait until the follower's views show exactly the teacher's frames (same JPEG data URLs)."""
-    want = {key: state(page, key) for key in ("img_phong", "img_blinn", "shown_param")}
+    want = {key: state(page, key) for key in ("img_a", "img_b", "shown_param")}
     follower.wait_for_function(
         """want => { const s = window.trame.state, src = id => document.querySelector(id).getAttribute('src');
-          return s.get('shown_param') === want.shown_param && src('#img-phong') === want.img_phong
-                 && src('#img-blinn') === want.img_blinn; }""", arg=want, timeout=30_000)
+          return s.get('shown_param') === want.shown_param && src('#img-a') === want.img_a
+                 && src('#img-b') === want.img_b; }""", arg=want, timeout=30_000)
 
 
 def test_a_follower_sees_the_teachers_frames_and_cannot_change_them(page, follower, tmp_path):
     set_state(page, ks=0.8)
     shown = settle(page, lambda scene: scene.material.ks == 0.8)
     same_frame(follower, page)
-    for view in ("#img-phong", "#img-blinn"):                  # painted and on screen, at full size
+    for view in ("#img-a", "#img-b"):                  # painted and on screen, at full size
         box = follower.locator(view).bounding_box()
         assert box["width"] >= 400 and box["height"] >= 400 and follower.locator(view).is_visible()
         natural = follower.evaluate(f"document.querySelector('{view}').naturalWidth")
@@ -408,7 +439,7 @@ def test_a_follower_sees_the_teachers_frames_and_cannot_change_them(page, follow
     for _ in range(5):
         follower.keyboard.press("ArrowRight")
     follower.locator("#add-light").dispatch_event("click")    # the CSS keeps pointers off: force it
-    drag(follower, "#img-phong")
+    drag(follower, "#img-a")
     follower.mouse.wheel(0, -400)
     import pyvista as pv
 
@@ -515,7 +546,7 @@ def test_the_cards_show_their_plots_and_the_difference_view(page):
 
 
 def test_save_scene_downloads_the_shown_scene_and_reset_camera_brings_it_home(page, tmp_path):
-    drag(page, "#img-phong")
+    drag(page, "#img-a")
     moved = settle(page, lambda scene: scene.camera != BASE.camera)
     with page.expect_download() as download:
         page.click("#save-scene")

@@ -42,7 +42,7 @@ class Recorder:
 
     def frames(self) -> list[tuple[int, bool]]:
         """(view_full side, refining) of each frame published, and the natural sizes seen."""
-        return [(u["view_w"], u["refining"]) for u in self.log if "img_phong" in u]
+        return [(u["view_w"], u["refining"]) for u in self.log if "img_a" in u]
 
     def settle(self) -> dict:
         assert self.session.worker.wait_idle(60)
@@ -110,12 +110,12 @@ def test_moving_renders_at_most_512_then_refines_to_the_full_size(rec):
 def test_a_probe_stays_on_its_spot_when_the_frame_size_changes(rec):
     rec.session.set_fit([200, 200], 1024)
     rec.settle()
-    probe = rec.session.probe("phong", 100, 60)["probe"]
+    probe = rec.session.probe("a", 100, 60)["probe"]
     assert (probe["row"], probe["col"]) == (100, 60)
     rec.session.set_fit([400, 400], 1024)
     values = rec.settle()
     assert (values["probe"]["row"], values["probe"]["col"]) == (201, 121)   # the same spot, 2× the pixels
-    assert "error" in rec.session.probe("phong", 400, 0)                    # outside the shown frame
+    assert "error" in rec.session.probe("a", 400, 0)                    # outside the shown frame
 
 
 def test_the_screenshot_embeds_the_size_of_its_pixels(rec, tmp_path):
@@ -132,8 +132,8 @@ def test_the_screenshot_embeds_the_size_of_its_pixels(rec, tmp_path):
 
 def test_warm_up_renders_every_shading_without_publishing_frames(rec):
     rec.session.worker.call(rec.session.warm_up).result(timeout=120)
-    assert not any("img_phong" in u for u in rec.log)
+    assert not any("img_a" in u for u in rec.log)
     counters = rec.session._renderer.counters
     assert counters["shade"] >= 6                       # 3 shadings × 2 models
     rec.session.request_render()
-    assert rec.settle()["img_phong"].startswith("data:image/jpeg;base64,")
+    assert rec.settle()["img_a"].startswith("data:image/jpeg;base64,")

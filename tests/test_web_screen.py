@@ -132,10 +132,10 @@ def test_every_app_bar_button_shows_its_glyph_and_nothing_covers_the_app_bar(ope
 def test_both_views_fill_the_first_screen_and_are_never_upscaled(open_page, width, height, least):
     page = open_page(width, height)
     boxes = assert_views_on_screen(page, least)
-    assert [b["id"] for b in boxes] == ["img-phong", "img-blinn"]
-    for key in ("img_phong", "img_blinn"):
+    assert [b["id"] for b in boxes] == ["img-a", "img-b"]
+    for key in ("img_a", "img_b"):
         assert pixels(page, key).shape == (state(page, "view_full"),) * 2 + (3,)
-    for view in ("phong", "blinn"):                             # the timing line too
+    for view in ("a", "b"):                                     # the timing line too
         assert page.locator(f"#time-{view}").bounding_box()["y"] < height
 
 
@@ -209,7 +209,7 @@ def test_every_slider_is_named_by_its_symbol_and_one_arrow_key_changes_its_view(
     assert page.get_attribute("#ctl-h [role=slider]", "aria-valuetext") == "h = 50"
     assert page.get_attribute("#ctl-kd [role=slider]", "aria-label") == "k_d, diffuse coefficient"
     assert page.get_attribute("#ctl-h [role=slider]", "aria-label") == "h, highlight exponent"
-    for view, name in (("phong", "Phong view"), ("blinn", "Blinn-Phong view")):
+    for view, name in (("a", "Phong view"), ("b", "Blinn-Phong view")):
         assert page.get_attribute(f"#img-{view}", "aria-label") == name
         assert "orbit" in page.inner_text("#" + page.get_attribute(f"#img-{view}", "aria-describedby"))
     for s in sliders:
@@ -242,18 +242,18 @@ def test_tab_reaches_every_control_with_a_visible_focus_ring_and_the_probe_works
                     ring: s.outlineStyle !== 'none' && parseFloat(s.outlineWidth) >= 2}; }""")
         seen.append(info["id"])
         rings.append(info)
-        if info["id"] == "img-blinn":
+        if info["id"] == "img-b":
             break
-    for wanted in (*TOOLBAR, "ctl-kd", "ctl-h", "img-phong", "img-blinn"):
+    for wanted in (*TOOLBAR, "ctl-kd", "ctl-h", "img-a", "img-b"):
         assert wanted in seen, f"Tab never reached #{wanted}"
     assert [r for r in rings if not r["ring"] and r["tag"] != "BODY"] == []
     # the probe from the keyboard: Enter on a focused view probes its middle, Shift + arrows move it
-    page.focus("#img-phong")
+    page.focus("#img-a")
     page.keyboard.press("Enter")
     page.wait_for_selector("#probe-table")
     side = state(page, "view_full")
     probe = state(page, "probe")
-    assert (probe["row"], probe["col"]) == (side // 2, side // 2) and probe["view"] == "phong"
+    assert (probe["row"], probe["col"]) == (side // 2, side // 2) and probe["view"] == "a"
     page.keyboard.press("Shift+ArrowRight")
     page.wait_for_function("c => window.trame.state.get('probe').col > c", arg=probe["col"])
     assert state(page, "probe")["col"] == side // 2 + round(side / 32)
@@ -304,8 +304,8 @@ def test_the_first_visitor_does_not_wait_for_the_compiler(browser, monkeypatch, 
         # the compiler takes seconds with a cold cache: the page connects meanwhile and says so
         page.wait_for_selector("#busy-message:has-text('warming up')", timeout=60_000)
         page.wait_for_function("() => window.trame && window.trame.state "
-                               "&& window.trame.state.get('time_phong')", timeout=120_000)
-        first = state(page, "time_phong")                      # the first frame this visitor sees
+                               "&& window.trame.state.get('time_a')", timeout=120_000)
+        first = state(page, "time_a")                      # the first frame this visitor sees
         settle(page)
         total = float(re.search(r"total ([\d.]+) ms", first)[1])
         assert total < 600, first                  # without the warm-up: ~3 s (numba compiling)

@@ -44,7 +44,7 @@ class Page:
         assert self.session.worker.wait_idle(60)
         return self.values
 
-    def pixels(self, key="img_phong") -> np.ndarray:
+    def pixels(self, key="img_a") -> np.ndarray:
         url = self.settle()[key]
         assert url.startswith("data:image/jpeg;base64,")
         return np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGB"))
@@ -72,14 +72,14 @@ def test_garbage_is_refused_the_scene_kept_and_the_controls_restored(page):
 def test_a_slider_change_renders_new_views_and_clears_the_error(page):
     page.change(ks="lots")
     old = page.pixels()
-    assert any("E_s" in line for line in page.values["plan_phong"])     # k_s > 0: the plan has E_s
+    assert any("E_s" in line for line in page.values["plan_a"])     # k_s > 0: the plan has E_s
     updates = page.change(ks=0.0)
     assert updates["error"] == ""
     assert page.session.scene.material.ks == 0.0
     assert not np.array_equal(page.pixels(), old)
-    assert page.values["time_phong"].endswith("ms") and "shade" in page.values["time_phong"]
+    assert page.values["time_a"].endswith("ms") and "shade" in page.values["time_a"]
     # k_s = 0: the shown plan drops E_s from its terms and from every light (no line names it)
-    plan_lines = page.values["plan_phong"]
+    plan_lines = page.values["plan_a"]
     assert plan_lines[0].startswith("model: phong; terms: ") and "E_d" in plan_lines[0]
     assert not any("E_s" in line for line in plan_lines), plan_lines
 
@@ -122,7 +122,7 @@ def test_orbit_zoom_reset_move_the_camera(page):
 
 def test_probe_equals_the_rendered_pixel_and_the_core(page):
     page.settle()
-    updates = page.session.probe("phong", 32, 30)
+    updates = page.session.probe("a", 32, 30)
     probe = updates["probe"]
     frame = page.session.frames["phong"]
     assert np.allclose(probe["total"], frame.rgb[32, 30], rtol=1e-9, atol=1e-12)
@@ -131,8 +131,8 @@ def test_probe_equals_the_rendered_pixel_and_the_core(page):
     expected = ex.shade(np.array([sample["point"]]), np.array([sample["normal"]]), scene.material,
                         scene.lights, ambient=scene.ambient, **scene.view_kwargs())[0]
     assert np.allclose(probe["total"], expected, rtol=1e-9)
-    assert "error" in page.session.probe("phong", 64, 0)
-    assert page.session.probe("blinn", 0, 0)["probe"]["background"]
+    assert "error" in page.session.probe("a", 64, 0)
+    assert page.session.probe("b", 0, 0)["probe"]["background"]
 
 
 def test_add_and_remove_lights(page):
@@ -398,7 +398,7 @@ HOSTILE_CALLS = [
     ("orbit", ("far", 0), "dx"), ("orbit", (0, float("nan")), "dy"), ("orbit", (10 ** 400, 0), "digits"),
     ("orbit", ([1], {}), "dx"), ("zoom", (None,), "wheel delta"), ("zoom", (True,), "wheel delta"),
     ("zoom", (float("inf"),), "wheel delta"), ("probe", ([1, 2], 0, 0), "probe view"),
-    ("probe", ("phong", 10 ** 400, 0), "probe row"), ("probe", ("phong", 0, float("nan")), "probe column"),
+    ("probe", ("a", 10 ** 400, 0), "probe row"), ("probe", ("a", 0, float("nan")), "probe column"),
     ("probe", ({"a": 1}, 0, 0), "probe view"), ("remove_light", ("0",), "light index"),
     ("remove_light", (10 ** 400,), "light index"), ("remove_light", ([0],), "light index"),
 ]

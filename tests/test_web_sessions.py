@@ -27,11 +27,11 @@ pytestmark = pytest.mark.browser
 
 IDLE = 6              # --idle-timeout: a closed page's process ends this soon too
 READY = """() => { const s = window.trame && window.trame.state;
-  if (!s || !s.get('img_phong') || s.get('busy') || s.get('refining')) return false;
+  if (!s || !s.get('img_a') || s.get('busy') || s.get('refining')) return false;
   const fit = document.documentElement.dataset.viewFit;     // rendered at the size this page measured
   if (!fit || s.get('view_fit_shown') !== fit || document.documentElement.dataset.layoutPending) return false;
-  const i = document.querySelector('#img-phong');
-  return i && i.complete && i.naturalWidth > 0 && i.getAttribute('src') === s.get('img_phong')
+  const i = document.querySelector('#img-a');
+  return i && i.complete && i.naturalWidth > 0 && i.getAttribute('src') === s.get('img_a')
          && s.get('shown_param') === s.get('share_param'); }"""
 
 
@@ -109,16 +109,16 @@ def test_the_server_prints_the_teachers_and_the_students_url(server):
 def test_two_students_get_independent_scenes(server, students):
     (_, a), (_, b) = students
     assert len(children(server.proc.pid)) == 2                 # a process each
-    b_image, b_kd = state(b, "img_phong"), state(b, "kd")
+    b_image, b_kd = state(b, "img_a"), state(b, "kd")
     thumb = a.locator("#ctl-kd [role=slider]")
     thumb.focus()
     for _ in range(10):
         a.keyboard.press("ArrowRight")
     a.wait_for_function(f"() => window.trame.state.get('kd') > {b_kd} + 0.05")
     ready(a)
-    a.wait_for_function("img => window.trame.state.get('img_phong') !== img", arg=b_image)
+    a.wait_for_function("img => window.trame.state.get('img_a') !== img", arg=b_image)
     b.wait_for_timeout(1500)                                   # time enough for a shared state to show
-    assert state(b, "kd") == b_kd and state(b, "img_phong") == b_image
+    assert state(b, "kd") == b_kd and state(b, "img_a") == b_image
 
 
 def test_a_third_student_is_told_the_class_is_full(browser, server, students):

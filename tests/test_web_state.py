@@ -54,7 +54,7 @@ def test_each_control_reaches_the_scene():
     values = state_from_scene(base) | {"ks": 0.0, "h": 7.0, "color": "#ff0000", "viewer": "infinite",
                                        "l1_azimuth": 90.0, "l1_elevation": 0.0, "shading": "flat",
                                        "mesh_resolution": 12, "n_lights": 2, "ambient_intensity": 0.0,
-                                       "models": "blinn-phong"}
+                                       "model_a": "blinn-phong", "model_b": "none"}
     scene = scene_from_state(values, base)
     assert scene.material.ks == 0.0 and scene.material.shininess == 7.0
     assert scene.material.color == (1.0, 0.0, 0.0)
@@ -96,11 +96,14 @@ GARBAGE = [
     ("n_lights", 5, "number of lights"), ("n_lights", 1.5, "number of lights"),
     ("mesh_name", "teapot2", "mesh"), ("mesh_resolution", 0, "mesh resolution"),
     ("mesh_resolution", 513, "mesh resolution (sphere)"), ("shading", "phong", "shading"),
-    ("viewer", "far", "viewer"), ("display", "hdr", "display"), ("models", "gouraud", "reflection models"),
+    ("viewer", "far", "viewer"), ("display", "hdr", "display"),
+    ("model_a", "gouraud", "first view's reflection model"),
+    ("model_b", "phong", "different reflection models"), ("model_a", "none", "first view's"),
     ("blinn_exponent", 2, "Blinn exponent"), ("size", 2000, "view size"), ("size", 8, "view size"),
     ("size", "1000x8", "view size"), ("size", [512, 512], "view size"), ("size", True, "view size"),
     ("ambient_intensity", [1], "I_a"), ("ambient_color", {"r": 1}, "ambient colour"),
-    ("mesh_name", [1, 2], "mesh"), ("models", {"a": 1}, "reflection models"), ("l0_kind", ["point"], "kind"),
+    ("mesh_name", [1, 2], "mesh"), ("model_b", {"a": 1}, "second view's reflection model"),
+    ("l0_kind", ["point"], "kind"),
     ("ks", 10 ** 400, "k_s"), ("l0_distance", 10001.0, "light 1 distance d"),
     ("n_lights", 10 ** 30, "lights"),
 ]

@@ -30,12 +30,12 @@ SETTLED_JS = """() => { const s = window.trame && window.trame.state;
   const role = document.documentElement.dataset.role, fit = document.documentElement.dataset.viewFit;
   if (!role || (role === 'teacher' && (!fit || s.get('view_fit_shown') !== fit))
       || document.documentElement.dataset.layoutPending) return false;
-  return ['#img-phong', '#img-blinn'].every(id => { const i = document.querySelector(id);
-    return !i || (i.complete && i.naturalWidth > 0 && i.getAttribute('src') === s.get(id === '#img-phong'
-      ? 'img_phong' : 'img_blinn') && i.naturalWidth === s.get('view_full')); }); }"""
+  return ['#img-a', '#img-b'].every(id => { const i = document.querySelector(id);
+    return !i || (i.complete && i.naturalWidth > 0 && i.getAttribute('src') === s.get(id === '#img-a'
+      ? 'img_a' : 'img_b') && i.naturalWidth === s.get('view_full')); }); }"""
 
 #: Where the views are on the screen (CSS pixels) and how many pixels their images have.
-BOXES_JS = """() => ['#img-phong', '#img-blinn', '#img-diff'].map(id => document.querySelector(id))
+BOXES_JS = """() => ['#img-a', '#img-b', '#img-diff'].map(id => document.querySelector(id))
   .filter(Boolean).map(i => { const r = i.getBoundingClientRect();
     return {id: i.id, x: r.x, y: r.y, width: r.width, height: r.height, natural: i.naturalWidth}; })"""
 
@@ -71,7 +71,7 @@ def lesson(page: Any) -> None:
 
 
 def probe(page: Any) -> None:
-    box = page.locator("#img-phong").bounding_box()
+    box = page.locator("#img-a").bounding_box()
     page.mouse.click(box["x"] + 0.42 * box["width"], box["y"] + 0.38 * box["height"])
     page.wait_for_selector("#probe-table")
     page.wait_for_function("() => window.trame.state.get('formula_note').includes('numbers of pixel')")
@@ -80,6 +80,14 @@ def probe(page: Any) -> None:
 def difference(page: Any) -> None:
     page.evaluate("window.trame.state.set('show_diff', true)")
     page.wait_for_selector("#img-diff")
+
+
+def fresnel_model(page: Any) -> None:
+    """Phong beside Phong with W(α), the view menus open in the drawer, at grazing light."""
+    page.evaluate("window.trame.state.update({open_panels: ['display'], l0_elevation: 5, fresnel: false})")
+    page.locator("#ctl-model_b .v-field").click()
+    page.get_by_role("option", name="Phong with W(α)").click()
+    page.wait_for_function("() => window.trame.state.get('model_b') === 'phong-fresnel'")
 
 
 def four_lights(page: Any) -> None:
@@ -100,7 +108,11 @@ SHOTS: tuple[Shot, ...] = (
     Shot("lesson-1366x768", 1366, 768, lesson), Shot("lesson-projector-1920x1080", 1920, 1080,
                                                        lambda page: (lesson(page), projector(page))),
     Shot("probe-1366x768", 1366, 768, probe), Shot("difference-1920x1080", 1920, 1080, difference),
-    Shot("four-lights-1920x1080", 1920, 1080, four_lights), Shot("error-1366x768", 1366, 768, error),
+    Shot("four-lights-1920x1080", 1920, 1080, four_lights),
+    Shot("fresnel-model-1366x768", 1366, 768, fresnel_model),
+    Shot("fresnel-model-1920x1080", 1920, 1080, fresnel_model),
+    Shot("fresnel-model-projector-1920x1080", 1920, 1080,
+         lambda page: (fresnel_model(page), projector(page))), Shot("error-1366x768", 1366, 768, error),
     Shot("follower-1366x768", 1366, 768, follower=True),
 )
 

@@ -59,7 +59,7 @@ DECODED_JS = """const decoded = async (a, b) => {
 # press on that slider; [null, null, name, value] sets the page state ``name`` (as typing a value)
 SLIDER_JS = """async ([control, key, name, value]) => {
   """ + DECODED_JS + """
-  const a = document.querySelector('#img-phong'), b = document.querySelector('#img-blinn');
+  const a = document.querySelector('#img-a'), b = document.querySelector('#img-b');
   const thumb = control && document.querySelector('#' + control + ' [role=slider]');
   const old = [a.getAttribute('src'), b.getAttribute('src')];
   const changed = () => a.getAttribute('src') !== old[0] && b.getAttribute('src') !== old[1];
@@ -89,7 +89,7 @@ SLIDER_JS = """async ([control, key, name, value]) => {
 # a 60 Hz drag of `moves` pointer events; → ms from release until the last camera is painted
 DRAG_JS = """async (moves) => {
   """ + DECODED_JS + """
-  const a = document.querySelector('#img-phong'), b = document.querySelector('#img-blinn');
+  const a = document.querySelector('#img-a'), b = document.querySelector('#img-b');
   const s = window.trame.state, box = a.getBoundingClientRect();
   const at = (i) => ({clientX: box.left + box.width / 2 + 3 * i, clientY: box.top + box.height / 2 + i,
                       pointerId: 1, bubbles: true, isPrimary: true, button: 0, buttons: 1});
@@ -104,8 +104,8 @@ DRAG_JS = """async (moves) => {
   // sent just before may reach the server after the question); time the first paint of it
   let target = await window.trame.trigger('scene_link');
   for (let k = 1; ; k++) {
-    if (s.get('shown_param') === target && a.getAttribute('src') === s.get('img_phong')
-        && b.getAttribute('src') === s.get('img_blinn')) {
+    if (s.get('shown_param') === target && a.getAttribute('src') === s.get('img_a')
+        && b.getAttribute('src') === s.get('img_b')) {
       await decoded(a, b);
       await new Promise(r => requestAnimationFrame(() => r()));
       const painted = performance.now();

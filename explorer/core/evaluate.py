@@ -8,13 +8,14 @@ term                       weight per point                       colour (consta
 =========================  =====================================  ===========================
 E_a                        1                                      I_a·C_d·k_a
 E_d,i (Lambert)            cos α·f_att = max(0, n·l)·f_att        I·C_d·k_d
-E_s,i (Phong or Blinn)     lobe·(W(α))·f_att                      I·C_s·k_s (I·C_s with W(α))
+E_s,i (any model)          lobe·(W(α))·f_att                      I·C_s·k_s (I·C_s with W(α))
 =========================  =====================================  ===========================
 
 so a block of points is a (terms, k) weight matrix times the (terms, 3) colours.  The weights
 are formed from scalar products only — r and h⃗ are never built (see :func:`_term_weights`) —
 in float64, following a :class:`~explorer.core.plan.ShadingPlan`: a term the plan skips is not
-computed.  Every formula and guard comes from :mod:`explorer.core.shading`, which documents them.
+computed.  Every formula and guard comes from :mod:`explorer.core.shading`, which documents them;
+the lobe's cos β from the plan's entry in :mod:`explorer.core.models`.
 
 The weights depend only on the lighting's geometry (:func:`weight_key`), never on a colour: the
 renderer keeps a frame's weights, and when only colours change it forms just the product
@@ -30,7 +31,7 @@ import numpy as np
 
 from .lights import DirectionalLight
 from .plan import ShadingPlan
-from .shading import MIN_HALFWAY_LENGTH2, TINY, ambient, attenuation, fresnel, halfway, lobe_inplace
+from .shading import TINY, ambient, attenuation, fresnel, halfway, lobe_inplace
 from .validation import Vector3
 from .vectors import CHUNK, Block, Columns, dot_columns, length_columns, normalize_columns
 
@@ -143,8 +144,8 @@ def _term_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Colum
     Only scalar products are formed per point.  With unit n, l, v:
 
     - l = (L − p)/d, so n·l = n·(L − p)/d and l·v = (L − p)·v/d  (l is never normalized)
-    - r·v = (2n(n·l) − l)·v = 2(n·l)(n·v) − l·v            (r itself is never formed)
-    - n·h⃗ = n·(l + v)/|l + v| = (n·l + n·v)/√(2 + 2 l·v)   (h⃗ itself is never formed)
+    - cos β from n·l, n·v and l·v by the model's :attr:`~explorer.core.models.ReflectionModel.cosine`
+      (r·v = 2(n·l)(n·v) − l·v, n·h⃗ = (n·l + n·v)/√(2 + 2 l·v): r and h⃗ are never formed)
 
     The geometry (n, v, l, d, n·l, f_att, the diffuse weight) is the same for every plan; only
     the specular lobe is evaluated per plan.
@@ -193,7 +194,6 @@ class _View(NamedTuple):
 
     v: Columns | Vector3          #: unit vector towards the viewer (constant at infinity)
     n_dot_v: np.ndarray
-    two_n_dot_v: np.ndarray | None   #: 2(n·v), for Phong's r·v
     defined: np.ndarray | None    #: |E − p| > 0 where the eye may sit on a point, else None
 
 
@@ -207,9 +207,7 @@ def _view(plans: Sequence[ShadingPlan], position: Columns, n: Columns) -> _View:
         ex, ey, ez = p.eye  # type: ignore[misc]
         v, v_len = normalize_columns((ex - position[0], ey - position[1], ez - position[2]))
         defined = None if v_len.min() > 0 else v_len > 0     # the eye exactly at a point
-    n_dot_v = dot_columns(n, v)
-    phong = any(q.model == "phong" for q in plans)
-    return _View(v, n_dot_v, n_dot_v * 2.0 if phong else None, defined)
+    return _View(v, dot_columns(n, v), defined)
 
 
 #: Scales a subnormal L − p (and its length) into the normal range: 2⁻¹⁰⁷⁴·2⁶⁰⁰ ≈ 10⁻¹⁴³.
@@ -252,7 +250,7 @@ def _specular_weight(p: ShadingPlan, halfway_mode: str, n: Columns, n_dot_l: np.
                      l: Columns | Vector3, inv_d: np.ndarray | None, view: _View,
                      out: np.ndarray, inside: np.ndarray | None = None,
                      l_dot_v: np.ndarray | None = None) -> None:
-    """lobe = (cos β)^h, times W(α) with Fresnel, into ``out``; cos β = r·v or n·h⃗.
+    """lobe = (cos β)^h, times W(α) with Fresnel, into ``out``; cos β from the plan's model.
 
     ``l`` is the constant unit l of a directional light (``inv_d`` None) or L − p (``inv_d`` = 1/d).
     ``inside`` (n·l > 0, overwritten) and ``l_dot_v`` (l·v, may be used up) can be passed in
@@ -268,33 +266,12 @@ def _specular_weight(p: ShadingPlan, halfway_mode: str, n: Columns, n_dot_l: np.
     else:
         if l_dot_v is None:
             l_dot_v = _l_dot_v(l, inv_d, view, n_dot_l)
-        if p.model == "phong":
-            np.multiply(n_dot_l, view.two_n_dot_v, out=out)
-            out -= l_dot_v                                    # r·v = 2(n·l)(n·v) − l·v
-        else:
-            inside &= _n_dot_halfway(n_dot_l, view.n_dot_v, l_dot_v, out=out)   # n·h⃗
+        defined = p.reflection.cosine(n_dot_l, view.n_dot_v, l_dot_v, out)   # cos β
+        if defined is not None:
+            inside &= defined                                 # e.g. h⃗ undefined: no highlight
         if view.defined is not None:
             inside &= view.defined                            # v undefined: no highlight
     lobe_inplace(out, p.material.shininess, inside)
     if p.material.fresnel:
         out *= fresnel(p.material.ks, n_dot_l)                # W(α), cos α = n·l
 
-
-def _n_dot_halfway(n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarray,
-                   out: np.ndarray) -> np.ndarray:
-    """n·h⃗ = (n·l + n·v)/|l + v| with |l + v|² = 2 + 2 l·v, into ``out`` (``l_dot_v`` is used up).
-
-    Returns where h⃗ is defined, |l + v|² > :data:`MIN_HALFWAY_LENGTH2`; elsewhere the light is
-    opposite the viewer and ``out`` holds a finite value the caller masks.  As l → −v the sum
-    2 + 2 l·v cancels: n·h⃗ then carries a relative error of about 2ε/|l + v|² (ε = 2⁻⁵²) — only
-    at grazing highlights seen from behind the surface, where it does not show.
-    """
-    len2 = l_dot_v
-    len2 *= 2.0
-    len2 += 2.0                                               # |l + v|²
-    defined = len2 > MIN_HALFWAY_LENGTH2
-    np.maximum(len2, MIN_HALFWAY_LENGTH2, out=len2)
-    np.sqrt(len2, out=len2)
-    np.add(n_dot_l, n_dot_v, out=out)
-    out /= len2
-    return defined

@@ -23,19 +23,17 @@ from typing import Literal
 
 from .lights import MIN_ATTENUATION_DENOMINATOR, AmbientLight, DirectionalLight, Light, check_lights
 from .material import Material
-from .validation import MAX_COORDINATE, Vector3, check_choice, check_vector
+from .models import ReflectionModel, reflection_model
+from .validation import MAX_COORDINATE, Vector3, check_vector
 from .vectors import unit_vector
-
-MODELS: tuple[str, ...] = ("phong", "blinn-phong")
-Model = Literal["phong", "blinn-phong"]
 
 
 @dataclass(frozen=True)
 class LightPlan:
     """What one light needs.
 
-    ``attenuation``: "none" (directional light, or (1, 0, 0)), "constant" (c2 = c3 = 0, the factor
-    1/c1 folded into the intensity) or "distance" (per point).  ``halfway``: "none" (Phong),
+    ``attenuation``: "none" (directional light, or (1, 0, 0)), "constant" (c₂ = c₃ = 0, the factor
+    1/c₁ folded into the intensity) or "distance" (per point).  ``halfway``: "none" (Phong),
     "constant" (computed once) or "per point".
     """
 
@@ -51,17 +49,17 @@ class LightPlan:
     scale: float  #: 1/c1 for constant attenuation, otherwise 1
 
     def describe(self) -> str:
-        """One line for the UI, e.g. ``light 1 (point): E_d + E_s, 1/(c1+c2·d+c3·d²) per point``."""
+        """One line for the UI, e.g. ``light 1 (point): E_d + E_s, 1/(c₁ + c₂·d + c₃·d²) per point``."""
         head = f"light {self.index + 1} ({self.kind})"
         if not self.active:
             return f"{head}: skipped — {self.skipped_because}"
         terms = " + ".join(t for t, on in (("E_d", self.diffuse), ("E_s", self.specular)) if on)
         parts = [terms]
-        parts.append({"none": "no attenuation", "constant": "constant attenuation 1/c1",
-                      "distance": "1/(c1+c2·d+c3·d²) per point"}[self.attenuation])
+        parts.append({"none": "no attenuation", "constant": "constant attenuation 1/c₁",
+                      "distance": "1/(c₁ + c₂·d + c₃·d²) per point"}[self.attenuation])
         if self.specular and self.halfway != "none":
-            parts.append("h constant: computed once" if self.halfway == "constant"
-                         else "h per point")
+            parts.append("h⃗ constant: computed once" if self.halfway == "constant"
+                         else "h⃗ per point")
         return f"{head}: " + ", ".join(parts)
 
 
@@ -75,7 +73,7 @@ class ShadingPlan:
     (False, True)
     """
 
-    model: Model
+    model: str                    #: a name in :data:`~explorer.core.models.REFLECTION_MODELS`
     viewer: Literal["local", "infinite"]
     eye: Vector3 | None
     view_vector: Vector3 | None  #: v for a viewer at infinity (towards the viewer), else None
@@ -87,6 +85,11 @@ class ShadingPlan:
     material: Material
     light_sources: tuple[Light, ...]
     ambient_light: AmbientLight
+
+    @property
+    def reflection(self) -> ReflectionModel:
+        """The registry entry of :attr:`model`: its cos β, its name for people."""
+        return reflection_model(self.model)
 
     @property
     def active_lights(self) -> tuple[LightPlan, ...]:
@@ -104,9 +107,9 @@ class ShadingPlan:
                  else "viewer: local, v per point"]
         if self.fresnel and self.specular:
             lines.append("specular weight: Fresnel W(α) (Schlick) instead of k_s")
-        if self.model == "blinn-phong" and self.specular:
-            lines.append("h constant: computed once per light (Blinn 1977)"
-                         if self.halfway_constant else "h = (l+v)/|l+v| per point")
+        if self.reflection.halfway and self.specular:
+            lines.append("h⃗ constant: computed once per light (Blinn 1977)"
+                         if self.halfway_constant else "h⃗ = (l+v)/|l+v| per point")
         lines.extend(lp.describe() for lp in self.lights)
         return lines
 
@@ -130,7 +133,7 @@ def plan(material: Material, lights: Sequence[Light] | Light, *, ambient: Ambien
     >>> p.halfway_constant
     True
     >>> print(p.lights[0].describe())
-    light 1 (directional): E_d + E_s, no attenuation, h constant: computed once
+    light 1 (directional): E_d + E_s, no attenuation, h⃗ constant: computed once
     """
     if not isinstance(material, Material):
         raise ValueError(f"material must be an explorer.Material, got {material!r}")
@@ -139,17 +142,18 @@ def plan(material: Material, lights: Sequence[Light] | Light, *, ambient: Ambien
         ambient = AmbientLight()
     if not isinstance(ambient, AmbientLight):
         raise ValueError(f"ambient must be an explorer.AmbientLight, got {ambient!r}")
-    check_choice("model", model, MODELS)
+    entry = reflection_model(model)
+    material = entry.material(material)                 # W(α) for a Fresnel model
     viewer, eye, view_vector = _viewer(eye, view_direction)
     has_color = any(c > 0 for c in material.color)
-    plans = tuple(_light_plan(i, light, material, model, viewer) for i, light in enumerate(lights))
+    plans = tuple(_light_plan(i, light, material, entry, viewer) for i, light in enumerate(lights))
     active = [lp for lp in plans if lp.active]
     return ShadingPlan(
         model=model, viewer=viewer, eye=eye, view_vector=view_vector,  # type: ignore[arg-type]
         ambient=material.ka > 0 and has_color and ambient.intensity > 0 and any(
             c > 0 for c in ambient.color),
         specular=any(lp.specular for lp in active), fresnel=material.fresnel,
-        halfway_constant=model == "blinn-phong" and bool(active)
+        halfway_constant=entry.halfway and bool(active)
         and all(lp.halfway == "constant" for lp in active if lp.specular)
         and any(lp.specular for lp in active),
         lights=plans, material=material, light_sources=lights, ambient_light=ambient)
@@ -167,7 +171,8 @@ def _viewer(eye: Sequence[float] | None,
     return "infinite", None, unit_vector((-d[0], -d[1], -d[2]))
 
 
-def _light_plan(i: int, light: Light, material: Material, model: str, viewer: str) -> LightPlan:
+def _light_plan(i: int, light: Light, material: Material, model: ReflectionModel,
+                viewer: str) -> LightPlan:
     """What light ``i`` needs: skipped (and why), its terms, its attenuation and its vectors."""
     diffuse_on = material.kd > 0 and any(c > 0 for c in material.color)
     specular_on = (material.ks > 0 or material.fresnel) and any(c > 0 for c in material.specular_color)
@@ -191,7 +196,7 @@ def _light_plan(i: int, light: Light, material: Material, model: str, viewer: st
             att = "distance"
     spec = active and specular_on
     halfway: Literal["none", "constant", "per point"] = "none"
-    if spec and model == "blinn-phong":                 # l and v both constant: h⃗ once (Blinn 1977)
+    if spec and model.halfway:                          # l and v both constant: h⃗ once (Blinn 1977)
         halfway = "constant" if directional and viewer == "infinite" else "per point"
     return LightPlan(index=i, kind=light.kind, active=active, skipped_because=reason,
                      diffuse=active and diffuse_on, specular=spec, attenuation=att,

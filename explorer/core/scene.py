@@ -19,18 +19,16 @@ import numpy as np
 from .lights import AmbientLight, Light, check_scene_lights
 from .limits import check_resolution, check_scene_point, check_view_size
 from .material import Material
+from .models import MODELS, reflection_model
 from .plan import ShadingPlan, plan
-from .shading import matched_blinn_exponent
 from .validation import Vector3, check_choice, check_real, check_vector, shown
 
 Viewer = Literal["local", "infinite"]
 Shading = Literal["flat", "vertex", "pixel"]
-Model = Literal["phong", "blinn-phong"]
 Display = Literal["clamp", "tonemap"]
 
 VIEWERS: tuple[str, ...] = ("local", "infinite")
 SHADINGS: tuple[str, ...] = ("flat", "vertex", "pixel")
-MODELS: tuple[str, ...] = ("phong", "blinn-phong")
 DISPLAYS: tuple[str, ...] = ("clamp", "tonemap")
 
 #: Built-in meshes by name (see :mod:`explorer.renderer.meshes`); ``resolution`` means, per mesh:
@@ -212,7 +210,7 @@ class ViewOptions:
     """
 
     shading: Shading = "pixel"
-    models: tuple[Model, ...] = ("phong", "blinn-phong")
+    models: tuple[str, ...] = ("phong", "blinn-phong")
     size: tuple[int, int] = (512, 512)
     display: Display = "clamp"
     blinn_exponent: Literal["same", "matched"] = "same"
@@ -227,6 +225,8 @@ class ViewOptions:
             raise ValueError(f"models must list one or two of {MODELS!r}, got {shown(models)}")
         for m in models:
             check_choice("models entry", m, MODELS)
+        if len(set(models)) < len(models):
+            raise ValueError(f"models must list different models (each is shown once), got {shown(models)}")
         object.__setattr__(self, "models", tuple(models))
         object.__setattr__(self, "size", check_view_size(self.size))
 
@@ -278,18 +278,21 @@ class Scene:
         return {"view_direction": self.camera.direction}
 
     def material_for(self, model: str) -> Material:
-        """The material shaded with ``model``: for Blinn-Phong with ``view.blinn_exponent ==
-        "matched"`` the exponent is h' = :func:`~explorer.core.shading.matched_blinn_exponent` (h)
-        (the highlight as large as Phong's), otherwise the scene's own.
+        """The material shaded with ``model``: with ``view.blinn_exponent == "matched"`` a model
+        that has a :attr:`~explorer.core.models.ReflectionModel.matched_exponent` (Blinn-Phong:
+        :func:`~explorer.core.shading.matched_blinn_exponent`) uses h' instead of h (the highlight
+        as large as Phong's); a Fresnel model has W(α) (:meth:`ReflectionModel.material
+        <explorer.core.models.ReflectionModel.material>`).
 
         >>> s = Scene(material=Material(shininess=50.0), view=ViewOptions(blinn_exponent="matched"))
         >>> s.material_for("phong").shininess, round(s.material_for("blinn-phong").shininess)
         (50.0, 201)
         """
-        check_choice("model", model, MODELS)
-        if model == "blinn-phong" and self.view.blinn_exponent == "matched":
-            return self.material.with_(shininess=matched_blinn_exponent(self.material.shininess))
-        return self.material
+        entry = reflection_model(model)
+        material = entry.material(self.material)
+        if entry.matched_exponent is not None and self.view.blinn_exponent == "matched":
+            return material.with_(shininess=entry.matched_exponent(material.shininess))
+        return material
 
     def plan(self, model: str = "phong") -> ShadingPlan:
         """What shading this scene with ``model`` computes (:func:`explorer.plan` with the scene's

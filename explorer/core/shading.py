@@ -185,9 +185,6 @@ def attenuation(d: np.ndarray, c: Sequence[float]) -> np.ndarray:
     return np.reciprocal(den, out=den)
 
 
-SPECULAR_MODELS = {"phong": phong_specular, "blinn-phong": blinn_specular}
-
-
 def matched_blinn_exponent(shininess: float) -> float:
     """The Blinn-Phong exponent h' whose highlight has Phong's size, at normal incidence.
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 from typing import Any
 
 from ..core.lights import DirectionalLight, PointLight
+from ..core.models import REFLECTION_MODELS
 from ..core.scene import MeshSpec, Scene
-from ..core.shading import matched_blinn_exponent
 
 #: The three shading frequencies as the lecture names them (the panels' second line).
 SHADING_NAMES: dict[str, str] = {"pixel": "per-pixel (Phong shading)",
@@ -87,10 +87,11 @@ def _view_line(scene: Scene) -> str:
     view = scene.view
     parts = [viewer, f"shading: {SHADING_NAMES[view.shading]}",
              f"display: {DISPLAY_NAMES[view.display]}"]
-    if "blinn-phong" in view.models:
+    fitted = [m for m in view.models if REFLECTION_MODELS[m].matched_exponent is not None]
+    if fitted:                                     # Blinn-Phong: its own h′, or the same h
         h = scene.material.shininess
         if view.blinn_exponent == "matched":
-            hb = matched_blinn_exponent(h)
+            hb = REFLECTION_MODELS[fitted[0]].matched_exponent(h)  # type: ignore[misc]
             ratio = f", {hb / h:.2f} × h" if h > 0 else ""
             parts.append(f"Blinn exponent: matched, h′ = {_num(hb)}{ratio}")
         else:

@@ -20,12 +20,14 @@ from dataclasses import replace
 from typing import Any
 
 from ..core.limits import VIEW_SIDE_RANGE
-from ..core.scene import DISPLAYS, MODELS, SHADINGS
+from ..core.models import MODELS
+from ..core.scene import DISPLAYS, SHADINGS
 
 EXIT_BAD_INPUT = 2
 
-_MODEL_ALIASES = {"phong": "phong", "blinn-phong": "blinn-phong", "blinn": "blinn-phong",
-                  "blinnphong": "blinn-phong", "blinn_phong": "blinn-phong"}
+#: Every registered model by its name, and the spellings people type for Blinn-Phong.
+_MODEL_ALIASES = {**{m: m for m in MODELS}, "blinn": "blinn-phong", "blinnphong": "blinn-phong",
+                  "blinn_phong": "blinn-phong"}
 
 
 def _size(text: str) -> tuple[int, int]:

@@ -27,16 +27,15 @@ from typing import Any
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
+from ..core.models import REFLECTION_MODELS
 from ..core.scene import DISPLAYS
 from ..core.validation import check_choice
 from .caption import SHADING_NAMES, caption_for
 from .text import centred, draw_rich, fitted, load_font, wrap
 
-__all__ = ["MODEL_TITLES", "SHADING_NAMES", "CLIPPED_COLOR", "Layout", "layout", "side_by_side",
+__all__ = ["SHADING_NAMES", "CLIPPED_COLOR", "Layout", "layout", "side_by_side",
            "caption_for", "difference", "heatmap", "nice_scale", "panel_title"]
 
-#: Panel titles: the reflection model and its specular lobe ("^h" is drawn as a superscript).
-MODEL_TITLES: dict[str, str] = {"phong": "Phong (r·v)^h", "blinn-phong": "Blinn-Phong (n·h)^h"}
 
 PAGE = (255, 255, 255)
 INK = (25, 25, 30)
@@ -115,8 +114,9 @@ def layout(n_panels: int, panel_size: tuple[int, int], *, footer: bool = False,
 
 
 def panel_title(model: str) -> str:
-    """The title of a model's panel, e.g. ``"Phong (r·v)^h"``."""
-    return MODEL_TITLES.get(model, model)
+    """The title of a model's panel: its registry heading, e.g. ``"Phong (r·v)^h"`` ("^h" is
+    drawn as a superscript)."""
+    return REFLECTION_MODELS[model].heading if model in REFLECTION_MODELS else model
 
 
 # --- the difference panel ---------------------------------------------------------------------
@@ -261,7 +261,7 @@ def _shared_white(items: list[tuple[str, Any]]) -> float | None:
 
 
 def _plain(model: str) -> str:
-    return {"phong": "Phong", "blinn-phong": "Blinn-Phong"}.get(model, model)
+    return REFLECTION_MODELS[model].title if model in REFLECTION_MODELS else model
 
 
 def _paste(image: Image.Image, pixels: np.ndarray, box: tuple[int, int, int, int], scale: int) -> None:

@@ -89,12 +89,12 @@ def _math_lines(p: ShadingPlan, base_h: float | None, pr: ProbeResult | None) ->
     explicit = _explicit(p)
     if explicit != lines[0]:
         lines.append(explicit)
-    if p.model == "blinn-phong" and p.specular:
+    if p.reflection.matched_exponent is not None and p.specular:
         if base_h is not None:
             lines.append(rf"$h' = {num(mat.shininess / base_h)}\,h = {num(mat.shininess)}$"
                          " (Blinn exponent matched to Phong's highlight)")
-        if p.halfway_constant:
-            lines.append(r"$\vec{h}_i$ constant: computed once per light (Blinn 1977)")
+    if p.reflection.halfway and p.specular and p.halfway_constant:
+        lines.append(r"$\vec{h}_i$ constant: computed once per light (Blinn 1977)")
     if p.ambient:
         e_a = ambient(p.ambient_light, mat)
         lines.append(rf"$E_a = I_a\,C_d\,k_a = {rgb(p.ambient_light.radiance)}\cdot {rgb(mat.color)}"
@@ -111,8 +111,7 @@ def _math_lines(p: ShadingPlan, base_h: float | None, pr: ProbeResult | None) ->
             d = r"\infty" if lt.d is None else num(lt.d)
             known = [rf"n\cdot l_{{{i}}} = {num(lt.n_dot_l, 4)}", rf"d_{{{i}}} = {d}"]
             if lp.specular:
-                known.append(rf"r_{{{i}}}\cdot v = {num(lt.r_dot_v, 4)}" if p.model == "phong"
-                             else rf"n\cdot\vec{{h}}_{{{i}}} = {num(lt.n_dot_h, 4)}")
+                known.append(rf"{p.reflection.tex(i)} = {num(lt.cos_beta, 4)}")
             lines.append(f"light {i} ({light.kind}) at the probed point: $" + r",\ ".join(known) + "$")
         if lp.diffuse:
             lines.append(rf"$E_{{d,{i}}} = I_{{{i}}}\,C_d\,k_d\,\cos\alpha_{{{i}}} = {radiance}\cdot "
@@ -179,7 +178,7 @@ def _specular_lines(p: ShadingPlan, i: int, radiance: str, lt: Any, base_h: floa
     mat = p.material
     weight = rf"W(\alpha_{{{i}}})" if mat.fresnel else "k_s"
     weight_num = weight if mat.fresnel else num(mat.ks)
-    lobe = rf"(r_{{{i}}}\cdot v)" if p.model == "phong" else rf"(n\cdot\vec{{h}}_{{{i}}})"
+    lobe = f"({p.reflection.tex(i)})"
     exp = "h" if base_h is None else "{h'}"
     head = rf"$E_{{s,{i}}} = I_{{{i}}}\,C_s\,{weight}\,{lobe}^{exp} = {radiance}"
     lines = [head + rf"\cdot {rgb(mat.specular_color)}\cdot {weight_num}\,{lobe}^{{{num(mat.shininess)}}}$"]

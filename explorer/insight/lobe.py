@@ -1,15 +1,18 @@
-"""The specular lobes of Phong and Blinn-Phong in the plane of incidence, as numbers and as a plot.
+"""The specular lobes of the reflection models in the plane of incidence, as numbers and as a plot.
 
 In the plane of incidence (x, z) with n = (0, 0, 1), the light vector l makes the angle α with n
 (l on the left: l = (−sin α, 0, cos α)), so the mirrored light vector r = 2n(n·l) − l lies at +α.
-For a viewer at angle θ_v from n, v = (sin θ_v, 0, cos θ_v), and the two lobes are
+For a viewer at angle θ_v from n, v = (sin θ_v, 0, cos θ_v), and each registered model's lobe is
+(cos β)^h with its own cos β (:mod:`explorer.core.models`), e.g.
 
 - Phong (1975):       (r·v)^h     = cos^h(θ_v − α)
 - Blinn-Phong (1977): (n·h⃗)^h'   with h⃗ = (l + v)/|l + v|, in this plane cos^h'((θ_v − α)/2)
 
-both with the core's guards (:func:`explorer.core.shading.specular_lobe`: zero behind the lobe and
-when n·l ≤ 0).  Both peak at the mirror direction θ_v = α; Blinn's lobe is about twice as wide at
-the same exponent, and :func:`explorer.core.shading.matched_blinn_exponent` makes the widths equal.
+evaluated by the core's own scalar forms and guards (:func:`explorer.core.shading.lobe_inplace`:
+zero behind the lobe and when n·l ≤ 0).  Both peak at the mirror direction θ_v = α; Blinn's lobe
+is about twice as wide at the same exponent, and
+:func:`explorer.core.shading.matched_blinn_exponent` makes the widths equal.  The plot shows the
+lobe, peak 1; the specular weight k_s or W(α) that multiplies it is named in the legend.
 
 :func:`lobe_plot_svg` draws them as a small polar plot built from plain SVG elements (no scripts, no
 fonts to fetch); :func:`lobe_plot_png` draws them with matplotlib (imported only then).
@@ -18,6 +21,7 @@ fonts to fetch); :func:`lobe_plot_png` draws them with matplotlib (imported only
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,42 +29,66 @@ import numpy as np
 
 from ..core.lights import DirectionalLight
 from ..core.material import MAX_SHININESS, Material
+from ..core.models import MODELS, reflection_model
 from ..core.scene import Scene
-from ..core.shading import halfway, reflect, specular_lobe
+from ..core.shading import fresnel, lobe_inplace, reflect
 from ..core.validation import check_real
 from ..core.vectors import normalize
 
 NORMAL = np.array([0.0, 0.0, 1.0])
-#: Colours of the two lobes (and of the light vector) in both plots.
-PHONG_COLOR, BLINN_COLOR, LIGHT_COLOR = "#1f5fbf", "#d2452b", "#c99700"
+#: Colours of the lobes — the first view's model, the second's, … — and of the light vector.
+LOBE_COLORS, LIGHT_COLOR = ("#1f5fbf", "#d2452b", "#2a8f3a"), "#c99700"
 REFINE_SAMPLES, REFINE_STEPS = 48, 4   # half-maximum brackets: 180°/47⁴ ≈ 4e-5°, then interpolated
 
 
 @dataclass(frozen=True)
-class LobeCurves:
-    """The lobes sampled over θ_v ∈ [−90°, 90°], and where and how wide they are.
+class Lobe:
+    """One model's lobe: its exponent, values (radii of the polar plot, peak 1) and width.
 
-    ``angles_deg`` holds ``n`` uniform samples plus the mirror direction; ``phong`` and ``blinn``
-    are the lobe values (radii of the polar plot, peak 1).  ``*_fwhm_deg`` is the full width at
-    half maximum in θ_v (cut at the horizon ±90°), None when the lobe is zero (light behind).
+    ``fwhm_deg`` is the full width at half maximum in θ_v (cut at the horizon ±90°), None when the
+    lobe is zero (light behind).  ``weight`` is the factor in front of it at this incidence: k_s,
+    or W(α) for a Fresnel model.
     """
 
+    model: str
+    shininess: float
+    values: np.ndarray
+    fwhm_deg: float | None
+    weight: float
+
+    @property
+    def title(self) -> str:
+        """The model's name for people."""
+        return reflection_model(self.model).title
+
+
+@dataclass(frozen=True)
+class LobeCurves:
+    """The lobes sampled over θ_v ∈ [−90°, 90°] (``angles_deg``: ``n`` uniform samples plus the
+    mirror direction), one :class:`Lobe` per model, in the order asked for."""
+
     incidence_deg: float
-    phong_shininess: float
-    blinn_shininess: float
     angles_deg: np.ndarray
-    phong: np.ndarray
-    blinn: np.ndarray
     light: tuple[float, float, float]
     mirror: tuple[float, float, float]
     mirror_deg: float
-    phong_fwhm_deg: float | None
-    blinn_fwhm_deg: float | None
+    lobes: tuple[Lobe, ...]
+
+    def __getitem__(self, model: str) -> Lobe:
+        """The lobe of ``model``."""
+        for lobe in self.lobes:
+            if lobe.model == model:
+                return lobe
+        raise KeyError(f"no lobe of model {model!r}; these curves have "
+                       f"{', '.join(lb.model for lb in self.lobes)}")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-friendly: lists of floats, None for an undefined width."""
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else list(v) if isinstance(v, tuple) else v)
-                for k, v in self.__dict__.items()}
+        def plain(v: Any) -> Any:
+            return v.tolist() if isinstance(v, np.ndarray) else list(v) if isinstance(v, tuple) else v
+        out = {k: plain(v) for k, v in self.__dict__.items() if k != "lobes"}
+        out["lobes"] = [{k: plain(v) for k, v in lb.__dict__.items()} for lb in self.lobes]
+        return out
 
 
 def light_vector(incidence_deg: float) -> np.ndarray:
@@ -77,78 +105,90 @@ def view_vectors(angles_deg: np.ndarray) -> np.ndarray:
     return np.stack([np.sin(t), np.zeros_like(t), np.cos(t)], axis=-1)
 
 
-def lobes(l: np.ndarray, angles_deg: np.ndarray, h: float, h_blinn: float) -> tuple[np.ndarray, np.ndarray]:
-    """(r·v)^h and (n·h⃗)^h' at the view angles θ_v (any shape), by the core's reflect, halfway and
-    specular_lobe."""
-    v = view_vectors(angles_deg)
-    n_dot_l = float(NORMAL @ l)
-    r = reflect(l, NORMAL)                                     # r = 2n(n·l) − l
-    hv = halfway(np.broadcast_to(l, v.shape), v)               # h⃗ = (l + v)/|l + v|
-    return specular_lobe(v @ r, h, n_dot_l), specular_lobe(hv @ NORMAL, h_blinn, n_dot_l)
+def lobe_values(model: str, l: np.ndarray, angles_deg: np.ndarray, h: float) -> np.ndarray:
+    """(cos β)^h of ``model`` at the view angles θ_v (any shape), by the model's own cos β from
+    n·l, n·v and l·v and the core's guards (:func:`~explorer.core.shading.lobe_inplace`)."""
+    v = view_vectors(np.asarray(angles_deg, dtype=np.float64))
+    n_dot_v = np.ascontiguousarray(v[..., 2])
+    n_dot_l = np.full(n_dot_v.shape, float(NORMAL @ l))
+    out = np.empty(n_dot_v.shape)
+    defined = reflection_model(model).cosine(n_dot_l, n_dot_v, v @ l, out)
+    inside = n_dot_l > 0                                       # light behind: no highlight
+    if defined is not None:
+        inside &= defined
+    with np.errstate(under="ignore"):
+        return lobe_inplace(out, h, inside)
 
 
-def lobe_curves(material: Material, incidence_deg: float, *, blinn_shininess: float | None = None,
-                n: int = 361) -> LobeCurves:
-    """Phong's (r·v)^h and Blinn's (n·h⃗)^h' against θ_v for light at α = ``incidence_deg``.
+def lobe_curves(material: Material, incidence_deg: float, *,
+                models: Sequence[str] = ("phong", "blinn-phong"),
+                shininess: Mapping[str, float] | None = None, n: int = 361) -> LobeCurves:
+    """Each model's lobe (cos β)^h against θ_v for light at α = ``incidence_deg``.
 
-    h = ``material.shininess``; h' = ``blinn_shininess`` (default: h).
+    h = ``material.shininess``, or ``shininess[model]`` where given (e.g. Blinn's matched h').
 
     >>> import explorer as ex
     >>> c = lobe_curves(ex.Material(shininess=50), 30.0)
-    >>> round(c.mirror_deg, 6), float(c.phong.max())
+    >>> round(c.mirror_deg, 6), float(c["phong"].values.max())
     (30.0, 1.0)
-    >>> c.blinn_fwhm_deg > c.phong_fwhm_deg
+    >>> c["blinn-phong"].fwhm_deg > c["phong"].fwhm_deg
     True
     """
     if not isinstance(material, Material):
         raise ValueError(f"material must be an explorer.Material, got {material!r}")
     alpha = check_real("incidence_deg", incidence_deg, low=-90.0, high=90.0)
-    h = material.shininess
-    h_b = h if blinn_shininess is None else check_real("blinn_shininess", blinn_shininess, low=0.0,
-                                                       high=8 * MAX_SHININESS)
+    if isinstance(models, str) or not models or len(set(models)) != len(models):
+        raise ValueError(f"models must list different names of {MODELS!r}, got {models!r}")
+    entries = [reflection_model(m) for m in models]
+    exponents = dict(shininess or {})
+    for m, h in exponents.items():
+        reflection_model(m)
+        check_real(f"shininess of {m}", h, low=0.0, high=8 * MAX_SHININESS)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 3 <= n <= 100_001:
         raise ValueError(f"n must be a whole number of samples in [3, 100001], got {n!r}")
     l = light_vector(alpha)
     r = reflect(l, NORMAL)
     mirror_deg = math.degrees(math.atan2(r[0], r[2]))
     angles = np.union1d(np.linspace(-90.0, 90.0, int(n)), [mirror_deg])
-    phong, blinn = lobes(l, angles, h, h_b)
-    fwhm = _half_max_widths(l, mirror_deg, h, h_b)
-    return LobeCurves(incidence_deg=alpha, phong_shininess=h, blinn_shininess=h_b, angles_deg=angles,
-                      phong=phong, blinn=blinn, light=_vec(l), mirror=_vec(r), mirror_deg=mirror_deg,
-                      phong_fwhm_deg=fwhm[0], blinn_fwhm_deg=fwhm[1])
+    lobes = []
+    for entry in entries:
+        h = float(exponents.get(entry.name, material.shininess))
+        mat = entry.material(material)
+        weight = float(fresnel(mat.ks, np.array(l[2]))) if mat.fresnel else mat.ks
+        lobes.append(Lobe(entry.name, h, lobe_values(entry.name, l, angles, h),
+                          _half_max_width(entry.name, l, mirror_deg, h), weight))
+    return LobeCurves(incidence_deg=alpha, angles_deg=angles, light=_vec(l), mirror=_vec(r),
+                      mirror_deg=mirror_deg, lobes=tuple(lobes))
 
 
-def _half_max_widths(l: np.ndarray, mirror_deg: float, h: float,
-                     h_blinn: float) -> tuple[float | None, float | None]:
-    """Full widths at half maximum: where lobe(θ) = ½·lobe(mirror), on each side of the peak.
+def _half_max_width(model: str, l: np.ndarray, mirror_deg: float, h: float) -> float | None:
+    """Full width at half maximum: where lobe(θ) = ½·lobe(mirror), on each side of the peak.
 
-    Both lobes fall monotonically away from the mirror direction in this plane, so each crossing
+    The lobes fall monotonically away from the mirror direction in this plane, so each crossing
     is bracketed and the bracket narrowed by sampling it (REFINE_SAMPLES points, REFINE_STEPS
-    times), then linearly interpolated.  Where a lobe is still above half at the horizon, the
+    times), then linearly interpolated.  Where the lobe is still above half at the horizon, the
     horizon (±90°) bounds the width.
     """
-    peak = np.array(lobes(l, np.array([mirror_deg]), h, h_blinn))[:, 0]   # (phong, blinn)
-    half = np.repeat(peak / 2.0, 2)[:, None]
-    # brackets [inside, outside] for: left phong, right phong, left blinn, right blinn
-    inside = np.full(4, mirror_deg)
-    outside = np.array([-90.0, 90.0, -90.0, 90.0])
+    peak = float(lobe_values(model, l, np.array([mirror_deg]), h)[0])
+    if peak <= 0:
+        return None
+    half = peak / 2.0
+    inside = np.full(2, mirror_deg)                  # brackets [inside, outside]: left, right
+    outside = np.array([-90.0, 90.0])
     steps = np.linspace(0.0, 1.0, REFINE_SAMPLES)
+    rows = np.arange(2)
     for _ in range(REFINE_STEPS):
-        theta = inside[:, None] + (outside - inside)[:, None] * steps       # (4, K)
-        p, b = lobes(l, theta, h, h_blinn)
-        values = np.concatenate([p[:2], b[2:]])
+        theta = inside[:, None] + (outside - inside)[:, None] * steps       # (2, K)
+        values = lobe_values(model, l, theta, h)
         above = values >= half                          # True from the peak until the crossing
         last = np.minimum(np.sum(np.cumprod(above, axis=1), axis=1) - 1, REFINE_SAMPLES - 2)
         last = np.maximum(last, 0)
-        rows = np.arange(4)
         inside, outside = theta[rows, last], theta[rows, last + 1]
         v_in, v_out = values[rows, last], values[rows, last + 1]
     with np.errstate(invalid="ignore", divide="ignore"):
-        frac = np.clip((v_in - half[:, 0]) / (v_in - v_out), 0.0, 1.0)
-    crossing = np.where(v_out >= half[:, 0], outside, inside + np.nan_to_num(frac) * (outside - inside))
-    widths = crossing[1::2] - crossing[0::2]
-    return tuple(float(w) if pk > 0 else None for w, pk in zip(widths, peak, strict=True))  # type: ignore
+        frac = np.clip((v_in - half) / (v_in - v_out), 0.0, 1.0)
+    crossing = np.where(v_out >= half, outside, inside + np.nan_to_num(frac) * (outside - inside))
+    return float(crossing[1] - crossing[0])
 
 
 def highlight_incidence_deg(scene: Scene, light_index: int = 0) -> float:
@@ -174,10 +214,12 @@ def highlight_incidence_deg(scene: Scene, light_index: int = 0) -> float:
 
 
 def scene_lobe_curves(scene: Scene, light_index: int = 0, *, n: int = 361) -> LobeCurves:
-    """:func:`lobe_curves` for the scene's material, at :func:`highlight_incidence_deg`, with the
-    Blinn exponent the renderer uses (h, or the matched h' for ``blinn_exponent="matched"``)."""
-    return lobe_curves(scene.material, highlight_incidence_deg(scene, light_index),
-                       blinn_shininess=scene.material_for("blinn-phong").shininess, n=n)
+    """:func:`lobe_curves` of the models the scene shows, for its material at
+    :func:`highlight_incidence_deg`, each with the exponent the renderer uses (:meth:`Scene.material_for
+    <explorer.core.scene.Scene.material_for>`: h, or Blinn's matched h')."""
+    models = scene.view.models
+    return lobe_curves(scene.material, highlight_incidence_deg(scene, light_index), models=models,
+                       shininess={m: scene.material_for(m).shininess for m in models}, n=n)
 
 
 def _vec(a: np.ndarray) -> tuple[float, float, float]:
@@ -192,13 +234,13 @@ def lobe_plot_svg(curves: LobeCurves, *, width: int = 360, height: int = 220, la
     """A polar plot of both lobes as a self-contained SVG string (plain elements, inline, offline).
 
     The surface is the horizontal line, n points up, θ_v is measured from n (clockwise positive),
-    the radius is the lobe value (1 at the rim).  Draws the guide arcs ½ and 1, n, l, r, the lobes
-    in two colours and a legend "Phong (r·v)^h", "Blinn-Phong (n·h⃗)^h".
+    the radius is the lobe value (1 at the rim).  Draws the guide arcs ½ and 1, n, l, r, one lobe
+    per model in :data:`LOBE_COLORS` and a legend line per model, e.g. "Phong (r·v)^h, h = 30".
     """
     for name, value in (("width", width), ("height", height)):
         if isinstance(value, bool) or not isinstance(value, int) or not 60 <= value <= 4000:
             raise ValueError(f"{name} must be a whole number of pixels in [60, 4000], got {value!r}")
-    legend_h = 38 if labels else 0
+    legend_h = (4 + len(curves.lobes) * (max(9, min(14, width // 28)) + 5)) if labels else 0
     font = max(9, min(14, width // 28))
     margin = font // 2 + 4 if labels else 2
     # the arrows reach 1.12, their labels 1.22 of the radius: keep them inside, below the legend
@@ -212,19 +254,19 @@ def lobe_plot_svg(curves: LobeCurves, *, width: int = 360, height: int = 220, la
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
            f'viewBox="0 0 {width} {height}" role="img" font-family="sans-serif" '
            f'font-size="{font}">',
-           f"<title>Specular lobes at incidence α = {curves.incidence_deg:.1f}°: Phong (r·v)^h, "
-           f"h = {curves.phong_shininess:g}; Blinn-Phong (n·h)^h, h = {curves.blinn_shininess:g}"
-           "</title>"]
+           f"<title>Specular lobes at incidence α = {curves.incidence_deg:.1f}°: "
+           + "; ".join(f"{reflection_model(lb.model).heading}, h = {lb.shininess:g}" for lb in curves.lobes)
+           + "</title>"]
     if background:
         out.append(f'<rect width="{width}" height="{height}" fill="{_attr(background)}"/>')
     for rho in (0.5, 1.0):                                     # guide arcs
         (x0, y0), (x1, y1) = at(-90.0, rho), at(90.0, rho)
         out.append(f'<path d="M{x0:.1f},{y0:.1f} A{radius * rho:.1f},{radius * rho:.1f} 0 0 1 '
                    f'{x1:.1f},{y1:.1f}" fill="none" stroke="#bbb" stroke-dasharray="3,3"/>')
-    for key, color in (("phong", PHONG_COLOR), ("blinn", BLINN_COLOR)):
-        xs, ys = at(curves.angles_deg, getattr(curves, key))
+    for lobe, color in zip(curves.lobes, LOBE_COLORS, strict=False):
+        xs, ys = at(curves.angles_deg, lobe.values)
         pts = " ".join(f"{x:.1f},{y:.1f}" for x, y in zip(xs.tolist(), ys.tolist(), strict=True))
-        out.append(f'<polygon class="lobe-{key}" points="{cx:.1f},{cy:.1f} {pts}" fill="{color}" '
+        out.append(f'<polygon class="lobe-{lobe.model}" points="{cx:.1f},{cy:.1f} {pts}" fill="{color}" '
                    f'fill-opacity="0.18" stroke="{color}" stroke-width="1.6" stroke-linejoin="round"/>')
     out.append(f'<line x1="4" y1="{cy:.1f}" x2="{width - 4}" y2="{cy:.1f}" stroke="#444" '
                'stroke-width="2"/>')                           # the surface
@@ -273,18 +315,19 @@ def _angle_mark(at: Any, alpha: float, font: int) -> list[str]:
 
 
 def _legend(curves: LobeCurves, font: int) -> list[str]:
-    """Two legend lines with swatches; the exponent as a superscript, the half-maximum width."""
+    """A legend line per lobe with its swatch: the model, its lobe with the exponent as a
+    superscript, h, the half-maximum width, and W(α) where it replaces k_s."""
     out = []
-    for row, (key, color, name, base, h, fwhm) in enumerate((
-            ("phong", PHONG_COLOR, "Phong", "(r·v)", curves.phong_shininess, curves.phong_fwhm_deg),
-            ("blinn", BLINN_COLOR, "Blinn-Phong", "(n·h)", curves.blinn_shininess, curves.blinn_fwhm_deg))):
+    for row, (lobe, color) in enumerate(zip(curves.lobes, LOBE_COLORS, strict=False)):
+        entry = reflection_model(lobe.model)
         y = 6 + row * (font + 5)
-        width = "" if fwhm is None else f", width {fwhm:.1f}° at ½ max"
+        width = "" if lobe.fwhm_deg is None else f", width {lobe.fwhm_deg:.1f}° at ½ max"
+        weight = f", W(α) = {lobe.weight:.3g}" if entry.fresnel else ""
         out.append(f'<rect x="6" y="{y}" width="{font}" height="{font}" fill="{color}" '
                    f'fill-opacity="0.5" stroke="{color}"/>')
-        out.append(f'<text class="legend-{key}" x="{font + 11}" y="{y + font - 1}" fill="#222">'
-                   f'{name} {base}<tspan baseline-shift="super" font-size="{font - 3}">h</tspan>'
-                   f', h = {h:.3g}{width}</text>')
+        out.append(f'<text class="legend-{lobe.model}" x="{font + 11}" y="{y + font - 1}" fill="#222">'
+                   f'{entry.title} ({entry.cosine_symbol})<tspan baseline-shift="super" '
+                   f'font-size="{font - 3}">h</tspan>, h = {lobe.shininess:.3g}{width}{weight}</text>')
     return out
 
 
@@ -317,10 +360,9 @@ def lobe_plot_png(curves: LobeCurves, *, width: int = 480, height: int = 300, dp
     ax.set_ylim(0, 1.15)
     ax.set_yticks([0.5, 1.0])
     t = np.radians(curves.angles_deg)
-    for key, color, label in (
-            ("phong", PHONG_COLOR, rf"Phong $(r\cdot v)^h$, h = {curves.phong_shininess:.3g}"),
-            ("blinn", BLINN_COLOR, rf"Blinn-Phong $(n\cdot h)^h$, h = {curves.blinn_shininess:.3g}")):
-        rho = getattr(curves, key)
+    for lobe, color in zip(curves.lobes, LOBE_COLORS, strict=False):
+        entry, rho = reflection_model(lobe.model), lobe.values
+        label = f"{entry.title} $({entry.tex()})^h$, h = {lobe.shininess:.3g}"
         ax.plot(t, rho, color=color, label=label if labels else None)
         ax.fill(t, rho, color=color, alpha=0.15)
     for theta, color, name in ((0.0, "#444", "n"), (-curves.incidence_deg, LIGHT_COLOR, "l"),

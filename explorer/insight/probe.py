@@ -30,9 +30,10 @@ import numpy as np
 
 from ..core.evaluate import term_colors, term_weights
 from ..core.lights import DirectionalLight
+from ..core.models import reflection_model
 from ..core.plan import ShadingPlan
 from ..core.scene import Scene
-from ..core.shading import SPECULAR_MODELS, attenuation, fresnel, halfway, reflect, specular_lobe
+from ..core.shading import attenuation, fresnel, halfway, reflect, specular_lobe
 from ..core.validation import Vector3, check_choice, check_vector
 from ..core.vectors import normalize
 
@@ -118,9 +119,7 @@ class ProbeResult:
 
     def as_rows(self) -> list[tuple[str, str]]:
         """(symbol, value) rows for a table in the lecture's notation, e.g. ("n·l₁", "0.832")."""
-        lobe = "(r·v)^h" if self.model == "phong" else "(n·h⃗)^h"
-        rows = [("model", f"{'Phong' if self.model == 'phong' else 'Blinn-Phong'} {lobe}, "
-                          f"h = {fmt(self.shininess)}"),
+        rows = [("model", f"{reflection_model(self.model).heading}, h = {fmt(self.shininess)}"),
                 ("shading", {"point": "at a point", "pixel": "per pixel (Phong shading)",
                              "flat": "flat (per face)", "vertex": "per vertex (Gouraud)",
                              "reference": "analytic reference surface"}
@@ -171,7 +170,7 @@ def _sample_rows(s: SampleProbe, model: str, fresnel_on: bool) -> list[tuple[str
                  (f"n·l{i} = cos α{i}", f"{fmt(lp.n_dot_l)} (α{i} = {lp.incidence_deg:.1f}°)"),
                  (f"r{i} = 2n(n·l{i}) − l{i}", fmt_vec(lp.r)), (f"r{i}·v", fmt(lp.r_dot_v)),
                  (f"h⃗{i} = (l{i}+v)/|l{i}+v|", fmt_vec(lp.h)), (f"n·h⃗{i}", fmt(lp.n_dot_h)),
-                 (f"(r{i}·v)^h" if model == "phong" else f"(n·h⃗{i})^h", fmt(lp.lobe)),
+                 (f"({reflection_model(model).text(i)})^h", fmt(lp.lobe)),
                  (f"W(α{i}) = k_s + (1−k_s)(1−cos α{i})⁵" if fresnel_on else "k_s",
                   fmt(lp.specular_weight)),
                  (f"f_att,{lp.index + 1} = 1/(c1+c2·d+c3·d²)", fmt(lp.f_att)),
@@ -202,7 +201,7 @@ def scene_plan(scene: Scene, model: str = "phong") -> ShadingPlan:
     <explorer.core.scene.Scene.plan>` (with Blinn's matched exponent where the view asks for it)."""
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an explorer.Scene, got {scene!r}")
-    check_choice("model", model, SPECULAR_MODELS)
+    reflection_model(model)                               # a clear error for an unknown model
     return scene.plan(model)
 
 
@@ -306,7 +305,7 @@ def _probe_light(p: ShadingPlan, i: int, point: np.ndarray, n: np.ndarray, v: np
     r = reflect(l, n)                                          # r = 2n(n·l) − l
     hv = halfway(l, v)                                         # h⃗ = (l + v)/|l + v|
     r_dot_v, n_dot_h = float(r @ v), float(n @ hv)
-    cos_beta = r_dot_v if p.model == "phong" else n_dot_h
+    cos_beta = _cos_beta(p, n_dot_l, float(n @ v), float(l @ v))
     if not v.any():                                            # viewer at the point: v undefined
         cos_beta = 0.0
     lobe = float(specular_lobe(cos_beta, mat.shininess, n_dot_l))
@@ -319,6 +318,13 @@ def _probe_light(p: ShadingPlan, i: int, point: np.ndarray, n: np.ndarray, v: np
         n_dot_h=n_dot_h, cos_beta=cos_beta, lobe=lobe, specular_weight=float(weight),
         attenuation=lp.attenuation, f_att=f_att, diffuse_on=lp.diffuse, specular_on=lp.specular,
         E_d=_vec(e_d / f_att), E_s=_vec(e_s / f_att), contribution=_vec(e_d + e_s))
+
+
+def _cos_beta(p: ShadingPlan, n_dot_l: float, n_dot_v: float, l_dot_v: float) -> float:
+    """cos β of the plan's model (r·v, n·h⃗, …) by the core's own scalar form; 0 where undefined."""
+    out = np.empty(1)
+    defined = p.reflection.cosine(np.array([n_dot_l]), np.array([n_dot_v]), np.array([l_dot_v]), out)
+    return float(out[0]) if defined is None or defined[0] else 0.0
 
 
 def _columns(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

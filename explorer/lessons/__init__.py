@@ -31,7 +31,7 @@ from .markdown import inline_to_html as inline_html
 from .markdown import markdown_to_html
 from .markdown import markdown_to_text as plain_text
 from .model import Lesson, LessonError, LessonSet, Step, Task, TaskStatus
-from .session import LessonSession
+from .progress import LessonSession
 from .tables import apply_changes, merge
 from .tasks import evaluate_task, evaluate_tasks
 from .text import LESSON_CSS, lesson_html, step_html, tasks_html

@@ -36,7 +36,7 @@ from .fit import MAX_SIDE_ITEMS
 from .panels import Panel, attrs, icon_button, plugin_panels
 from .panels.lights import ambient_card, lights_card
 from .panels.material import material_card
-from .panels.view import display_card, files_card, mesh_card, mesh_items, viewer_card
+from .panels.view import display_card, files_card, mesh_card, mesh_items, model_items, viewer_card
 from .session import OPTION_KEYS, Session
 from .state import LIGHT_SLOTS, SCENE_KEYS, StateError
 
@@ -45,14 +45,15 @@ TITLE = "Lighting Explorer"
 
 INITIAL_STATE: dict[str, Any] = {
     "error": "", "busy": False, "busy_message": "", "projector": False, "drawer": True,
-    "img_phong": "", "img_blinn": "", "img_diff": "", "diff_bar": "", "diff_scale": 0, "diff_max": 0,
-    "time_phong": "", "time_blinn": "", "plan_phong": [], "plan_blinn": [],
-    "clipped_phong": "", "clipped_blinn": "", "frame_count": 0, "shown_param": "",
+    "img_a": "", "img_b": "", "img_diff": "", "diff_bar": "", "diff_scale": 0, "diff_max": 0,
+    "time_a": "", "time_b": "", "plan_a": [], "plan_b": [],
+    "clipped_a": "", "clipped_b": "", "frame_count": 0, "shown_param": "",
     "view_w": 512, "view_h": 512, "view_full": 512, "view_fit": None, "view_fit_shown": None,
     "refining": False,
     "max_side_items": MAX_SIDE_ITEMS, "trame__title": TITLE,
     "probe": None, "lobe_plot": "", "lobe_text": "", "formula_img": "", "formula_text": "",
     "formula_note": "", "mesh_upload": None, "scene_upload": None, "mesh_items": mesh_items(),
+    "model_items": model_items(), "model_b_items": model_items(second=True),
     "open_panels": ["material", "lights"], "follower_count": 0,
     **{f"l{i}_att_plot": "" for i in range(LIGHT_SLOTS)},
     **{f"l{i}_att_text": "" for i in range(LIGHT_SLOTS)},
@@ -70,7 +71,7 @@ def builtin_panels() -> list[Panel]:
             Panel("ambient", "Ambient light  I_a", lambda app: ambient_card(), "mdi-weather-sunny", order=30),
             Panel("mesh", "Shading & mesh", lambda app: mesh_card(), "mdi-triangle-outline", order=40),
             Panel("viewer", "Viewer & camera", lambda app: viewer_card(), "mdi-eye", order=50),
-            Panel("display", "Display & Blinn exponent", lambda app: display_card(), "mdi-monitor", order=60),
+            Panel("display", "Views & display", lambda app: display_card(), "mdi-monitor", order=60),
             Panel("files", "Screenshot, scene files, link", lambda app: files_card(), "mdi-share-variant",
                   order=70)]
 
@@ -143,7 +144,7 @@ class App(TrameApp):
 
     def _deliver(self, updates: dict[str, Any]) -> None:
         self._set(updates)
-        if "img_phong" in updates and self._listeners and self.session.frames is not None:
+        if "img_a" in updates and self._listeners and self.session.frames is not None:
             for fn in self._listeners:
                 fn(self.session.scene, self.session.frames)
 

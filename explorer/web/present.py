@@ -11,7 +11,7 @@ from __future__ import annotations
 import base64
 import io
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -96,10 +96,11 @@ def colour_bar(top: float) -> str:
 
 
 def present(frames: Mapping[str, Any], *, display: str, mark_clipped: bool, show_diff: bool,
-            keys: Mapping[str, str]) -> dict[str, Any]:
+            keys: Mapping[str, str], slots: Sequence[str] = ()) -> dict[str, Any]:
     """State updates for one render: an image, a timing line, plan lines and clipped count per view.
 
-    ``keys`` maps model → the state suffix of its view (``{"phong": "phong", "blinn-phong": "blinn"}``).
+    ``keys`` maps model → the state suffix of its view (``{"phong": "a", "blinn-phong": "b"}``);
+    ``slots``: every view's suffix — those no model uses are emptied.
     """
     first = next(iter(frames.values()))
     out: dict[str, Any] = {"view_w": int(first.rgb.shape[1]), "view_h": int(first.rgb.shape[0])}
@@ -115,8 +116,9 @@ def present(frames: Mapping[str, Any], *, display: str, mark_clipped: bool, show
             covered = int(np.count_nonzero(frame.mask))
             out[f"clipped_{key}"] = (f"{int(np.count_nonzero(frame.clipped))} of {covered} "
                                      "covered pixels clipped (some channel > 1)")
-    for model, key in keys.items():
-        if model not in frames:                       # a view the scene does not show
+    shown = {keys[m] for m in frames}
+    for key in [*keys.values(), *slots]:
+        if key not in shown:                          # a view the scene does not show
             out.update({f"img_{key}": "", f"time_{key}": "", f"plan_{key}": []})
     if show_diff and len(frames) >= 2:
         out.update(diff_view(frames))

@@ -9,8 +9,13 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-#: State suffix of each model's view.
-VIEW_KEYS = {"phong": "phong", "blinn-phong": "blinn"}
+#: The two view slots of the page, first and second: state suffixes (``img_a``, ``model_b`` …).
+VIEW_SLOTS = ("a", "b")
+
+
+def view_keys(models: Any) -> dict[str, str]:
+    """Each shown model → its view slot, in order: ``{"phong": "a", "blinn-phong": "b"}``."""
+    return dict(zip(models, VIEW_SLOTS, strict=False))
 
 
 def pixel_at(frames: Mapping[str, Any], at: tuple[str, float, float]) -> tuple[str, int, int]:
@@ -33,10 +38,11 @@ def probe_view(frames: Mapping[str, Any], model: str, row: int, col: int) -> dic
     frame = frames.get(model)
     if frame is None or row >= frame.rgb.shape[0] or col >= frame.rgb.shape[1]:
         return None
+    view = view_keys(frames)[model]
     result = probe(frame, row, col)
     if result is None:
-        return {"view": VIEW_KEYS[model], "row": row, "col": col, "background": True, "rows": []}
+        return {"view": view, "row": row, "col": col, "background": True, "rows": []}
     out = result.to_dict()
-    out.update(view=VIEW_KEYS[model], row=row, col=col, background=False,
+    out.update(view=view, row=row, col=col, background=False,
                rendered=[float(x) for x in frame.rgb[row, col]])
     return out

@@ -25,7 +25,7 @@ from .coupling import couple, h_to_slider
 from .fit import MAX_SIDES, REFINE_DELAY, check_fit, check_max_side, fitted_size, interactive_size
 from .orbit import drag, zoom
 from .plots import AttenuationPlots
-from .probing import VIEW_KEYS, pixel_at, probe_view
+from .probing import VIEW_SLOTS, pixel_at, probe_view, view_keys
 from .state import (
     LIGHT_SLOTS,
     StateError,
@@ -296,7 +296,8 @@ class Session:
         frames = self._renderer.render_models(drawn, models=scene.view.models,
                                               shading=scene.view.shading, window_size=drawn.view.size)
         updates = present.present(frames, display=scene.view.display, mark_clipped=job.show_clipped,
-                                  show_diff=job.show_diff, keys=VIEW_KEYS)
+                                  show_diff=job.show_diff, keys=view_keys(scene.view.models),
+                                  slots=VIEW_SLOTS)
         updates.update(self._plots.updates(scene))
         updates["shown_param"] = files.link_param(scene)   # which scene the views show (= share_param)
         updates["refining"] = not job.final                # a smaller frame: the full one follows
@@ -320,7 +321,7 @@ class Session:
         self.worker.when_idle(lambda: self._publish_insight(job.scene, frames, at), INSIGHT_DELAY)
 
     def _publish_insight(self, scene: Scene, frames: Mapping[str, Any], probe_at: Any) -> None:
-        from .insights import insight_updates
+        from .cards import insight_updates
 
         key = (scene, probe_at)
         if key != self._insight_key:
@@ -360,9 +361,10 @@ class Session:
     def _pixel(self, view: Any, row: Any, col: Any) -> tuple[str, float, float]:
         """(model, row, column) of a pixel of a view, checked (StateError naming what is wrong),
         as fractions of the shown frame's height and width (the pixel's centre)."""
-        models = {v: m for m, v in VIEW_KEYS.items()}
+        models = {v: m for m, v in view_keys(self.scene.view.models).items()}
         if not isinstance(view, str) or view not in models:
-            raise StateError(f"probe view must be one of {', '.join(map(repr, models))}, got {shown(view)}")
+            raise StateError(f"probe view must be one of {', '.join(map(repr, models))} (the views "
+                             f"shown), got {shown(view)}")
         w, h = self._shown_size()
         for name, value, size in (("row", row, h), ("column", col, w)):
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < size:
@@ -382,6 +384,13 @@ class Session:
         light = self.scene.lights[i]
         v = light.position if light.kind == "point" else tuple(-x for x in light.direction)
         return angles_from_vector(v)
+
+    def trim(self, keep: int = 0) -> None:
+        """Let the renderer keep only its ``keep`` most recent visibility buffers (on the render
+        thread, after the frame it may be drawing)."""
+        renderer = self._renderer
+        if renderer is not None:
+            self.worker.call(lambda: renderer.trim(keep))
 
     def close(self) -> None:
         """Stop the worker and free the renderer's VTK window (if this session made it)."""

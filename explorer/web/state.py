@@ -32,6 +32,7 @@ from ..core.limits import (
     resolution_range,
 )
 from ..core.material import MAX_SHININESS, Material
+from ..core.models import MODELS
 from ..core.scene import BUILTIN_MESHES, DISPLAYS, SHADINGS, VIEWERS, MeshSpec, Scene, ViewOptions
 from ..core.validation import shown
 from ..renderer.meshes import DEFAULT_RESOLUTION
@@ -43,9 +44,8 @@ LOCKS: tuple[str, ...] = ("off", "sum-to-one", "kd+ks-constant")
 #: Square view sizes the menu offers (pixels per side); the page accepts any size the core does.
 SIZES: tuple[int, ...] = (256, 384, 512, 640, 768)
 LIGHT_KINDS = ("point", "directional")
-#: Which reflection models are shown: both side by side, or one of them.
-MODEL_CHOICES: dict[str, tuple[str, ...]] = {"both": ("phong", "blinn-phong"), "phong": ("phong",),
-                                             "blinn-phong": ("blinn-phong",)}
+#: The second view's model may be "none": one view only.
+NO_MODEL = "none"
 BLINN_EXPONENTS = ("same", "matched")
 #: Largest distance of a point light from the origin (the core's limit).
 MAX_DISTANCE = MAX_LIGHT_DISTANCE
@@ -58,7 +58,8 @@ LABELS: dict[str, str] = {
     "h": "h (highlight exponent)", "spec_color": "C_s (highlight colour)",
     "fresnel": "Fresnel W(α)", "display": "display", "blinn_exponent": "Blinn exponent",
     "viewer": "viewer", "ambient_color": "ambient colour", "ambient_intensity": "I_a (ambient intensity)",
-    "n_lights": "number of lights", "size": "view size", "models": "reflection models shown",
+    "n_lights": "number of lights", "size": "view size", "model_a": "first view's reflection model",
+    "model_b": "second view's reflection model",
 }
 for _i in range(LIGHT_SLOTS):
     LABELS.update({
@@ -74,7 +75,7 @@ SCENE_KEYS: tuple[str, ...] = tuple(LABELS)
 #: The page's other controls (options of the view, the couplings).
 OPTION_LABELS: dict[str, str] = {"lock": "consistency lock", "h_log": "h slider (log10 h)",
                                  "show_clipped": "mark clipped pixels",
-                                 "show_diff": "difference view |Phong − Blinn-Phong|"}
+                                 "show_diff": "difference view |first − second|"}
 
 
 class StateError(ValueError):
@@ -248,7 +249,7 @@ def state_from_scene(scene: Scene) -> dict[str, Any]:
         "mesh_name": scene.mesh.name,
         "mesh_resolution": default_resolution(scene.mesh),
         "shading": view.shading, "display": view.display, "blinn_exponent": view.blinn_exponent,
-        "models": "both" if len(view.models) == 2 else view.models[0],
+        "model_a": view.models[0], "model_b": view.models[1] if len(view.models) == 2 else NO_MODEL,
         "size": size_value(view.size),
         "color": rgb_to_hex(m.color), "ka": m.ka, "kd": m.kd, "ks": m.ks, "h": m.shininess,
         "spec_color": rgb_to_hex(m.specular_color), "fresnel": m.fresnel,
@@ -338,8 +339,7 @@ def scene_from_state(values: Mapping[str, Any], base: Scene) -> Scene:
             color=base.ambient.color if _same(values, ref, "ambient_color")
             else _color(values, "ambient_color"),
             intensity=_number(values, "ambient_intensity", 0.0, MAX_INTENSITY))
-        models = base.view.models if _same(values, ref, "models") \
-            else MODEL_CHOICES[_choice(values, "models", tuple(MODEL_CHOICES))]
+        models = base.view.models if _same(values, ref, "model_a", "model_b") else _models(values)
         view = ViewOptions(shading=_choice(values, "shading", SHADINGS), models=models,
                            size=_size(values, ref, base),
                            display=_choice(values, "display", DISPLAYS),
@@ -352,6 +352,15 @@ def scene_from_state(values: Mapping[str, Any], base: Scene) -> Scene:
         raise
     except ValueError as exc:          # a check in the core itself: same message, our type
         raise StateError(str(exc)) from exc
+
+
+def _models(values: Mapping[str, Any]) -> tuple[str, ...]:
+    """(model_a,) or (model_a, model_b): registered models, different from each other."""
+    first = _choice(values, "model_a", MODELS)
+    second = _choice(values, "model_b", (*MODELS, NO_MODEL))
+    if second == first:
+        raise StateError(f"the two views must show different reflection models; both are {first!r}")
+    return (first,) if second == NO_MODEL else (first, second)
 
 
 def options_from_state(values: Mapping[str, Any], keys: Collection[str]) -> dict[str, bool]:

@@ -1,4 +1,5 @@
-"""The content area: Phong | Blinn-Phong views (and |Δ|), their readouts, and the insight cards.
+"""The content area: two views (each a reflection model of the registry) and |Δ|, their readouts,
+and the insight cards.
 
 Each view is a plain ``<img>`` bound to a JPEG data URL.  Pointer events on it are turned into
 camera moves in Python (:mod:`explorer.web.orbit`): a drag orbits both views, the wheel zooms, a
@@ -10,10 +11,23 @@ from __future__ import annotations
 from trame.widgets import html
 from trame.widgets import vuetify3 as v3
 
+from ..core.models import REFLECTION_MODELS
 from .panels import attrs, icon_button
 
-VIEW_TITLES = {"phong": ("Phong", "reflection model (r·v)^h, r = 2n(n·l) − l"),
-               "blinn": ("Blinn-Phong", "reflection model (n·h)^h, h = (l + v)/|l + v|")}
+
+def _lookup(table: dict[str, str], key: str) -> str:
+    """A template expression: ``table[key]``, the table written in as an object literal with
+    single-quoted strings (so that it also fits inside a double-quoted attribute)."""
+    for text in (*table, *table.values()):
+        if any(c in text for c in "'\"\\<>&{}"):
+            raise ValueError(f"{text!r} cannot be written into a page template")
+    return "({" + ", ".join(f"'{k}': '{v}'" for k, v in table.items()) + "})[" + key + "]"
+
+
+#: Each registered model's title, and its formula line, as template expressions of a model key.
+MODEL_TITLE = {m.name: m.title for m in REFLECTION_MODELS.values()}
+MODEL_FORMULA = {m.name: f"reflection model {m.weight}·{m.lobe}, {m.definition}"
+                 for m in REFLECTION_MODELS.values()}
 #: What a view does, for assistive technology (its name is short: "Phong view").
 VIEW_HELP = ("drag or arrow keys to orbit, wheel or + and − to zoom, 0 resets the camera; click a pixel, "
              "or Enter, to probe it (Shift + arrows move the probe)")
@@ -41,18 +55,18 @@ def _events(view: str) -> list[str]:
 
 
 def model_view(view: str) -> None:
-    """One view: title (model and shading), the image with the probe marker, timings, plan."""
-    name, formula = VIEW_TITLES[view]
-    hidden = "blinn-phong" if view == "phong" else "phong"
-    with html.Div(classes="view", id=f"view-{view}", v_if=f"models !== '{hidden}'"):
-        html.Div(f"{name}", classes="view-title")
-        html.Div(formula, classes="view-formula")
+    """One view slot ("a" first, "b" second): title (its model, from ``model_<view>``) and
+    shading, the image with the probe marker, timings, plan.  The second is hidden for "none"."""
+    title = _lookup(MODEL_TITLE, f"model_{view}")
+    with html.Div(classes="view", id=f"view-{view}", v_if=f"model_{view} !== 'none'"):
+        html.Div(f"{{{{ {title} }}}}", classes="view-title")
+        html.Div(f"{{{{ {_lookup(MODEL_FORMULA, f'model_{view}')} }}}}", classes="view-formula")
         html.Div(SHADING_TEXT, classes="view-shading")
         with html.Div(classes="view-box"):
             html.Img(src=(f"img_{view}",), id=f"img-{view}", classes="view-img", draggable="false",
-                     tabindex="0", alt=f"{name} view",
-                     raw_attrs=[*attrs(aria_label=f"{name} view", aria_describedby="view-help"),
-                                *_events(view)])
+                     tabindex="0", raw_attrs=[f':alt="{title} + \' view\'"',
+                                              f':aria-label="{title} + \' view\'"',
+                                              *attrs(aria_describedby="view-help"), *_events(view)])
             html.Div(v_if=f"probe && probe.view === '{view}'", classes="probe-marker",
                      style=("{left: (100 * (probe.col + 0.5) / view_w) + '%', "
                             "top: (100 * (probe.row + 0.5) / view_h) + '%'}",))
@@ -63,9 +77,10 @@ def model_view(view: str) -> None:
 
 
 def diff_view() -> None:
-    """|Phong − Blinn-Phong| per pixel, max over R, G, B, as a heat-map with its scale."""
-    with html.Div(classes="view", id="view-diff", v_if="show_diff && img_diff && models === 'both'"):
-        html.Div("|Phong − Blinn-Phong|", classes="view-title")
+    """|first − second| per pixel, max over R, G, B, as a heat-map with its scale."""
+    with html.Div(classes="view", id="view-diff", v_if="show_diff && img_diff && model_b !== 'none'"):
+        html.Div(f"{{{{ '|' + {_lookup(MODEL_TITLE, 'model_a')} + ' − ' + "
+                 f"{_lookup(MODEL_TITLE, 'model_b')} + '|' }}}}", classes="view-title")
         html.Div("difference per pixel, largest over R, G, B (linear units)", classes="view-formula")
         html.Div("\u00a0", classes="view-shading")
         with html.Div(classes="view-box"):
@@ -82,8 +97,8 @@ def views_row() -> None:
     """The views side by side (wrap on narrow screens; fill the width in projector mode)."""
     html.Span(VIEW_HELP, id="view-help", classes="sr-only")
     with html.Div(classes="views", id="views"):
-        model_view("phong")
-        model_view("blinn")
+        model_view("a")
+        model_view("b")
         diff_view()
 
 
@@ -113,7 +128,7 @@ def probe_card() -> None:
 
 
 def lobe_card() -> None:
-    """Phong's and Blinn-Phong's specular lobes in the plane of incidence, live."""
+    """The shown models' specular lobes in the plane of incidence, live."""
     with v3.VCard(variant="outlined", classes="insight", id="lobe-card"):
         v3.VCardTitle("specular lobes", classes="text-subtitle-1 py-1")
         with v3.VCardText():

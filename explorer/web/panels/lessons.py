@@ -1,6 +1,6 @@
 """The lessons card beside the views: pick a lesson, read the step, do the task, see it marked done.
 
-A plug-in panel (see :mod:`explorer.web.panels`) around :class:`explorer.lessons.session.LessonSession`,
+A plug-in panel (see :mod:`explorer.web.panels`) around :class:`explorer.lessons.progress.LessonSession`,
 which knows the course, the open step and how to check its tasks; this module only binds it to
 widgets.  Opening a lesson or a step sets every control from the step's scene
 (:meth:`App.apply_scene`); after each new frame the step's tasks are checked again on the render
@@ -8,7 +8,7 @@ thread (some tasks render small frames), so the status updates live while a stud
 All lesson calls run on that one thread (``LessonSession`` is not thread-safe).
 
 State: ``lessons_catalogue`` (picker items), ``lesson_pick`` (the picker), ``lesson`` (the
-session's JSON-ready :meth:`~explorer.lessons.session.LessonSession.state`).
+session's JSON-ready :meth:`~explorer.lessons.progress.LessonSession.state`).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ class LessonsPanel:
     """The lesson session of one explorer and the page events that drive it."""
 
     def __init__(self, app: Any) -> None:
-        from ...lessons.session import LessonSession
+        from ...lessons.progress import LessonSession
 
         self.app = app
         self.lessons = LessonSession(extra_dirs=getattr(app, "lessons_dirs", ()))

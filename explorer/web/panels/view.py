@@ -6,8 +6,10 @@ from trame.widgets import html
 from trame.widgets import vuetify3 as v3
 
 from ...core.limits import VIEW_SIDE_RANGE
+from ...core.models import REFLECTION_MODELS
 from ...core.scene import BUILTIN_MESHES
 from ..files import MAX_MESH_BYTES, MESH_EXTENSIONS
+from ..state import NO_MODEL
 from . import icon_button, note, select, slider, switch, tip, toggle
 
 #: The page's address with the scene; trame serves the page as /index.html, the link says "/"
@@ -22,7 +24,7 @@ def mesh_card() -> None:
            "Where lighting is evaluated: flat = once per face; per-vertex (Gouraud) = at the vertices, "
            "colours interpolated; per-pixel (Phong shading) = normals interpolated, lighting per pixel",
            label="shading frequency")
-    note("“Phong” names two things: the reflection model (r·v)^h (left view) and per-pixel "
+    note("“Phong” names two things: the reflection model (r·v)^h and per-pixel "
          "Phong shading (interpolated normals) — any reflection model can be shaded either way.")
     select("mesh_name", "mesh", "A built-in mesh (centred at the origin) or your uploaded file",
            items=("mesh_items",))
@@ -58,7 +60,15 @@ def viewer_card() -> None:
 
 
 def display_card() -> None:
-    """Clamp (the lecture's overflow) or tone-map; the Blinn exponent; the |Δ| view."""
+    """The views' reflection models and |Δ|; clamp (the lecture's overflow) or tone-map; Blinn's h."""
+    select("model_a", "first view", "The reflection model of the first view (same mesh, camera and "
+           "lights as the second)", items=("model_items",))
+    select("model_b", "second view", "The reflection model of the second view, or none: one view only",
+           items=("model_b_items",))
+    with html.Div(v_if=f"model_b !== '{NO_MODEL}'"):
+        switch("show_diff", "difference view |first − second|",
+               "a third view: the per-pixel difference of the two views (largest over R, G, B), with "
+               "its scale")
     toggle("display", [("clamp", "clamp"), ("tonemap", "tone-map")],
            "clamp: values above 1 are cut (the lecture's overflow); tone-map: compress the HDR range so "
            "nothing clips", label="display")
@@ -69,12 +79,6 @@ def display_card() -> None:
            "Blinn-Phong exponent: the same h as Phong (its highlight is larger), or h′ fitted so the "
            "highlight has Phong's size", label="Blinn exponent")
     note("{{ blinn_factor }}", id="blinn-factor")
-    toggle("models", [("both", "Phong | Blinn-Phong"), ("phong", "Phong"), ("blinn-phong", "Blinn-Phong")],
-           "Which reflection models are shown: both side by side on the same mesh, camera and lights, "
-           "or one of them", label="views")
-    with html.Div(v_if="models === 'both'"):
-        switch("show_diff", "difference view |Phong − Blinn-Phong|",
-               "a third view: the per-pixel difference (largest over R, G, B), with its scale")
 
 
 def files_card() -> None:
@@ -99,6 +103,12 @@ def files_card() -> None:
         icon_button("mdi-content-copy", "copy the link", "Copy the link: opening it restores this scene",
                     size="small", variant="text", id="copy-link",
                     click=f"navigator.clipboard && navigator.clipboard.writeText({LINK})")
+
+
+def model_items(second: bool = False) -> list[dict[str, str]]:
+    """A view's drop-down of reflection models: every registered one (and "none" for the second)."""
+    items = [{"title": m.title, "value": m.name} for m in REFLECTION_MODELS.values()]
+    return [*items, {"title": "none (one view)", "value": NO_MODEL}] if second else items
 
 
 def mesh_items() -> list[dict[str, str]]:

@@ -92,7 +92,7 @@
       new ResizeObserver(schedule).observe(main);
       window.addEventListener("resize", schedule);
       t.state.watch(["view_full"], viewMax);
-      t.state.watch(["projector", "drawer", "models", "show_diff", "error"], () => setTimeout(schedule, 0));
+      t.state.watch(["projector", "drawer", "model_b", "show_diff", "error"], () => setTimeout(schedule, 0));
     }
     schedule();
     return true;
@@ -140,7 +140,7 @@
     const img = event.target, t = trame();
     if (!t || !(img instanceof HTMLImageElement) || !img.classList.contains("view-img")) return;
     const view = img.id.replace("img-", "");
-    if (view !== "phong" && view !== "blinn") return;
+    if (view !== "a" && view !== "b") return;
     const move = event.shiftKey ? PROBE_MOVES[event.key] : null;
     if (!move && event.key !== "Enter" && event.key !== " ") return;
     event.preventDefault();

@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from ..core.models import REFLECTION_MODELS
 from ..core.scene import Scene
 from .plots import svg_data_url
 
@@ -26,9 +27,9 @@ def lobe_updates(scene: Scene) -> dict[str, Any]:
     except ValueError as exc:
         return {"lobe_plot": "", "lobe_text": str(exc)}
     text = f"light {index + 1}, incidence α = {curves.incidence_deg:.1f}° at the focal point"
-    if curves.phong_fwhm_deg is not None and curves.blinn_fwhm_deg is not None:
-        text += (f"; width at half maximum: Phong {curves.phong_fwhm_deg:.1f}°, "
-                 f"Blinn-Phong {curves.blinn_fwhm_deg:.1f}°")
+    if all(lobe.fwhm_deg is not None for lobe in curves.lobes):
+        text += "; width at half maximum: " + ", ".join(
+            f"{lobe.title} {lobe.fwhm_deg:.1f}°" for lobe in curves.lobes)
     return {"lobe_plot": svg_data_url(lobe_plot_svg(curves)), "lobe_text": text}
 
 
@@ -45,7 +46,7 @@ def formula_updates(scene: Scene, frames: Mapping[str, Any] | None,
         _, row, col = probe_at
         if row < frame.rgb.shape[0] and col < frame.rgb.shape[1]:
             result = probe(frame, row, col)
-    name = "Phong" if model == "phong" else "Blinn-Phong"
+    name = REFLECTION_MODELS[model].title
     where = (f"numbers of pixel (row {probe_at[1]}, column {probe_at[2]})" if result is not None
              else "click a pixel to substitute its numbers")
     try:

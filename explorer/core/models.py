@@ -1,0 +1,159 @@
+"""The reflection models of the specular term, as a registry: E_s = I·C_s·k_s·(cos β)^h.
+
+The models differ only in what cos β is and whether k_s is the constant of the lecture or
+Phong's original W(α).  Each is one :class:`ReflectionModel` entry in :data:`REFLECTION_MODELS`;
+the plan, the evaluator, the renderer, the probe, the lobe plot, the page and the tests iterate
+the registry, so a new model is one cosine function and one :func:`register` call.
+
+=================  ========================  ==========================================  ==========
+name               cos β                     scalar form (unit n, l, v)                  weight
+=================  ========================  ==========================================  ==========
+``phong``          r·v, r = 2n(n·l) − l      2(n·l)(n·v) − l·v                           k_s
+``blinn-phong``    n·h⃗, h⃗ = (l+v)/|l+v|      (n·l + n·v)/√(2 + 2 l·v)                    k_s
+``phong-fresnel``  r·v                       2(n·l)(n·v) − l·v                           W(α)
+=================  ========================  ==========================================  ==========
+
+The scalar forms need only n·l, n·v and l·v per point: r and h⃗ are never built.
+
+>>> [m.title for m in REFLECTION_MODELS.values()]
+['Phong', 'Blinn-Phong', 'Phong with W(α)']
+>>> reflection_model("blinn-phong").lobe
+'(n·h⃗)^h'
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .material import Material
+from .shading import MIN_HALFWAY_LENGTH2, matched_blinn_exponent
+from .validation import check_choice
+
+#: cos β per point into ``out`` from n·l, n·v and l·v (``l_dot_v`` may be used up); returns where
+#: cos β is defined (a bool array), or None where it is defined everywhere.
+Cosine = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], "np.ndarray | None"]
+
+
+def r_dot_v(n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarray,
+            out: np.ndarray) -> None:
+    """Phong's cos β = r·v = (2n(n·l) − l)·v = 2(n·l)(n·v) − l·v, into ``out``; defined everywhere.
+
+    >>> out = np.empty(1); r_dot_v(np.array([1.0]), np.array([1.0]), np.array([1.0]), out); out
+    array([1.])
+    """
+    np.multiply(n_dot_v, 2.0, out=out)
+    out *= n_dot_l
+    out -= l_dot_v
+    return None
+
+
+def n_dot_halfway(n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarray,
+                  out: np.ndarray) -> np.ndarray:
+    """Blinn's cos β = n·h⃗ = (n·l + n·v)/|l + v| with |l + v|² = 2 + 2 l·v, into ``out``
+    (``l_dot_v`` is used up).
+
+    Returns where h⃗ is defined, |l + v|² > :data:`~explorer.core.shading.MIN_HALFWAY_LENGTH2`;
+    elsewhere the light is opposite the viewer and ``out`` holds a finite value the caller
+    masks.  As l → −v the sum 2 + 2 l·v cancels: n·h⃗ then carries a relative error of about
+    2ε/|l + v|² (ε = 2⁻⁵²) — only at grazing highlights seen from behind the surface.
+
+    >>> out = np.empty(2)
+    >>> n_dot_halfway(np.array([1.0, 0.0]), np.array([1.0, 0.0]), np.array([1.0, -1.0]), out).tolist()
+    [True, False]
+    >>> float(out[0])
+    1.0
+    """
+    len2 = l_dot_v
+    len2 *= 2.0
+    len2 += 2.0                                               # |l + v|²
+    defined = len2 > MIN_HALFWAY_LENGTH2
+    np.maximum(len2, MIN_HALFWAY_LENGTH2, out=len2)
+    np.sqrt(len2, out=len2)
+    np.add(n_dot_l, n_dot_v, out=out)
+    out /= len2
+    return defined
+
+
+@dataclass(frozen=True)
+class ReflectionModel:
+    """One entry of the registry: what cos β is, how it is written, and the specular weight."""
+
+    name: str             #: the key used in scenes, files, links and the API, e.g. "phong"
+    title: str            #: for people, e.g. "Phong"
+    cosine: Cosine        #: cos β per point from n·l, n·v and l·v
+    cosine_text: str      #: cos β for people, ``{i}`` standing for the light's index: "r{i}·v"
+    cosine_tex: str       #: the same in TeX: "r_{i}\\cdot v"
+    halfway: bool         #: cos β = n·h⃗: h⃗ is constant when l and v are (Blinn 1977)
+    fresnel: bool         #: W(α) in place of the constant k_s (Phong's original formula)
+    definition: str       #: the vectors and weights it uses, for a view's subtitle
+    source: str           #: where the model comes from
+    matched_exponent: Callable[[float], float] | None = None   #: h' with the highlight of Phong's h
+
+    @property
+    def lobe(self) -> str:
+        """The lobe as text, e.g. ``(r·v)^h``."""
+        return f"({self.cosine_symbol})^h"
+
+    @property
+    def cosine_symbol(self) -> str:
+        """Which scalar product cos β is, e.g. ``r·v`` or ``n·h⃗``."""
+        return self.cosine_text.replace("{i}", "")
+
+    def text(self, i: str = "") -> str:
+        """cos β for light ``i`` (a subscript such as "₁"), e.g. ``r₁·v``."""
+        return self.cosine_text.replace("{i}", i)
+
+    def tex(self, i: int | str | None = None) -> str:
+        """cos β in TeX for light ``i`` (no index when None), e.g. ``r_{1}\\cdot v``."""
+        return self.cosine_tex.replace("_{i}", "") if i is None else self.cosine_tex.replace(
+            "{i}", "{" + str(i) + "}")
+
+    @property
+    def weight(self) -> str:
+        """The specular weight as text: ``k_s`` or ``W(α)``."""
+        return "W(α)" if self.fresnel else "k_s"
+
+    @property
+    def heading(self) -> str:
+        """Title and lobe, for a view or a panel, e.g. ``Phong (r·v)^h``."""
+        return f"{self.title} {self.lobe}"
+
+    def material(self, material: Material) -> Material:
+        """The material this model shades: with W(α) for a Fresnel model, else as given."""
+        return replace(material, fresnel=True) if self.fresnel and not material.fresnel else material
+
+
+#: name → model, in the order the page and the reports list them.  The entries are registered
+#: below, in this module, so that :data:`MODELS` and every check that uses it know them.
+REFLECTION_MODELS: dict[str, ReflectionModel] = {}
+
+
+def register(model: ReflectionModel) -> ReflectionModel:
+    """Add ``model`` to :data:`REFLECTION_MODELS` (its name must be new)."""
+    if model.name in REFLECTION_MODELS:
+        raise ValueError(f"reflection model {model.name!r} is already registered")
+    REFLECTION_MODELS[model.name] = model
+    return model
+
+
+def reflection_model(name: str) -> ReflectionModel:
+    """The registered model called ``name``; a clear error naming the registered ones otherwise."""
+    check_choice("model", name, tuple(REFLECTION_MODELS))
+    return REFLECTION_MODELS[name]
+
+
+register(ReflectionModel("phong", "Phong", r_dot_v, "r{i}·v", r"r_{i}\cdot v", halfway=False,
+                         fresnel=False, definition="r = 2n(n·l) − l", source="Phong 1975"))
+register(ReflectionModel("blinn-phong", "Blinn-Phong", n_dot_halfway, "n·h⃗{i}", r"n\cdot\vec{h}_{i}",
+                         halfway=True, fresnel=False, definition="h⃗ = (l + v)/|l + v|", source="Blinn 1977",
+                         matched_exponent=matched_blinn_exponent))
+register(ReflectionModel("phong-fresnel", "Phong with W(α)", r_dot_v, "r{i}·v", r"r_{i}\cdot v",
+                         halfway=False, fresnel=True,
+                         definition="r = 2n(n·l) − l, W(α) = k_s + (1 − k_s)(1 − cos α)⁵",
+                         source="Phong 1975 with Schlick's W(α), 1994"))
+
+#: The registered names (the entries above; scene files, links and the page accept these).
+MODELS: tuple[str, ...] = tuple(REFLECTION_MODELS)
