@@ -145,10 +145,15 @@ class Access:
     token: str
     allowed_origins: tuple[str, ...] = ()
     max_followers: int = DEFAULT_MAX_FOLLOWERS
+    #: Other ports of the same host whose pages may connect (a student's own explorer process
+    #: serves the websocket of a page that the class's server served: see ``explorer.web.classroom``).
+    sibling_ports: tuple[int, ...] = ()
     teacher_secret: str = field(default_factory=lambda: secrets.token_urlsafe(32))
     follower_secret: str = field(default_factory=lambda: secrets.token_urlsafe(32))
     roles: dict[str, str] = field(default_factory=dict)
     _buckets: dict[str, _Bucket] = field(default_factory=dict)
+    #: ``time.monotonic()`` of the last message any connection sent (a student's idle timeout).
+    last_message: float = field(default_factory=time.monotonic)
 
     def __post_init__(self) -> None:
         check_token(self.token)
@@ -167,15 +172,10 @@ class Access:
     def cookie_value(self) -> str:
         """What the teacher's cookie holds: an HMAC of the token (a leaked cookie is not the token)."""
         return hmac.new(self.token.encode(), _COOKIE_LABEL, hashlib.sha256).hexdigest()
-    #: Other ports of the same host whose pages may connect (a student's own explorer process
-    #: serves the websocket of a page that the class's server served: see ``explorer.web.classroom``).
-    sibling_ports: tuple[int, ...] = ()
 
     def is_teacher_cookie(self, value: Any) -> bool:
         return _same(value, self.cookie_value())
 
-    #: ``time.monotonic()`` of the last message any connection sent (a student's idle timeout).
-    last_message: float = field(default_factory=time.monotonic)
     @staticmethod
     def cookie_name(port: int) -> str:
         """One cookie per port: browsers send a host's cookies to all its ports."""
@@ -258,6 +258,20 @@ class Access:
         return method in FOLLOWER_METHODS
 
 
+def _sibling(origin: str, host: str, ports: tuple[int, ...]) -> bool:
+    """Whether ``origin`` is this ``host``'s name with one of ``ports`` (e.g. the class's server).
+
+    >>> ours = "10.0.0.5:9001"
+    >>> _sibling("http://10.0.0.5:8080", ours, (8080,)), _sibling("http://evil:8080", ours, (8080,))
+    (True, False)
+    """
+    try:
+        theirs, ours = urlsplit(origin), urlsplit("//" + host)
+        return theirs.hostname is not None and theirs.hostname == ours.hostname and theirs.port in ports
+    except ValueError:
+        return False
+
+
 def malformed(rpc: Mapping[str, Any]) -> str | None:
     """Why a page's call is not the shape trame's client sends (None if it is).
 
@@ -280,20 +294,6 @@ def malformed(rpc: Mapping[str, Any]) -> str | None:
     if method == "trame.state.update":
         ok = len(args) == 1 and isinstance(args[0], list) and len(args[0]) <= 500 and all(
             isinstance(c, dict) and isinstance(c.get("key"), str) and len(c["key"]) <= 200 for c in args[0])
-def _sibling(origin: str, host: str, ports: tuple[int, ...]) -> bool:
-    """Whether ``origin`` is this ``host``'s name with one of ``ports`` (e.g. the class's server).
-
-    >>> ours = "10.0.0.5:9001"
-    >>> _sibling("http://10.0.0.5:8080", ours, (8080,)), _sibling("http://evil:8080", ours, (8080,))
-    (True, False)
-    """
-    try:
-        theirs, ours = urlsplit(origin), urlsplit("//" + host)
-        return theirs.hostname is not None and theirs.hostname == ours.hostname and theirs.port in ports
-    except ValueError:
-        return False
-
-
         return None if ok else f"{method} takes one list of {{key, value}} changes"
     if method == "trame.trigger":
         ok = len(args) == 3 and isinstance(args[0], str) and isinstance(args[1], list) \

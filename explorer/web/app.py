@@ -160,12 +160,12 @@ class App(TrameApp):
             self._deliver(updates)
         self._warm_up()
         self.session.request_render()
-        print("\n".join(self.addresses()), flush=True)
         self.announce()
 
     def announce(self) -> None:
         """Say where the page is, once serving: ``explorer serve`` prints :meth:`addresses`
         (:mod:`explorer.web.notebook` shows an iframe instead)."""
+        print("\n".join(self.addresses()), flush=True)
 
     def _warm_up(self) -> None:
         """Compile the renderer's loops before the first visitor's frame (which waits behind it),
@@ -185,13 +185,13 @@ class App(TrameApp):
         base = f"http://{'[' + host + ']' if ':' in host else host}:{self.server.port}/"
         if self.access is None:
             return [base, f"{TITLE} serving on {base} (no token: every page can change the scene)"]
+        if getattr(self, "classroom", None) is not None:       # explorer serve --sessions
+            return [f"{base}?token={self.access.token}", self.classroom.addresses(base)]
         return [f"{base}?token={self.access.token}",
                 f"{TITLE} serving on {base} — open the line above (the teacher's page, with the token); "
                 f"students open {base} and follow (view only)"]
 
     # --- page events: all delegate ----------------------------------------------------------------
-        if getattr(self, "classroom", None) is not None:       # explorer serve --sessions
-            return [f"{base}?token={self.access.token}", self.classroom.addresses(base)]
 
     @change(*SCENE_KEYS, *OPTION_KEYS)
     def _on_controls(self, **values: Any) -> None:
