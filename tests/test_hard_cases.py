@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 import pytest
-from numerics import MODEL_MEANINGS, strict
+from numerics import MODEL_MEANINGS, Reference, strict
 
 import explorer as ex
 from explorer.core.models import MODELS  # every registered reflection model
@@ -449,9 +449,22 @@ def test_extreme_valid_inputs_stay_finite_and_quiet(model):
               ex.PointLight(position=(1, 3, 1), attenuation=(1e-320, 0, 0)),
               ex.DirectionalLight(direction=(1e-300, 0, -1e-300), intensity=1e6)]
     mat = ex.Material(ka=1.0, kd=1.0, ks=1.0, shininess=1e-300, fresnel=True)
+    color = np.array(mat.color)
     for view in [{"eye": (big, -big, big)}, {"view_direction": (1e-300, 1e-300, -1e-300)}]:
-        rgb = shade(points, normals, mat, lights, **view, model=model)
+        rgb = shade(points, normals, mat, lights, **view, model=model)    # finite, no warning
         assert (rgb >= 0).all()
+        Reference(points, normals, mat, lights, **view, model=model).check(rgb)   # the tests' own E
+        # the defined values: at ±10¹⁵⁰ the one light at the point (d = 0) adds nothing and the
+        # others graze (n·l = 0) or reach it dimmed to ~10⁻³⁰¹: E_a = k_a·C_d, exactly to print
+        np.testing.assert_allclose(rgb[:2], [color, color], rtol=1e-15)
+        # a light 10⁻¹⁵⁰ away with 1/d²: the denominator's floor 10⁻¹² caps f_att at 10¹², so
+        # I·f_att = 10¹⁸ — E_d = 10¹⁸·C_d (n·l = 1) and E_s = 10¹⁸ (h → 0: lobe 1, W(α) = k_s = 1),
+        # the 10¹² of the other lights hidden below rtol 10⁻⁵
+        np.testing.assert_allclose(rgb[2:4], [1e18 * (color + 1)] * 2, rtol=1e-5)
+        # c1 = 10⁻³²⁰ alone: f_att = 10¹² (the floor), n·l = 1 — E_d = 10¹²·C_d; only Blinn's
+        # h⃗ lies in front of the surface there (Phong's r·v < 0 for this viewer)
+        lobe = 1e12 if not uses_r_dot_v(model) else 0.0
+        np.testing.assert_allclose(rgb[4], 1e12 * color + color + lobe, rtol=1e-12)
 
 
 # --- found by the property tests -----------------------------------------------------------------

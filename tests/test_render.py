@@ -184,9 +184,28 @@ def test_plane_lit_from_behind_is_lit_on_its_back(shading):
 def test_camera_inside_the_mesh_gives_a_frame_not_an_error(shading):
     inside = sphere_scene(camera=ex.Camera(position=(0, 0, 0.1), focal_point=(0, 0, -1)))
     frame = ex.render(inside, shading=shading, window_size=(48, 48))
-    assert frame.rgb.shape == (48, 48, 3)
-    assert (frame.rgb[~frame.mask] == 0).all()
+    assert frame.rgb.shape == (48, 48, 3) and frame.rgb.dtype == np.float64
+    assert frame.mask.shape == (48, 48) and frame.mask.dtype == bool
+    assert frame.window_size == (48, 48) and frame.shading == shading
     assert np.isfinite(frame.rgb).all()
+    assert (frame.rgb[~frame.mask] == 0).all()                  # background exactly 0
+    ambient = 0.1 * np.array(MATERIAL.color)                    # E_a at least wherever it sees the mesh
+    assert (frame.rgb[frame.mask] >= ambient - 1e-12).all()
+    assert frame.sample(24, 24) is None or frame.mask[24, 24]
+
+
+@pytest.mark.xfail(strict=True, reason="a closed mesh is drawn with back faces culled "
+                   "(reconstruct.culling), so a camera inside it sees nothing; the reference sees the inside")
+@pytest.mark.parametrize("shading", SHADINGS)
+def test_camera_inside_the_sphere_sees_its_inside_as_the_reference_does(shading):
+    """reference.py: normals turned towards the camera, "a camera inside the sphere sees its
+    inside" — every pixel, lit by E_a at least.  The renderer should agree with it."""
+    inside = sphere_scene(camera=ex.Camera(position=(0, 0, 0.1), focal_point=(0, 0, -1)))
+    ref = ex.reference(inside, window_size=(48, 48))
+    assert ref.mask.all()                                       # the reference: the inside, everywhere
+    frame = ex.render(inside, shading=shading, window_size=(48, 48))
+    assert frame.mask.mean() > 0.99
+    assert ex.compare(frame, ref).mean < 0.05
 
 
 @pytest.mark.parametrize("shading", SHADINGS)

@@ -384,6 +384,7 @@ def test_benchmark_script_runs_and_prints_a_table(capsys):
     for row in ["phong, 2 point lights, local viewer", "blinn-phong, 2 point lights, local viewer",
                 "h constant", "marginal cost of one more point light", "machine:", "numpy"]:
         assert row in out
+    assert out.startswith("`shade` throughput, 64 points, 3 repeats")
 
 
 def test_models_side_by_side_share_geometry_and_equal_separate_shading():

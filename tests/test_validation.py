@@ -142,18 +142,49 @@ def test_invalid_input_is_refused_with_a_clear_message(what, call, words):
 
 
 def test_valid_edges_are_accepted():
-    # the ends of every range are allowed
-    ex.Material(color=(0, 0, 0), ka=0.0, kd=1.0, ks=1.0, shininess=0.0, specular_color=(1, 1, 1))
-    ex.Material(shininess=1e6)
-    ex.PointLight(position=(MAX_COORDINATE, -MAX_COORDINATE, 0), intensity=1e6, attenuation=(0, 0, 1e6))
-    ex.PointLight(intensity=0.0, attenuation=(0, 1e-300, 0))
-    ex.DirectionalLight(direction=(0, 0, 5e-324))
-    ex.AmbientLight(intensity=0.0, color=(0, 0, 0))
+    """The ends of every range are allowed — and give the lecture's values there, not just no error."""
+    origin, up = np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]])
+    light = [ex.PointLight(position=(1.0, 0.0, 1.0))]         # l at 45°: r = (−1, 0, 1)/√2
+    # h = 0: (r·v)^0 = 1 inside the lobe (r·v > 0), 0 outside it; a black C_d gives E_s alone
+    h0 = ex.Material(color=(0, 0, 0), ka=0.0, kd=1.0, ks=1.0, shininess=0.0, specular_color=(1, 1, 1))
+    assert (h0.ka, h0.kd, h0.ks, h0.shininess, h0.color) == (0.0, 1.0, 1.0, 0.0, (0.0, 0.0, 0.0))
+    for model in ("phong", "blinn-phong"):
+        assert ex.shade(origin, up, h0, light, eye=(-1.0, 0.0, 1.0), model=model).tolist() == [[1.0] * 3]
+    assert ex.shade(origin, up, h0, light, eye=(2.0, 0.0, 1.0)).tolist() == [[0.0] * 3]   # r·v < 0
+    # h = 10⁶: the whole k_s in the mirror direction (r·v = 1 up to rounding, which h = 10⁶
+    # amplifies to ~10⁻¹⁰), nothing a little off it
+    sharp = ex.Material(shininess=1e6)
+    diffuse = 0.1 * np.array(sharp.color) + 0.6 * np.array(sharp.color) / math.sqrt(2)
+    np.testing.assert_allclose(ex.shade(origin, up, sharp, light, eye=(-1.0, 0.0, 1.0))[0],
+                               diffuse + 0.3, rtol=1e-9)
+    np.testing.assert_allclose(ex.shade(origin, up, sharp, light, eye=(-1.0, 0.0, 1.2))[0], diffuse,
+                               rtol=1e-12)
+    # the farthest, strongest, most attenuated light: I/(c3·d²) = 10⁶/(10⁶·2·10³⁰⁰), n·l = 1
+    far = ex.PointLight(position=(MAX_COORDINATE, -MAX_COORDINATE, 0), intensity=1e6, attenuation=(0, 0, 1e6))
+    assert far.position == (MAX_COORDINATE, -MAX_COORDINATE, 0.0) and far.attenuation == (0.0, 0.0, 1e6)
+    white_diffuse = ex.Material(color=(1, 1, 1), ka=0.0, kd=1.0, ks=0.0)
+    got = ex.shade(origin, np.array([[1.0, -1.0, 0.0]]), white_diffuse, [far], eye=(0, 0, 5))
+    np.testing.assert_allclose(got, [[5e-301] * 3], rtol=1e-12)
+    # a light of intensity 0 adds nothing: E_a = k_a·C_d alone
+    dark = ex.PointLight(intensity=0.0, attenuation=(0, 1e-300, 0))
+    np.testing.assert_allclose(ex.shade(origin, up, MAT, [dark], eye=(0, 0, 5)), [[0.08, 0.04, 0.02]],
+                               rtol=1e-15)
+    # a subnormal direction is still a direction: l = (0, 0, −1) exactly, full strength there
+    tiny = ex.DirectionalLight(direction=(0, 0, 5e-324))
+    assert tiny.to_light == (0.0, 0.0, -1.0)
+    assert ex.shade(origin, -up, white_diffuse, [tiny], eye=(0, 0, -5)).tolist() == [[1.0] * 3]
+    # no ambient light: no E_a at all
+    none = ex.AmbientLight(intensity=0.0, color=(0, 0, 0))
+    assert ex.shade(origin, up, ex.Material(ka=1.0, kd=0.0, ks=0.0), light, eye=(0, 0, 5),
+                    ambient=none).tolist() == [[0.0] * 3]
+    # points at the coordinate bound: finite, the light behind them (n·l < 0), so E_a only
     rgb = shade(points=np.full((2, 3), MAX_COORDINATE), eye=(-MAX_COORDINATE, 0, 0))
-    assert np.isfinite(rgb).all()
-    # integers are numbers too; N = 0 points is an empty image
-    assert shade(points=np.zeros((2, 3), dtype=np.int64), normals=np.array([[0, 0, 1]] * 2)).shape == (2, 3)
-    assert shade(points=np.zeros((0, 3)), normals=np.zeros((0, 3))).shape == (0, 3)
+    np.testing.assert_allclose(rgb, [[0.08, 0.04, 0.02]] * 2, rtol=1e-15)
+    # integers are numbers too (the same values as floats); N = 0 points is an empty image
+    ints = shade(points=np.zeros((2, 3), dtype=np.int64), normals=np.array([[0, 0, 1]] * 2))
+    assert ints.dtype == np.float64 and np.array_equal(ints, shade())
+    empty = shade(points=np.zeros((0, 3)), normals=np.zeros((0, 3)))
+    assert empty.shape == (0, 3) and empty.dtype == np.float64
 
 
 def test_nothing_is_half_changed():

@@ -95,16 +95,21 @@ def test_an_idle_job_waits_for_a_pause_and_the_newest_one_wins():
     """when_idle work (the insight cards) runs only once nothing arrived for its delay: frames
     that keep coming postpone it, a newer idle job replaces the older one, and it never runs
     while a frame waits."""
-    import time
-
     order = []
-    w = Worker(lambda job: order.append(f"frame {job}"), lambda job, result: None)
+    ran = threading.Event()
+
+    def frame(job):
+        order.append(f"frame {job}")
+        ran.set()
+
+    w = Worker(frame, lambda job, result: None)
     try:
         w.when_idle(lambda: order.append("idle old"), 1.0)
-        for job in range(5):                        # a frame every 0.05 s: never quiet for 1 s
+        for job in range(5):                        # each frame runs before the next arrives (a
+            ran.clear()                             # condition, not a sleep): never quiet for 1 s
             w.submit(job)
             w.when_idle(lambda job=job: order.append(f"idle after {job}"), 1.0)
-            time.sleep(0.05)
+            assert ran.wait(10)
         assert not any(o.startswith("idle") for o in order)
         assert w.busy                               # the idle job still waits
         assert w.wait_idle(10)
