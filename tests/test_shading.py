@@ -375,16 +375,39 @@ def test_reference_is_not_trivially_zero():
 
 
 def test_benchmark_script_runs_and_prints_a_table(capsys):
-    # a smoke test of python -m explorer.benchmarks.shade (timings are never asserted)
+    """python -m explorer.benchmarks.shade prints one row per case with min <= median <= max
+    (finite, > 0), the marginal cost of a light and the ratios from those very medians (timings
+    themselves are never asserted: the machine is shared)."""
+    import re
+
     from explorer.benchmarks import shade as bench
 
-    assert bench.main(["--repeat", "1", "--points", "64"]) == 0
+    assert bench.main(["--repeat", "3", "--points", "64"]) == 0
     out = capsys.readouterr().out
-    assert "| case | median ns/point/light | min | max |" in out
-    for row in ["phong, 2 point lights, local viewer", "blinn-phong, 2 point lights, local viewer",
-                "h constant", "marginal cost of one more point light", "machine:", "numpy"]:
-        assert row in out
     assert out.startswith("`shade` throughput, 64 points, 3 repeats")
+    assert "| case | median ns/point/light | min | max |" in out
+    rows = {m[1]: tuple(map(float, m.groups()[1:]))
+            for m in re.finditer(r"^\| ([^|]+?) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|$", out, re.M)}
+    names = ["phong, 2 point lights, local viewer", "blinn-phong, 2 point lights, local viewer",
+             "blinn-phong, 2 directional lights, viewer at infinity (h constant)",
+             "phong via shade_columns (renderer path, no validation)", "phong, 1 point light",
+             "phong, 4 point lights", "marginal cost of one more point light (phong; (t4 − t1)/3)"]
+    assert list(rows) == names
+    for name, (median, low, high) in rows.items():
+        if not name.startswith("marginal"):
+            assert 0 < low <= median <= high < 1e9 and math.isfinite(high), (name, rows[name])
+    t1, t4 = rows["phong, 1 point light"][0], rows["phong, 4 point lights"][0]
+    assert rows[names[-1]][0] == pytest.approx((4 * t4 - t1) / 3, rel=1e-3, abs=0.2)   # per point per light
+    ratios = dict(re.findall(r"^- (.+): ([\d.]+)$", out, re.M))
+    phong, blinn = rows[names[0]][0], rows[names[1]][0]
+    assert float(ratios["blinn-phong / phong (2 point lights, local viewer)"]) == \
+        pytest.approx(blinn / phong, rel=0.01, abs=0.006)
+    assert float(ratios["blinn-phong with h constant / with h per point"]) == \
+        pytest.approx(rows[names[2]][0] / blinn, rel=0.01, abs=0.006)
+    assert float(ratios["shade_columns / shade (what validation and the (N, 3) → columns transpose cost)"]) \
+        == pytest.approx(rows[names[3]][0] / phong, rel=0.01, abs=0.006)
+    for line in ["machine:", "numpy", "Python"]:
+        assert line in out
 
 
 def test_models_side_by_side_share_geometry_and_equal_separate_shading():
