@@ -396,8 +396,11 @@ def test_benchmark_script_runs_and_prints_a_table(capsys):
     for name, (median, low, high) in rows.items():
         if not name.startswith("marginal"):
             assert 0 < low <= median <= high < 1e9 and math.isfinite(high), (name, rows[name])
-    t1, t4 = rows["phong, 1 point light"][0], rows["phong, 4 point lights"][0]
-    assert rows[names[-1]][0] == pytest.approx((4 * t4 - t1) / 3, rel=1e-3, abs=0.2)   # per point per light
+    # the marginal cost is (4·t4 − t1)/3 per repeat (t per point per light), then its median
+    (_, low1, high1), (_, low4, high4) = rows["phong, 1 point light"], rows["phong, 4 point lights"]
+    marginal = rows[names[-1]]
+    assert (4 * low4 - high1) / 3 - 0.2 <= marginal[1] <= marginal[0] <= marginal[2] \
+        <= (4 * high4 - low1) / 3 + 0.2, (marginal, rows)
     ratios = dict(re.findall(r"^- (.+): ([\d.]+)$", out, re.M))
     phong, blinn = rows[names[0]][0], rows[names[1]][0]
     assert float(ratios["blinn-phong / phong (2 point lights, local viewer)"]) == \
