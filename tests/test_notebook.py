@@ -100,7 +100,7 @@ def open_frame(browser, html: str, host: str = "127.0.0.1"):
     page.wait_for_selector("iframe")
     handle = page.query_selector("iframe")
     frame = handle.content_frame()
-    frame.wait_for_function(PAINTED, timeout=120_000)
+    frame.wait_for_function(PAINTED, timeout=240_000)   # a cold numba cache compiles first
     context.on("close", lambda _: page_server.close())
     return context, page, frame
 
