@@ -25,11 +25,11 @@ from .validation import Vector3, check_choice, check_real, check_vector, shown
 
 Viewer = Literal["local", "infinite"]
 Shading = Literal["flat", "vertex", "pixel"]
-Display = Literal["clamp", "tonemap"]
+Display = Literal["clamp", "tonemap", "srgb"]
 
 VIEWERS: tuple[str, ...] = ("local", "infinite")
 SHADINGS: tuple[str, ...] = ("flat", "vertex", "pixel")
-DISPLAYS: tuple[str, ...] = ("clamp", "tonemap")
+DISPLAYS: tuple[str, ...] = ("clamp", "tonemap", "srgb")
 
 #: Built-in meshes by name (see :mod:`explorer.renderer.meshes`); ``resolution`` means, per mesh:
 #: sphere → theta = phi resolution; icosphere → subdivisions; torus → segments around the ring;

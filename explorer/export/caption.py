@@ -19,7 +19,8 @@ SHADING_NAMES: dict[str, str] = {"pixel": "per-pixel (Phong shading)",
                                  "vertex": "per-vertex (Gouraud)", "flat": "flat"}
 
 DISPLAY_NAMES: dict[str, str] = {"clamp": "clamp (values > 1 cut to 1)",
-                                 "tonemap": "tone-mapped (Reinhard, one white point)"}
+                                 "tonemap": "tone-mapped (Reinhard, one white point)",
+                                 "srgb": "sRGB (values > 1 cut to 1, then sRGB-encoded)"}
 
 _SEP = "   "
 

@@ -74,11 +74,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "option or give a comma list; one or two)")
     parser.add_argument("--size", type=_size, metavar="WxH", help="size of each panel, e.g. 512x512")
     parser.add_argument("--display", choices=DISPLAYS,
-                        help="clamp (values > 1 cut to 1) or tonemap")
+                        help="clamp (values > 1 cut to 1, linear values as codes), tonemap, or "
+                             "srgb (cut to 1, then sRGB-encoded: the screen shows the linear E)")
     parser.add_argument("--diff", action=argparse.BooleanOptionalAction, default=None,
                         help="add a heat-map panel |Phong − Blinn-Phong| with a colour bar")
     parser.add_argument("--mark-clipped", action=argparse.BooleanOptionalAction, default=None,
-                        help="with the clamp display, paint clipped pixels (some channel > 1) magenta")
+                        help="with the clamp or srgb display, paint clipped pixels (some channel > 1) "
+                             "magenta")
     parser.add_argument("--scale", type=int, default=None, metavar="N",
                         help="magnify the panels N× (1…8, nearest neighbour)")
     parser.add_argument("--save-scene", metavar="SCENE.toml",

@@ -30,6 +30,7 @@ from PIL import Image, ImageDraw, ImageFont
 from ..core.models import REFLECTION_MODELS
 from ..core.scene import DISPLAYS
 from ..core.validation import check_choice
+from ..renderer.frame import CLIPPING_DISPLAYS
 from .caption import SHADING_NAMES, caption_for
 from .text import centred, draw_rich, fitted, load_font, wrap
 
@@ -186,12 +187,13 @@ def side_by_side(frames: Mapping[str, Any] | Sequence[Any], *, display: str = "c
     """The frames' images side by side, each labelled with its model and shading.
 
     ``frames``: a dict model → Frame (in panel order) or a list of Frames (``.model`` names each).
-    ``display``: "clamp" (values > 1 cut to 1, the lecture's "overflow") or "tonemap" (with one
+    ``display``: "clamp" (values > 1 cut to 1, the lecture's "overflow"), "tonemap" (with one
     white point for all panels, the largest ``frame.white_point()``, so that equal values look
-    equal side by side).
+    equal side by side) or "srgb" (cut to 1, then sRGB-encoded; see :mod:`explorer.renderer.frame`).
     ``diff``: add a panel |first − second| (max over R, G, B, linear units) coloured with
     :data:`COLORMAP` and a colour bar; the bar's top is ``diff_scale`` or :func:`nice_scale` of the
-    largest difference.  ``mark_clipped``: with the clamp display, paint ``frame.clipped`` pixels
+    largest difference (always of the linear values, whatever the display).  ``mark_clipped``: with
+    a display that clips ("clamp", "srgb"), paint ``frame.clipped`` pixels
     :data:`CLIPPED_COLOR` (and say how many).  ``caption``: text for the caption strip
     (see :func:`caption_for`); lines are wrapped to the width.  ``scale``: whole-number
     magnification of the panels (nearest neighbour, no smoothing), labels grow with it.
@@ -221,7 +223,7 @@ def side_by_side(frames: Mapping[str, Any] | Sequence[Any], *, display: str = "c
         pixels = (frame.to_uint8(display=display) if white is None
                   else frame.to_uint8(display=display, white=white)).copy()
         clipped = np.asarray(frame.clipped, bool)
-        if mark_clipped and display == "clamp":
+        if mark_clipped and display in CLIPPING_DISPLAYS:
             pixels[clipped] = CLIPPED_COLOR
         _paste(image, pixels, lay.panel_box(i), scale)
         labels.append((panel_title(model), SHADING_NAMES.get(str(frame.shading), str(frame.shading))))
@@ -285,7 +287,7 @@ def _clipped_legend(draw: ImageDraw.ImageDraw, lay: Layout, st: _Style, i: int,
                     clipped: np.ndarray, mask: np.ndarray, display: str) -> None:
     left, _, right, bottom = lay.panel_box(i)
     y = bottom + st.px(10)
-    if display != "clamp":
+    if display not in CLIPPING_DISPLAYS:
         text = "tone-mapped: nothing is clipped"
     else:
         share = 100.0 * clipped.sum() / max(int(mask.sum()), 1)

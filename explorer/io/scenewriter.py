@@ -25,7 +25,7 @@ _NOTES = {  # the comment written after each field by scene_to_string
     "material.fresnel": "true: Schlick's W(a) instead of the constant k_s",
     "ambient.intensity": "I_a = intensity * color", "camera.view_angle": "vertical field of view, degrees",
     "view.shading": '"flat" | "vertex" (Gouraud) | "pixel" (Phong shading)',
-    "view.size": "[width, height] of each image", "view.display": '"clamp" | "tonemap"',
+    "view.size": "[width, height] of each image", "view.display": '"clamp" | "tonemap" | "srgb"',
     "view.blinn_exponent": '"same" h for Blinn-Phong | "matched" to Phong\'s highlight',
     "point.attenuation": "(c1, c2, c3): divide by c1 + c2*d + c3*d^2",
     "directional.direction": "the way the light travels (l = -direction)",

@@ -8,7 +8,7 @@
     out/<id>/step-<n>-solved.png        the same step with its tasks' solutions (steps with tasks)
 
 The PNGs are composed by :func:`explorer.export.compose.side_by_side` (labelled panels, clipped
-pixels marked in the clamp display, the parameters in a caption strip) and carry their scene
+pixels marked in the clamp and srgb displays, the parameters in a caption strip) and carry their scene
 (:func:`explorer.export.pngmeta.png_bytes`): ``explorer render out/<id>/step-1.png`` renders it
 again.  The handouts embed the same PNGs as ``data:`` URLs and contain no script and no link to
 the network: they open offline, from a USB stick or an e-mail.
@@ -71,14 +71,15 @@ def figure_png(scene: Scene, size: tuple[int, int], renderer: Any = None) -> byt
     """The scene's models side by side at ``size`` per panel, as PNG bytes with the scene inside."""
     from ..export.compose import caption_for, side_by_side
     from ..export.pngmeta import png_bytes
+    from ..renderer.frame import CLIPPING_DISPLAYS
     from ..renderer.render import default_renderer
 
     scene = scene.with_(view=replace(scene.view, size=tuple(size)))
     frames = (renderer or default_renderer()).render_models(scene)
     display = scene.view.display
-    image = side_by_side(frames, display=display, mark_clipped=display == "clamp",
-                         caption=caption_for(scene))
-    return png_bytes(image, scene, options={"mark_clipped": display == "clamp"})
+    clips = display in CLIPPING_DISPLAYS
+    image = side_by_side(frames, display=display, mark_clipped=clips, caption=caption_for(scene))
+    return png_bytes(image, scene, options={"mark_clipped": clips})
 
 
 def export_lesson(lesson: Lesson, out: str | os.PathLike[str], *, size: tuple[int, int] = EXPORT_SIZE,

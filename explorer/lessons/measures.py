@@ -13,6 +13,13 @@ measure                      meaning
 ``highlight_radius``         √(highlight_area / π): the radius of a disc of that area, pixels
 ``clipped_fraction``         share of covered pixels where some channel > 1 (the "overflow")
 ``coverage``                 share of the region's pixels covered by the mesh
+``mean_code``                mean 8-bit code the display sends to the screen (the scene's
+                             ``view.display``: clamp, tonemap or srgb), 0 … 255, as the luma
+                             0.2126·R' + 0.7152·G' + 0.0722·B' of the codes
+``mean_displayed``           mean luminance the screen emits there, relative to its white, 0 … 1:
+                             each code decoded as a monitor that follows sRGB does (≈ code^2.2),
+                             then Y — what the student sees, where ``mean_brightness`` is what the
+                             core computed
 ``max_error``                largest error against the exact (analytic) render of the same
                              scene, in 8-bit levels: |ΔE| = (|ΔR| + |ΔG| + |ΔB|)/3 × 255, over
                              the pixels both cover (sphere and torus only; NaN for other meshes)
@@ -22,6 +29,9 @@ measure                      meaning
 Regions: ``all``, ``left_half``, ``right_half``, ``top_half``, ``bottom_half`` and ``center``
 (the middle half of the width and of the height).  Pixel counts depend on the frame size: compare
 them with ``compare = "ratio"`` (to the step's start) or ``"relative_to"`` (another region/model).
+
+With the "srgb" display the screen emits what the core computed (``mean_displayed`` ≈
+``mean_brightness`` below 1); with "clamp" it emits about E^2.2: E ≈ 0.28 is code 71, 6 % of white.
 """
 
 from __future__ import annotations
@@ -49,6 +59,8 @@ MEASURES: dict[str, str] = {
     "highlight_radius": "highlight radius in pixels (of a disc with the highlight's area)",
     "clipped_fraction": "share of the object's pixels that overflow (a channel > 1)",
     "coverage": "share of the region covered by the object",
+    "mean_code": "mean 8-bit code the display sends to the screen (0 … 255)",
+    "mean_displayed": "mean luminance the screen emits (sRGB monitor, relative to white, 0 … 1)",
     "max_error": "largest error against the exact render, in 8-bit levels (sphere and torus)",
     "mean_error": "mean error against the exact render, in 8-bit levels (sphere and torus)",
 }
@@ -128,6 +140,32 @@ def _coverage(frame: Any, region: str, threshold: float) -> float:
     return float(mask[region_mask(region, mask.shape)].mean())
 
 
+def _codes(frame: Any, region: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """(covered pixels of the region, the (H, W, 3) codes of the frame's own display) or None."""
+    inside = region_mask(region, np.shape(frame.mask)) & np.asarray(frame.mask, bool)
+    if not inside.any():
+        return None
+    return inside, np.asarray(frame.to_uint8(), dtype=np.float64)
+
+
+def _mean_code(frame: Any, region: str, threshold: float) -> float:
+    got = _codes(frame, region)
+    if got is None:
+        return float("nan")
+    inside, codes = got
+    return float((codes[inside] @ LUMINANCE).mean())
+
+
+def _mean_displayed(frame: Any, region: str, threshold: float) -> float:
+    from ..renderer.frame import srgb_decode
+
+    got = _codes(frame, region)
+    if got is None:
+        return float("nan")
+    inside, codes = got
+    return float((srgb_decode(codes[inside] / 255.0) @ LUMINANCE).mean())
+
+
 def has_reference(scene: Any) -> bool:
     """True if the exact render exists for ``scene``'s mesh (the built-in sphere and torus)."""
     from ..renderer.reference import analytic_surface
@@ -165,7 +203,8 @@ def _mean_error(frame: Any, region: str, threshold: float) -> float:
 _FUNCTIONS: dict[str, Callable[[Any, str, float], float]] = {
     "mean_brightness": _mean, "max_brightness": _max, "highlight_area": _highlight_area,
     "highlight_radius": _highlight_radius, "clipped_fraction": _clipped, "coverage": _coverage,
-    "max_error": _max_error, "mean_error": _mean_error,
+    "max_error": _max_error, "mean_error": _mean_error, "mean_code": _mean_code,
+    "mean_displayed": _mean_displayed,
 }
 
 
@@ -174,7 +213,8 @@ def measure(frame: Any, name: str, region: str = "all", threshold: float = 0.9) 
 
     ``frame`` is an :class:`explorer.renderer.render.Frame` (or anything with ``rgb``, ``mask`` and
     ``clipped`` arrays; the error measures also read its ``scene``, ``model`` and ``window_size``
-    and render the exact image of that scene the same size).
+    and render the exact image of that scene the same size; ``mean_code`` and ``mean_displayed``
+    call its ``to_uint8()``, the scene's display).
     """
     if name not in _FUNCTIONS:
         raise ValueError(f"unknown measure {name!r}; allowed: {', '.join(MEASURES)}")

@@ -4,10 +4,17 @@
 values above 1 are the lecture's "overflow" (``Frame.clipped``).  For a display or a PNG,
 :meth:`Frame.to_uint8` maps them to 8 bits:
 
-- ``"clamp"``: min(E, 1)·255, rounded — what a monitor does with overflow; no gamma.
+- ``"clamp"``: min(E, 1)·255, rounded — what a monitor does with overflow; no gamma: the linear
+  value is the code, and a monitor (which expects sRGB codes) shows about E^2.2 (:func:`clamp`).
 - ``"tonemap"``: extended Reinhard per channel, E·(1 + E/W²)/(1 + E) with the white point
   W = max(1, largest covered value): W maps to 1, so nothing clips, and an image that does not
-  overflow (W = 1) comes out exactly as with "clamp".
+  overflow (W = 1) comes out exactly as with "clamp" (:func:`tonemap`).
+- ``"srgb"``: min(E, 1) encoded with the sRGB transfer function of IEC 61966-2-1, then ·255 and
+  rounded: the screen then emits light in proportion to E (:func:`srgb_encode`; its inverse, what
+  a monitor does with a code, :func:`srgb_decode`).
+
+"clamp" and "srgb" both cut values above 1 (:data:`CLIPPING_DISPLAYS`: they can mark clipped
+pixels); "clamp" is the default, so images and scene files made before "srgb" existed are unchanged.
 """
 
 from __future__ import annotations
@@ -20,6 +27,14 @@ import numpy as np
 
 from ..core.scene import DISPLAYS
 from ..core.validation import check_choice
+
+#: The displays that cut values above 1 (where marking clipped pixels means something).
+CLIPPING_DISPLAYS: tuple[str, ...] = ("clamp", "srgb")
+#: IEC 61966-2-1 (sRGB): linear segment 12.92·x up to x = 0.0031308, then 1.055·x^(1/2.4) − 0.055.
+SRGB_THRESHOLD = 0.0031308
+SRGB_SLOPE = 12.92
+SRGB_GAMMA = 2.4
+SRGB_OFFSET = 0.055
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,7 +90,8 @@ class Frame:
         return max(1.0, float(covered.max())) if covered.size else 1.0
 
     def to_uint8(self, display: str | None = None, *, white: float | None = None) -> np.ndarray:
-        """(H, W, 3) uint8 for a PNG: ``display`` "clamp" or "tonemap" (default: the scene's).
+        """(H, W, 3) uint8 for a PNG: ``display`` "clamp", "tonemap" or "srgb" (default: the
+        scene's); see the module docstring.
 
         ``white`` overrides the tone-mapping white point W (e.g. one W shared by two panels
         shown side by side); it must be ≥ 1.
@@ -88,9 +104,9 @@ class Frame:
             if not w >= 1.0 or not np.isfinite(w):
                 raise ValueError(f"white must be a finite number >= 1, got {white!r}")
             e = tonemap(e, w)
-        levels = np.clip(e, 0.0, 1.0)                   # one temporary, then in place
-        levels *= 255.0
-        return np.rint(levels, out=levels).astype(np.uint8)
+        elif display == "srgb":
+            return to_codes(srgb_encode(clamp(e)))
+        return to_codes(clamp(e))
 
     def sample(self, row: int, col: int) -> PixelSample | None:
         """What pixel (row, col) was computed from (row 0 at the top); None on the background."""
@@ -106,7 +122,59 @@ class Frame:
         return self.sampler(int(row) * width + int(col), triangle)
 
 
+def clamp(e: np.ndarray) -> np.ndarray:
+    """min(max(E, 0), 1) per channel, a new array: the "overflow" above 1 is cut.
+
+    >>> clamp(np.array([-0.5, 0.28, 1.7])).tolist()
+    [0.0, 0.28, 1.0]
+    """
+    return np.clip(e, 0.0, 1.0)
+
+
 def tonemap(e: np.ndarray, white: float) -> np.ndarray:
-    """Extended Reinhard, per channel: E·(1 + E/W²)/(1 + E); E = W → 1, W = 1 → identity on [0, 1]."""
+    """Extended Reinhard, per channel: E·(1 + E/W²)/(1 + E); E = W → 1, W = 1 → identity on [0, 1].
+
+    >>> tonemap(np.array([0.0, 1.0, 4.0]), 4.0).tolist()
+    [0.0, 0.53125, 1.0]
+    """
     e = np.maximum(e, 0.0)
     return e * (1.0 + e / (white * white)) / (1.0 + e)
+
+
+def srgb_encode(x: np.ndarray) -> np.ndarray:
+    """The sRGB transfer function (IEC 61966-2-1) on linear values x in [0, 1]:
+    12.92·x for x ≤ 0.0031308, else 1.055·x^(1/2.4) − 0.055 (0 → 0, 1 → 1, continuous at the
+    threshold: both pieces give 0.040450 there).
+
+    >>> codes = to_codes(srgb_encode(np.array([0.0, 0.0031308, 0.28, 1.0])))
+    >>> codes.tolist(), to_codes(np.array([0.28])).tolist()       # sRGB vs the raw code of 0.28
+    ([0, 10, 144, 255], [71])
+    """
+    x = np.asarray(x, dtype=np.float64)
+    curve = (1.0 + SRGB_OFFSET) * np.power(np.maximum(x, SRGB_THRESHOLD), 1.0 / SRGB_GAMMA) - SRGB_OFFSET
+    return np.where(x <= SRGB_THRESHOLD, SRGB_SLOPE * x, curve)
+
+
+def srgb_decode(v: np.ndarray) -> np.ndarray:
+    """The inverse of :func:`srgb_encode`: the light a monitor that follows sRGB emits for the
+    encoded value v in [0, 1], relative to its white — v/12.92 for v ≤ 0.04045, else
+    ((v + 0.055)/1.055)^2.4 (close to v^2.2 everywhere).
+
+    >>> srgb_decode(np.array([71, 144, 255]) / 255).round(3).tolist()   # raw 0.28 shows as 6 %
+    [0.063, 0.279, 1.0]
+    """
+    v = np.asarray(v, dtype=np.float64)
+    knee = SRGB_SLOPE * SRGB_THRESHOLD
+    curve = np.power((np.maximum(v, knee) + SRGB_OFFSET) / (1.0 + SRGB_OFFSET), SRGB_GAMMA)
+    return np.where(v <= knee, v / SRGB_SLOPE, curve)
+
+
+def to_codes(levels: np.ndarray) -> np.ndarray:
+    """Values in [0, 1] → 8-bit codes, round(255·x), as uint8 (``levels`` may be reused).
+
+    >>> to_codes(np.array([0.0, 0.5, 1.0])).tolist()
+    [0, 128, 255]
+    """
+    levels = np.asarray(levels, dtype=np.float64)
+    levels *= 255.0
+    return np.rint(levels, out=levels).astype(np.uint8)

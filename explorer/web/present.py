@@ -42,11 +42,13 @@ def png_data_url(pixels: np.ndarray) -> str:
 
 
 def view_pixels(frame: Any, display: str, mark_clipped: bool) -> np.ndarray:
-    """The frame as 8-bit pixels; with the clamp display, clipped ("overflowing") pixels marked."""
+    """The frame as 8-bit pixels; with a display that clips (clamp, srgb), clipped ("overflowing")
+    pixels marked."""
     from ..export.compose import CLIPPED_COLOR
+    from ..renderer.frame import CLIPPING_DISPLAYS
 
     pixels = frame.to_uint8(display=display)
-    if mark_clipped and display == "clamp":
+    if mark_clipped and display in CLIPPING_DISPLAYS:
         clipped = np.asarray(frame.clipped, bool)
         if clipped.any():
             pixels = pixels.copy()

@@ -73,7 +73,7 @@ def model_view(view: str) -> None:
         html.Div(f"{{{{ time_{view} }}}}", classes="readout timing", id=f"time-{view}")
         with html.Div(classes="readout plan", id=f"plan-{view}"):
             html.Div("{{ line }}", v_for=f"line in plan_{view}", key="line")
-        html.Div(f"{{{{ clipped_{view} }}}}", classes="readout", v_if="display === 'clamp' && show_clipped")
+        html.Div(f"{{{{ clipped_{view} }}}}", classes="readout", v_if="display !== 'tonemap' && show_clipped")
 
 
 def diff_view() -> None:

@@ -10,7 +10,7 @@ from ...core.models import REFLECTION_MODELS
 from ...core.scene import BUILTIN_MESHES
 from ..files import MAX_MESH_BYTES, MESH_EXTENSIONS
 from ..state import NO_MODEL
-from . import icon_button, note, select, slider, switch, tip, toggle
+from . import attrs, icon_button, note, select, slider, switch, tip, toggle
 
 #: The page's address with the scene; trame serves the page as /index.html, the link says "/"
 LINK = ("window.location.origin + window.location.pathname.replace(/index\\.html$/, '') "
@@ -60,7 +60,7 @@ def viewer_card() -> None:
 
 
 def display_card() -> None:
-    """The views' reflection models and |Δ|; clamp (the lecture's overflow) or tone-map; Blinn's h."""
+    """The views' reflection models and |Δ|; clamp (the lecture's overflow), tone-map or sRGB; Blinn's h."""
     select("model_a", "first view", "The reflection model of the first view (same mesh, camera and "
            "lights as the second)", items=("model_items",))
     select("model_b", "second view", "The reflection model of the second view, or none: one view only",
@@ -69,16 +69,42 @@ def display_card() -> None:
         switch("show_diff", "difference view |first − second|",
                "a third view: the per-pixel difference of the two views (largest over R, G, B), with "
                "its scale")
-    toggle("display", [("clamp", "clamp"), ("tonemap", "tone-map")],
-           "clamp: values above 1 are cut (the lecture's overflow); tone-map: compress the HDR range so "
-           "nothing clips", label="display")
-    with html.Div(v_if="display === 'clamp'"):
+    display_toggle()
+    with html.Div(v_if="display !== 'tonemap'"):
         switch("show_clipped", "mark clipped pixels",
-               "paint pixels where some channel exceeds 1 (overflow) magenta")
+               "paint pixels where some channel exceeds 1 (overflow) magenta — clamp and sRGB both cut "
+               "them to 1")
     toggle("blinn_exponent", [("same", "same h"), ("matched", "matched")],
            "Blinn-Phong exponent: the same h as Phong (its highlight is larger), or h′ fitted so the "
            "highlight has Phong's size", label="Blinn exponent")
     note("{{ blinn_factor }}", id="blinn-factor")
+
+
+#: The display choices: (value, button text, what it does — the button's tooltip).
+DISPLAY_ITEMS = [
+    ("clamp", "clamp", "clamp: E cut to 1 and sent to 8 bits as it is (code = 255·E, no sRGB "
+     "encoding): the monitor shows about E^2.2, darker than E. The lecture's overflow; the default"),
+    ("tonemap", "tone-map", "tone-map: the HDR range compressed (Reinhard, white point = the "
+     "largest value) so that nothing clips; no sRGB encoding"),
+    ("srgb", "sRGB", "sRGB: E cut to 1, then sRGB-encoded (12.92·E or 1.055·E^(1/2.4) − 0.055) "
+     "before 8 bits: the monitor emits light in proportion to E (E = 0.28 → code 144, raw 71)"),
+]
+
+
+def display_toggle() -> None:
+    """clamp / tone-map / sRGB, each button with its own tooltip (the card says what all three do)."""
+    summary = ("How linear E becomes 8-bit codes: clamp = E itself (the screen shows ≈ E^2.2), "
+               "tone-map = compressed so nothing clips, sRGB = encoded so the screen shows E")
+    with html.Div(classes="control", id="ctl-display", raw_attrs=attrs(data_tip=summary)):
+        html.Div("display", classes="control-label")
+        with v3.VBtnToggle(v_model=("display",), mandatory=True, density="compact", divided=True,
+                           variant="outlined", color="primary", classes="flex-wrap"):
+            for value, text, tooltip in DISPLAY_ITEMS:
+                # slot content replaces VBtn's text prop: the text goes in the slot with the tooltip
+                with v3.VBtn(value=value, size="small", classes="text-none", id=f"display-{value}",
+                             raw_attrs=attrs(aria_label=f"display {text}")):
+                    html.Span(text)
+                    tip(tooltip)
 
 
 def files_card() -> None:
