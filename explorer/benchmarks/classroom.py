@@ -37,23 +37,34 @@ from .ui_latency import start_server, stop_server
 from .wsclient import Client
 
 #: The changes a simulated student makes, in turn: each control alternates between two values,
-#: neither the default one, so that every change is a new scene (orbit: 12° one way, then back).
+#: neither the default one, so that every change is a new scene; the camera orbits on by 12°
+#: (a new camera each time, as a student turning the object round: the renderer rasterizes again).
 VALUES: dict[str, tuple[Any, Any]] = {"ks": (0.55, 0.35), "kd": (0.45, 0.65), "h": (35.0, 70.0),
-                                      "l0_azimuth": (25.0, 65.0), "orbit": (12, -12)}
+                                      "l0_azimuth": (25.0, 65.0), "orbit": (12, 12)}
 MOVES = tuple(VALUES)
 #: Seconds to wait for the frame of one change before giving up on the run.
 FRAME_TIMEOUT = 60.0
 
 
-def rss_kib(pid: int) -> int:
-    """Resident memory of ``pid`` in KiB (0 if it is gone)."""
+def rss_kib(pid: int, field: str = "VmRSS:") -> int:
+    """Resident memory of ``pid`` in KiB (0 if it is gone); ``VmHWM:`` its peak."""
     try:
         for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
+            if line.startswith(field):
                 return int(line.split()[1])
     except OSError:
         pass
     return 0
+
+
+def private_kib(pid: int) -> int:
+    """Memory only ``pid`` uses (``Private_Clean`` + ``Private_Dirty`` of ``smaps_rollup``), KiB."""
+    try:
+        lines = Path(f"/proc/{pid}/smaps_rollup").read_text().splitlines()
+    except OSError:
+        return 0
+    private = ("Private_Clean:", "Private_Dirty:")
+    return sum(int(line.split()[1]) for line in lines if line.startswith(private))
 
 
 def children(pid: int) -> list[int]:
@@ -79,7 +90,7 @@ class Student:
         self.pid = 0
         self.latencies: list[float] = []
         self.frames = 0
-        self.rss_idle = self.rss_used = 0
+        self.rss_idle = self.rss_used = self.rss_peak = self.private = 0
         self.frames_per_s = 0.0
         self.last_shown: Any = None
         self._moved = dict.fromkeys(MOVES, 0)
@@ -148,9 +159,9 @@ async def run_class(base: str, server_pid: int, n: int, duration: float) -> list
     t0 = time.monotonic()
     await asyncio.gather(*(s.run(t0 + duration) for s in students))
     elapsed = time.monotonic() - t0
-    await asyncio.sleep(2.0)
+    await asyncio.sleep(5.0)                   # after use: 5 s after the last change
     for s in students:
-        s.rss_used = rss_kib(s.pid)
+        s.rss_used, s.rss_peak, s.private = rss_kib(s.pid), rss_kib(s.pid, "VmHWM:"), private_kib(s.pid)
         s.frames_per_s = s.frames / elapsed
     return students
 
@@ -160,11 +171,13 @@ def report(students: Sequence[Student], total_kib: int, left: list[int], duratio
 
     print(f"Lighting Explorer, a class of {len(students)} simulated students for {duration:.0f} s: "
           "512² views, Phong | Blinn-Phong, per-pixel, sphere, 1 light; one change at a time each")
-    print(f"{'student':>8} {'frames/s':>9} {'median ms':>10} {'p95 ms':>8} {'RSS idle':>9} {'RSS used':>9}")
+    print(f"{'student':>8} {'frames/s':>9} {'median ms':>10} {'p95 ms':>8} {'RSS idle':>9} {'RSS used':>9} "
+          f"{'peak':>7} {'private':>8}")
     for s in students:
         lat = np.asarray(s.latencies)
         print(f"{s.index + 1:>8} {s.frames_per_s:>9.1f} {np.median(lat):>10.0f} "
-              f"{np.percentile(lat, 95):>8.0f} {s.rss_idle / 1024:>7.0f}MB {s.rss_used / 1024:>7.0f}MB")
+              f"{np.percentile(lat, 95):>8.0f} {s.rss_idle / 1024:>7.0f}MB {s.rss_used / 1024:>7.0f}MB "
+              f"{s.rss_peak / 1024:>5.0f}MB {s.private / 1024:>6.0f}MB")
     summary = {
         "students": len(students),
         "frames_per_s_median": statistics.median(s.frames_per_s for s in students),
@@ -172,13 +185,16 @@ def report(students: Sequence[Student], total_kib: int, left: list[int], duratio
         "latency_ms_median": statistics.median(float(np.median(s.latencies)) for s in students),
         "rss_idle_mb_median": statistics.median(s.rss_idle for s in students) / 1024,
         "rss_used_mb_median": statistics.median(s.rss_used for s in students) / 1024,
+        "rss_peak_mb_median": statistics.median(s.rss_peak for s in students) / 1024,
+        "private_mb_median": statistics.median(s.private for s in students) / 1024,
         "rss_total_mb": total_kib / 1024,
         "processes_left": len(left),
     }
     print(f"medians over the students: {summary['frames_per_s_median']:.1f} frames/s, change → frame "
           f"median {summary['latency_ms_median']:.0f} ms, p95 {summary['p95_ms_median']:.0f} ms; "
           f"RSS per student idle {summary['rss_idle_mb_median']:.0f} MB, after use "
-          f"{summary['rss_used_mb_median']:.0f} MB")
+          f"{summary['rss_used_mb_median']:.0f} MB (peak {summary['rss_peak_mb_median']:.0f} MB), of which "
+          f"private {summary['private_mb_median']:.0f} MB (the rest: library pages the students share)")
     print(f"total RSS (the class's server and every student): {summary['rss_total_mb']:.0f} MB")
     print(f"processes left after the server stopped: {len(left)}" + (f" {left}" if left else ""))
     print(f"machine: {machine()}")

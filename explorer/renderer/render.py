@@ -201,6 +201,16 @@ class Renderer:
                                   ids=raster.ids, sampler=sampler(raster.cover, samples))
             return frames
 
+    def trim(self, keep: int = 0) -> None:
+        """Drop the cached visibility buffers but the ``keep`` most recent (and the kept term
+        weights): a student's explorer keeps only what its view needs, and an idle one gives its
+        memory back; the next frame rebuilds what it needs."""
+        with self._lock:
+            if len(self._rasters) > keep:
+                self._weights = None
+            while len(self._rasters) > max(keep, 0):
+                self._rasters.popitem(last=False)
+
     def close(self) -> None:
         """Free the VTK window, the worker threads and the caches."""
         with self._lock:

@@ -36,7 +36,18 @@ log = logging.getLogger("explorer.web")
 
 #: Seconds a student's process waits for its page (at the start, and after it was closed).
 CLOSED_GRACE = 15
+#: Visibility buffers a student's renderer keeps (the view's, and the one before: the interactive
+#: and the full size, or the last two cameras); the teacher's keeps more.
+KEEP_RASTERS = 2
+#: Seconds without a message after which a student's explorer drops its renderer's caches.
+IDLE_TRIM = 60
 _PR_SET_PDEATHSIG = 1
+#: glibc's mallopt parameter M_ARENA_MAX (malloc.h): a student's process uses two malloc arenas
+#: (not 8 per core), so that fewer freed pages stay behind in per-thread arenas.
+_M_ARENA_MAX = -8
+#: Seconds without a new frame after which a student's process gives freed memory back (glibc
+#: keeps freed frame buffers in its heap otherwise: ``malloc_trim``).
+QUIET_TRIM = 2
 
 
 def closed_grace(idle_timeout: int) -> int:
@@ -52,6 +63,33 @@ def die_with_parent() -> None:
 
     with contextlib.suppress(OSError, AttributeError):
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+
+
+def _libc() -> Any:
+    if not sys.platform.startswith("linux"):
+        return None
+    import ctypes
+
+    try:
+        return ctypes.CDLL(None)
+    except OSError:
+        return None
+
+
+def few_arenas() -> None:
+    """Two malloc arenas for this process (glibc; before its threads start)."""
+    libc = _libc()
+    with contextlib.suppress(AttributeError):
+        if libc is not None:
+            libc.mallopt(_M_ARENA_MAX, 2)
+
+
+def give_back() -> None:
+    """Return the heap's free pages to the system (glibc's ``malloc_trim``; elsewhere nothing)."""
+    libc = _libc()
+    with contextlib.suppress(AttributeError):
+        if libc is not None:
+            libc.malloc_trim(0)
 
 
 def take_ticket(class_dir: ClassDir, ticket: str) -> str:
@@ -99,6 +137,7 @@ class StudentLink:
         self._lesson, self._step, self.sent_version = start
         self.live_version = 0
         self.applied: Scene | None = None          # the teacher's scene as this page got it
+        self._frames, self._quiet, self._trimmed = -1, 0, False
         app.state.update({"classroom": "student", "following": False, "class_note": ""})
         app.server.trigger("follow_teacher")(self.follow)
         app.ctrl.on_server_ready.add(self._ready)
@@ -129,6 +168,7 @@ class StudentLink:
             if self._should_end():
                 await self.app.server.stop()
                 return
+            self._trim()
             try:
                 await self._teacher()
             except (ValueError, OSError) as exc:
@@ -142,6 +182,24 @@ class StudentLink:
             log.warning("idle for %d s: this student's explorer ends", self.idle_timeout)
             return True
         return False
+
+    def _trim(self) -> None:
+        """Caches sized to the view: :data:`QUIET_TRIM` s after the last frame the renderer keeps
+        :data:`KEEP_RASTERS` visibility buffers, after :data:`IDLE_TRIM` s without a message none;
+        each time the freed memory goes back to the system (on the render thread, between frames)."""
+        session = self.app.session
+        frames = self.app.state.frame_count
+        if frames != self._frames:
+            self._frames, self._quiet, self._trimmed = frames, 0, False
+            return
+        self._quiet += 1
+        if self._quiet == QUIET_TRIM:
+            session.trim(KEEP_RASTERS)
+            session.worker.call(give_back)
+        elif not self._trimmed and time.monotonic() - self.app.access.last_message > IDLE_TRIM:
+            self._trimmed = True
+            session.trim(0)
+            session.worker.call(give_back)
 
     async def _teacher(self) -> None:
         state = self.app.state
@@ -191,6 +249,7 @@ def run_student(args: Any) -> int:
     from .app import App
 
     die_with_parent()
+    few_arenas()
     class_dir = ClassDir(args.student_of)
     try:
         access = student_access(take_ticket(class_dir, args.ticket or ""), args.class_port,
