@@ -93,6 +93,10 @@ class Reference:
         h = material.shininess
         cosine, w_alpha = MODEL_MEANINGS[model]
         fresnel = material.fresnel or w_alpha
+        # the lobe's normalisation: ∫(r·v)^h cos θ dω = 2π/(h + 2) against π for Lambert; Blinn's
+        # (h + 8)/8 is the usual approximation (Real-Time Rendering)
+        norm = ((h + 2.0) / 2.0 if cosine == "r·v" else (h + 8.0) / 8.0) if material.normalized else 1.0
+        cos_form = material.brdf_cos                               # E_s·cos α, E_d·(1 − W(α))
         for light in lights:
             if not light.enabled:
                 continue
@@ -113,9 +117,13 @@ class Reference:
             nl_lo, nl_hi = n_dot_l - delta, n_dot_l + delta
             front_sure = nl_lo > 0                                 # certainly in front
             front_maybe = nl_hi > 0
+            d_lo, d_hi = np.maximum(nl_lo, 0), np.maximum(nl_hi, 0)
+            if cos_form and fresnel:                               # both factors grow with n·l
+                d_lo = d_lo * (1 - _schlick(material.ks, nl_lo))
+                d_hi = d_hi * (1 - _schlick(material.ks, nl_hi))
             with np.errstate(under="ignore"):
-                self.diffuse_lo += np.outer(np.maximum(nl_lo, 0) * f_att, radiance * color_d * material.kd)
-                self.diffuse_hi += np.outer(np.maximum(nl_hi, 0) * f_att, radiance * color_d * material.kd)
+                self.diffuse_lo += np.outer(d_lo * f_att, radiance * color_d * material.kd)
+                self.diffuse_hi += np.outer(d_hi * f_att, radiance * color_d * material.kd)
             if cosine == "r·v":
                 r = 2.0 * n * n_dot_l[:, None] - l
                 c = np.einsum("ij,ij->i", r, v)
@@ -133,10 +141,12 @@ class Reference:
             lobe_lo, lobe_hi = _lobe(c - c_delta, h), _lobe(c + c_delta, h)
             if fresnel:
                 weight_lo, weight_hi = _schlick(material.ks, nl_hi), _schlick(material.ks, nl_lo)
-                color = radiance * color_s
+                color = radiance * color_s * norm
             else:
                 weight_lo = weight_hi = np.ones(k)
-                color = radiance * color_s * material.ks
+                color = radiance * color_s * material.ks * norm
+            if cos_form:
+                weight_lo, weight_hi = weight_lo * np.maximum(nl_lo, 0), weight_hi * np.maximum(nl_hi, 0)
             sure = front_sure & defined_sure & here
             maybe = front_maybe & defined_maybe & here
             with np.errstate(under="ignore"):

@@ -57,7 +57,8 @@ attenuation = (st.tuples(st.floats(0, 10), st.floats(0, 10), st.floats(0, 10)).f
                                   (1e-300, 0.0, 0.0)]))
 intensity = st.floats(0.0, 10.0) | st.sampled_from([0.0, 1.0, 1e6])
 materials = st.builds(ex.Material, color=colors, ka=unit, kd=unit, ks=unit, shininess=shininess,
-                      specular_color=colors, fresnel=st.booleans())
+                      specular_color=colors, fresnel=st.booleans(), normalized=st.booleans(),
+                      brdf_cos=st.booleans())
 point_lights = st.builds(ex.PointLight, position=vec3, color=colors, intensity=intensity,
                          attenuation=attenuation, enabled=st.booleans())
 directional_lights = st.builds(ex.DirectionalLight, direction=direction, color=colors, intensity=intensity,
@@ -190,7 +191,8 @@ def hard_scenes(draw, materials=None):
         viewer = {"view_direction": draw(grid3.filter(any))}
     mat = draw(materials if materials is not None else st.builds(
         ex.Material, color=colors, ka=unit, kd=unit, ks=unit | st.just(0.5), shininess=hard_shininess,
-        specular_color=bright | colors, fresnel=st.booleans()))
+        specular_color=bright | colors, fresnel=st.booleans(), normalized=st.booleans(),
+        brdf_cos=st.booleans()))
     model = draw(st.sampled_from(MODELS))
     kinds = list(EDGES) + draw(st.lists(st.sampled_from(EDGES), max_size=10))
     eye = np.asarray(viewer["eye"]) if "eye" in viewer else None
@@ -530,7 +532,7 @@ def unit_scenes(draw, n_max: int = 30):
 
     mat = draw(st.builds(ex.Material, color=colors, ka=unit, kd=unit, ks=unit,
                          shininess=st.floats(0, 1e4) | st.sampled_from([0.0, 1.0, 1000.0, 1e4]),
-                         specular_color=colors, fresnel=st.booleans()))
+                         specular_color=colors, fresnel=st.booleans(), brdf_cos=st.booleans()))
     point = st.builds(ex.PointLight, position=far(draw(st.floats(2, 5))), color=colors,
                       intensity=st.floats(0, 2), attenuation=attenuation.filter(lambda c: c[0] >= 0.1))
     directional = st.builds(ex.DirectionalLight, direction=shell, color=colors, intensity=st.floats(0, 2))
@@ -656,9 +658,11 @@ def test_the_terms_add_up(scene):
     removes exactly E_s, and k_a = k_d = 0 leaves exactly E_s."""
     mat = scene.material
     full = scene.shade()
-    # k_s = 0 turns E_s off — unless the model puts W(α) in its place: then no C_s does
+    # k_s = 0 turns E_s off — unless W(α) is in its place (a W(α) model, or Fresnel weighting E_d
+    # by 1 − W(α) in the BRDF·cos form): then no C_s does
+    w_alpha = MODEL_MEANINGS[scene.model][1] or (mat.brdf_cos and mat.fresnel)
     without_spec = scene.shade(material=mat.with_(specular_color=(0.0, 0.0, 0.0))
-                               if MODEL_MEANINGS[scene.model][1] else mat.with_(ks=0.0, fresnel=False))
+                               if w_alpha else mat.with_(ks=0.0, fresnel=False))
     only_spec = scene.shade(material=mat.with_(ka=0.0, kd=0.0))
     np.testing.assert_allclose(full, without_spec + only_spec, rtol=1e-12, atol=1e-300)
     ref = scene.reference()

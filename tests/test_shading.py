@@ -457,7 +457,9 @@ def test_models_side_by_side_refuse_plans_of_different_scenes():
 FIELD_CHANGES = {
     ex.Material: {"color": ((0.1, 0.9, 0.3), True), "ka": (0.35, True), "kd": (0.2, True),
                   "ks": (0.45, True), "specular_color": ((1.0, 0.5, 0.0), True),
-                  "shininess": (12.0, False), "fresnel": (True, False)},
+                  "shininess": (12.0, False), "fresnel": (True, False),
+                  "normalized": (True, True),             # N(h) multiplies the colour of E_s
+                  "brdf_cos": (True, False)},             # cos α multiplies the weight of E_s
     ex.PointLight: {"position": ((1.0, 2.0, 3.5), False), "color": ((0.4, 0.6, 1.0), True),
                     "intensity": (0.3, True), "attenuation": ((1.0, 0.3, 0.1), False),
                     "enabled": (False, False), "kind": (None, None)},
@@ -468,7 +470,7 @@ FIELD_CHANGES = {
 
 
 def test_the_weight_key_names_exactly_what_the_weights_depend_on():
-    """Changing a colour (k_a, k_d, k_s without Fresnel, C_d, C_s, I, I_a) keeps
+    """Changing a colour (k_a, k_d, k_s without Fresnel, C_d, C_s, I, I_a, the lobe's N(h)) keeps
     ``weight_key`` and leaves every term weight bit for bit; changing anything else (h, Fresnel,
     where a light is, its distance compensation, switching it off) changes the key and the weights."""
     from dataclasses import fields

@@ -8,8 +8,11 @@ term                       weight per point                       colour (consta
 =========================  =====================================  ===========================
 E_a                        1                                      I_a·C_d·k_a
 E_d,i (Lambert)            cos α·f_att = max(0, n·l)·f_att        I·C_d·k_d
-E_s,i (any model)          lobe·(W(α))·f_att                      I·C_s·k_s (I·C_s with W(α))
+E_s,i (any model)          lobe·(W(α))·(cos α)·f_att              I·C_s·k_s·N (I·C_s·N with W(α))
 =========================  =====================================  ===========================
+
+(cos α on E_s, and 1 − W(α) on E_d with Fresnel, only in the BRDF·cos form; N = N(h) the
+lobe's normalisation when the material asks for it, else 1.)
 
 so a block of points is a (terms, k) weight matrix times the (terms, 3) colours.  The weights
 are formed from scalar products only — r and h⃗ are never built (see :func:`_term_weights`) —
@@ -117,13 +120,14 @@ def _plan_key(q: ShadingPlan) -> tuple[Any, ...]:
                        lp.halfway, where, compensation))
     return (q.model, q.viewer, q.eye, q.view_vector, q.ambient, q.specular, q.fresnel,
             q.halfway_constant, mat.shininess, mat.fresnel, mat.ks if mat.fresnel else None,
-            tuple(lights))
+            q.brdf_cos, tuple(lights))
 
 
 def term_colors(p: ShadingPlan) -> np.ndarray:
     """The constant RGB factor of each per-point weight, in the order :func:`shade_blocks` and
     :func:`_term_weights` use: E_a = I_a·C_d·k_a first (if the plan has it), then per light
-    I·C_d·k_d for a diffuse term and I·C_s·k_s (or I·C_s with Fresnel's W(α)) for a specular one."""
+    I·C_d·k_d for a diffuse term and I·C_s·k_s (or I·C_s with Fresnel's W(α)) for a specular one,
+    times the lobe's normalisation N(h) when the plan has one."""
     mat = p.material
     with np.errstate(under="ignore"):                         # tiny products vanish: right
         rows = [ambient(p.ambient_light, mat)] if p.ambient else []
@@ -132,7 +136,8 @@ def term_colors(p: ShadingPlan) -> np.ndarray:
             if lp.diffuse:
                 rows.append(radiance * np.asarray(mat.color) * mat.kd)
             if lp.specular:
-                rows.append(radiance * np.asarray(mat.specular_color) * (1.0 if mat.fresnel else mat.ks))
+                rows.append(radiance * np.asarray(mat.specular_color) * (1.0 if mat.fresnel else mat.ks)
+                            * p.normalization)
     return np.array(rows).reshape(-1, 3)
 
 
@@ -168,6 +173,8 @@ def _term_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Colum
         if lp.diffuse:
             w = next(rows[0])
             np.maximum(n_dot_l, 0.0, out=w)                   # cos α = max(0, n·l)
+            if p.brdf_cos and p.fresnel:                      # reflected at the surface: not
+                w *= 1.0 - fresnel(p.material.ks, n_dot_l)    # scattered below it (1 − W(α))
             if f_att is not None:
                 w *= f_att
             for r in rows[1:]:
@@ -274,4 +281,6 @@ def _specular_weight(p: ShadingPlan, halfway_mode: str, n: Columns, n_dot_l: np.
     lobe_inplace(out, p.material.shininess, inside)
     if p.material.fresnel:
         out *= fresnel(p.material.ks, n_dot_l)                # W(α), cos α = n·l
+    if p.brdf_cos:
+        out *= np.maximum(n_dot_l, 0.0)                       # the BRDF·cos form: × cos α
 

@@ -7,7 +7,13 @@
 - h    ``shininess``       highlight/specularity exponent (lecture: 5 … 500; any h >= 0 allowed)
 - C_s  ``specular_color``  highlight colour (white by default: the highlight takes the light's colour)
 - W(α) ``fresnel``         replace the constant k_s by Schlick's W(α) (the seed's note 2 replaces
-                           C_s·k_s; here C_s stays, and E_d keeps k_d: no (1 − W) on it)
+                           C_s·k_s; here C_s stays, and E_d keeps k_d: no (1 − W) on it unless
+                           ``brdf_cos``)
+-      ``normalized``      multiply the lobe by its normalisation, (h + 2)/2 for Phong and about
+                           (h + 8)/8 for Blinn-Phong: then the highlight reflects k_s of the light,
+                           as the diffuse term reflects k_d, whatever h (Lewis 1994)
+-      ``brdf_cos``        the BRDF·cos form: E_s is weighted by cos α = n·l like E_d (no step at
+                           the terminator), and with W(α) E_d by (1 − W(α))
 """
 
 from __future__ import annotations
@@ -42,6 +48,8 @@ class Material:
     shininess: float = 50.0
     specular_color: Vector3 = (1.0, 1.0, 1.0)
     fresnel: bool = False
+    normalized: bool = False
+    brdf_cos: bool = False
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -51,8 +59,9 @@ class Material:
             set_(self, name, check_real(name, getattr(self, name), low=0.0, high=1.0))
         set_(self, "shininess", check_real("shininess", self.shininess, low=0.0,
                                            high=MAX_SHININESS))
-        if not isinstance(self.fresnel, bool):
-            raise ValueError(f"fresnel must be true or false, got {self.fresnel!r}")
+        for name in ("fresnel", "normalized", "brdf_cos"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
 
     def with_(self, **changes: object) -> Material:
         """A copy with some fields changed (validated again)."""

@@ -50,6 +50,26 @@ def r_dot_v(n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarray,
     return None
 
 
+def phong_normalization(shininess: float) -> float:
+    """N(h) = (h + 2)/2 for Phong's lobe: ∫ (r·v)^h cos θ dω = 2π/(h + 2) at normal incidence,
+    against π for Lambert's cos α, so k_s·(h + 2)/2·(r·v)^h reflects k_s of the light.
+
+    >>> phong_normalization(30.0)
+    16.0
+    """
+    return (shininess + 2.0) / 2.0
+
+
+def blinn_normalization(shininess: float) -> float:
+    """N(h) ≈ (h + 8)/8 for Blinn-Phong's lobe (n·h⃗)^h, the usual approximation of its integral
+    (Akenine-Möller et al., *Real-Time Rendering*).
+
+    >>> blinn_normalization(120.0)
+    16.0
+    """
+    return (shininess + 8.0) / 8.0
+
+
 def n_dot_halfway(n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarray,
                   out: np.ndarray) -> np.ndarray:
     """Blinn's cos β = n·h⃗ = (n·l + n·v)/|l + v| with |l + v|² = 2 + 2 l·v, into ``out``
@@ -90,6 +110,10 @@ class ReflectionModel:
     fresnel: bool         #: W(α) in place of the constant k_s (Phong's original formula)
     definition: str       #: the vectors and weights it uses, for a view's subtitle
     source: str           #: where the model comes from
+    #: the lobe's normalisation N(h): k_s·N(h)·lobe reflects k_s of the light at normal incidence,
+    #: in the units in which E_d = I·C_d·k_d·cos α reflects k_d (∫ lobe·cos θ dω = π/N(h))
+    normalization: Callable[[float], float] = lambda h: 1.0
+    normalization_text: str = "1"           #: N(h) for people, e.g. "(h+2)/2"
     matched_exponent: Callable[[float], float] | None = None   #: h' with the highlight of Phong's h
 
     @property
@@ -146,14 +170,17 @@ def reflection_model(name: str) -> ReflectionModel:
 
 
 register(ReflectionModel("phong", "Phong", r_dot_v, "r{i}·v", r"r_{i}\cdot v", halfway=False,
-                         fresnel=False, definition="r = 2n(n·l) − l", source="Phong 1975"))
+                         fresnel=False, definition="r = 2n(n·l) − l", source="Phong 1975",
+                         normalization=phong_normalization, normalization_text="(h+2)/2"))
 register(ReflectionModel("blinn-phong", "Blinn-Phong", n_dot_halfway, "n·h⃗{i}", r"n\cdot\vec{h}_{i}",
                          halfway=True, fresnel=False, definition="h⃗ = (l + v)/|l + v|", source="Blinn 1977",
+                         normalization=blinn_normalization, normalization_text="(h+8)/8",
                          matched_exponent=matched_blinn_exponent))
 register(ReflectionModel("phong-fresnel", "Phong with W(α)", r_dot_v, "r{i}·v", r"r_{i}\cdot v",
                          halfway=False, fresnel=True,
                          definition="r = 2n(n·l) − l, W(α) = k_s + (1 − k_s)(1 − cos α)⁵",
-                         source="Phong 1975 with Schlick's W(α), 1994"))
+                         source="Phong 1975 with Schlick's W(α), 1994",
+                         normalization=phong_normalization, normalization_text="(h+2)/2"))
 
 #: The registered names (the entries above; scene files, links and the page accept these).
 MODELS: tuple[str, ...] = tuple(REFLECTION_MODELS)

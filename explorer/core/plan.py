@@ -85,6 +85,9 @@ class ShadingPlan:
     material: Material
     light_sources: tuple[Light, ...]
     ambient_light: AmbientLight
+    #: N(h) that multiplies the lobe (1: not normalised; see ``Material.normalized``)
+    normalization: float = 1.0
+    brdf_cos: bool = False       #: E_s weighted by cos α (and E_d by 1 − W(α) with Fresnel)
 
     @property
     def reflection(self) -> ReflectionModel:
@@ -107,6 +110,11 @@ class ShadingPlan:
                  else "viewer: local, v per point"]
         if self.fresnel and self.specular:
             lines.append("specular weight: Fresnel W(α) (Schlick) instead of k_s")
+        if self.material.normalized and self.specular:
+            lines.append(f"lobe normalised: × {self.reflection.normalization_text} = "
+                         f"{self.normalization:.4g}")
+        if self.brdf_cos:
+            lines.append("BRDF·cos: E_s × cos α" + (", E_d × (1 − W(α))" if self.fresnel else ""))
         if self.reflection.halfway and self.specular:
             lines.append("h⃗ constant: computed once per light (Blinn 1977)"
                          if self.halfway_constant else "h⃗ = (l+v)/|l+v| per point")
@@ -156,7 +164,9 @@ def plan(material: Material, lights: Sequence[Light] | Light, *, ambient: Ambien
         halfway_constant=entry.halfway and bool(active)
         and all(lp.halfway == "constant" for lp in active if lp.specular)
         and any(lp.specular for lp in active),
-        lights=plans, material=material, light_sources=lights, ambient_light=ambient)
+        lights=plans, material=material, light_sources=lights, ambient_light=ambient,
+        normalization=entry.normalization(material.shininess) if material.normalized else 1.0,
+        brdf_cos=material.brdf_cos)
 
 
 def _viewer(eye: Sequence[float] | None,

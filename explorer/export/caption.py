@@ -42,6 +42,10 @@ def _material_line(scene: Scene) -> str:
         parts.append(f"C_s = {_vec(m.specular_color)}")
     if m.fresnel:
         parts.append("Fresnel W(α) instead of k_s")
+    if m.normalized:
+        parts.append("lobe normalised N(h)")
+    if m.brdf_cos:
+        parts.append("BRDF·cos form")
     return "material: " + _SEP.join(parts)
 
 

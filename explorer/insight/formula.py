@@ -114,11 +114,7 @@ def _math_lines(p: ShadingPlan, base_h: float | None, pr: ProbeResult | None) ->
                 known.append(rf"{p.reflection.tex(i)} = {num(lt.cos_beta, 4)}")
             lines.append(f"light {i} ({light.kind}) at the probed point: $" + r",\ ".join(known) + "$")
         if lp.diffuse:
-            lines.append(rf"$E_{{d,{i}}} = I_{{{i}}}\,C_d\,k_d\,\cos\alpha_{{{i}}} = {radiance}\cdot "
-                         rf"{rgb(mat.color)}\cdot {num(mat.kd)}\,(n\cdot l_{{{i}}})$")
-            if lt is not None:
-                lines.append(rf"$\quad = {radiance}\cdot {rgb(mat.color)}\cdot {num(mat.kd)}\cdot "
-                             rf"{num(lt.cos_alpha, 4)} = {rgb(lt.E_d)}$")
+            lines.extend(_diffuse_lines(p, i, radiance, lt))
         if lp.specular:
             lines.extend(_specular_lines(p, i, radiance, lt, base_h))
         lines.extend(_attenuation_lines(light.attenuation if lp.kind == "point" else None,
@@ -173,6 +169,20 @@ def _denominator(c: Sequence[float], i: int) -> str:
     return " + ".join(num(k) + t for k, t in terms if k != 0)
 
 
+def _diffuse_lines(p: ShadingPlan, i: int, radiance: str, lt: Any) -> list[str]:
+    """E_d,i = I_i·C_d·k_d·cos α_i (× (1 − W(α_i)) in the BRDF·cos form with Fresnel)."""
+    mat = p.material
+    kept = p.brdf_cos and p.fresnel                         # the light not reflected at the surface
+    factor = rf"\,(1 - W(\alpha_{{{i}}}))" if kept else ""
+    lines = [rf"$E_{{d,{i}}} = I_{{{i}}}\,C_d\,k_d\,\cos\alpha_{{{i}}}{factor} = {radiance}\cdot "
+             rf"{rgb(mat.color)}\cdot {num(mat.kd)}\,(n\cdot l_{{{i}}}){factor}$"]
+    if lt is not None:
+        kept_num = rf"\cdot {num(1.0 - lt.specular_weight, 4)}" if kept else ""
+        lines.append(rf"$\quad = {radiance}\cdot {rgb(mat.color)}\cdot {num(mat.kd)}\cdot "
+                     rf"{num(lt.cos_alpha, 4)}{kept_num} = {rgb(lt.E_d)}$")
+    return lines
+
+
 def _specular_lines(p: ShadingPlan, i: int, radiance: str, lt: Any, base_h: float | None) -> list[str]:
     """E_s,i = I_i·C_s·k_s·(r_i·v)^h or ·(n·h⃗_i)^h, k_s → W(α_i) with Fresnel; probe values substituted."""
     mat = p.material
@@ -180,8 +190,12 @@ def _specular_lines(p: ShadingPlan, i: int, radiance: str, lt: Any, base_h: floa
     weight_num = weight if mat.fresnel else num(mat.ks)
     lobe = f"({p.reflection.tex(i)})"
     exp = "h" if base_h is None else "{h'}"
-    head = rf"$E_{{s,{i}}} = I_{{{i}}}\,C_s\,{weight}\,{lobe}^{exp} = {radiance}"
-    lines = [head + rf"\cdot {rgb(mat.specular_color)}\cdot {weight_num}\,{lobe}^{{{num(mat.shininess)}}}$"]
+    norm = r"\,N(h)" if p.normalization != 1.0 else ""          # the lobe's normalisation
+    norm_num = rf"\cdot {num(p.normalization)}" if norm else ""
+    cos = rf"\,\cos\alpha_{{{i}}}" if p.brdf_cos else ""        # the BRDF·cos form
+    head = rf"$E_{{s,{i}}} = I_{{{i}}}\,C_s\,{weight}{norm}\,{lobe}^{exp}{cos} = {radiance}"
+    lines = [head + rf"\cdot {rgb(mat.specular_color)}\cdot {weight_num}{norm_num}\,"
+             rf"{lobe}^{{{num(mat.shininess)}}}{cos}$"]
     if lt is not None:
         if lt.lobe > 0:
             lobe_num = rf"{num(lt.cos_beta, 4)}^{{{num(mat.shininess)}}}"
@@ -190,8 +204,12 @@ def _specular_lines(p: ShadingPlan, i: int, radiance: str, lt: Any, base_h: floa
             lobe_num = "0"
             why = (" (light behind the surface: no highlight)" if lt.n_dot_l <= 0
                    else " (outside the lobe)")
+        cos_num = rf"\cdot {num(lt.cos_alpha, 4)}" if cos else ""
         lines.append(rf"$\quad = {radiance}\cdot {rgb(mat.specular_color)}\cdot "
-                     rf"{num(lt.specular_weight)}\cdot {lobe_num} = {rgb(lt.E_s)}$" + why)
+                     rf"{num(lt.specular_weight)}{norm_num}\cdot {lobe_num}{cos_num} = {rgb(lt.E_s)}$" + why)
+    if norm:
+        lines.append(rf"$N(h) = {p.reflection.normalization_text.replace('h', num(mat.shininess))}"
+                     rf" = {num(p.normalization)}$ (the lobe normalised: it reflects $k_s$ of the light)")
     if mat.fresnel:
         w = (rf"$W(\alpha_{{{i}}}) = k_s + (1 - k_s)(1 - \cos\alpha_{{{i}}})^5 = {num(mat.ks)} + "
              rf"{num(1 - mat.ks)}\,(1 - \cos\alpha_{{{i}}})^5")

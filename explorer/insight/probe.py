@@ -110,6 +110,8 @@ class ProbeResult:
     total: Vector3
     fresnel: bool = False  #: k_s replaced by W(α)
     pixel: tuple[int, int] | None = None
+    normalization: float = 1.0   #: N(h) on the lobe (1: not normalised)
+    brdf_cos: bool = False       #: E_s × cos α (and E_d × (1 − W(α)) with Fresnel)
     triangle: int | None = None
 
     @property
@@ -124,6 +126,11 @@ class ProbeResult:
                              "flat": "flat (per face)", "vertex": "per vertex (Gouraud)",
                              "reference": "analytic reference surface"}
                  [self.shading])]
+        if self.normalization != 1.0:
+            rows.append(("lobe normalised", f"N(h) = {reflection_model(self.model).normalization_text}"
+                                            f" = {fmt(self.normalization)}"))
+        if self.brdf_cos:
+            rows.append(("BRDF·cos form", "E_s × cos α" + (", E_d × (1 − W(α))" if self.fresnel else "")))
         if self.pixel is not None:
             rows.append(("pixel", f"row {self.pixel[0]}, column {self.pixel[1]}"))
         several = len(self.samples) > 1
@@ -239,6 +246,7 @@ def probe_with_plan(p: ShadingPlan, points: np.ndarray, normals: np.ndarray,
     total = sum(wj * np.asarray(s.total) for wj, s in zip(w, samples, strict=True))
     return ProbeResult(model=p.model, shading=shading, viewer=p.viewer,
                        shininess=float(p.material.shininess), fresnel=p.material.fresnel,
+                       normalization=float(p.normalization), brdf_cos=p.brdf_cos,
                        samples=samples,
                        weights=tuple(float(x) for x in w), total=_vec(total), pixel=pixel,
                        triangle=None if triangle is None else int(triangle))

@@ -33,6 +33,8 @@ is this scene without the two lights (``lights`` defaults to none: ambient light
     shininess = 50.0                  # h specular exponent >= 0 (lecture: 5 ... 500)
     specular_color = [1.0, 1.0, 1.0]  # C_s highlight colour, RGB in [0, 1]
     fresnel = false                   # true: Schlick's W(a) instead of the constant k_s
+    normalized = false                # true: lobe x N(h), (h+2)/2 Phong, (h+8)/8 Blinn
+    brdf_cos = false                  # true: E_s x cos(a); with fresnel E_d x (1 - W(a))
 
     [ambient]
     color = [1.0, 1.0, 1.0]           # ambient light colour, RGB in [0, 1]

@@ -23,6 +23,8 @@ _NOTES = {  # the comment written after each field by scene_to_string
     "material.shininess": "h specular exponent >= 0 (lecture: 5 ... 500)",
     "material.specular_color": "C_s highlight colour, RGB in [0, 1]",
     "material.fresnel": "true: Schlick's W(a) instead of the constant k_s",
+    "material.normalized": "true: lobe x N(h), (h+2)/2 Phong, (h+8)/8 Blinn",
+    "material.brdf_cos": "true: E_s x cos(a); with fresnel E_d x (1 - W(a))",
     "ambient.intensity": "I_a = intensity * color", "camera.view_angle": "vertical field of view, degrees",
     "view.shading": '"flat" | "vertex" (Gouraud) | "pixel" (Phong shading)',
     "view.size": "[width, height] of each image", "view.display": '"clamp" | "tonemap" | "srgb"',

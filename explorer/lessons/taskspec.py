@@ -36,7 +36,7 @@ STATE_FIELDS: dict[str, Any] = {
     "mesh": {"name": ("text", (*BUILTIN_MESHES, "file")), "resolution": "number", "path": ("text", None)},
     "material": {"color": "vector", "ka": "number", "kd": "number", "ks": "number",
                  "shininess": "number", "specular_color": "vector", "fresnel": "bool",
-                 "ka+kd+ks": "number", "kd+ks": "number"},
+                 "normalized": "bool", "brdf_cos": "bool", "ka+kd+ks": "number", "kd+ks": "number"},
     "ambient": {"color": "vector", "intensity": "number"},
     "camera": {"position": "vector", "focal_point": "vector", "view_up": "vector",
                "view_angle": "number", "parallel_projection": "bool", "parallel_scale": "number"},
@@ -56,6 +56,7 @@ DERIVED = {
 PLAN_FIELDS: dict[str, Any] = {
     "model": ("text", MODELS), "viewer": ("text", VIEWERS), "ambient": "bool", "specular": "bool",
     "fresnel": "bool", "halfway_constant": "bool", "active_lights": "number",
+    "normalization": "number", "brdf_cos": "bool",
     "lights[]": {"kind": ("text", ("point", "directional")), "active": "bool",
                  "skipped_because": ("text", None), "diffuse": "bool", "specular": "bool",
                  "attenuation": ("text", ("none", "constant", "distance")),

@@ -56,7 +56,8 @@ LABELS: dict[str, str] = {
     "color": "C_d (diffuse colour)", "ka": "k_a (ambient coefficient)",
     "kd": "k_d (diffuse coefficient)", "ks": "k_s (specular coefficient)",
     "h": "h (highlight exponent)", "spec_color": "C_s (highlight colour)",
-    "fresnel": "Fresnel W(α)", "display": "display", "blinn_exponent": "Blinn exponent",
+    "fresnel": "Fresnel W(α)", "normalized": "normalised lobe N(h)", "brdf_cos": "BRDF·cos form",
+    "display": "display", "blinn_exponent": "Blinn exponent",
     "viewer": "viewer", "ambient_color": "ambient colour", "ambient_intensity": "I_a (ambient intensity)",
     "n_lights": "number of lights", "size": "view size", "model_a": "first view's reflection model",
     "model_b": "second view's reflection model",
@@ -253,6 +254,7 @@ def state_from_scene(scene: Scene) -> dict[str, Any]:
         "size": size_value(view.size),
         "color": rgb_to_hex(m.color), "ka": m.ka, "kd": m.kd, "ks": m.ks, "h": m.shininess,
         "spec_color": rgb_to_hex(m.specular_color), "fresnel": m.fresnel,
+        "normalized": m.normalized, "brdf_cos": m.brdf_cos,
         "viewer": scene.viewer, "ambient_color": rgb_to_hex(scene.ambient.color),
         "ambient_intensity": scene.ambient.intensity, "n_lights": len(scene.lights),
     }
@@ -272,7 +274,8 @@ def _material(values: Mapping[str, Any], ref: Mapping[str, Any], base: Material)
     spec = base.specular_color if _same(values, ref, "spec_color") else _color(values, "spec_color")
     return Material(color=color, ka=_number(values, "ka", 0.0, 1.0), kd=_number(values, "kd", 0.0, 1.0),
                     ks=_number(values, "ks", 0.0, 1.0), shininess=_number(values, "h", 0.0, MAX_SHININESS),
-                    specular_color=spec, fresnel=_flag(values, "fresnel"))
+                    specular_color=spec, fresnel=_flag(values, "fresnel"),
+                    normalized=_flag(values, "normalized"), brdf_cos=_flag(values, "brdf_cos"))
 
 
 def _light(i: int, values: Mapping[str, Any], ref: Mapping[str, Any],

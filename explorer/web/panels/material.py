@@ -26,6 +26,12 @@ def material_card() -> None:
     switch("fresnel", "Fresnel W(α)",
            "W(α) — Phong's original weight instead of the constant C_s·k_s: reflection grows at "
            "grazing angles (Schlick: W = k_s + (1 − k_s)(1 − cos α)^5)")
+    switch("normalized", "normalised lobe N(h)",
+           "N(h) — the lobe times its normalisation, (h+2)/2 for Phong, ≈ (h+8)/8 for Blinn-Phong: the "
+           "highlight then reflects k_s of the light whatever h, so a sharper highlight is brighter")
+    switch("brdf_cos", "BRDF·cos form",
+           "E_s × cos α like E_d (no step at the terminator); with W(α) also E_d × (1 − W(α)): light "
+           "reflected at the surface is not scattered below it")
     consistency_lock()
 
 
