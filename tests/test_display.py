@@ -186,3 +186,18 @@ def test_the_measures_follow_the_frames_own_display():
 def test_the_scene_files_of_the_course_and_examples_did_not_change_their_display():
     for path in Path(SPHERE).parent.glob("*.toml"):
         assert ex.load_scene(path).view.display == "clamp", path
+
+
+def test_the_numbers_lesson_14_states():
+    from explorer.lessons import load_lessons
+
+    lesson = load_lessons().get("14-linear-light-and-the-display")
+    text = Path(lesson.path).read_text(encoding="utf-8")
+    assert round(1 / srgb_decode(np.array([1 / 255]))[0], -2) == 3300     # sRGB's darkest code
+    assert (1 / 0.01 ** 2) / (1 / 1.0 ** 2) == pytest.approx(1e4)         # 1/d², 1 cm … 1 m
+    assert 0.25 ** 2.2 == pytest.approx(0.05, abs=0.005)                  # a quarter shows as 5 %
+    assert 0.25 ** (1 / 2.2) == pytest.approx(0.53, abs=0.01)             # the E that shows a quarter
+    for words in ("code 71", "code 144", "6 % of white", "1/3300", "1000 : 1", "$10^4$", "$cos^{2.2} α$"):
+        assert words in text, words
+    for linked in ("02-diffuse", "06-light-distance"):
+        assert "lesson 14" in Path(load_lessons().get(linked).path).read_text(encoding="utf-8")

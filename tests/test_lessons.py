@@ -31,7 +31,8 @@ COURSE_ORDER = [  # (id, a word its title must contain) — the issue's course, 
     ("04-consistency", "consistency"), ("05-multiple-lights", "Multiple lights"),
     ("06-light-distance", "distance"), ("07-blinn-phong", "Blinn-Phong"),
     ("08-blinn-simplification", "Blinn's simplification"), ("09-shading-frequency", "Shading frequency"),
-    ("10-accuracy-cost", "accuracy"), ("11-fresnel", "Fresnel"), ("12-hard-cases", "Hard cases")]
+    ("10-accuracy-cost", "accuracy"), ("11-fresnel", "Fresnel"), ("12-hard-cases", "Hard cases"),
+    ("14-linear-light-and-the-display", "display")]
 
 
 @pytest.fixture(scope="module")
@@ -168,11 +169,12 @@ def test_other_lessons_still_load_next_to_broken_ones(tmp_path):
 def test_a_teachers_lesson_replaces_the_built_in_one_with_the_same_id(tmp_path):
     (tmp_path / "03-specular.md").write_text(GOOD.replace("Specular highlights", "My highlights"),
                                              encoding="utf-8")
-    (tmp_path / "13-extra.md").write_text(GOOD.replace("Specular highlights", "Extra"), encoding="utf-8")
+    (tmp_path / "99-extra.md").write_text(GOOD.replace("Specular highlights", "Extra"), encoding="utf-8")
     course = load_lessons(course_dirs([tmp_path]))
     assert course.errors == ()
     assert course.get("03-specular").title.startswith("My highlights")
-    assert course.ids[2] == "03-specular" and course.ids[-1] == "13-extra" and len(course) == 13
+    assert course.ids[2] == "03-specular" and course.ids[-1] == "99-extra"
+    assert len(course) == len(load_lessons()) + 1             # one added, one replaced
     assert len(course.notes) == 1 and "03-specular" in course.notes[0] and str(tmp_path) in course.notes[0]
 
 

@@ -80,6 +80,17 @@ WRONG: dict[str, list[tuple[dict, str]]] = {
     "12-hard-cases:3.2": [({"material": {"shininess": 1.0}}, "(cos β)^1 still falls off")],
     "12-hard-cases:4.1": [(_light(0, direction=[0.0, 0.0, -1.0]), "travelling −z comes from the camera")],
     "12-hard-cases:4.2": [(_light(0, direction=[0.3, 0.0, 1.0]), "nearly opposite: a lit crescent is left")],
+    "14-linear-light-and-the-display:1.1": [({"material": {"kd": 0.25}}, "E = 0.25 shows as 5 %")],
+    "14-linear-light-and-the-display:2.1": [({"material": {"kd": 0.5}}, "at E = 0.5 sRGB sends 1.5×"),
+                                            ({"material": {"kd": 0.1}}, "at E = 0.1 sRGB sends 3.4×")],
+    "14-linear-light-and-the-display:2.2": [({"material": {"kd": 0.28}}, "raw 0.28 is code 71: 6 %"),
+                                            ({"view": {"display": "srgb"}}, "sRGB shows E, still 0.8")],
+    "14-linear-light-and-the-display:3.1": [({"view": {"display": "tonemap"}}, "tone mapping: no encoding"),
+                                            ({"material": {"kd": 0.5}}, "scaling E keeps the ratio^2.2")],
+    "14-linear-light-and-the-display:3.2": [({"view": {"display": "tonemap"}}, "raw codes are E itself")],
+    "14-linear-light-and-the-display:4.1": [({"view": {"display": "tonemap"}}, "nothing clips: as raw"),
+                                            ({"material": {"kd": 0.4}}, "dimmer keeps the ratio^2.2"),
+                                            (_light(0, attenuation=[1.0, 0.5, 0.0]), "softer f_att, raw")],
 }
 
 CASES = [(lesson, step, task) for lesson in COURSE for step in lesson.steps for task in step.tasks]
