@@ -90,6 +90,13 @@ def fresnel_model(page: Any) -> None:
     page.wait_for_function("() => window.trame.state.get('model_b') === 'phong-fresnel'")
 
 
+def srgb_display(page: Any) -> None:
+    """The display card open in the drawer and its sRGB choice clicked."""
+    page.evaluate("window.trame.state.update({open_panels: ['display']})")
+    page.click("#display-srgb")
+    page.wait_for_function("() => window.trame.state.get('display') === 'srgb'")
+
+
 def four_lights(page: Any) -> None:
     for n in (2, 3, 4):
         page.click("#add-light")
@@ -114,6 +121,7 @@ SHOTS: tuple[Shot, ...] = (
     Shot("fresnel-model-projector-1920x1080", 1920, 1080,
          lambda page: (fresnel_model(page), projector(page))), Shot("error-1366x768", 1366, 768, error),
     Shot("follower-1366x768", 1366, 768, follower=True),
+    Shot("srgb-display-1366x768", 1366, 768, srgb_display),
 )
 
 

@@ -1,0 +1,45 @@
+"""The page's display toggle in a real browser: clicking sRGB puts the sRGB-encoded core frame on
+the screen (an element screenshot, not the state's data URL), each choice says what it does, and
+the clipped-pixel switch is offered for the two displays that clip."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from test_web_browser import assert_screen_shows, page, settle, state  # noqa: F401  (page: a fixture)
+
+pytestmark = pytest.mark.browser
+
+
+def _shown_as(frame, display: str):
+    """``frame`` as ``assert_screen_shows`` reads it, mapped with ``display``."""
+    return SimpleNamespace(rgb=frame.rgb, to_uint8=lambda *_, **__: frame.to_uint8(display))
+
+
+def test_clicking_srgb_shows_the_srgb_encoded_core_frame_and_clamp_brings_the_raw_one_back(page):  # noqa: F811
+    from explorer.renderer.render import render_models
+
+    for value, words in (("clamp", "no sRGB"), ("tonemap", "nothing clips"), ("srgb", "sRGB-encoded")):
+        page.locator(f"#display-{value}").hover()                 # its own tooltip says what it does
+        page.get_by_role("tooltip").filter(has_text=words).first.wait_for(state="visible", timeout=10_000)
+    page.mouse.move(5, 5)
+    page.click("#display-srgb")
+    scene = settle(page, until=lambda s: s.view.display == "srgb")
+    side = state(page, "view_full")
+    frames = render_models(scene, window_size=(side, side))
+    for view, model in (("a", "phong"), ("b", "blinn-phong")):
+        assert_screen_shows(page, view, _shown_as(frames[model], "srgb"))
+    raw, srgb = (frames["phong"].to_uint8(d).astype(int) for d in ("clamp", "srgb"))
+    assert (srgb - raw)[frames["phong"].mask].mean() > 20          # the check tells the two apart
+    assert page.locator("#ctl-show_clipped").is_visible()           # sRGB clips: marking applies
+    page.click("#display-tonemap")
+    settle(page, until=lambda s: s.view.display == "tonemap")
+    assert not page.locator("#ctl-show_clipped").is_visible()
+    page.click("#display-clamp")
+    scene = settle(page, until=lambda s: s.view.display == "clamp")
+    assert page.locator("#ctl-show_clipped").is_visible()
+    frame = render_models(scene, window_size=(side, side))["phong"]
+    assert_screen_shows(page, "a", _shown_as(frame, "clamp"))
+    assert np.array_equal(frame.to_uint8(), frame.to_uint8("clamp"))
