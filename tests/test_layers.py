@@ -138,3 +138,21 @@ def test_architecture_md_names_only_modules_that_exist():
     assert sorted(p for p in named if not (PACKAGE / p).is_file()) == []
     layers = {d.name for d in PACKAGE.iterdir() if d.is_dir() and (d / "__init__.py").is_file()}
     assert layers <= set(ALLOWED) | {"scenes", "course"}, "a layer the table does not know"
+
+
+#: One concept a module, one formula or step a function: the sizes the architecture keeps to.
+MAX_MODULE_LINES, MAX_FUNCTION_LINES = 400, 60
+
+
+def test_no_module_or_function_grows_past_its_size():
+    too_long = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        text = path.read_text()
+        if text.count("\n") > MAX_MODULE_LINES:
+            too_long.append(f"{path.relative_to(PACKAGE)}: {text.count(chr(10))} lines")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                length = node.end_lineno - node.lineno + 1
+                if length > MAX_FUNCTION_LINES:
+                    too_long.append(f"{path.relative_to(PACKAGE)}: {node.name}() {length} lines")
+    assert too_long == []
