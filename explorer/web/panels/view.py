@@ -128,7 +128,7 @@ def files_card() -> None:
                       id="share-link")
         icon_button("mdi-content-copy", "copy the link", "Copy the link: opening it restores this scene",
                     size="small", variant="text", id="copy-link",
-                    click=f"navigator.clipboard && navigator.clipboard.writeText({LINK})")
+                    click="window.explorerCopyLink()")     # static/explorer.js: with a fallback
 
 
 def model_items(second: bool = False) -> list[dict[str, str]]:

@@ -157,4 +157,29 @@
     }
     t.trigger("probe", [view, row, col]);
   }, true);
+
+  // --- copy the share link ----------------------------------------------------------------------
+  // The Clipboard API exists only in a secure context (https, or http on localhost); a class that
+  // reaches the server as http://HOST:PORT gets the old select-and-copy on the link field.  The
+  // button shows "copied" for a moment, and a screen reader hears it.
+  window.explorerCopyLink = () => {
+    const link = document.getElementById("share-link"), button = document.getElementById("copy-link");
+    const field = link && (link.tagName === "INPUT" ? link : link.querySelector("input"));
+    if (!field || !field.value) return;
+    const copied = () => {
+      if (!button) return;
+      button.dataset.copied = "copied";
+      button.setAttribute("aria-label", "link copied");
+      setTimeout(() => { delete button.dataset.copied; button.setAttribute("aria-label", "copy the link"); }, 1500);
+    };
+    const selectAndCopy = () => {
+      field.select();
+      try { if (document.execCommand("copy")) copied(); } catch (error) { /* nothing to copy with */ }
+    };
+    if (window.isSecureContext && navigator.clipboard) {
+      navigator.clipboard.writeText(field.value).then(copied, selectAndCopy);
+    } else {
+      selectAndCopy();
+    }
+  };
 })();
