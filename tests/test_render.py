@@ -194,8 +194,6 @@ def test_camera_inside_the_mesh_gives_a_frame_not_an_error(shading):
     assert frame.sample(24, 24) is None or frame.mask[24, 24]
 
 
-@pytest.mark.xfail(strict=True, reason="a closed mesh is drawn with back faces culled "
-                   "(reconstruct.culling), so a camera inside it sees nothing; the reference sees the inside")
 @pytest.mark.parametrize("shading", SHADINGS)
 def test_camera_inside_the_sphere_sees_its_inside_as_the_reference_does(shading):
     """reference.py: normals turned towards the camera, "a camera inside the sphere sees its

@@ -74,6 +74,18 @@ class TriangleTable:
         """c = (p₀ + p₁ + p₂)/3 = p₀ + (e₁ + e₂)/3 per triangle."""
         return tuple(p + (a + b) / 3.0 for p, a, b in zip(self.p0, self.e1, self.e2, strict=True))
 
+    def may_cull(self, eye: tuple[float, float, float]) -> str:
+        """:attr:`cull`, unless ``eye`` is inside the mesh's bounding box: inside a closed mesh its
+        back faces are what the camera sees (culling is only a saving when it cannot show)."""
+        lows, highs = self.bounds
+        inside = all(lo <= e <= hi for e, lo, hi in zip(eye, lows, highs, strict=True))
+        return "none" if inside else self.cull
+
+    @cached_property
+    def bounds(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(lowest, highest) vertex coordinate on each axis."""
+        return (tuple(float(c.min()) for c in self.points), tuple(float(c.max()) for c in self.points))
+
     @cached_property
     def face_normal(self) -> Columns:
         """The geometric normal e₁ × e₂ (unnormalized) per triangle: winding order decides its sign."""

@@ -316,7 +316,8 @@ class Renderer:
             t0 = time.perf_counter()
             if self._rasterizer is None:
                 self._rasterizer = Rasterizer(max_meshes=self._max_meshes)
-            drawing = self._rasterizer.submit(key, prepared, scene.camera, size, cull=table.cull)
+            drawing = self._rasterizer.submit(key, prepared, scene.camera, size,
+                                              cull=table.may_cull(scene.camera.position))
             extra = meanwhile(True)
             ids, matrices, timings = drawing.result()
             raster = _Raster(ids, matrices, table, timings)
