@@ -57,14 +57,14 @@ def rss_kib(pid: int, field: str = "VmRSS:") -> int:
     return 0
 
 
-def private_kib(pid: int) -> int:
-    """Memory only ``pid`` uses (``Private_Clean`` + ``Private_Dirty`` of ``smaps_rollup``), KiB."""
+def private_kib(pid: int, fields: tuple[str, ...] = ("Private_Clean:", "Private_Dirty:")) -> int:
+    """Memory only ``pid`` uses (``Private_Clean`` + ``Private_Dirty`` of ``smaps_rollup``), KiB;
+    ``("Pss:",)``: its proportional share (shared pages divided among the processes sharing them)."""
     try:
         lines = Path(f"/proc/{pid}/smaps_rollup").read_text().splitlines()
     except OSError:
         return 0
-    private = ("Private_Clean:", "Private_Dirty:")
-    return sum(int(line.split()[1]) for line in lines if line.startswith(private))
+    return sum(int(line.split()[1]) for line in lines if line.startswith(fields))
 
 
 def children(pid: int) -> list[int]:
@@ -109,17 +109,18 @@ class Student:
         ws = await session.ws_connect(url, headers={"Origin": origin}, max_msg_size=0)
         self.client = Client(session, ws)
         await self.client.hello(answer["secret"])
-        await self.client.call("trame.state.get")
+        state = (await self.client.call("trame.state.get")).get("state", {})
+        self.last_shown = state.get("shown_param") or None     # the first frame may be there already
         self.pid = next(iter(set(children(server_pid)) - before), 0)
 
     async def settle(self, timeout: float = 300.0) -> None:
         """Until the first frame is shown."""
         deadline = time.monotonic() + timeout
-        while not self.client.pushed("shown_param"):
+        while not self.last_shown and not self.client.pushed("shown_param"):
             if time.monotonic() > deadline:
                 raise RuntimeError(f"student {self.index}: no frame in {timeout} s")
             await asyncio.sleep(0.05)
-        self.last_shown = self.client.pushed("shown_param")[-1]
+        self.last_shown = ([self.last_shown] + self.client.pushed("shown_param"))[-1]
 
     async def change(self, step: int) -> None:
         """One change, and the wait for the frame of it."""
@@ -166,7 +167,8 @@ async def run_class(base: str, server_pid: int, n: int, duration: float) -> list
     return students
 
 
-def report(students: Sequence[Student], total_kib: int, left: list[int], duration: float) -> dict[str, Any]:
+def report(students: Sequence[Student], total_kib: int, pss_kib: int, left: list[int],
+           duration: float) -> dict[str, Any]:
     from .shade import machine
 
     print(f"Lighting Explorer, a class of {len(students)} simulated students for {duration:.0f} s: "
@@ -188,6 +190,7 @@ def report(students: Sequence[Student], total_kib: int, left: list[int], duratio
         "rss_peak_mb_median": statistics.median(s.rss_peak for s in students) / 1024,
         "private_mb_median": statistics.median(s.private for s in students) / 1024,
         "rss_total_mb": total_kib / 1024,
+        "pss_total_mb": pss_kib / 1024,
         "processes_left": len(left),
     }
     print(f"medians over the students: {summary['frames_per_s_median']:.1f} frames/s, change → frame "
@@ -195,7 +198,8 @@ def report(students: Sequence[Student], total_kib: int, left: list[int], duratio
           f"RSS per student idle {summary['rss_idle_mb_median']:.0f} MB, after use "
           f"{summary['rss_used_mb_median']:.0f} MB (peak {summary['rss_peak_mb_median']:.0f} MB), of which "
           f"private {summary['private_mb_median']:.0f} MB (the rest: library pages the students share)")
-    print(f"total RSS (the class's server and every student): {summary['rss_total_mb']:.0f} MB")
+    print(f"the class's server and every student: RSS summed {summary['rss_total_mb']:.0f} MB, "
+          f"PSS (shared pages counted once) {summary['pss_total_mb']:.0f} MB")
     print(f"processes left after the server stopped: {len(left)}" + (f" {left}" if left else ""))
     print(f"machine: {machine()}")
     return summary
@@ -218,6 +222,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         students = asyncio.run(run_class(base, proc.pid, args.sessions, args.duration))
         pids = children(proc.pid)
         total = rss_kib(proc.pid) + sum(rss_kib(p) for p in pids)
+        pss = sum(private_kib(p, ("Pss:",)) for p in [proc.pid, *pids])
         asyncio.run(_close(students))
     finally:
         stop_server(proc)
@@ -225,7 +230,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     while any(rss_kib(p) for p in pids) and time.monotonic() < deadline:
         time.sleep(0.2)
     left = [p for p in pids if Path(f"/proc/{p}").exists() and rss_kib(p)]
-    report(students, total, left, args.duration)
+    report(students, total, pss, left, args.duration)
     return 0 if not left else 1
 
 
