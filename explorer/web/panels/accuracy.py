@@ -14,6 +14,7 @@ from typing import Any
 from trame.widgets import html
 from trame.widgets import vuetify3 as v3
 
+from ...core.models import REFLECTION_MODELS
 from . import Panel, tip
 
 COLUMNS = (("shading", "shading"), ("model", "model"), ("ms", "ms / frame (min–max)"),
@@ -22,7 +23,7 @@ COLUMNS = (("shading", "shading"), ("model", "model"), ("ms", "ms / frame (min�
 
 
 def _row(r: dict[str, Any]) -> dict[str, str]:
-    return {"shading": r["shading_name"], "model": "Phong" if r["model"] == "phong" else "Blinn-Phong",
+    return {"shading": r["shading_name"], "model": REFLECTION_MODELS[r["model"]].title,
             "ms": f"{r['frame_ms']:.1f} ({r['frame_ms_min']:.1f}–{r['frame_ms_max']:.1f})",
             "reshade": f"{r['reshade_ms']:.1f}",
             "err": f"{r['err_mean']:.2g} / {r['err_p99']:.2g} / {r['err_max']:.2g}",
@@ -85,7 +86,8 @@ def accuracy_card(app: Any) -> None:
     v3.VProgressLinear(model_value=("acc_progress",), v_if="acc_running", color="primary", height=6,
                        id="accuracy-progress")
     html.Div("{{ acc_error }}", v_if="acc_error", classes="note text-error")
-    with html.Table(v_if="acc_rows.length", classes="probe-table", id="accuracy-table"):
+    with html.Div(classes="table-scroll"), \
+            html.Table(v_if="acc_rows.length", classes="probe-table", id="accuracy-table"):
         with html.Tr():
             for _, title in COLUMNS:
                 html.Th(title)
