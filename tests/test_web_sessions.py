@@ -25,7 +25,7 @@ from conftest import start_server
 
 pytestmark = pytest.mark.browser
 
-IDLE = 6              # --idle-timeout: a closed page's process ends this soon too
+IDLE = 30             # --idle-timeout: long enough for a loaded machine; a closed page ends in 15 s
 READY = """() => { const s = window.trame && window.trame.state;
   if (!s || !s.get('img_a') || s.get('busy') || s.get('refining')) return false;
   const fit = document.documentElement.dataset.viewFit;     // rendered at the size this page measured
@@ -185,6 +185,12 @@ def test_send_my_scene_reaches_an_open_student_page(browser, server):
     teacher.evaluate("window.trame.state.update({ks: 0.3})")
     student.wait_for_function("() => window.trame.state.get('ks') === 0.3", timeout=20_000)
     assert state(student, "following") is True
+    # until the student changes something: then they are on their own again
+    student.evaluate("window.trame.state.update({ks: 0.7})")
+    student.wait_for_function("() => window.trame.state.get('following') === false", timeout=20_000)
+    teacher.evaluate("window.trame.state.update({ks: 0.2})")
+    teacher.wait_for_timeout(2500)
+    assert state(student, "ks") == 0.7
     s_context.close()
     t_context.close()
 

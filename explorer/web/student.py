@@ -155,6 +155,7 @@ class StudentLink:
         else:
             self.app.apply_scene(scene)
         self.applied = self.app.scene
+        self.app.access.last_message = time.monotonic()   # the teacher's scene arriving is use too
 
     def follow(self) -> None:
         """"Follow the teacher": their current scene now, and each change of it until the student
