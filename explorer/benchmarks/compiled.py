@@ -1,0 +1,393 @@
+"""A compiled reference pipeline — a benchmark yardstick, **not** the product's renderer or lighting.
+
+    python -m explorer.benchmarks.compiled [--repeat N] [--size W H] [--resolution R]
+
+What a per-pixel frame costs when written as plain compiled loops on **one thread**, without VTK
+and without numpy passes: numba rasterises the triangles into a z-buffer (the renderer's camera
+matrices, :func:`explorer.renderer.raster.camera_matrices`), reconstructs each covered pixel's
+point and normal from perspective-correct barycentric weights, and lights it with the lecture's
+E = E_a + Σ_i (E_d,i + E_s,i)·f_att,i (Phong or Blinn-Phong; point lights with
+f_att = 1/(c1 + c2·d + c3·d²), directional lights; a local viewer or one at infinity).
+
+**The lighting here is the benchmark's own scalar loop** (:func:`_light`), written only so that the
+real renderer has something compiled to be measured against.  The product's formulas, with their
+guards and documentation, live in :mod:`explorer.core` (:mod:`explorer.core.shading`,
+:mod:`explorer.core.evaluate`); nothing in the package imports this module.  It covers what the
+benchmark scene needs — no Fresnel W(α), no normalised lobe, no BRDF·cos form (such scenes are
+refused) — and clips nothing: a triangle with a corner behind the eye is skipped (the benchmark's
+cameras are outside the mesh).  Pixel centres are covered inclusively (a shared edge may be drawn
+twice; the z-buffer keeps one), back faces are culled where the renderer culls them.
+
+:func:`main` times the renderer's per-pixel frame (``Renderer.render_models``, one model, a new
+camera each time so nothing is cached) and this pipeline alternately, after a warm-up that
+compiles the loops, and prints medians and their ratio (issue 15's goal: renderer ≤ 1.5×
+reference).  ``tests/test_bench_compiled.py`` checks that both give the same image.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+import explorer as ex
+from explorer.benchmarks.render import orbit, scene
+from explorer.benchmarks.shade import machine
+from explorer.core.lights import MIN_ATTENUATION_DENOMINATOR, DirectionalLight
+from explorer.renderer.kernels import njit
+from explorer.renderer.meshes import build_mesh
+from explorer.renderer.raster import camera_matrices
+from explorer.renderer.reconstruct import triangle_table
+from explorer.renderer.render import Renderer
+
+#: The goal of issue 15: the renderer's per-pixel frame at most this many times the reference's.
+GOAL_RATIO = 1.5
+#: |l + v|² at or below this: h⃗ undefined, no Blinn highlight (the core's threshold).
+MIN_HALFWAY_LENGTH2 = 1.0e-12
+#: Columns of the light table: kind (0 point, 1 directional), position or unit l, c1, c2, c3,
+#: I·C_d·k_d (3), I·C_s·k_s (3).
+LIGHT_COLUMNS = 13
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    """The reference's copy of a mesh: vertices, unit vertex normals, corners, culling."""
+
+    points: np.ndarray          # (V, 3) float64
+    normals: np.ndarray         # (V, 3) float64
+    corners: np.ndarray         # (T, 3) int64
+    cull: str                   # "none", "back" or "front" — as the renderer decides
+
+
+@dataclass(frozen=True, eq=False)
+class Lighting:
+    """A scene's lighting for one model, packed for the compiled loop (colours pre-multiplied)."""
+
+    lights: np.ndarray          # (L, LIGHT_COLUMNS)
+    ambient: np.ndarray         # (3,) I_a·C_d·k_a
+    shininess: float
+    blinn: bool
+    local: bool
+    viewer: np.ndarray          # (3,) the eye (local) or the unit v towards the viewer (infinite)
+
+
+def mesh_of(s: ex.Scene) -> Mesh:
+    """The scene's mesh as the renderer prepares it (same vertices, normals and corners)."""
+    table = triangle_table(build_mesh(s.mesh))
+    return Mesh(points=np.ascontiguousarray(np.stack(table.points, axis=1)),
+                normals=np.ascontiguousarray(np.stack(table.normals, axis=1)),
+                corners=np.ascontiguousarray(table.corners, dtype=np.int64), cull=table.cull)
+
+
+def lighting_of(s: ex.Scene, model: str) -> Lighting:
+    """The material, lights and viewer of ``s`` shaded with ``model`` ("phong" or "blinn-phong")."""
+    if model not in ("phong", "blinn-phong"):
+        raise ValueError(f"the reference shades phong or blinn-phong, not {model!r}")
+    mat = s.material_for(model)
+    if mat.fresnel or mat.normalized or mat.brdf_cos:
+        raise ValueError("the reference has no Fresnel, normalised lobe or BRDF·cos form")
+    rows = []
+    for light in s.lights:
+        if not light.enabled:
+            continue
+        radiance = light.radiance
+        diffuse = radiance * np.asarray(mat.color) * mat.kd
+        specular = radiance * np.asarray(mat.specular_color) * mat.ks
+        if isinstance(light, DirectionalLight):
+            head = [1.0, *light.to_light, 1.0, 0.0, 0.0]
+        else:
+            head = [0.0, *light.position, *light.attenuation]
+        rows.append([*head, *diffuse, *specular])
+    lights = np.array(rows, dtype=np.float64).reshape(-1, LIGHT_COLUMNS)
+    ambient = s.ambient.radiance * np.asarray(mat.color) * mat.ka
+    local = s.viewer == "local"
+    d = np.asarray(s.camera.direction, dtype=np.float64)
+    viewer = np.asarray(s.camera.position, dtype=np.float64) if local else -d / np.linalg.norm(d)
+    return Lighting(lights=lights, ambient=np.asarray(ambient, dtype=np.float64),
+                    shininess=float(mat.shininess), blinn=model == "blinn-phong", local=local,
+                    viewer=viewer)
+
+
+# --- the compiled loops -----------------------------------------------------------------------
+
+@njit(nogil=True)
+def project(points: np.ndarray, m: np.ndarray, width: int, height: int, out: np.ndarray) -> None:
+    """Each vertex through the composite projection ``m`` (world → NDC) into (V, 4) ``out``:
+    screen x in pixels (columns), screen y in pixels (rows, 0 at the top), NDC z and 1/w
+    (1/w <= 0: behind the eye)."""
+    for i in range(points.shape[0]):
+        x, y, z = points[i, 0], points[i, 1], points[i, 2]
+        w = m[3, 0] * x + m[3, 1] * y + m[3, 2] * z + m[3, 3]
+        inv_w = 1.0 / w if w > 0.0 else 0.0
+        out[i, 0] = ((m[0, 0] * x + m[0, 1] * y + m[0, 2] * z + m[0, 3]) * inv_w + 1.0) * 0.5 * width
+        out[i, 1] = (1.0 - (m[1, 0] * x + m[1, 1] * y + m[1, 2] * z + m[1, 3]) * inv_w) * 0.5 * height
+        out[i, 2] = (m[2, 0] * x + m[2, 1] * y + m[2, 2] * z + m[2, 3]) * inv_w
+        out[i, 3] = inv_w
+
+
+@njit(nogil=True, inline="always")
+def _edge(ax: float, ay: float, bx: float, by: float, px: float, py: float) -> float:
+    """Twice the signed area of (a, b, p) in screen coordinates."""
+    return (bx - ax) * (py - ay) - (by - ay) * (px - ax)
+
+
+@njit(nogil=True)
+def rasterise(corners: np.ndarray, screen: np.ndarray, cull: int, width: int, height: int,
+              depth: np.ndarray, ids: np.ndarray) -> None:
+    """The z-buffer: per pixel centre the nearest triangle's id into the flat ``ids`` (−1 where
+    none).  ``cull``: 0 none, 1 back faces, 2 front faces (counter-clockwise in NDC is the
+    front; the screen's y points down, so there the front's area is negative)."""
+    depth[:] = np.inf
+    ids[:] = -1
+    for t in range(corners.shape[0]):
+        a, b, c = corners[t, 0], corners[t, 1], corners[t, 2]
+        if screen[a, 3] <= 0.0 or screen[b, 3] <= 0.0 or screen[c, 3] <= 0.0:
+            continue                                   # a corner behind the eye: not clipped
+        x0, y0, x1, y1, x2, y2 = screen[a, 0], screen[a, 1], screen[b, 0], screen[b, 1], \
+            screen[c, 0], screen[c, 1]
+        area = _edge(x0, y0, x1, y1, x2, y2)
+        if area == 0.0 or (cull == 1 and area > 0.0) or (cull == 2 and area < 0.0):
+            continue
+        inv_area = 1.0 / area
+        c0 = max(int(np.ceil(min(x0, x1, x2) - 0.5)), 0)
+        c1 = min(int(np.floor(max(x0, x1, x2) - 0.5)), width - 1)
+        r0 = max(int(np.ceil(min(y0, y1, y2) - 0.5)), 0)
+        r1 = min(int(np.floor(max(y0, y1, y2) - 0.5)), height - 1)
+        z0, z1, z2 = screen[a, 2], screen[b, 2], screen[c, 2]
+        for row in range(r0, r1 + 1):
+            py = row + 0.5
+            for col in range(c0, c1 + 1):
+                px = col + 0.5
+                w0 = _edge(x1, y1, x2, y2, px, py) * inv_area
+                w1 = _edge(x2, y2, x0, y0, px, py) * inv_area
+                w2 = _edge(x0, y0, x1, y1, px, py) * inv_area
+                if w0 >= 0.0 and w1 >= 0.0 and w2 >= 0.0:
+                    z = w0 * z0 + w1 * z1 + w2 * z2
+                    p = row * width + col
+                    if z < depth[p]:
+                        depth[p] = z
+                        ids[p] = t
+
+
+@njit(nogil=True, inline="always")
+def _light(px: float, py: float, pz: float, nx: float, ny: float, nz: float, vx: float, vy: float,
+           vz: float, has_v: bool, lights: np.ndarray, k: int, shininess: float,
+           blinn: bool) -> tuple[float, float]:
+    """The benchmark's own evaluation of light k at one point (unit n, unit v): its diffuse weight
+    cos α·f_att and specular weight (cos β)^h·f_att.  Not the product's lighting (see the module)."""
+    lx, ly, lz = lights[k, 1], lights[k, 2], lights[k, 3]
+    f_att = 1.0
+    if lights[k, 0] == 0.0:                            # point light: l = (L − p)/d
+        lx, ly, lz = lx - px, ly - py, lz - pz
+        d = np.sqrt(lx * lx + ly * ly + lz * lz)
+        if d == 0.0:
+            return 0.0, 0.0
+        inv_d = 1.0 / d
+        lx, ly, lz = lx * inv_d, ly * inv_d, lz * inv_d
+        den = lights[k, 4] + (lights[k, 5] + lights[k, 6] * d) * d
+        f_att = 1.0 / max(den, MIN_ATTENUATION_DENOMINATOR)
+    n_dot_l = nx * lx + ny * ly + nz * lz
+    if n_dot_l <= 0.0:                                 # behind the terminator: no E_d, no E_s
+        return 0.0, 0.0
+    if not has_v:
+        return n_dot_l * f_att, 0.0
+    n_dot_v = nx * vx + ny * vy + nz * vz
+    l_dot_v = lx * vx + ly * vy + lz * vz
+    if blinn:                                          # n·h⃗ = (n·l + n·v)/|l + v|
+        s = 2.0 + 2.0 * l_dot_v
+        cos_beta = (n_dot_l + n_dot_v) / np.sqrt(s) if s > MIN_HALFWAY_LENGTH2 else -1.0
+    else:                                              # r·v = 2(n·l)(n·v) − l·v
+        cos_beta = 2.0 * n_dot_l * n_dot_v - l_dot_v
+    lobe = 0.0
+    if cos_beta > 0.0:
+        lobe = 1.0 if shininess == 0.0 else min(cos_beta, 1.0) ** shininess
+    return n_dot_l * f_att, lobe * f_att
+
+
+@njit(nogil=True, inline="always")
+def _surface(px: float, py: float, t: int, corners: np.ndarray, screen: np.ndarray,
+             points: np.ndarray, normals: np.ndarray) -> tuple[float, float, float, float, float, float]:
+    """The pixel centre (px, py) on triangle t: the point and (unnormalised) normal from
+    perspective-correct barycentric weights — the screen's weights divided by w, normalised to
+    sum 1."""
+    a, b, c = corners[t, 0], corners[t, 1], corners[t, 2]
+    x0, y0, x1, y1, x2, y2 = screen[a, 0], screen[a, 1], screen[b, 0], screen[b, 1], \
+        screen[c, 0], screen[c, 1]
+    q0 = _edge(x1, y1, x2, y2, px, py) * screen[a, 3]
+    q1 = _edge(x2, y2, x0, y0, px, py) * screen[b, 3]
+    q2 = _edge(x0, y0, x1, y1, px, py) * screen[c, 3]
+    s = 1.0 / (q0 + q1 + q2)
+    q0, q1, q2 = q0 * s, q1 * s, q2 * s
+    return (q0 * points[a, 0] + q1 * points[b, 0] + q2 * points[c, 0],
+            q0 * points[a, 1] + q1 * points[b, 1] + q2 * points[c, 1],
+            q0 * points[a, 2] + q1 * points[b, 2] + q2 * points[c, 2],
+            q0 * normals[a, 0] + q1 * normals[b, 0] + q2 * normals[c, 0],
+            q0 * normals[a, 1] + q1 * normals[b, 1] + q2 * normals[c, 1],
+            q0 * normals[a, 2] + q1 * normals[b, 2] + q2 * normals[c, 2])
+
+
+@njit(nogil=True)
+def shade(ids: np.ndarray, width: int, height: int, corners: np.ndarray, screen: np.ndarray,
+          points: np.ndarray, normals: np.ndarray, ray: np.ndarray, parallel: bool,
+          lights: np.ndarray, ambient: np.ndarray, shininess: float, blinn: bool, local: bool,
+          viewer: np.ndarray, rgb: np.ndarray) -> None:
+    """Every covered pixel: reconstruct point and normal, turn the normal towards the camera
+    (two-sided), normalise it, and light it into row p of the (H·W, 3) ``rgb`` (zeroed before).
+    ``ray``: the eye (perspective: d = p − eye) or the direction of projection (parallel).  One
+    loop body on purpose: split into a per-pixel function (inlined or not) it ran several times
+    slower here."""
+    for p in range(width * height):
+        t = ids[p]
+        if t < 0:
+            continue
+        row = p // width
+        px, py = p - row * width + 0.5, row + 0.5
+        qx, qy, qz, nx, ny, nz = _surface(px, py, t, corners, screen, points, normals)
+        dx, dy, dz = (ray[0], ray[1], ray[2]) if parallel else (qx - ray[0], qy - ray[1], qz - ray[2])
+        if nx * dx + ny * dy + nz * dz > 0.0:              # facing away from the camera: flip
+            nx, ny, nz = -nx, -ny, -nz
+        length = np.sqrt(nx * nx + ny * ny + nz * nz)
+        if length > 0.0:
+            inv = 1.0 / length
+            nx, ny, nz = nx * inv, ny * inv, nz * inv
+        vx, vy, vz = viewer[0], viewer[1], viewer[2]
+        has_v = True
+        if local:                                          # v = (E − p)/|E − p|
+            vx, vy, vz = vx - qx, vy - qy, vz - qz
+            v_len = np.sqrt(vx * vx + vy * vy + vz * vz)
+            has_v = v_len > 0.0
+            if has_v:
+                inv = 1.0 / v_len
+                vx, vy, vz = vx * inv, vy * inv, vz * inv
+        r, g, b = ambient[0], ambient[1], ambient[2]
+        for k in range(lights.shape[0]):
+            wd, ws = _light(qx, qy, qz, nx, ny, nz, vx, vy, vz, has_v, lights, k, shininess, blinn)
+            r += wd * lights[k, 7] + ws * lights[k, 10]
+            g += wd * lights[k, 8] + ws * lights[k, 11]
+            b += wd * lights[k, 9] + ws * lights[k, 12]
+        rgb[p, 0], rgb[p, 1], rgb[p, 2] = r, g, b
+
+
+CULL = {"none": 0, "back": 1, "front": 2}
+
+
+def render(s: ex.Scene, mesh: Mesh, lighting: Lighting, size: tuple[int, int],
+           timings: dict[str, float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One frame of the reference pipeline: (rgb (H, W, 3), mask (H, W), ids (H, W)).  Per frame:
+    the camera matrices, projection, z-buffer, reconstruction and lighting, all on this thread;
+    ``timings`` (if given) receives the seconds of "raster" (matrices, projection, z-buffer) and
+    "shade" (reconstruction and lighting)."""
+    t0 = time.perf_counter()
+    width, height = size
+    matrices = camera_matrices(s.camera, width / height)
+    screen = np.empty((mesh.points.shape[0], 4))
+    project(mesh.points, matrices.projection, width, height, screen)
+    ids = np.empty(width * height, dtype=np.int64)
+    depth = np.empty(width * height)
+    inside = all(lo <= e <= hi for e, lo, hi in zip(s.camera.position, mesh.points.min(axis=0),
+                                                    mesh.points.max(axis=0), strict=True))
+    rasterise(mesh.corners, screen, CULL["none" if inside else mesh.cull], width, height, depth, ids)
+    t1 = time.perf_counter()
+    rgb = np.zeros((width * height, 3))
+    ray = np.asarray(matrices.direction if matrices.parallel else matrices.position, dtype=np.float64)
+    shade(ids, width, height, mesh.corners, screen, mesh.points, mesh.normals, ray, matrices.parallel,
+          lighting.lights, lighting.ambient, lighting.shininess, lighting.blinn, lighting.local,
+          lighting.viewer, rgb)
+    if timings is not None:
+        timings["raster"], timings["shade"] = t1 - t0, time.perf_counter() - t1
+    ids = ids.reshape(height, width)
+    return rgb.reshape(height, width, 3), ids >= 0, ids
+
+
+# --- the benchmark ----------------------------------------------------------------------------
+
+def measure(repeat: int, size: tuple[int, int], resolution: int, models: Sequence[str],
+            workers: int | None = None) -> tuple[dict[str, dict[str, list[float]]], int]:
+    """Per model, the renderer's per-pixel frame and the reference's, alternately, ``repeat``
+    times each after a warm-up; a new camera for every call.  ({case: {stage: seconds}}, the
+    renderer's worker count)."""
+    renderer = Renderer(workers=workers)
+    base = scene(resolution)
+    mesh = mesh_of(base)
+    lit = {m: lighting_of(base, m) for m in models}
+    cases = [(m, who) for m in models for who in ("renderer", "reference")]
+    times: dict[str, dict[str, list[float]]] = {
+        f"{who} {m}": {"frame": [], "raster": [], "reconstruct": [], "shade": []} for m, who in cases}
+    step = 0
+    for rounds in (2, repeat):                         # warm-up (compiles, caches meshes), then timed
+        for _ in range(rounds):
+            for m, who in cases:
+                step += 1
+                s = orbit(base, step)                  # a camera no call has seen
+                stages: dict[str, float] = {}
+                t0 = time.perf_counter()
+                if who == "renderer":
+                    stages = dict(renderer.render_models(s, (m,), "pixel", size)[m].timings)
+                else:
+                    render(s, mesh, lit[m], size, stages)
+                elapsed = time.perf_counter() - t0
+                if rounds == repeat:
+                    t = times[f"{who} {m}"]
+                    t["frame"].append(elapsed)
+                    for key in ("raster", "reconstruct", "shade"):
+                        t[key].append(stages.get(key, 0.0))
+    n_workers = renderer.bands.workers
+    renderer.close()
+    return times, n_workers
+
+
+def table(times: dict[str, dict[str, list[float]]], models: Sequence[str]) -> list[str]:
+    """Medians (ms) per case and the ratio renderer/reference per model."""
+    med = {case: {k: 1e3 * float(np.median(v)) for k, v in t.items()} for case, t in times.items()}
+    lines = ["| model | pipeline | raster | reconstruct | shade | **frame** (min) |",
+             "|---|---|---:|---:|---:|---:|"]
+    for m in models:
+        for who in ("renderer", "reference"):
+            t, mins = med[f"{who} {m}"], 1e3 * min(times[f"{who} {m}"]["frame"])
+            recon = f"{t['reconstruct']:.1f}" if who == "renderer" else "(in shade)"
+            lines.append(f"| {m} | {who} | {t['raster']:.1f} | {recon} | {t['shade']:.1f} | "
+                         f"**{t['frame']:.1f}** ({mins:.1f}) |")
+    lines.append("")
+    for m in models:
+        ratios = np.array(times[f"renderer {m}"]["frame"]) / np.array(times[f"reference {m}"]["frame"])
+        ratio = med[f"renderer {m}"]["frame"] / med[f"reference {m}"]["frame"]
+        verdict = "met" if ratio <= GOAL_RATIO else "NOT met"
+        lines.append(f"{m}: renderer/reference = {ratio:.2f} (ratio of medians; per-pair ratios "
+                     f"{np.quantile(ratios, 0.25):.2f}–{np.quantile(ratios, 0.75):.2f} interquartile) "
+                     f"— goal ≤ {GOAL_RATIO}×: {verdict}")
+    return lines
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m explorer.benchmarks.compiled",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=30, help="timed frames per case (default: 30)")
+    parser.add_argument("--size", type=int, nargs=2, default=(512, 512), metavar=("W", "H"),
+                        help="window size (default: 512 512)")
+    parser.add_argument("--resolution", type=int, default=100,
+                        help="sphere resolution (default: 100 = 19,600 triangles)")
+    parser.add_argument("--models", nargs="+", default=["blinn-phong", "phong"],
+                        choices=["phong", "blinn-phong"], help="models, one per frame")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="the renderer's threads for the per-pixel stages (default: every core; "
+                             "the reference always uses one)")
+    args = parser.parse_args(argv)
+    if args.repeat < 1 or min(args.size) < 16 or (args.workers is not None and args.workers < 1):
+        parser.error("--repeat and --workers must be >= 1 and the size at least 16 × 16")
+    size = (args.size[0], args.size[1])
+    times, workers = measure(args.repeat, size, args.resolution, args.models, args.workers)
+    triangles = 2 * args.resolution * (args.resolution - 2)
+    print(f"per-pixel frame, one model, sphere of {triangles:,} triangles, {size[0]}×{size[1]}, "
+          f"2 point lights, local viewer; renderer ({workers} worker(s), VTK raster) vs the compiled "
+          f"reference (numba, 1 thread), alternating, medians of {args.repeat} frames each, ms\n")
+    print("\n".join(table(times, args.models)))
+    print(f"\nmachine: {machine()}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
