@@ -16,7 +16,9 @@ guards and documentation, live in :mod:`explorer.core` (:mod:`explorer.core.shad
 benchmark scene needs — no Fresnel W(α), no normalised lobe, no BRDF·cos form (such scenes are
 refused) — and clips nothing: a triangle with a corner behind the eye is skipped (the benchmark's
 cameras are outside the mesh).  Pixel centres are covered inclusively (a shared edge may be drawn
-twice; the z-buffer keeps one), back faces are culled where the renderer culls them.
+twice; the z-buffer keeps one), back faces are culled where the renderer culls them.  The loops
+are plain scalar code in IEEE arithmetic (no fast-math, no SIMD): per pixel the shading is bound
+by the latency of sqrt, division and libm's pow, which numpy's passes run vectorised.
 
 :func:`main` times the renderer's per-pixel frame (``Renderer.render_models``, one model, a new
 camera each time so nothing is cached) and this pipeline alternately, after a warm-up that
@@ -114,7 +116,7 @@ def lighting_of(s: ex.Scene, model: str) -> Lighting:
 
 # --- the compiled loops -----------------------------------------------------------------------
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def project(points: np.ndarray, m: np.ndarray, width: int, height: int, out: np.ndarray) -> None:
     """Each vertex through the composite projection ``m`` (world → NDC) into (V, 4) ``out``:
     screen x in pixels (columns), screen y in pixels (rows, 0 at the top), NDC z and 1/w
@@ -129,13 +131,13 @@ def project(points: np.ndarray, m: np.ndarray, width: int, height: int, out: np.
         out[i, 3] = inv_w
 
 
-@njit(nogil=True, inline="always")
+@njit(nogil=True, inline="always", error_model="numpy")
 def _edge(ax: float, ay: float, bx: float, by: float, px: float, py: float) -> float:
     """Twice the signed area of (a, b, p) in screen coordinates."""
     return (bx - ax) * (py - ay) - (by - ay) * (px - ax)
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def rasterise(corners: np.ndarray, screen: np.ndarray, cull: int, width: int, height: int,
               depth: np.ndarray, ids: np.ndarray) -> None:
     """The z-buffer: per pixel centre the nearest triangle's id into the flat ``ids`` (−1 where
@@ -173,7 +175,7 @@ def rasterise(corners: np.ndarray, screen: np.ndarray, cull: int, width: int, he
                         ids[p] = t
 
 
-@njit(nogil=True, inline="always")
+@njit(nogil=True, inline="always", error_model="numpy")
 def _light(px: float, py: float, pz: float, nx: float, ny: float, nz: float, vx: float, vy: float,
            vz: float, has_v: bool, lights: np.ndarray, k: int, shininess: float,
            blinn: bool) -> tuple[float, float]:
@@ -208,7 +210,7 @@ def _light(px: float, py: float, pz: float, nx: float, ny: float, nz: float, vx:
     return n_dot_l * f_att, lobe * f_att
 
 
-@njit(nogil=True, inline="always")
+@njit(nogil=True, inline="always", error_model="numpy")
 def _surface(px: float, py: float, t: int, corners: np.ndarray, screen: np.ndarray,
              points: np.ndarray, normals: np.ndarray) -> tuple[float, float, float, float, float, float]:
     """The pixel centre (px, py) on triangle t: the point and (unnormalised) normal from
@@ -230,7 +232,7 @@ def _surface(px: float, py: float, t: int, corners: np.ndarray, screen: np.ndarr
             q0 * normals[a, 2] + q1 * normals[b, 2] + q2 * normals[c, 2])
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def shade(ids: np.ndarray, width: int, height: int, corners: np.ndarray, screen: np.ndarray,
           points: np.ndarray, normals: np.ndarray, ray: np.ndarray, parallel: bool,
           lights: np.ndarray, ambient: np.ndarray, shininess: float, blinn: bool, local: bool,
