@@ -16,7 +16,8 @@ def test_copy_link_falls_back_to_select_and_copy_without_the_clipboard_api(page,
     # what an insecure context looks like to the page: no secure context, no navigator.clipboard
     page.evaluate("""() => { window.__clipboard = navigator.clipboard;
         Object.defineProperty(window, 'isSecureContext', {value: false, configurable: true});
-        Object.defineProperty(Navigator.prototype, 'clipboard', {get: () => undefined, configurable: true}); }""")
+        Object.defineProperty(Navigator.prototype, 'clipboard',
+                              {get: () => undefined, configurable: true}); }""")
     assert page.evaluate("navigator.clipboard === undefined && !window.isSecureContext")
     page.locator("#copy-link").click()
     page.wait_for_function("() => document.getElementById('copy-link').dataset.copied === 'copied'")

@@ -17,7 +17,9 @@ interleaved round-robin so that load from other processes spreads evenly.  Stage
 medians of ``Frame.timings`` ("shade" adds both models' shares); "frame" is the median wall time
 of the whole call for both models, with the fastest repeat — on a shared machine the closest to
 the uncontended cost.  The per-pixel stages run in bands, one per core (``--workers``); the last
-table compares one worker with all of them on the goal's case, interleaved.
+table compares one worker with all of them on the per-pixel case, interleaved.  The goal for
+that case is a ratio, measured by ``python -m explorer.benchmarks.compiled``: at most 1.5× a
+compiled one-thread reference pipeline, interleaved in one run.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from explorer.renderer.render import Renderer
 RESOLUTIONS = (24, 100, 318)
 SHADINGS = ("flat", "vertex", "pixel")
 MODELS = ("phong", "blinn-phong")
-GOAL = "per-pixel frame, both models, 2 lights, ~20k triangles, 512²: <= 25 ms"
+CASE = "per-pixel frame, both models, 2 lights, ~20k triangles, 512²"
 
 
 def scene(resolution: int) -> ex.Scene:
@@ -83,7 +85,7 @@ def measure(repeat: int, size: tuple[int, int],
 
 
 def threads(repeat: int, size: tuple[int, int], workers: int | None) -> list[str]:
-    """The goal's case (per-pixel, ~20k triangles) with 1 worker and with ``workers``, interleaved."""
+    """The per-pixel case (~20k triangles) with 1 worker and with ``workers``, interleaved."""
     renderers = {1: Renderer(workers=1), "all": Renderer(workers=workers)}
     base = scene(100)
     times: dict[object, dict[str, list[float]]] = {k: {"frame": [], "h slider": []} for k in renderers}
@@ -139,7 +141,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     print("\n".join(table(results)))
     pixel_20k = 1e3 * float(np.median(results[(100, "pixel")]["frame"]))
     best = 1e3 * min(results[(100, "pixel")]["frame"])
-    print(f"\ngoal: {GOAL} — measured median {pixel_20k:.1f} ms, fastest {best:.1f} ms")
+    print(f"\n{CASE}: median {pixel_20k:.1f} ms, fastest {best:.1f} ms "
+          "(its goal, a ratio: python -m explorer.benchmarks.compiled)")
     print("\nthreads (medians, ms):\n")
     print("\n".join(threads(args.repeat, tuple(args.size), args.workers)))
     print(f"machine: {machine()}")
