@@ -71,7 +71,36 @@ def state(page, key: str):
 
 
 def set_state(page, **values) -> None:
+    """Set trame state directly — for a test's setup only (what a user does goes through the widgets)."""
     page.evaluate("values => window.trame.state.update(values)", values)
+
+
+def slide(page, key: str, *keys: str) -> None:
+    """Press ``keys`` on the thumb of slider ``#ctl-{key}`` (what a keyboard user does)."""
+    page.locator(f"#ctl-{key} [role=slider]").focus()
+    for k in keys:
+        page.keyboard.press(k)
+
+
+def table_rows(page, selector: str) -> list[list[str]]:
+    """The text of every cell of the table ``selector``, row by row, as the page shows it."""
+    return page.evaluate("sel => Array.from(document.querySelectorAll(sel + ' tr'))"
+                         ".map(tr => Array.from(tr.children).map(c => c.innerText.trim()))", selector)
+
+
+def numbers(text: str) -> list[float]:
+    """The numbers in a cell's text: "(0.1, -2, 3e-05)" → [0.1, -2.0, 3e-05]."""
+    import re
+
+    return [float(x) for x in re.findall(r"[-−]?\d+(?:\.\d+)?(?:e[-+]?\d+)?", text.replace("−", "-"))]
+
+
+def shown_as(text: str, value, digits: int = 4) -> bool:
+    """``text`` shows ``value`` (a number or a vector) rounded to ``digits`` significant digits."""
+    got, want = numbers(text), np.atleast_1d(np.asarray(value, dtype=float))
+    tol = 0.51 * 10.0 ** (1 - digits)
+    return len(got) == len(want) and all(abs(g - w) <= tol * abs(w) + 1e-12
+                                         for g, w in zip(got, want, strict=False))
 
 
 def pixels(page, key: str = "img_a") -> np.ndarray:
@@ -101,6 +130,7 @@ def page(browser, explorer_server):
     pg = context.new_page()
     pg.goto(explorer_server.teacher_url + "&scene=" + scene_to_url_param(BASE))
     pg.wait_for_function("() => window.trame && window.trame.state && window.trame.state.get('share_param')")
+    # setup, not under test: the shared server's page state back to its defaults
     set_state(pg, lock="off", show_diff=False, show_clipped=False, open_panels=None, view_max=1024)
     pg.evaluate(f"window.trame.state.set('open_panels', {ALL_PANELS})")
     pg.evaluate("window.trame.trigger('clear_probe')")
@@ -135,11 +165,18 @@ def test_the_screen_shows_the_cores_pixels_at_their_size(page):
         assert_screen_shows(page, view, frames[model])
 
 
+def in_middle(locator) -> None:
+    """Scroll the element to the middle of the window: after a click further down (the accuracy
+    card) a view's top may sit under the fixed app bar, which a screenshot would then show."""
+    locator.evaluate("e => e.scrollIntoView({block: 'center', inline: 'nearest'})")
+
+
 def assert_screen_shows(page, view: str, frame) -> None:
     """The element screenshot of view ``view`` is ``frame``'s image, one screen pixel per image
     pixel (JPEG's error allowed)."""
     side = frame.rgb.shape[0]
     locator = page.locator(f"#img-{view}")
+    in_middle(locator)
     box = locator.bounding_box()
     assert locator.is_visible() and round(box["width"]) == side and round(box["height"]) == side
     shot = np.asarray(Image.open(io.BytesIO(locator.screenshot())).convert("RGB")).astype(int)
@@ -236,24 +273,44 @@ def test_adding_a_light_changes_the_image(page):
 
 
 def test_probe_numbers_match_the_core(page):
+    """The numbers the probe table shows (its cells' text, not the state) are the core's probe of
+    the core's frame of the shown scene at the clicked pixel, to the 4 digits shown; E matches an
+    independent ex.shade at that pixel's point, and the screen shows that colour there."""
+    from explorer.insight.probe import probe
+    from explorer.renderer.render import render_models
+
     box = page.locator("#img-a").bounding_box()
     page.mouse.click(box["x"] + 0.55 * box["width"], box["y"] + 0.4 * box["height"])
     page.wait_for_selector("#probe-table")
-    probe = state(page, "probe")
-    scene = shown_scene(page)
-    sample = probe["samples"][0]
-    expected = ex.shade(np.array([sample["point"]]), np.array([sample["normal"]]), scene.material,
-                        scene.lights, ambient=scene.ambient, **scene.view_kwargs(), model="phong")[0]
-    assert np.allclose(probe["total"], expected, rtol=1e-9)
-    assert np.allclose(probe["rendered"], expected, rtol=1e-9)
-    row, col = probe["row"], probe["col"]
+    non_blank(page, "#probe-table")                               # on the screen, not just in the DOM
+    rows = {row[0]: row[1] for row in table_rows(page, "#probe-table") if len(row) == 2}
+    row, col = (int(x) for x in numbers(rows["pixel"]))
     side = state(page, "view_full")
-    assert abs(row - 0.4 * side) <= 1 and abs(col - 0.55 * side) <= 1
-    shown = pixels(page)[row, col]
-    assert np.abs(shown - np.clip(expected, 0, 1) * 255).max() < 16  # the JPEG shows that value
-    table = page.inner_text("#probe-table")
-    for symbol in ("n·l", "r·v", "E_a", "E_d", "E_s"):
-        assert symbol in table
+    assert abs(row - 0.4 * side) <= 1 and abs(col - 0.55 * side) <= 1      # where it was clicked
+    scene = shown_scene(page)
+    frame = render_models(scene, window_size=(side, side))["phong"]
+    core = probe(frame, row, col)
+    s, lp = core.sample, core.sample.lights[0]
+    assert rows["model"].startswith("Phong")
+    assert shown_as(rows["model"].split("h = ")[1], scene.material.shininess)
+    assert rows["shading"] == "per pixel (Phong shading)"
+    expected = {"p": s.point, "n": s.normal, "v": s.v, "E_a = I_a·C_d·k_a": s.E_a, "l₁": lp.l, "d₁": lp.d,
+                "r₁·v": lp.r_dot_v, "n·h⃗₁": lp.n_dot_h, "f_att,1 = 1/(c1+c2·d+c3·d²)": lp.f_att,
+                "E_d,1": lp.E_d, "E_s,1": lp.E_s, "E = E_a + Σ (E_d + E_s)·f_att": s.total}
+    for symbol, value in expected.items():
+        assert shown_as(rows[symbol], value), (symbol, rows[symbol], value)
+    assert shown_as(rows["n·l₁ = cos α₁"].split(" (")[0], lp.n_dot_l)
+    assert shown_as(rows["r₁ = 2n(n·l₁) − l₁"], lp.r)
+    # independently of the probe: the lecture's E at that pixel's point and normal, by ex.shade
+    sample = frame.sample(row, col)
+    exact = ex.shade(sample.points, sample.normals, scene.material, scene.lights, ambient=scene.ambient,
+                     **scene.view_kwargs(), model="phong")[0]
+    assert shown_as(rows["E = E_a + Σ (E_d + E_s)·f_att"], exact)
+    assert lp.n_dot_l > 0 and max(lp.E_d) > 0                     # a lit pixel: the numbers mean something
+    # and the screen (an element screenshot) shows that colour at that pixel
+    shot = np.asarray(Image.open(io.BytesIO(page.locator("#img-a").screenshot())).convert("RGB")).astype(int)
+    on_screen = frame.to_uint8(display=BASE.view.display)[row, col].astype(int)
+    assert np.abs(shot[row, col] - on_screen).max() < 16, (shot[row, col], on_screen)
 
 
 def test_screenshot_png_has_the_scene_and_renders_again_identically(page, tmp_path):
@@ -274,11 +331,17 @@ def test_screenshot_png_has_the_scene_and_renders_again_identically(page, tmp_pa
                    capture_output=True, timeout=120)
     assert np.array_equal(np.asarray(image.convert("RGB")), np.asarray(Image.open(again).convert("RGB")))
     # and loading the PNG as a scene file brings its scene back
-    set_state(page, ks=0.9)
-    settle(page, lambda scene: scene.material.ks == 0.9)
+    slide(page, "ks", "End")
+    settle(page, lambda scene: scene.material.ks == 1.0)
     page.set_input_files("#scene-upload input[type=file]", str(shot))
     settle(page, lambda scene: scene == shown)
     assert state(page, "ks") == BASE.material.ks
+    # and the screen shows it
+    from explorer.renderer.render import render_models
+
+    frames = render_models(shown, window_size=(side, side))
+    assert_screen_shows(page, "a", frames["phong"])
+    assert_screen_shows(page, "b", frames["blinn-phong"])
 
 
 def test_bad_upload_shows_an_error_and_the_app_keeps_working(page, tmp_path):
@@ -288,10 +351,10 @@ def test_bad_upload_shows_an_error_and_the_app_keeps_working(page, tmp_path):
     page.wait_for_selector("#error:has-text('cannot be used')")
     assert "broken.stl" in page.inner_text("#error")
     assert shown_scene(page) == BASE and state(page, "mesh_name") == "sphere"
-    before = pixels(page)
-    set_state(page, ka=0.5)
-    settle(page, lambda scene: scene.material.ka == 0.5)
-    assert pixels(page).sum() > before.sum()
+    before = non_blank(page, "#img-a")                         # the view on the screen
+    slide(page, "ka", *["PageUp"] * 4)                         # k_a 0.1 → 0.5 by the keyboard
+    settle(page, lambda scene: scene.material.ka == pytest.approx(0.5))
+    assert non_blank(page, "#img-a").mean() > before.mean() + 5     # brighter where the sphere is
     # a good mesh file is shown
     import pyvista as pv
 
@@ -304,6 +367,7 @@ def test_bad_upload_shows_an_error_and_the_app_keeps_working(page, tmp_path):
 
 
 def test_garbage_state_is_refused_with_a_message(page):
+    # set_state on purpose: a client sending values no widget can produce is what this tests
     set_state(page, ks="lots")
     page.wait_for_selector("#error:has-text('k_s (specular coefficient) must be a number')")
     page.wait_for_function("() => window.trame.state.get('ks') === 0.3")
@@ -311,8 +375,10 @@ def test_garbage_state_is_refused_with_a_message(page):
     page.wait_for_selector("#error:has-text('must not all be zero')")
     page.evaluate("window.trame.trigger('orbit', ['left', null])")
     page.wait_for_selector("#error:has-text('dx must be a finite number')")
-    set_state(page, ks=0.5)
-    settle(page, lambda scene: scene.material.ks == 0.5)
+    slide(page, "ks", "PageUp", "PageUp")                      # and the widgets still work
+    settle(page, lambda scene: scene.material.ks == pytest.approx(0.5))
+    for view in ("#img-a", "#img-b"):                          # and the views are still painted
+        non_blank(page, view)
 
 
 def test_projector_mode_folds_the_controls_and_widens_the_views(page):
@@ -328,18 +394,92 @@ def test_projector_mode_folds_the_controls_and_widens_the_views(page):
     page.wait_for_function("() => window.trame.state.get('drawer') === true")
 
 
+ACCURACY_MESSAGE = "#accuracy-run ~ .note"          # the card's line next to its buttons
+
+
 def test_accuracy_panel_measures_with_progress_and_views_stay_live(page):
+    """The accuracy table the page shows (its cells' text) holds, per shading mode and model, the
+    error against the analytic reference that this test computes itself from ex.render and
+    ex.reference of the measured scene — mean, p99 and max of |ΔE| in 8-bit levels, to the two
+    digits shown — and times that are ordered min ≤ median ≤ max."""
     page.click("#accuracy-run")
     page.wait_for_selector("#accuracy-progress")
-    set_state(page, ks=0.6)                                   # the views answer while it measures
-    settle(page, lambda scene: scene.material.ks == 0.6)
-    page.wait_for_selector("#accuracy-table", timeout=120_000)
-    rows = state(page, "acc_rows")
-    assert [r["shading"] for r in rows] == ["flat", "flat", "per-vertex", "per-vertex",
-                                            "per-pixel", "per-pixel"]
-    errors = [float(r["err"].split(" / ")[0]) for r in rows]
+    slide(page, "ks", "PageUp", "PageUp", "PageUp")            # the views answer while it measures
+    live = settle(page, lambda scene: scene.material.ks == pytest.approx(0.6))
+    from explorer.renderer.render import render_models  # the screen shows the new k_s
+
+    side = state(page, "view_full")
+    assert_screen_shows(page, "a", render_models(live, window_size=(side, side))["phong"])
+    page.wait_for_selector("#accuracy-progress", state="detached", timeout=300_000)
+    page.wait_for_selector("#accuracy-table")
+    non_blank(page, "#accuracy-table")                         # on the screen, not just in the DOM
+    header, *rows = table_rows(page, "#accuracy-table")
+    assert header[0] == "shading" and header[4].startswith("error mean / p99 / max")
+    message = page.inner_text(ACCURACY_MESSAGE)                # "1234 triangles, 256×256 pixels"
+    width, height = (int(x) for x in message.split(", ")[1].split(" ")[0].split("×"))
+    measured = BASE                                            # the scene when "measure" was clicked
+    cases = [(shading, model) for shading in ("flat", "vertex", "pixel")
+             for model in ("phong", "blinn-phong")]
+    names = {"flat": "flat", "vertex": "per-vertex", "pixel": "per-pixel", "phong": "Phong",
+             "blinn-phong": "Blinn-Phong"}
+    assert [(r[0], r[1]) for r in rows] == [(names[s], names[m]) for s, m in cases]
+    errors = []
+    for (shading, model), row in zip(cases, rows, strict=True):
+        median, low, high = numbers(row[2])
+        assert 0 < low <= median <= high and numbers(row[3])[0] > 0, row
+        assert row[5] == "analytic", row
+        frame = ex.render(measured, shading=shading, model=model, window_size=(width, height))
+        ref = ex.reference(measured, model=model, window_size=(width, height))
+        both = frame.mask & ref.mask
+        levels = 255.0 * np.abs(frame.rgb - ref.rgb).mean(axis=2)[both]    # |ΔE| = mean over R, G, B
+        expected = (levels.mean(), np.percentile(levels, 99), levels.max())
+        shown = numbers(row[4])
+        assert all(abs(g - w) <= 0.051 * w + 1e-9 for g, w in zip(shown, expected, strict=True)), \
+            (shading, model, shown, expected)
+        errors.append(expected[0])
     assert errors[4] < errors[2] and errors[5] < errors[3]    # per-pixel is closer to the exact sphere
-    assert all(r["reference"] == "analytic" for r in rows)
+
+
+def test_every_column_of_the_accuracy_table_is_inside_its_card(page):
+    page.click("#accuracy-run")
+    page.wait_for_selector("#accuracy-progress")
+    page.wait_for_selector("#accuracy-progress", state="detached", timeout=300_000)
+    page.wait_for_selector("#accuracy-table")
+    card = page.locator("#panel-accuracy").bounding_box()
+    cells = page.evaluate("() => Array.from(document.querySelectorAll('#accuracy-table th, "
+                          "#accuracy-table td')).map(c => [c.innerText, c.getBoundingClientRect().right])")
+    outside = [text for text, right in cells if right > card["x"] + card["width"] + 0.5]
+    assert outside == [], f"cut off by the card: {outside}"
+
+
+def test_stopping_a_measurement_ends_it_and_a_new_one_can_start(page, explorer_server):
+    """"stop" ends the measurement: the progress bar and the stop button go, the card says
+    "stopped", the table the page showed before stays as it was (a stopped run publishes no
+    partial rows) and "measure" starts a new one."""
+    # a scene that takes seconds to measure (the torus's quartic reference at 1024²; BASE: ~1 s)
+    slow = BASE.with_(mesh=ex.MeshSpec("torus", resolution=128),
+                      view=dataclasses.replace(BASE.view, size=(1024, 1024)))
+    page.goto(explorer_server.teacher_url + "&scene=" + scene_to_url_param(slow))
+    settle(page, lambda scene: scene == slow)
+    table = "#accuracy-table"
+    before = table_rows(page, table) if page.locator(table).count() else []
+    for _ in range(2):                                          # stopped, and started again
+        page.click("#accuracy-run")
+        page.wait_for_selector("#accuracy-progress")
+        assert page.locator("#accuracy-run").is_disabled()
+        page.wait_for_function("() => Number(document.querySelector('#accuracy-progress')"
+                               ".getAttribute('aria-valuenow')) > 0", timeout=120_000)
+        assert page.inner_text(ACCURACY_MESSAGE) not in ("", "stopped")       # what it measures now
+        bar = page.locator("#accuracy-progress").bounding_box()
+        assert bar["width"] > 100 and bar["height"] > 2
+        page.click("#accuracy-stop")
+        page.wait_for_selector("#accuracy-progress", state="detached", timeout=120_000)
+        page.wait_for_selector(f"{ACCURACY_MESSAGE}:text-is('stopped')")
+        assert page.locator(f"{ACCURACY_MESSAGE}").is_visible()
+        page.wait_for_selector("#accuracy-stop", state="detached")
+        assert page.locator("#accuracy-run").is_enabled()
+        assert (table_rows(page, table) if page.locator(table).count() else []) == before
+    non_blank(page, "#accuracy-run >> xpath=../..")             # the card shows its button and words
 
 
 def test_a_lesson_opens_and_its_task_is_marked_done_with_the_sliders(page):
@@ -374,22 +514,61 @@ def test_a_lesson_opens_and_its_task_is_marked_done_with_the_sliders(page):
 
 
 def test_the_share_link_opens_the_same_scene(page, browser, explorer_server):
-    set_state(page, ks=0.42)
-    shown = settle(page, lambda scene: scene.material.ks == 0.42)
+    slide(page, "ks", *["ArrowRight"] * 12)
+    shown = settle(page, lambda scene: scene.material.ks == pytest.approx(0.42))
     link = page.locator("#share-link").input_value()
     assert "?scene=" in link and "index.html" not in link        # trame serves /index.html
     assert "token" not in link and explorer_server.token not in link
-    set_state(page, ks=0.6)                                      # the teacher moves on
-    settle(page, lambda scene: scene.material.ks == 0.6)
+    slide(page, "ks", "End")                                     # the teacher moves on
+    settle(page, lambda scene: scene.material.ks == 1.0)
     other = browser.new_context(viewport={"width": 1500, "height": 1100})
     try:
         pg = other.new_page()
         pg.goto(link)                                            # without the token: a follower,
         pg.wait_for_function("() => document.documentElement.dataset.role === 'follower'")
-        assert settle(pg).material.ks == 0.6                     # who sees the teacher's scene
+        assert settle(pg).material.ks == 1.0                     # who sees the teacher's scene
         pg.goto(explorer_server.teacher_url)                     # the teacher's second browser
         pg.goto(link)
         assert settle(pg, lambda scene: scene == shown) == shown
+        from explorer.renderer.render import render_models  # on the screen, too
+
+        side = state(pg, "view_full")
+        frames = render_models(shown, window_size=(side, side))
+        assert_screen_shows(pg, "a", frames["phong"])
+        assert_screen_shows(pg, "b", frames["blinn-phong"])
+    finally:
+        other.close()
+
+
+def test_copy_link_copies_the_link_that_opens_the_same_scene(page, browser, explorer_server):
+    """The copy button puts the share link on the clipboard; that link, opened in the teacher's
+    other browser, shows the same scene on the screen."""
+    from explorer.io.scenelink import scene_from_url_param
+    from explorer.renderer.render import render_models
+
+    page.context.grant_permissions(["clipboard-read", "clipboard-write"],
+                                   origin=explorer_server.url.rstrip("/"))
+    page.evaluate("navigator.clipboard.writeText('')")
+    slide(page, "ks", *["ArrowRight"] * 7)
+    shown = settle(page, lambda scene: scene.material.ks == pytest.approx(0.37))
+    non_blank(page, "#copy-link", least=(24, 24))               # the button is there to be seen
+    page.locator("#copy-link").click()
+    page.wait_for_function("() => navigator.clipboard.readText().then(t => t !== '')", timeout=5000)
+    copied = page.evaluate("navigator.clipboard.readText()")
+    assert copied == page.locator("#share-link").input_value()
+    assert copied.startswith(explorer_server.url + "?scene=") and explorer_server.token not in copied
+    assert scene_from_url_param(copied.split("?scene=", 1)[1]) == shown
+    slide(page, "ks", "End")                                     # the teacher moves on
+    settle(page, lambda scene: scene.material.ks == 1.0)
+    other = browser.new_context(viewport={"width": 1500, "height": 1100})
+    try:
+        pg = other.new_page()
+        pg.goto(explorer_server.teacher_url)                     # the teacher's second browser
+        pg.goto(copied)
+        side = state(pg, "view_full") if settle(pg, lambda scene: scene == shown) else 0
+        frames = render_models(shown, window_size=(side, side))
+        assert_screen_shows(pg, "a", frames["phong"])
+        assert_screen_shows(pg, "b", frames["blinn-phong"])
     finally:
         other.close()
 
@@ -418,14 +597,15 @@ def same_frame(follower, page) -> None:
 
 
 def test_a_follower_sees_the_teachers_frames_and_cannot_change_them(page, follower, tmp_path):
-    set_state(page, ks=0.8)
-    shown = settle(page, lambda scene: scene.material.ks == 0.8)
+    slide(page, "ks", *["PageUp"] * 5)                         # the teacher's keyboard: k_s 0.3 → 0.8
+    shown = settle(page, lambda scene: scene.material.ks == pytest.approx(0.8))
     same_frame(follower, page)
     for view in ("#img-a", "#img-b"):                  # painted and on screen, at full size
         box = follower.locator(view).bounding_box()
         assert box["width"] >= 400 and box["height"] >= 400 and follower.locator(view).is_visible()
         natural = follower.evaluate(f"document.querySelector('{view}').naturalWidth")
         assert natural == state(page, "view_full") >= box["width"]   # the teacher's frame, never upscaled
+        non_blank(follower, view)                                     # painted on the screen
     assert follower.evaluate("document.documentElement.dataset.viewFit") is None   # it sends no size
     assert follower.locator("#follower-banner").is_visible()
     assert "view only" in follower.inner_text("#follower-banner")
@@ -461,8 +641,8 @@ def test_a_follower_sees_the_teachers_frames_and_cannot_change_them(page, follow
                                "=== 0.6 && window.trame.state.get('n_lights') === 1")
     same_frame(follower, page)
     # and the teacher's next change still reaches the follower
-    set_state(page, ks=0.5)
-    settle(page, lambda scene: scene.material.ks == 0.5)
+    slide(page, "ks", *["PageDown"] * 3)
+    settle(page, lambda scene: scene.material.ks == pytest.approx(0.5))
     same_frame(follower, page)
 
 
@@ -521,12 +701,13 @@ class OtherSite:
 
 # --- every card and button shows something and does something ------------------------------------
 
-def non_blank(page, selector: str) -> np.ndarray:
-    """The element's pixels on the screen, checked to be visible, of a real size and not one colour."""
+def non_blank(page, selector: str, least: tuple[float, float] = (100, 40)) -> np.ndarray:
+    """The element's pixels on the screen, checked to be visible, at least ``least`` (width,
+    height) CSS pixels and not one colour."""
     locator = page.locator(selector)
-    locator.scroll_into_view_if_needed()
+    in_middle(locator)
     box = locator.bounding_box()
-    assert locator.is_visible() and box["width"] >= 100 and box["height"] >= 40, (selector, box)
+    assert locator.is_visible() and box["width"] >= least[0] and box["height"] >= least[1], (selector, box)
     shot = np.asarray(Image.open(io.BytesIO(locator.screenshot())).convert("L")).astype(float)
     assert shot.std() > 10, f"{selector} shows (almost) one colour"
     return shot

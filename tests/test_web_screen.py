@@ -16,7 +16,7 @@ import sys
 import numpy as np
 import pytest
 from PIL import Image
-from test_web_browser import ALL_PANELS, BASE, pixels, set_state, settle, shown_scene, state
+from test_web_browser import ALL_PANELS, BASE, non_blank, pixels, set_state, settle, shown_scene, state
 
 import explorer as ex
 from explorer.core.limits import VIEW_SIDE_RANGE
@@ -58,6 +58,7 @@ def open_page(browser, explorer_server):
                              "&& window.trame.state.get('share_param')")
         pg.evaluate("window.trame.trigger('lesson_close')")
         pg.evaluate("window.trame.trigger('clear_probe')")
+        # setup, not under test: the shared server's page state back to its defaults
         set_state(pg, projector=False, drawer=True, show_diff=False, show_clipped=False, lock="off",
                   view_max=1024)
         settle(pg, lambda shown: shown == scene)
@@ -155,13 +156,18 @@ def test_the_views_follow_the_window_and_the_layout(open_page):
     settle(page, lambda _: state(page, "view_full") != small)
     assert state(page, "view_full") > small + 100
     assert_views_on_screen(page, 600)
-    set_state(page, show_diff=True)                             # three views share the row
+    page.locator("#ctl-show_diff input").check()                # three views share the row
     page.wait_for_selector("#img-diff")
     settle(page)
     assert len(assert_views_on_screen(page, 400)) == 3
-    set_state(page, view_max=384)                               # the menu caps the size
+    for view in ("#img-a", "#img-b", "#img-diff"):              # each painted on the screen
+        non_blank(page, view)
+    page.locator("#ctl-view_max .v-field").click()              # the menu caps the size
+    page.get_by_role("option", name="384 × 384").click()
     settle(page, lambda _: state(page, "view_full") == 384)
     assert all(b["natural"] == 384 and b["width"] <= 384 for b in page.evaluate(BOXES_JS))
+    for view in ("#img-a", "#img-b"):
+        assert non_blank(page, view).shape[1] <= 385
 
 
 # --- projector mode --------------------------------------------------------------------------------
@@ -172,14 +178,21 @@ def test_projector_mode_shows_every_view_wholly_and_not_upscaled(open_page, widt
     projector_on(page)
     boxes = assert_views_on_screen(page, min(0.4 * width, 0.7 * height, 1024) - 1)
     assert len(boxes) == 2
+    for view in ("#img-a", "#img-b"):                               # painted, not just placed
+        non_blank(page, view)
     sizes = page.evaluate("() => Array.from(document.querySelectorAll('.view-title'))"
                           ".map(e => parseFloat(getComputedStyle(e).fontSize))")
     assert min(sizes) >= 25                                         # readable from the back of the room
     assert not page.locator("#drawer").is_visible() or page.locator("#drawer").bounding_box()["x"] < 0
     page.click("#toolbar-drawer")                                   # the controls: one click away
     page.wait_for_function("() => window.trame.state.get('drawer') === true")
-    page.wait_for_timeout(400)
+    # the drawer slides in: wait until the k_s control is wholly inside the window and stays put
+    page.wait_for_function("""() => { const r = document.querySelector('#ctl-ks').getBoundingClientRect();
+        const was = window.__ksLeft; window.__ksLeft = r.left;
+        return r.width > 0 && r.left >= 0 && r.right <= window.innerWidth && was === r.left; }""",
+                           polling=100)
     assert page.locator("#ctl-ks").is_visible()
+    non_blank(page, "#ctl-ks", least=(200, 24))                     # the slider is painted there
 
 
 # --- keyboard and assistive technology -------------------------------------------------------------
@@ -199,7 +212,9 @@ def test_every_slider_is_named_by_its_symbol_and_one_arrow_key_changes_its_view(
     page.evaluate(f"window.trame.state.set('open_panels', {ALL_PANELS})")     # every slider there is
     for key in ("ambient_intensity", "mesh_resolution", "l0_c3"):
         page.wait_for_selector(f"#ctl-{key} [role=slider]")
-    page.wait_for_timeout(300)
+    # every panel's sliders are there, named and described (explorer.js adds the ARIA words)
+    page.wait_for_function("() => { const s = (" + SLIDERS_JS + ")(); return s.length >= 13 "
+                           "&& s.every(x => x.name && x.valuetext && x.description); }")
     sliders = page.evaluate(SLIDERS_JS)
     assert len(sliders) >= 13
     for s in sliders:
@@ -227,8 +242,10 @@ def test_every_slider_is_named_by_its_symbol_and_one_arrow_key_changes_its_view(
     page.locator("#ctl-kd [role=slider]").focus()
     page.keyboard.press("PageUp")                                               # ten steps
     settle(page, lambda shown: abs(shown.material.kd - (kd + 0.1)) < 1e-9, timeout=20)
-    page.wait_for_timeout(300)
-    assert shown_scene(page).material.kd == pytest.approx(kd + 0.1)                # and no further
+    thumb = page.locator("#ctl-kd [role=slider]")                               # and no further: the
+    assert float(thumb.get_attribute("aria-valuenow")) == pytest.approx(kd + 0.1)  # widget agrees
+    assert settle(page).material.kd == pytest.approx(kd + 0.1)
+    non_blank(page, "#img-a")                                                   # and the view is painted
 
 
 def test_tab_reaches_every_control_with_a_visible_focus_ring_and_the_probe_works_by_keys(open_page):
