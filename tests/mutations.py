@@ -4,7 +4,8 @@ Each mutation is one plausible mistake in the lecture's formulas or their guards
 clamp, a threshold, a skipped term) applied to a scratch copy of the project; the fast test
 files (:data:`FAST`) then run on that copy.  A mutation the tests do not fail *survives*: it
 needs a test, or a note saying why it changes nothing.  ``--page`` also hides the views with
-CSS (opacity 0, display none, zero size) and runs the browser tests, which must fail.
+CSS (opacity 0, display none, zero size), the probe and accuracy tables, the insight plots and
+the accuracy card, and runs the browser tests (after checking they pass unmutated), which must fail.
 
 Prints one line per mutation and a summary table (Markdown) to paste into an issue note.  Never
 touches the working tree: the copy lives in a temporary folder.  Hypothesis runs with the
@@ -75,6 +76,12 @@ HIDDEN = (
              ".view-img { display: none !important; }\n/* roles"),
     Mutation("views hidden: 0 px", CSS, "/* roles",
              ".view-img { width: 0 !important; height: 0 !important; }\n/* roles"),
+    Mutation("tables hidden: the probe's and the accuracy card's (opacity 0)", CSS, "/* roles",
+             ".probe-table { opacity: 0 !important; }\n/* roles"),
+    Mutation("plots hidden: lobe, formula, attenuation (opacity 0)", CSS, "/* roles",
+             ".insight-img { opacity: 0 !important; }\n/* roles"),
+    Mutation("accuracy card hidden (opacity 0)", CSS, "/* roles",
+             "#panel-accuracy { opacity: 0 !important; }\n/* roles"),
 )
 
 
@@ -89,10 +96,11 @@ def scratch_copy() -> Path:
     return target
 
 
-def run(copy: Path, files: tuple[str, ...], timeout: float) -> tuple[bool, str]:
-    """(passed, the test run's last line) for ``files`` on ``copy``."""
+def run(copy: Path, files: tuple[str, ...], timeout: float, extra: tuple[str, ...] = ("-x",)
+        ) -> tuple[bool, str]:
+    """(passed, the test run's last line) for ``files`` on ``copy``; ``extra`` pytest options."""
     env = {**os.environ, "PYTHONPATH": str(copy)}
-    cmd = [sys.executable, "-m", "pytest", *files, "-x", "-q", "-p", "no:cacheprovider",
+    cmd = [sys.executable, "-m", "pytest", *files, *extra, "-q", "-p", "no:cacheprovider",
            "--hypothesis-profile=mutation", "--tb=no"]
     try:
         done = subprocess.run(cmd, cwd=copy, env=env, capture_output=True, text=True, timeout=timeout)
@@ -101,6 +109,8 @@ def run(copy: Path, files: tuple[str, ...], timeout: float) -> tuple[bool, str]:
     lines = [line for line in done.stdout.strip().splitlines() if line.strip()]
     failed = re.findall(r"FAILED (\S+)", done.stdout)
     last = lines[-1] if lines else done.stderr.strip()[-200:]
+    if "-x" not in extra:
+        return done.returncode == 0, last + "".join(f"\n  failed: {name}" for name in failed)
     return done.returncode == 0, last + (f" — first: {failed[0]}" if failed else "")
 
 
@@ -122,17 +132,26 @@ def main(argv: list[str] | None = None) -> int:
     copy = scratch_copy()
     rows = []
     try:
-        plan = [(m, FAST) for m in CORE] + ([(m, PAGE) for m in HIDDEN] if args.page else [])
         baseline = run(copy, FAST, args.timeout)
         print(f"baseline (no mutation): {baseline[1]}", flush=True)
         if not baseline[0]:
             print("the tests fail without any mutation: nothing to learn", file=sys.stderr)
             return 1
-        for m, files in plan:
+        page_extra: tuple[str, ...] = ("-x",)
+        if args.page:                   # a test failing anyway would "catch" every CSS mutation:
+            ok, text = run(copy, PAGE, args.timeout, extra=())    # those are left out, and named
+            print(f"page baseline (no mutation): {text}", flush=True)
+            broken = re.findall(r"failed: (\S+)", text)
+            if not ok and not broken:
+                print("the browser tests do not run without any mutation", file=sys.stderr)
+                return 1
+            page_extra += tuple(f"--deselect={name}" for name in broken)
+        plan = [(m, FAST, ("-x",)) for m in CORE] + [(m, PAGE, page_extra) for m in HIDDEN if args.page]
+        for m, files, extra in plan:
             original = apply(copy, m)
             start = time.monotonic()
             try:
-                passed, last = run(copy, files, args.timeout)
+                passed, last = run(copy, files, args.timeout, extra)
             finally:
                 (copy / m.path).write_text(original)
             verdict = "SURVIVED" if passed else "caught"
