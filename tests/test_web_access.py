@@ -162,9 +162,13 @@ def test_a_raw_follower_can_read_but_not_change(explorer_server):
             state = (await follower.call("trame.state.get"))["state"]
             assert state["ka"] == 0.25 and state["img_a"] is not None
             upload = {"name": "x.stl", "content": b"x"}
+            before = len(follower.pushed("ka"))
             assert await follower.update({"ka": 0.9, "mesh_upload": upload}) is None
-            await asyncio.sleep(0.5)
-            assert follower.pushed("ka")[-1] == 0.25                   # its page is put right
+            for _ in range(200):                                       # a condition, not a sleep:
+                if len(follower.pushed("ka")) > before:                # the server answers its page
+                    break
+                await asyncio.sleep(0.05)
+            assert follower.pushed("ka")[before:] and follower.pushed("ka")[-1] == 0.25   # put right
             for name, args in (("add_light", []), ("open_link", ["?scene=abc"]), ("orbit", [10, 0]),
                                ("screenshot", [])):
                 with pytest.raises(RemoteError, match="view only"):
@@ -254,9 +258,11 @@ def test_malformed_calls_and_wrong_arguments_are_refused_without_a_traceback(exp
             assert "state" in await teacher.call("trame.state.get")     # still serving, same connection
     lines = len(explorer_server.lines)
     run(go())
-    time.sleep(0.5)
+    deadline = time.monotonic() + 10                  # the four log lines: waited for, not slept for
+    while "".join(explorer_server.lines[lines:]).count("refused a call") < 4 and time.monotonic() < deadline:
+        time.sleep(0.05)
     new = "".join(explorer_server.lines[lines:])
-    assert "refused a call" in new and "Traceback" not in new
+    assert new.count("refused a call") == 4 and "Traceback" not in new
 
 
 def test_a_short_link_with_a_deep_key_is_refused_and_the_server_keeps_answering(explorer_server):
