@@ -86,8 +86,10 @@ def accuracy_card(app: Any) -> None:
     v3.VProgressLinear(model_value=("acc_progress",), v_if="acc_running", color="primary", height=6,
                        id="accuracy-progress")
     html.Div("{{ acc_error }}", v_if="acc_error", classes="note text-error")
-    with html.Div(classes="table-scroll"), \
-            html.Table(v_if="acc_rows.length", classes="probe-table", id="accuracy-table"):
+    # a region that may scroll sideways on a narrow screen: reachable by keyboard, and named
+    with html.Div(v_if="acc_rows.length", classes="table-scroll", tabindex="0",
+                  raw_attrs=['role="region"', 'aria-label="accuracy: time and error per shading mode"']), \
+            html.Table(classes="probe-table", id="accuracy-table"):
         with html.Tr():
             for _, title in COLUMNS:
                 html.Th(title)
