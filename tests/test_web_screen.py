@@ -156,12 +156,16 @@ def test_the_views_follow_the_window_and_the_layout(open_page):
     settle(page, lambda _: state(page, "view_full") != small)
     assert state(page, "view_full") > small + 100
     assert_views_on_screen(page, 600)
+    if not page.locator("#ctl-show_diff input").is_visible():   # the display card, opened by a click
+        page.locator("#panel-display .panel-title").click()
     page.locator("#ctl-show_diff input").check()                # three views share the row
     page.wait_for_selector("#img-diff")
     settle(page)
     assert len(assert_views_on_screen(page, 400)) == 3
     for view in ("#img-a", "#img-b", "#img-diff"):              # each painted on the screen
         non_blank(page, view)
+    if not page.locator("#ctl-view_max").is_visible():          # the viewer card, opened by a click
+        page.locator("#panel-viewer .panel-title").click()
     page.locator("#ctl-view_max .v-field").click()              # the menu caps the size
     page.get_by_role("option", name="384 × 384").click()
     settle(page, lambda _: state(page, "view_full") == 384)
