@@ -136,6 +136,20 @@ def test_a_third_student_is_told_the_class_is_full(browser, server, students):
     assert len(children(server.proc.pid)) == 2
 
 
+def test_the_teacher_gets_in_when_the_class_is_full(browser, server, students):
+    """The token's address is the teacher's own explorer, never one of the students' seats: with
+    every seat taken it still opens (a first visit, no cookie yet) and nothing new is started."""
+    context = browser.new_context(viewport={"width": 1400, "height": 1000})
+    teacher = context.new_page()
+    response = teacher.goto(server.teacher_url)
+    assert response is not None and response.status == 200
+    teacher.wait_for_function("() => document.documentElement.dataset.role === 'teacher'", timeout=30_000)
+    ready(teacher)
+    assert teacher.locator("#class-send").is_visible()
+    assert len(children(server.proc.pid)) == 2
+    context.close()
+
+
 def test_closed_pages_give_their_seats_back(browser, server, students):
     pids = children(server.proc.pid)
     for context, _ in students:

@@ -245,8 +245,11 @@ class Classroom:
         ws_server.app.middlewares.append(self._middleware)
 
     def _is_teacher(self, request: web.Request) -> bool:
+        """The teacher's cookie — or the token in the address, which the guard turns into that
+        cookie next: the teacher's own explorer is never one of the students' seats."""
         name = self.access.cookie_name(self.app.server.port)
-        return self.access.is_teacher_cookie(request.cookies.get(name))
+        return (self.access.is_teacher_cookie(request.cookies.get(name))
+                or self.access.is_token(request.query.get("token")))
 
     @web.middleware
     async def _middleware(self, request: web.Request, handler: Any) -> web.StreamResponse:
