@@ -85,6 +85,17 @@ def open_student(browser, server):
     return context, page
 
 
+def open_teacher(browser, server):
+    """The teacher's page (the token's address) in a browser of its own, its views shown."""
+    context = browser.new_context(viewport={"width": 1400, "height": 1000})
+    page = context.new_page()
+    response = page.goto(server.teacher_url)
+    assert response is not None and response.status == 200
+    page.wait_for_function("() => document.documentElement.dataset.role === 'teacher'", timeout=30_000)
+    ready(page)
+    return context, page
+
+
 @pytest.fixture(scope="module")
 def server():
     srv = start_server("--sessions", "2", "--idle-timeout", str(IDLE))
@@ -139,12 +150,7 @@ def test_a_third_student_is_told_the_class_is_full(browser, server, students):
 def test_the_teacher_gets_in_when_the_class_is_full(browser, server, students):
     """The token's address is the teacher's own explorer, never one of the students' seats: with
     every seat taken it still opens (a first visit, no cookie yet) and nothing new is started."""
-    context = browser.new_context(viewport={"width": 1400, "height": 1000})
-    teacher = context.new_page()
-    response = teacher.goto(server.teacher_url)
-    assert response is not None and response.status == 200
-    teacher.wait_for_function("() => document.documentElement.dataset.role === 'teacher'", timeout=30_000)
-    ready(teacher)
+    context, teacher = open_teacher(browser, server)
     assert teacher.locator("#class-send").is_visible()
     assert len(children(server.proc.pid)) == 2
     context.close()
@@ -172,11 +178,7 @@ def test_an_idle_students_process_ends(browser, server):
 
 def test_send_my_scene_reaches_an_open_student_page(browser, server):
     s_context, student = open_student(browser, server)
-    t_context = browser.new_context(viewport={"width": 1400, "height": 1000})
-    teacher = t_context.new_page()
-    teacher.goto(server.teacher_url)
-    teacher.wait_for_function("() => document.documentElement.dataset.role === 'teacher'")
-    ready(teacher)
+    t_context, teacher = open_teacher(browser, server)
     assert teacher.locator("#class-send").get_attribute("aria-label") == "send my scene to the class"
     assert teacher.locator("#class-send .v-icon").get_attribute("class").count("mdi-cast-education") == 1
     teacher.evaluate("window.trame.state.update({ks: 0.05, h: 7})")
@@ -211,10 +213,7 @@ def test_send_my_scene_reaches_an_open_student_page(browser, server):
 
 def test_a_lesson_step_is_sent_with_the_scene(browser, server):
     s_context, student = open_student(browser, server)
-    t_context = browser.new_context(viewport={"width": 1400, "height": 1000})
-    teacher = t_context.new_page()
-    teacher.goto(server.teacher_url)
-    ready(teacher)
+    t_context, teacher = open_teacher(browser, server)
     lesson = state(teacher, "lessons_catalogue")[0]["value"]
     teacher.evaluate("id => window.trame.state.set('lesson_pick', id)", lesson)
     teacher.wait_for_function("id => window.trame.state.get('lesson').lesson_id === id", arg=lesson)
