@@ -75,25 +75,25 @@ def ready(page) -> None:
     page.wait_for_function(READY, timeout=120_000)
 
 
-def open_student(browser, server):
+def open_page(browser, url: str, role: str):
+    """A browser of its own at ``url``: the page must say it is ``role`` and show its views."""
     context = browser.new_context(viewport={"width": 1400, "height": 1000})
     page = context.new_page()
-    response = page.goto(server.url)
+    response = page.goto(url)
     assert response is not None and response.status == 200
-    page.wait_for_function("() => document.documentElement.dataset.role === 'student'", timeout=30_000)
+    page.wait_for_function("r => document.documentElement.dataset.role === r", arg=role, timeout=30_000)
     ready(page)
     return context, page
+
+
+def open_student(browser, server):
+    """A student's page: the students' address, an explorer process of its own."""
+    return open_page(browser, server.url, "student")
 
 
 def open_teacher(browser, server):
-    """The teacher's page (the token's address) in a browser of its own, its views shown."""
-    context = browser.new_context(viewport={"width": 1400, "height": 1000})
-    page = context.new_page()
-    response = page.goto(server.teacher_url)
-    assert response is not None and response.status == 200
-    page.wait_for_function("() => document.documentElement.dataset.role === 'teacher'", timeout=30_000)
-    ready(page)
-    return context, page
+    """The teacher's page: the token's address, the class's own explorer."""
+    return open_page(browser, server.teacher_url, "teacher")
 
 
 @pytest.fixture(scope="module")
