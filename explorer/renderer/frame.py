@@ -78,6 +78,7 @@ class Frame:
     window_size: tuple[int, int]         # (W, H)
     ids: np.ndarray | None = None        # (H, W) int32 triangle ids, −1 background
     sampler: Callable[[int, int], PixelSample] | None = field(default=None, repr=False)
+    weigher: Callable[[], np.ndarray] | None = field(default=None, repr=False)
 
     @property
     def clipped(self) -> np.ndarray:
@@ -107,6 +108,27 @@ class Frame:
         elif display == "srgb":
             return to_codes(srgb_encode(clamp(e)))
         return to_codes(clamp(e))
+
+    def term_weights(self) -> tuple[np.ndarray, np.ndarray]:
+        """(W, C): the image as E = Σ_t W_t·C_t per pixel — W the (terms, H, W) float32 weights
+        of the terms (1 for E_a, cos α·f_att for each E_d,i, lobe·f_att for each E_s,i, carried to
+        the pixels as this shading carries colours; 0 on the background), C the (terms, 3) term
+        colours of :func:`explorer.core.evaluate.term_colors`.  A change of colours only (the same
+        :func:`~explorer.core.evaluate.weight_key`) changes C alone: the web page re-colours with
+        these W without a new frame.
+
+        >>> import explorer as ex
+        >>> frame = ex.render(ex.Scene(), window_size=(32, 32))
+        >>> w, c = frame.term_weights()
+        >>> bool(abs(np.einsum("thw,tc->hwc", w, c) - frame.rgb).max() < 1e-6)
+        True
+        """
+        if self.weigher is None:
+            raise ValueError("this frame does not carry its term weights (an analytic reference)")
+        from ..core.evaluate import term_colors
+
+        width, height = self.window_size
+        return self.weigher().reshape(-1, height, width), term_colors(self.plan)
 
     def sample(self, row: int, col: int) -> PixelSample | None:
         """What pixel (row, col) was computed from (row 0 at the top); None on the background."""

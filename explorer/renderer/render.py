@@ -188,6 +188,7 @@ class Renderer:
             t1 = time.perf_counter()
             weights_time = self._shade(raster, shading, samples, [plans[m] for m in models],
                                        [i.reshape(-1, 3) for i in images])
+            kept = self._weights if weights_time is not None else None
             shade_time = (time.perf_counter() - t1) / len(models)   # each model's share
             self.counters["shade"] += len(models)
             frames = {}
@@ -198,7 +199,8 @@ class Renderer:
                     timings["weights"] = weights_time / len(models)
                 frames[m] = Frame(rgb=rgb, mask=raster.mask, timings=timings, plan=plans[m],
                                   scene=scene, shading=shading, model=m, window_size=size,
-                                  ids=raster.ids, sampler=sampler(raster.cover, samples))
+                                  ids=raster.ids, sampler=sampler(raster.cover, samples),
+                                  weigher=_weigher(raster, samples, plans[m], kept, models.index(m)))
             return frames
 
     def trim(self, keep: int = 0) -> None:
@@ -332,6 +334,19 @@ class Renderer:
             _, oldest = self._rasters.popitem(last=False)
             pixels -= oldest.ids.size
         return raster, elapsed, extra
+
+
+def _weigher(raster: _Raster, samples: Samples, plan: ShadingPlan, kept: _Weights | None,
+             k: int) -> Callable[[], np.ndarray]:
+    """``Frame.weigher``: the frame's term weights per pixel, (terms, H·W) float32 — from the
+    weights kept for re-colouring, or (a frame too large to keep them) evaluated again."""
+    def weigh() -> np.ndarray:
+        if kept is not None:
+            w = kept.weights[k]
+        else:
+            w = term_weights([plan], samples.points, samples.normals)[0]
+        return samples.pixel_weights(w, raster.cover, raster.ids.size)
+    return weigh
 
 
 def _black_images(size: tuple[int, int], count: int, *, touch: bool) -> list[np.ndarray]:

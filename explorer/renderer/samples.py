@@ -50,6 +50,24 @@ class Samples:
         else:
             kernels.blend_corners(*args, *self.weights, e, image)
 
+    def pixel_weights(self, weights: np.ndarray, cover: Coverage, n_pixels: int) -> np.ndarray:
+        """The (terms, S) term weights of the samples carried to the pixels as the colours are:
+        (terms, H·W) float32, 0 on the background — so that the image is Σ_t W_t·C_t per pixel
+        (a pixel's colour is linear in its samples' colours, and so in the term colours C_t)."""
+        terms = weights.shape[0]
+        out = np.zeros((terms, n_pixels), dtype=np.float32)
+        if self.corners is None:                       # a sample per covered pixel
+            out[:, cover.pixel] = weights
+            return out
+        rows = np.zeros((n_pixels, 3))
+        for t in range(0, terms, 3):                   # three terms at a time, as R, G, B
+            group = weights[t:t + 3]
+            e = np.zeros((weights.shape[1], 3))
+            e[:, :group.shape[0]] = group.T
+            self.compose_into(rows, e, cover, slice(0, cover.pixel.size))
+            out[t:t + group.shape[0]] = rows.T[:group.shape[0]]
+        return out
+
     def pixel_sample(self, i: int, triangle: int, face: int) -> PixelSample:
         """The samples of covered pixel number i on visible triangle number ``face`` (unit normals)."""
         ids = [i] if self.corners is None else [int(j) for j in self.corners[face]]
