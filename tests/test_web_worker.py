@@ -132,3 +132,26 @@ def test_an_idle_job_that_fails_does_not_stop_the_worker():
         assert results == ["still serving"]
     finally:
         w.close()
+
+
+def test_a_delayed_request_waits_its_delay_and_a_newer_one_replaces_it():
+    """submit(job, delay): never started sooner; an idle job waits behind it; a newer request
+    (with no delay) replaces it and runs at once."""
+    import time
+
+    started: list[tuple[object, float]] = []
+    w = Worker(lambda job: started.append((job, time.monotonic())), lambda job, result: None)
+    try:
+        t0 = time.monotonic()
+        w.submit("late", delay=0.2)
+        w.when_idle(lambda: started.append(("idle", time.monotonic())), 0.0)
+        assert w.wait_idle(10)
+        assert [job for job, _ in started] == ["late", "idle"]
+        assert started[0][1] - t0 >= 0.2
+        started.clear()
+        w.submit("replaced", delay=30.0)
+        w.submit("now")
+        assert w.wait_idle(10)
+        assert [job for job, _ in started] == ["now"] and w.dropped == 1
+    finally:
+        w.close()

@@ -53,7 +53,7 @@ class Worker(Generic[J, R]):
         self._on_result = on_result
         self._on_error = on_error
         self._lock = threading.Condition()
-        self._pending: tuple[J] | None = None          # the one waiting frame request
+        self._pending: tuple[J, float] | None = None   # the one waiting frame request, not before
         self._tasks: deque[tuple[Callable[[], Any], Future[Any]]] = deque()
         self._idle: tuple[Callable[[], Any], float] | None = None   # (work, delay in s)
         self._quiet_since = time.monotonic()    # when the last frame or task ended
@@ -67,14 +67,15 @@ class Worker(Generic[J, R]):
 
     # --- producer side (any thread) -------------------------------------------------------------
 
-    def submit(self, job: J) -> None:
-        """Ask for a frame; replaces a request that has not started yet."""
+    def submit(self, job: J, delay: float = 0.0) -> None:
+        """Ask for a frame, to start no sooner than ``delay`` seconds from now; replaces a request
+        that has not started yet."""
         with self._lock:
             if self._closed:
                 raise RuntimeError("the render worker is closed")
             if self._pending is not None:
                 self.dropped += 1
-            self._pending = (job,)
+            self._pending = (job, time.monotonic() + delay)
             self.submitted += 1
             self._lock.notify()
 
@@ -146,7 +147,13 @@ class Worker(Generic[J, R]):
                 self._quiet_since = time.monotonic()
             self._busy = False
             self._lock.notify_all()
-            while not (self._closed or self._tasks or self._pending is not None):
+            while not (self._closed or self._tasks):
+                if self._pending is not None:           # a frame: as soon as it is due
+                    left = self._pending[1] - time.monotonic()
+                    if left <= 0:
+                        break
+                    self._lock.wait(left)
+                    continue
                 if self._idle is None:
                     self._lock.wait()
                     continue
