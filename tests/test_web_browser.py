@@ -37,8 +37,11 @@ SETTLED = """() => {
   const role = document.documentElement.dataset.role, fit = document.documentElement.dataset.viewFit;
   if (!role || (role === 'teacher' && (!fit || s.get('view_fit_shown') !== fit))
       || document.documentElement.dataset.layoutPending) return false;
+  // a colour change composed in the page (explorer.web.tint): painted, unless a newer image came
+  const tint = s.get('tint'), mine = window.explorerTint && window.explorerTint.last;
+  const painted = !tint || tint.seq <= s.get('img_seq') || (mine && mine.seq === tint.seq);
   return s.get('shown_param') && s.get('shown_param') === s.get('share_param') && !s.get('busy')
-         && !s.get('refining')
+         && !s.get('refining') && painted
          && ok('#img-a', 'img_a') && ok('#img-b', 'img_b');
 }"""
 
@@ -108,6 +111,14 @@ def pixels(page, key: str = "img_a") -> np.ndarray:
     assert url.startswith("data:image/jpeg;base64,")
     image = Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1])))
     return np.asarray(image.convert("RGB")).astype(int)
+
+
+def on_screen(page, view: str = "a") -> np.ndarray:
+    """What the screen shows of view ``view`` (an element screenshot of its box): the server's
+    image, or the page's own composition of a colour change over it (explorer.web.tint)."""
+    box = page.locator(f"#view-{view} .view-box")
+    in_middle(box)
+    return np.asarray(Image.open(io.BytesIO(box.screenshot())).convert("RGB")).astype(int)
 
 
 def drag(page, selector: str, dx: float = 80, dy: float = 20) -> None:
@@ -213,14 +224,14 @@ def test_a_view_shows_any_registered_model_picked_in_its_menu(page):
 
 
 def test_keyboard_slider_changes_the_image(page):
-    before = pixels(page)
+    before = on_screen(page)
     thumb = page.locator("#ctl-kd [role=slider]")
     thumb.focus()
     for _ in range(20):
         page.keyboard.press("ArrowRight")
     settle(page, lambda scene: scene.material.kd >= 0.8 - 1e-9)
     assert shown_scene(page).material.kd == pytest.approx(0.8)
-    assert pixels(page).sum() > before.sum()                   # more diffuse light
+    assert on_screen(page).sum() > before.sum() * 1.2          # more diffuse light
 
 
 def test_ks_zero_removes_the_highlight(page):

@@ -8,7 +8,7 @@ import re
 
 import numpy as np
 import pytest
-from test_web_browser import assert_screen_shows, page, pixels, settle, state  # noqa: F401  (page: a fixture)
+from test_web_browser import assert_screen_shows, on_screen, page, settle, state  # noqa: F401  (page: a fixture)
 
 pytestmark = pytest.mark.browser
 
@@ -29,7 +29,7 @@ def test_the_normalised_lobe_switch_brightens_the_highlight_and_says_so(page):  
 
     switch = page.locator("#ctl-normalized")
     assert switch.is_visible() and "normalised lobe N(h)" in switch.inner_text()
-    before = pixels(page)
+    before = on_screen(page)
     _click(page, "#ctl-normalized input", True)                       # the widget, not set_state
     scene = settle(page, until=lambda s: s.material.normalized)
     h = scene.material.shininess
@@ -39,7 +39,7 @@ def test_the_normalised_lobe_switch_brightens_the_highlight_and_says_so(page):  
     side = state(page, "view_full")
     frames = render_models(scene, window_size=(side, side))
     assert_screen_shows(page, "a", frames["phong"])
-    after = pixels(page)
+    after = on_screen(page)
     assert after.max() >= before.max() and after.sum() > before.sum()   # the highlight got brighter
     _click(page, "#ctl-normalized input", False)
     settle(page, until=lambda s: not s.material.normalized)

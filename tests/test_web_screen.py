@@ -16,7 +16,17 @@ import sys
 import numpy as np
 import pytest
 from PIL import Image
-from test_web_browser import ALL_PANELS, BASE, non_blank, pixels, set_state, settle, shown_scene, state
+from test_web_browser import (
+    ALL_PANELS,
+    BASE,
+    non_blank,
+    on_screen,
+    pixels,
+    set_state,
+    settle,
+    shown_scene,
+    state,
+)
 
 import explorer as ex
 from explorer.core.limits import VIEW_SIDE_RANGE
@@ -233,12 +243,12 @@ def test_every_slider_is_named_by_its_symbol_and_one_arrow_key_changes_its_view(
         assert "orbit" in page.inner_text("#" + page.get_attribute(f"#img-{view}", "aria-describedby"))
     for s in sliders:
         thumb = page.locator(f"#{s['id']} [role=slider]")
-        before_scene, before = shown_scene(page), pixels(page)
+        before_scene, before = shown_scene(page), on_screen(page)
         at_max = thumb.get_attribute("aria-valuenow") == thumb.get_attribute("aria-valuemax")
         thumb.focus()
         page.keyboard.press("ArrowLeft" if at_max else "ArrowRight")
         after_scene = settle(page, lambda shown, b=before_scene: shown != b)
-        assert not np.array_equal(pixels(page), before), f"{s['name']}: one key step changed nothing"
+        assert not np.array_equal(on_screen(page), before), f"{s['name']}: one key step changed nothing"
         if s["id"] == "ctl-h":
             ratio = after_scene.material.shininess / before_scene.material.shininess
             assert ratio >= 1.02, ratio

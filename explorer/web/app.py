@@ -31,7 +31,7 @@ from trame.widgets import vuetify3 as v3
 
 from ..core.scene import Scene
 from . import files, views
-from .access import Access
+from .access import FOLLOWER, Access
 from .fit import MAX_SIDE_ITEMS
 from .panels import Panel, attrs, icon_button, plugin_panels
 from .panels.lights import ambient_card, lights_card
@@ -45,7 +45,8 @@ TITLE = "Lighting Explorer"
 
 INITIAL_STATE: dict[str, Any] = {
     "error": "", "busy": False, "busy_message": "", "projector": False, "drawer": True,
-    "img_a": "", "img_b": "", "img_diff": "", "diff_bar": "", "diff_scale": 0, "diff_max": 0,
+    "img_a": "", "img_b": "", "img_diff": "", "img_seq": 0, "tint": None, "diff_bar": "", "diff_scale": 0,
+    "diff_max": 0,
     "time_a": "", "time_b": "", "plan_a": [], "plan_b": [],
     "clipped_a": "", "clipped_b": "", "frame_count": 0, "shown_param": "",
     "view_w": 512, "view_h": 512, "view_full": 512, "view_fit": None, "view_fit_shown": None,
@@ -89,7 +90,7 @@ class App(TrameApp):
         self._early: list[dict[str, Any]] = []
         self._early_lock = threading.Lock()
         self._listeners: list[Callable[[Scene, dict[str, Any]], None]] = []
-        self.session = Session(scene, publish=self.publish)
+        self.session = Session(scene, publish=self.publish, send_weights=self._send_weights)
         self.state.update({**INITIAL_STATE, **self.session.state()})
         self.state.client_only("orbit_drag")
         self.panels = sorted([*builtin_panels(), *plugin_panels(self), *panels], key=lambda p: p.order)
@@ -100,7 +101,7 @@ class App(TrameApp):
             from .guard import install
 
             install(self.server, access, current_values=self._values,
-                    on_followers=lambda n: self._set({"follower_count": n}))
+                    on_followers=self._on_followers)
 
     # --- hooks for lessons and other panels --------------------------------------------------------
 
@@ -147,6 +148,23 @@ class App(TrameApp):
         if "img_a" in updates and self._listeners and self.session.frames is not None:
             for fn in self._listeners:
                 fn(self.session.scene, self.session.frames)
+
+    def _on_followers(self, n: int) -> None:
+        self.session.followers = n                      # followers need images of every change
+        self._set({"follower_count": n})
+
+    def _send_weights(self, message: dict[str, Any]) -> None:
+        """From the render thread: the views' weights, binary, to the pages that change the scene
+        (every page without an Access; with one, not the followers: they keep their JPEGs)."""
+        from .tint import WEIGHTS_TOPIC
+
+        def send() -> None:
+            roles = None if self.access is None else self.access.roles
+            targets = [None] if roles is None else [c for c, r in roles.items() if r != FOLLOWER]
+            for client_id in targets:
+                self.server.protocol.publish(WEIGHTS_TOPIC, message, client_id=client_id)
+        if self._loop is not None:
+            self._loop.call_soon_threadsafe(send)
 
     def _values(self, keys: list[str]) -> dict[str, Any]:
         """The state's current values of ``keys`` (those it has), to put a follower's page right."""
@@ -271,6 +289,14 @@ class App(TrameApp):
     def _probe(self, view: Any = "", row: Any = -1, col: Any = -1) -> None:
         self.state.update(self.session.probe(view, row, col))
 
+    @trigger("weights_held")
+    def _weights_held(self, wid: Any = 0) -> None:
+        self.session.composer.held(wid)
+
+    @trigger("weights_missing")
+    def _weights_missing(self) -> None:
+        self.state.update(self.session.weights_missing())
+
     @trigger("clear_probe")
     def _clear_probe(self) -> None:
         self.state.update(self.session.clear_probe())
@@ -297,7 +323,7 @@ class App(TrameApp):
     def _build_ui(self) -> None:
         self.server.enable_module({"serve": {"__explorer": str(STATIC)},
                                    "styles": ["__explorer/explorer.css"],
-                                   "scripts": ["__explorer/explorer.js"]})
+                                   "scripts": ["__explorer/explorer.js", "__explorer/tint.js"]})
         with VAppLayout(self.server, full_height=True) as layout:
             self.ui = layout
             self._toolbar()

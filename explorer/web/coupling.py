@@ -16,6 +16,7 @@ from typing import Any, NamedTuple
 
 from ..core.balance import balance
 from ..core.limits import RESOLUTION_RANGES
+from ..core.shading import matched_blinn_exponent
 from ..renderer.meshes import DEFAULT_RESOLUTION
 from .state import LOCKS, StateError, _choice, _is_number, _number
 
@@ -104,3 +105,11 @@ def _couple_lock(values: dict[str, Any], modified: Collection[str], updates: dic
                 values[key] = updates[key] = value   # shows two decimals anyway)
     return lock, total
 
+
+
+def blinn_factor_text(h: float) -> str:
+    """The fitted Blinn exponent and its factor, next to the rule of thumb."""
+    if h <= 0:
+        return "h = 0: no highlight lobe to match"
+    hb = matched_blinn_exponent(h)
+    return f"matched h′ = {hb:.4g} = {hb / h:.2f} × h (rule of thumb: 2–4 ×)"

@@ -71,8 +71,9 @@ def timing_line(timings: Mapping[str, float]) -> str:
     return " · ".join(parts) + " ms"
 
 
-def diff_view(frames: Mapping[str, Any]) -> dict[str, Any]:
-    """The |Phong − Blinn-Phong| heat-map (max over R, G, B, linear units) with its scale."""
+def diff_view(frames: Mapping[str, Any], image: bool = True) -> dict[str, Any]:
+    """The |Phong − Blinn-Phong| heat-map (max over R, G, B, linear units) with its scale (the
+    image only with ``image``)."""
     from ..export.compose import difference, heatmap, nice_scale
 
     a, b = (frames[m] for m in list(frames)[:2])
@@ -80,8 +81,10 @@ def diff_view(frames: Mapping[str, Any]) -> dict[str, Any]:
     mask = np.asarray(a.mask, bool) | np.asarray(b.mask, bool)
     largest = float(d[mask].max()) if mask.any() else 0.0
     top = nice_scale(largest)
-    return {"img_diff": jpeg_data_url(heatmap(d, top, mask)), "diff_scale": top, "diff_max": largest,
-            "diff_bar": colour_bar(top)}
+    out = {"diff_scale": top, "diff_max": largest, "diff_bar": colour_bar(top)}
+    if image:
+        out["img_diff"] = jpeg_data_url(heatmap(d, top, mask))
+    return out
 
 
 _BARS: dict[float, str] = {}
@@ -98,8 +101,11 @@ def colour_bar(top: float) -> str:
 
 
 def present(frames: Mapping[str, Any], *, display: str, mark_clipped: bool, show_diff: bool,
-            keys: Mapping[str, str], slots: Sequence[str] = ()) -> dict[str, Any]:
+            keys: Mapping[str, str], slots: Sequence[str] = (), images: bool = True) -> dict[str, Any]:
     """State updates for one render: an image, a timing line, plan lines and clipped count per view.
+
+    ``images=False``: the page composes the views itself (:mod:`explorer.web.tint`) — everything
+    but the images (no JPEG is encoded; the |Δ| view's scale and largest value still come).
 
     ``keys`` maps model → the state suffix of its view (``{"phong": "a", "blinn-phong": "b"}``);
     ``slots``: every view's suffix — those no model uses are emptied.
@@ -108,10 +114,11 @@ def present(frames: Mapping[str, Any], *, display: str, mark_clipped: bool, show
     out: dict[str, Any] = {"view_w": int(first.rgb.shape[1]), "view_h": int(first.rgb.shape[0])}
     for model, frame in frames.items():
         key = keys[model]
-        t0 = time.perf_counter()
-        out[f"img_{key}"] = jpeg_data_url(view_pixels(frame, display, mark_clipped))
         timings = dict(frame.timings)
-        timings["encode"] = time.perf_counter() - t0
+        if images:
+            t0 = time.perf_counter()
+            out[f"img_{key}"] = jpeg_data_url(view_pixels(frame, display, mark_clipped))
+            timings["encode"] = time.perf_counter() - t0
         out[f"time_{key}"] = timing_line(timings)
         out[f"plan_{key}"] = list(frame.plan.summary())
         if mark_clipped:          # frame.clipped costs a few ms: only when it is shown
@@ -123,7 +130,7 @@ def present(frames: Mapping[str, Any], *, display: str, mark_clipped: bool, show
         if key not in shown:                          # a view the scene does not show
             out.update({f"img_{key}": "", f"time_{key}": "", f"plan_{key}": []})
     if show_diff and len(frames) >= 2:
-        out.update(diff_view(frames))
-    else:
+        out.update(diff_view(frames, images))
+    elif images:
         out["img_diff"] = ""
     return out

@@ -9,6 +9,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from ..core.validation import shown
+
 #: The two view slots of the page, first and second: state suffixes (``img_a``, ``model_b`` …).
 VIEW_SLOTS = ("a", "b")
 
@@ -16,6 +18,24 @@ VIEW_SLOTS = ("a", "b")
 def view_keys(models: Any) -> dict[str, str]:
     """Each shown model → its view slot, in order: ``{"phong": "a", "blinn-phong": "b"}``."""
     return dict(zip(models, VIEW_SLOTS, strict=False))
+
+
+def probe_spot(models: Any, size: tuple[int, int], view: Any, row: Any,
+               col: Any) -> tuple[str, float, float]:
+    """(model, row, column) of pixel (row, col) of ``view`` in frames of ``size`` = (width, height)
+    showing ``models``, checked (StateError naming what is wrong), as fractions of the frame's
+    height and width (the pixel's centre)."""
+    from .state import StateError
+
+    slots = {v: m for m, v in view_keys(models).items()}
+    if not isinstance(view, str) or view not in slots:
+        raise StateError(f"probe view must be one of {', '.join(map(repr, slots))} (the views "
+                         f"shown), got {shown(view)}")
+    w, h = size
+    for name, value, side in (("row", row, h), ("column", col, w)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < side:
+            raise StateError(f"probe {name} must be a pixel index in [0, {side - 1}], got {shown(value)}")
+    return slots[view], (int(row) + 0.5) / h, (int(col) + 0.5) / w
 
 
 def pixel_at(frames: Mapping[str, Any], at: tuple[str, float, float]) -> tuple[str, int, int]:

@@ -6,35 +6,36 @@ returns a dict of page-state updates (or bytes/text for a download).  The web ap
 trame state, so the whole behaviour can be tested without a browser.
 
 Rendered frames arrive on the worker thread and are handed to ``publish(updates)``; the app
-moves them onto its event loop.
+moves them onto its event loop.  A colour change that a page can compose from the views' weights
+it holds (:mod:`explorer.web.tint`) goes out as colours only, and the frame is made afterwards.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Collection, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from ..core.lights import PointLight
 from ..core.limits import RESOLUTION_RANGES
 from ..core.scene import BUILTIN_MESHES, MeshSpec, Scene
-from ..core.shading import matched_blinn_exponent
 from ..core.validation import shown
 from . import files, present
-from .coupling import couple, h_to_slider
+from .coupling import blinn_factor_text, couple, h_to_slider
 from .fit import MAX_SIDES, REFINE_DELAY, check_fit, check_max_side, fitted_size, interactive_size
 from .orbit import drag, zoom
 from .plots import AttenuationPlots
-from .probing import VIEW_SLOTS, pixel_at, probe_view, view_keys
+from .probing import VIEW_SLOTS, pixel_at, probe_spot, probe_view, view_keys
 from .state import (
     LIGHT_SLOTS,
     StateError,
-    angles_from_vector,
+    new_light,
     options_from_state,
     scene_from_state,
     size_items,
     state_from_scene,
 )
+from .tint import Composer, tint
 from .worker import Worker
 
 #: Page keys the session listens to besides the scene's own (see :data:`state.SCENE_KEYS`).
@@ -42,22 +43,14 @@ OPTION_KEYS = ("h_log", "lock", "show_clipped", "show_diff")
 #: Seconds without a new frame before the insight cards (lobe, formula) are brought up to date:
 #: longer than the gap between two slider steps, so that dragging never waits for them.
 INSIGHT_DELAY = 0.3
-#: Colours given to new lights, one per slot.
-NEW_LIGHT_COLORS = ((1.0, 1.0, 1.0), (1.0, 0.85, 0.7), (0.7, 0.85, 1.0), (0.85, 1.0, 0.75))
-NEW_LIGHT_PLACES = ((40.0, 35.0, 5.0), (-50.0, 20.0, 4.0), (150.0, 40.0, 5.0), (-140.0, -20.0, 5.0))
+#: Seconds after a colour change composed in the page before the server makes its own frame of it
+#: (for the probe, saving, followers): started at once, its work would delay the tint's sending.
+COMPOSED_DELAY = 0.05
 
 
 def default_scene() -> Scene:
     """What the explorer opens with: the default material on a sphere, one point light."""
     return Scene(lights=(PointLight(position=(3.0, 3.0, 3.0)),))
-
-
-def blinn_factor_text(h: float) -> str:
-    """The fitted Blinn exponent and its factor, next to the rule of thumb."""
-    if h <= 0:
-        return "h = 0: no highlight lobe to match"
-    hb = matched_blinn_exponent(h)
-    return f"matched h′ = {hb:.4g} = {hb / h:.2f} × h (rule of thumb: 2–4 ×)"
 
 
 @dataclass(frozen=True)
@@ -70,13 +63,15 @@ class FrameJob:
     probe_at: tuple[str, float, float] | None     #: (model, row, column) as fractions of the view
     size: tuple[int, int] | None = None           #: frame size; None: the scene's own
     final: bool = True                            #: False: a smaller frame while something moves
+    seq: int = 0                                  #: orders its images against the page's tints
+    composed: bool = False                        #: the page composes it from weights (no images)
 
 
 class Session:
     """The state of one explorer: scene, camera, options, last frames, and the actions on them."""
 
     def __init__(self, scene: Scene | None = None, *, publish: Callable[[dict[str, Any]], None],
-                 renderer: Any = None) -> None:
+                 renderer: Any = None, send_weights: Callable[[dict[str, Any]], None] | None = None) -> None:
         self.scene = scene if scene is not None else default_scene()
         state_from_scene(self.scene)                      # refuse what the page cannot show
         self.home_camera = self.scene.camera
@@ -92,6 +87,9 @@ class Session:
         self.fit: tuple[int, int] | None = None          #: the teacher's view box (device px)
         self.max_side = MAX_SIDES[-1]                    #: the "largest view size" menu
         self._insight_key: Any = None
+        self.composer = Composer(send_weights)            #: colour changes composed in the page
+        self.followers = 0                                #: pages following (they need images)
+        self.seq = 0                                      #: scene changes so far
         self.worker: Worker[FrameJob, tuple[FrameJob, dict[str, Any], dict[str, Any]]] = Worker(
             self._render, self._rendered, self._failed)
 
@@ -141,13 +139,19 @@ class Session:
         self.lock, self.lock_total = coupled.lock, coupled.lock_total
         updates["lock_total"] = round(self.lock_total, 4)
         changed = scene != self.scene or options != self.options
-        self.options = options
+        before, self.options = self.options, options
         if scene != self.scene:
             updates.update(self.derived(scene))
         self.scene = scene
         if changed:
             updates["error"] = ""
-            self.request_render(interactive=True)
+            if options == before and self.composer.can_tint(scene, self.render_size()):
+                self.seq += 1                             # only colours changed: the page has W
+                updates["tint"] = tint(scene, view_keys(scene.view.models), self.composer.wid, self.seq,
+                                       **options)
+                self.request_render(composed=True)        # the server's own frame, a little later
+            else:
+                self.request_render(interactive=True)
         return updates
 
     def refused(self, exc: StateError) -> dict[str, Any]:
@@ -223,11 +227,7 @@ class Session:
         n = len(self.scene.lights)
         if n >= LIGHT_SLOTS:
             return self.refused(StateError(f"a scene has at most {LIGHT_SLOTS} lights"))
-        az, el, d = NEW_LIGHT_PLACES[n]
-        from .state import unit_from_angles
-        light = PointLight(position=tuple(d * x for x in unit_from_angles(az, el)),
-                           color=NEW_LIGHT_COLORS[n], intensity=0.8)
-        return self._lights(self.scene.lights + (light,))
+        return self._lights(self.scene.lights + (new_light(n),))
 
     def remove_light(self, index: Any) -> dict[str, Any]:
         """Remove light ``index`` (0-based); the lights after it move up."""
@@ -244,17 +244,21 @@ class Session:
 
     # --- rendering (worker thread) ----------------------------------------------------------------
 
-    def request_render(self, *, interactive: bool = False) -> None:
+    def request_render(self, *, interactive: bool = False, composed: bool = False) -> None:
         """Ask for frames of the current scene; a newer request replaces a waiting one.
 
         ``interactive`` (a slider or the camera moves): at most 512² (:func:`fit.interactive_size`),
         rendered again at full size once the changes pause (:data:`fit.REFINE_DELAY`).
+        ``composed``: the page shows it from the weights it holds (:mod:`explorer.web.tint`), so
+        the frame is made for the server's own use and for followers.
         """
         full = self.render_size()
         size = interactive_size(full) if interactive else full
+        self.seq += 0 if composed else 1                  # a composed frame shows the tint's seq
         self._publish({"busy": True})
         self.worker.submit(FrameJob(self.scene, self.options["show_clipped"], self.options["show_diff"],
-                                    self.probe_at, size=size, final=size == full))
+                                    self.probe_at, size=size, final=size == full, seq=self.seq,
+                                    composed=composed), delay=COMPOSED_DELAY if composed else 0.0)
 
     def render_size(self) -> tuple[int, int]:
         """The size of a full frame: fitted to the teacher's view box, else the scene's own."""
@@ -277,16 +281,12 @@ class Session:
     def warm_up(self) -> None:
         """Compile and warm the renderer (numba's loops, VTK's context) with small frames of every
         shading, so that the first visitor's first frame is as fast as any other (worker thread)."""
-        from dataclasses import replace
-
         scene = self.scene
         for shading in ("flat", "vertex", "pixel"):
             small = scene.with_(view=replace(scene.view, size=(64, 64), shading=shading))
             self._render(FrameJob(small, True, True, None))
 
     def _render(self, job: FrameJob) -> tuple[FrameJob, dict[str, Any], dict[str, Any]]:
-        from dataclasses import replace
-
         if self._renderer is None:
             from ..renderer.render import Renderer
             self._renderer = Renderer()
@@ -295,9 +295,12 @@ class Session:
             view=replace(scene.view, size=job.size))
         frames = self._renderer.render_models(drawn, models=scene.view.models,
                                               shading=scene.view.shading, window_size=drawn.view.size)
+        images = not job.composed or self.followers > 0
         updates = present.present(frames, display=scene.view.display, mark_clipped=job.show_clipped,
                                   show_diff=job.show_diff, keys=view_keys(scene.view.models),
-                                  slots=VIEW_SLOTS)
+                                  slots=VIEW_SLOTS, images=images)
+        if images:
+            updates["img_seq"] = job.seq
         updates.update(self._plots.updates(scene))
         updates["shown_param"] = files.link_param(scene)   # which scene the views show (= share_param)
         updates["refining"] = not job.final                # a smaller frame: the full one follows
@@ -318,7 +321,11 @@ class Session:
             return
         # the insight cards (a mathtext formula: ~0.1 s) once the user pauses: never before a frame
         at = None if job.probe_at is None else pixel_at(frames, job.probe_at)
-        self.worker.when_idle(lambda: self._publish_insight(job.scene, frames, at), INSIGHT_DELAY)
+
+        def settled() -> None:          # the page's weights first: the next colour change is instant
+            self.composer.push(job.scene, frames, view_keys(job.scene.view.models))
+            self._publish_insight(job.scene, frames, at)
+        self.worker.when_idle(settled, INSIGHT_DELAY)
 
     def _publish_insight(self, scene: Scene, frames: Mapping[str, Any], probe_at: Any) -> None:
         from .cards import insight_updates
@@ -341,7 +348,7 @@ class Session:
         """Probe pixel (row, col) of a view ("phong" or "blinn") as the page shows it now: every
         term, computed by the core.  Later frames (another size) probe the same spot."""
         try:
-            self.probe_at = self._pixel(view, row, col)
+            self.probe_at = probe_spot(self.scene.view.models, self._shown_size(), view, row, col)
         except StateError as exc:
             return self.refused(exc)
         if self.frames is None:
@@ -358,18 +365,12 @@ class Session:
             return cols, rows
         return self.render_size()
 
-    def _pixel(self, view: Any, row: Any, col: Any) -> tuple[str, float, float]:
-        """(model, row, column) of a pixel of a view, checked (StateError naming what is wrong),
-        as fractions of the shown frame's height and width (the pixel's centre)."""
-        models = {v: m for m, v in view_keys(self.scene.view.models).items()}
-        if not isinstance(view, str) or view not in models:
-            raise StateError(f"probe view must be one of {', '.join(map(repr, models))} (the views "
-                             f"shown), got {shown(view)}")
-        w, h = self._shown_size()
-        for name, value, size in (("row", row, h), ("column", col, w)):
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < size:
-                raise StateError(f"probe {name} must be a pixel index in [0, {size - 1}], got {shown(value)}")
-        return models[view], (int(row) + 0.5) / h, (int(col) + 0.5) / w
+    def weights_missing(self) -> dict[str, Any]:
+        """A page lacks the weights (a new tab, a reconnect, colours for weights it does not hold):
+        a frame as images, and its weights once the controls pause."""
+        self.composer.forget()
+        self.request_render()
+        return {}
 
     def clear_probe(self) -> dict[str, Any]:
         """Forget the probed pixel (the formula goes back to symbols)."""
@@ -378,12 +379,6 @@ class Session:
             frames, scene = self.frames, self.scene
             self.worker.call(lambda: self._publish_insight(scene, frames, None))
         return {"probe": None}
-
-    def light_angles(self, i: int) -> tuple[float, float, float]:
-        """(azimuth, elevation, distance) of light i as the page shows them."""
-        light = self.scene.lights[i]
-        v = light.position if light.kind == "point" else tuple(-x for x in light.direction)
-        return angles_from_vector(v)
 
     def trim(self, keep: int = 0) -> None:
         """Let the renderer keep only its ``keep`` most recent visibility buffers (on the render

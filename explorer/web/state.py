@@ -369,3 +369,15 @@ def _models(values: Mapping[str, Any]) -> tuple[str, ...]:
 def options_from_state(values: Mapping[str, Any], keys: Collection[str]) -> dict[str, bool]:
     """The view options (``show_clipped``, ``show_diff``): each true or false."""
     return {key: _flag(values, key) for key in keys}
+
+
+#: Colours and places (azimuth °, elevation °, distance) given to new lights, one per slot.
+NEW_LIGHT_COLORS = ((1.0, 1.0, 1.0), (1.0, 0.85, 0.7), (0.7, 0.85, 1.0), (0.85, 1.0, 0.75))
+NEW_LIGHT_PLACES = ((40.0, 35.0, 5.0), (-50.0, 20.0, 4.0), (150.0, 40.0, 5.0), (-140.0, -20.0, 5.0))
+
+
+def new_light(n: int) -> PointLight:
+    """The point light added as light number ``n`` (0-based), placed where the others are not."""
+    az, el, d = NEW_LIGHT_PLACES[n]
+    return PointLight(position=tuple(d * x for x in unit_from_angles(az, el)),
+                      color=NEW_LIGHT_COLORS[n], intensity=0.8)

@@ -1,9 +1,11 @@
 """The content area: two views (each a reflection model of the registry) and |Δ|, their readouts,
 and the insight cards.
 
-Each view is a plain ``<img>`` bound to a JPEG data URL.  Pointer events on it are turned into
-camera moves in Python (:mod:`explorer.web.orbit`): a drag orbits both views, the wheel zooms, a
-click without drag probes the pixel; on a focused view the arrow keys orbit, + / − zoom, 0 resets.
+Each view is a plain ``<img>`` bound to a JPEG data URL, with a ``<canvas>`` over it where the page
+composes a colour change itself (:mod:`explorer.web.tint`, ``static/tint.js``).  Pointer events on
+the image are turned into camera moves in Python (:mod:`explorer.web.orbit`): a drag orbits both
+views, the wheel zooms, a click without drag probes the pixel; on a focused view the arrow keys
+orbit, + / − zoom, 0 resets.
 """
 
 from __future__ import annotations
@@ -67,10 +69,12 @@ def model_view(view: str) -> None:
                      tabindex="0", raw_attrs=[f':alt="{title} + \' view\'"',
                                               f':aria-label="{title} + \' view\'"',
                                               *attrs(aria_describedby="view-help"), *_events(view)])
+            html.Canvas(id=f"cv-{view}", classes="view-canvas", hidden=True, aria_hidden="true")
             html.Div(v_if=f"probe && probe.view === '{view}'", classes="probe-marker",
                      style=("{left: (100 * (probe.col + 0.5) / view_w) + '%', "
                             "top: (100 * (probe.row + 0.5) / view_h) + '%'}",))
         html.Div(f"{{{{ time_{view} }}}}", classes="readout timing", id=f"time-{view}")
+        html.Div(classes="readout page-time", id=f"page-time-{view}")
         with html.Div(classes="readout plan", id=f"plan-{view}"):
             html.Div("{{ line }}", v_for=f"line in plan_{view}", key="line")
         html.Div(f"{{{{ clipped_{view} }}}}", classes="readout", v_if="display !== 'tonemap' && show_clipped")
@@ -86,6 +90,7 @@ def diff_view() -> None:
         with html.Div(classes="view-box"):
             html.Img(src=("img_diff",), id="img-diff", classes="view-img", draggable="false",
                      alt="difference")
+            html.Canvas(id="cv-diff", classes="view-canvas", hidden=True, aria_hidden="true")
         with html.Div(classes="diff-scale"):
             html.Span("0")
             html.Img(src=("diff_bar",), classes="diff-bar", alt="colour scale")

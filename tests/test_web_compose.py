@@ -1,0 +1,210 @@
+"""Colour changes composed in the page, in Chromium: the server sends the views' weights once per
+geometry and then only colours; the page's canvas must show the core's pixels (explorer.web.tint,
+static/tint.js).  Messages are counted on the page's own websocket; pixels are read back from
+the canvas and from an element screenshot of what the screen shows."""
+
+from __future__ import annotations
+
+import base64
+import dataclasses
+import io
+
+import numpy as np
+import pytest
+from PIL import Image
+from test_web_browser import BASE, in_middle, set_state, settle, shown_scene, state
+
+import explorer as ex
+from explorer.export.compose import difference, heatmap, nice_scale
+from explorer.io.scenelink import scene_to_url_param
+from explorer.renderer.render import render_models
+from explorer.web.present import view_pixels
+
+pytestmark = pytest.mark.browser
+
+HELD = "n => window.explorerTint && window.explorerTint.weights >= n"
+COMPOSED = "n => window.explorerTint.composed >= n"
+
+
+class Wire:
+    """What the server sent one page over its websocket: frames holding a JPEG, weights messages."""
+
+    def __init__(self, page) -> None:
+        self.frames: list[bytes] = []
+        page.on("websocket", lambda ws: ws.on("framereceived", self._got))
+
+    def _got(self, payload) -> None:
+        self.frames.append(payload if isinstance(payload, bytes) else payload.encode())
+
+    def count(self, marker: bytes) -> int:
+        return sum(marker in f for f in self.frames)
+
+    def images(self) -> int:
+        return self.count(b"data:image/jpeg")
+
+    def weights(self) -> int:
+        return self.count(b"explorer.weights")
+
+
+def open_page(browser, url: str, scene: ex.Scene | None = BASE):
+    context = browser.new_context(viewport={"width": 1500, "height": 1100})
+    page = context.new_page()
+    wire = Wire(page)
+    link = "" if scene is None else ("&" if "?" in url else "?") + "scene=" + scene_to_url_param(scene)
+    page.goto(url + link)
+    page.wait_for_function("() => window.trame && window.trame.state "
+                           "&& window.trame.state.get('share_param')")
+    return context, page, wire
+
+
+@pytest.fixture
+def teacher(browser, explorer_server):
+    """The teacher's page showing BASE, holding the weights of what it shows."""
+    context, page, wire = open_page(browser, explorer_server.teacher_url)
+    set_state(page, lock="off", show_diff=False, show_clipped=False, view_max=1024)   # setup
+    settle(page, lambda scene: scene == BASE)
+    hold_weights(page)
+    yield page, wire
+    context.close()
+
+
+def hold_weights(page) -> None:
+    """Wait until the page holds the weights of the frame it shows and the server knows it."""
+    n = page.evaluate("window.explorerTint.weights")
+    page.wait_for_function(HELD, arg=max(n, 1), timeout=30_000)
+    page.wait_for_timeout(400)                       # a frame after settling sends new weights
+    page.wait_for_function(HELD, arg=page.evaluate("window.explorerTint.weights"), timeout=30_000)
+    page.evaluate("window.trame.trigger('scene_link')")   # after the page's "held" (calls keep order)
+
+
+def canvas_pixels(page, view: str) -> np.ndarray:
+    url = page.evaluate(f"document.getElementById('cv-{view}').toDataURL('image/png')")
+    return decoded(url).astype(int)
+
+
+def decoded(url: str) -> np.ndarray:
+    """A data URL's image as (H, W, 3) uint8."""
+    return np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGB"))
+
+
+def compose_by_keys(page, key: str, *keys: str) -> ex.Scene:
+    """Press ``keys`` on slider ``key`` and wait until the page composed the last step."""
+    n = page.evaluate("window.explorerTint.composed")
+    page.locator(f"#ctl-{key} [role=slider]").focus()
+    for k in keys:
+        page.keyboard.press(k)
+    scene = settle(page, lambda s: s.material != BASE.material or s.lights != BASE.lights)
+    page.wait_for_function(COMPOSED, arg=n + 1, timeout=10_000)
+    return scene
+
+
+def assert_like_core(shown: np.ndarray, core: np.ndarray, mask: np.ndarray, what: str) -> None:
+    """Within 1 level on ≥ 99 % of the covered pixels, and black elsewhere."""
+    close = (np.abs(shown - core.astype(int)) <= 1).all(axis=-1)
+    assert close[mask].mean() >= 0.99, (what, close[mask].mean())
+    assert not shown[~mask].any(), what
+
+
+def assert_on_screen(page, view: str, image: np.ndarray) -> None:
+    """The screen shows ``image`` where view ``view`` is: visible, at its size, its pixels."""
+    box = page.locator(f"#view-{view} .view-box")
+    in_middle(box)
+    canvas = page.locator(f"#cv-{view}")
+    assert canvas.is_visible()
+    h, w = image.shape[:2]
+    size = canvas.bounding_box()
+    assert round(size["width"]) == w and round(size["height"]) == h
+    shot = np.asarray(Image.open(io.BytesIO(canvas.screenshot())).convert("RGB")).astype(int)
+    shot = shot[:h, :w]
+    assert shot.shape[:2] == (h, w) and np.abs(shot - image).mean() < 1.0, (view, np.abs(shot - image).mean())
+
+
+def test_a_colour_slider_repaints_both_views_in_the_page_and_no_image_comes(teacher):
+    page, wire = teacher
+    images, weights = wire.images(), wire.weights()
+    scene = compose_by_keys(page, "kd", "ArrowRight", "ArrowRight", "ArrowRight")
+    assert scene.material.kd == pytest.approx(BASE.material.kd + 0.03)
+    page.wait_for_timeout(300)                      # the server's own frame of it comes meanwhile
+    assert wire.images() == images and wire.weights() == weights
+    side = state(page, "view_full")
+    frames = render_models(shown_scene(page), window_size=(side, side))
+    for view, model in (("a", "phong"), ("b", "blinn-phong")):
+        shown = canvas_pixels(page, view)
+        assert_like_core(shown, frames[model].to_uint8(), frames[model].mask, view)
+        assert_on_screen(page, view, shown)
+    assert "composed in the page" in page.inner_text("#page-time-a")
+
+
+@pytest.mark.parametrize("display", ["clamp", "tonemap", "srgb"])
+def test_the_page_maps_like_the_core_with_clipped_pixels_and_the_difference_view(browser, explorer_server,
+                                                                              display):
+    """A light bright enough to clip; the displays, the magenta of clipped pixels and |Δ| as the core
+    makes them (explorer.web.present.view_pixels, explorer.export.compose.heatmap)."""
+    bright = BASE.with_(lights=(ex.PointLight(position=(2.0, 2.0, 4.0), intensity=2.5),),
+                        view=dataclasses.replace(BASE.view, display=display))
+    context, page, wire = open_page(browser, explorer_server.teacher_url, bright)
+    try:
+        set_state(page, lock="off", show_diff=True, show_clipped=True, view_max=1024)   # setup
+        settle(page, lambda scene: scene == bright)
+        page.wait_for_selector("#img-diff")
+        hold_weights(page)
+        images = wire.images()
+        n = page.evaluate("window.explorerTint.composed")
+        page.locator("#ctl-l0_intensity [role=slider]").focus()
+        page.keyboard.press("ArrowRight")
+        settle(page, lambda s: s.lights[0].intensity > 2.5)
+        page.wait_for_function(COMPOSED, arg=n + 1, timeout=10_000)
+        assert wire.images() == images
+        side = state(page, "view_full")
+        frames = render_models(shown_scene(page), window_size=(side, side))
+        a, b = frames["phong"], frames["blinn-phong"]
+        if display != "tonemap":
+            assert a.clipped.sum() > 100                  # the case is there
+        for view, frame in (("a", a), ("b", b)):
+            assert_like_core(canvas_pixels(page, view), view_pixels(frame, display, True), frame.mask, view)
+        d = difference(a.rgb, b.rgb)
+        assert_like_core(canvas_pixels(page, "diff"), heatmap(d, nice_scale(d[a.mask].max()), a.mask),
+                         a.mask, "diff")
+        assert page.locator("#cv-diff").is_visible()
+    finally:
+        context.close()
+
+
+def test_a_geometry_change_still_comes_as_an_image(teacher):
+    page, wire = teacher
+    compose_by_keys(page, "ka", "ArrowRight")
+    images = wire.images()
+    page.locator("#ctl-h [role=slider]").focus()
+    page.keyboard.press("End")                                  # h: the lobes change
+    scene = settle(page, lambda s: s.material.shininess != BASE.material.shininess)
+    assert wire.images() > images
+    assert page.locator("#cv-a").is_hidden() and page.locator("#cv-b").is_hidden()
+    side = state(page, "view_full")
+    frames = render_models(scene, window_size=(side, side))
+    from test_web_browser import assert_screen_shows
+
+    for view, model in (("a", "phong"), ("b", "blinn-phong")):
+        assert_screen_shows(page, view, frames[model])
+
+
+def test_a_follower_gets_images_of_a_colour_change_and_never_weights(teacher, browser, explorer_server):
+    page, _ = teacher
+    context, follower, wire = open_page(browser, explorer_server.url, None)
+    try:
+        page.wait_for_function("() => window.trame.state.get('follower_count') >= 1")
+        follower.wait_for_function("() => document.documentElement.dataset.role === 'follower'")
+        settle(follower)
+        before = follower.evaluate("document.querySelector('#img-a').getAttribute('src')")
+        scene = compose_by_keys(page, "kd", "ArrowLeft")
+        follower.wait_for_function("old => { const s = window.trame.state; "
+                                   "return s.get('shown_param') === s.get('share_param') "
+                                   "&& document.querySelector('#img-a').getAttribute('src') !== old; }",
+                                   arg=before, timeout=30_000)
+        assert wire.weights() == 0 and follower.locator("#cv-a").is_hidden()
+        side = state(follower, "view_full")
+        frame = render_models(scene, window_size=(side, side))["phong"]
+        url = follower.evaluate("document.querySelector('#img-a').getAttribute('src')")
+        shown = decoded(url)
+        assert np.abs(shown.astype(int) - frame.to_uint8()).mean() < 2.0     # JPEG's error
+    finally:
+        context.close()
