@@ -70,14 +70,15 @@ def test_the_weights_message_is_binary_and_exact_to_float16():
     frames = render_models(scene())
     message = weights_message(frames, {"phong": "a", "blinn-phong": "b"}, wid=7)
     assert message["wid"] == 7 and (message["width"], message["height"]) == SIZE
-    mask = np.frombuffer(message["mask"], np.uint8).reshape(SIZE[1], SIZE[0])
-    assert np.array_equal(mask.astype(bool), frames["phong"].mask)
+    mask = np.unpackbits(np.frombuffer(message["mask"], np.uint8))[:SIZE[0] * SIZE[1]]
+    mask = mask.reshape(SIZE[1], SIZE[0]).astype(bool)
+    assert np.array_equal(mask, frames["phong"].mask) and 0.2 < mask.mean() < 0.8
     assert len(message["heat"]) == 256 * 3
     for slot, model in (("a", "phong"), ("b", "blinn-phong")):
         view = message["views"][slot]
         assert view["dtype"] == "float16" and isinstance(view["w"], bytes)
-        sent = np.frombuffer(view["w"], "<f2").reshape(view["terms"], SIZE[1], SIZE[0])
-        w = frames[model].term_weights()[0]
+        sent = np.frombuffer(view["w"], "<f2").reshape(view["terms"], -1)
+        w = frames[model].term_weights()[0][:, mask]
         assert np.allclose(sent, w, rtol=2.0 ** -11, atol=2.0 ** -25)    # subnormals: absolute
 
 
@@ -89,8 +90,8 @@ def test_weights_beyond_float16_go_as_float32():
     assert frames["phong"].term_weights()[0].max() > FLOAT16_MAX
     view = weights_message(frames, {"phong": "a", "blinn-phong": "b"}, wid=1)["views"]["a"]
     assert view["dtype"] == "float32"
-    sent = np.frombuffer(view["w"], "<f4").reshape(view["terms"], SIZE[1], SIZE[0])
-    assert np.array_equal(sent, frames["phong"].term_weights()[0])
+    sent = np.frombuffer(view["w"], "<f4").reshape(view["terms"], -1)
+    assert np.array_equal(sent, frames["phong"].term_weights()[0][:, frames["phong"].mask])
 
 
 class Composing:

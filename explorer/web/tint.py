@@ -44,25 +44,28 @@ def geometry(scene: Scene, size: tuple[int, int]) -> tuple[Any, ...]:
 
 def weights_message(frames: Mapping[str, Any], keys: Mapping[str, str], wid: int) -> dict[str, Any]:
     """The binary message with every view's weights: ``{"wid", "width", "height", "mask", "heat",
-    "clip", "views": {slot: {"terms", "dtype", "w"}}}`` — ``w`` the (terms, H, W) weights as bytes
-    (little-endian), ``mask`` the covered pixels of any view (bytes, 0/1), ``heat`` the |Δ| view's
-    colour table (256 × RGB bytes), ``clip`` the colour of clipped pixels."""
+    "clip", "views": {slot: {"terms", "dtype", "w"}}}`` — ``mask`` the covered pixels of any view
+    (row by row, one bit each, ``np.packbits`` order), ``w`` the (terms, covered) weights of those
+    pixels as little-endian bytes (off the surface every weight is 0: not sent), ``heat`` the |Δ|
+    view's colour table (256 × RGB bytes), ``clip`` the colour of clipped pixels."""
     from ..export.compose import CLIPPED_COLOR, heatmap
 
     first = next(iter(frames.values()))
     height, width = first.rgb.shape[:2]
     mask = np.zeros((height, width), dtype=bool)
     views = {}
-    for model, frame in frames.items():
-        w, _ = frame.term_weights()
+    weights = {model: frame.term_weights()[0] for model, frame in frames.items()}
+    for frame in frames.values():
         mask |= np.asarray(frame.mask, bool)
+    for model, w in weights.items():
+        w = w[:, mask]
         wide = not float(np.abs(w).max(initial=0.0)) < FLOAT16_MAX
         data = w.astype("<f4" if wide else "<f2")
         views[keys[model]] = {"terms": int(w.shape[0]), "dtype": "float32" if wide else "float16",
                               "w": data.tobytes()}
     ramp = heatmap(np.linspace(0.0, 1.0, 256)[None, :], 1.0)[0]
     return {"wid": int(wid), "width": int(width), "height": int(height),
-            "mask": mask.astype(np.uint8).tobytes(), "heat": ramp.astype(np.uint8).tobytes(),
+            "mask": np.packbits(mask).tobytes(), "heat": ramp.astype(np.uint8).tobytes(),
             "clip": list(CLIPPED_COLOR), "views": views}
 
 

@@ -41,6 +41,7 @@
   function floats(bytes, dtype) {
     const copy = bytes.slice().buffer;               // aligned
     if (dtype === "float32") return new Float32Array(copy);
+    if (typeof Float16Array === "function") return new Float32Array(new Float16Array(copy));   // native
     const bits = new Uint16Array(copy), table = halfs(), out = new Float32Array(bits.length);
     for (let i = 0; i < bits.length; i++) out[i] = table[bits[i]];
     return out;
@@ -49,18 +50,15 @@
   function onWeights(args) {
     const m = args && args[0];
     if (!m || !m.views || !stats.enabled) return;
-    const mask = new Uint8Array(m.mask.slice().buffer), n = m.width * m.height;
+    const t0 = performance.now(), bits = m.mask, n = m.width * m.height;
     let count = 0;
-    for (let i = 0; i < n; i++) count += mask[i];
+    for (let i = 0; i < n; i++) count += (bits[i >> 3] >> (7 - (i & 7))) & 1;
     const covered = new Uint32Array(count);              // the covered pixels, in order
-    for (let i = 0, j = 0; i < n; i++) if (mask[i]) covered[j++] = i;
+    for (let i = 0, j = 0; i < n; i++) if ((bits[i >> 3] >> (7 - (i & 7))) & 1) covered[j++] = i;
     const views = {};
-    for (const [slot, v] of Object.entries(m.views)) {   // W of the covered pixels only, term by term
-      const all = floats(v.w, v.dtype), w = new Float32Array(v.terms * count);
-      for (let t = 0; t < v.terms; t++) {
-        const from = all.subarray(t * n, (t + 1) * n), to = w.subarray(t * count, (t + 1) * count);
-        for (let j = 0; j < count; j++) to[j] = from[covered[j]];
-      }
+    for (const [slot, v] of Object.entries(m.views)) {   // W of the covered pixels, term by term
+      const w = floats(v.w, v.dtype);
+      if (w.length !== v.terms * count) return;            // not a message of this page's making
       const rgba = new Uint8ClampedArray(4 * n);
       for (let i = 3; i < rgba.length; i += 4) rgba[i] = 255;   // the background: opaque black
       views[slot] = { terms: v.terms, w, e: [0, 1, 2].map(() => new Float32Array(count)),
@@ -72,6 +70,7 @@
              heat: new Uint8Array(m.heat.slice().buffer), clip: m.clip,
              diff: new ImageData(diff, m.width, m.height) };
     stats.weights += 1;
+    stats.decodeMs = performance.now() - t0;
     const t = trame();
     if (t) t.trigger("weights_held", [m.wid]);
   }
@@ -91,43 +90,41 @@
 
   // --- composing ----------------------------------------------------------------------------------
   function radiance(v, colors) {           // E = Σ_t W_t·C_t on the covered pixels: R, G, B planes
-    const m = held.covered.length;
-    for (let c = 0; c < 3; c++) {
-      const plane = v.e[c];
-      plane.fill(0);
-      for (let t = 0; t < v.terms; t++) {
-        const k = colors[3 * t + c], w = v.w.subarray(t * m, (t + 1) * m);
-        if (k !== 0) for (let j = 0; j < m; j++) plane[j] += w[j] * k;
+    const m = held.covered.length, terms = v.terms, w = v.w, [r, g, b] = v.e;
+    const cr = new Float32Array(terms), cg = new Float32Array(terms), cb = new Float32Array(terms);
+    for (let t = 0; t < terms; t++) { cr[t] = colors[3 * t]; cg[t] = colors[3 * t + 1]; cb[t] = colors[3 * t + 2]; }
+    for (let j = 0; j < m; j++) {
+      let er = 0, eg = 0, eb = 0;
+      for (let t = 0, o = j; t < terms; t++, o += m) {
+        const x = w[o];
+        er += x * cr[t]; eg += x * cg[t]; eb += x * cb[t];
       }
+      r[j] = er; g[j] = eg; b[j] = eb;
     }
     return v.e;
   }
 
-  function srgb(x) {
-    return x <= SRGB.threshold ? SRGB.slope * x
-      : (1 + SRGB.offset) * Math.pow(x, 1 / SRGB.gamma) - SRGB.offset;
-  }
-
-  function level(x, tonemap, w2, encode) {  // one channel: linear E → its 8-bit code
-    if (tonemap) x = x > 0 ? x * (1 + x / w2) / (1 + x) : 0;
-    else { x = x < 0 ? 0 : x > 1 ? 1 : x; if (encode) x = srgb(x); }
-    return Math.round(255 * x);
-  }
+  // the display mappings of Frame.to_uint8 for one channel: linear E → an 8-bit code
+  const clampCode = (x) => (x >= 1 ? 255 : x > 0 ? Math.round(255 * x) : 0);
+  const srgbCode = (x) => (x >= 1 ? 255 : x > 0 ? Math.round(255 * (x <= SRGB.threshold ? SRGB.slope * x
+    : (1 + SRGB.offset) * Math.pow(x, 1 / SRGB.gamma) - SRGB.offset)) : 0);
+  const reinhard = (w2) => (x) => (x > 0 ? Math.round(255 * (x * (1 + x / w2) / (1 + x))) : 0);
 
   function display(v, mode, markClipped) {   // Frame.to_uint8 (+ the clipped marking) into v.image
     const covered = held.covered, m = covered.length, out = v.image.data, [r, g, b] = v.e;
-    const tonemap = mode === "tonemap", encode = mode === "srgb";
     const mark = markClipped && CLIPPING.includes(mode), clip = held.clip;
-    let white = 1;
-    if (tonemap) for (const plane of v.e) for (let j = 0; j < m; j++) if (plane[j] > white) white = plane[j];
-    const w2 = white * white;
+    let code = mode === "srgb" ? srgbCode : clampCode;
+    if (mode === "tonemap") {
+      let white = 1;                                      // W = max(1, the largest covered value)
+      for (let j = 0; j < m; j++) white = Math.max(white, r[j], g[j], b[j]);
+      code = reinhard(white * white);
+    }
     for (let j = 0; j < m; j++) {
-      const k = 4 * covered[j];
-      if (mark && (r[j] > 1 || g[j] > 1 || b[j] > 1)) {
+      const k = 4 * covered[j], x = r[j], y = g[j], z = b[j];
+      if (mark && (x > 1 || y > 1 || z > 1)) {
         out[k] = clip[0]; out[k + 1] = clip[1]; out[k + 2] = clip[2];
       } else {
-        out[k] = level(r[j], tonemap, w2, encode); out[k + 1] = level(g[j], tonemap, w2, encode);
-        out[k + 2] = level(b[j], tonemap, w2, encode);
+        out[k] = code(x); out[k + 1] = code(y); out[k + 2] = code(z);
       }
     }
     return v.image;
