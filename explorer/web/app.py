@@ -145,13 +145,16 @@ class App(TrameApp):
 
     def _deliver(self, updates: dict[str, Any]) -> None:
         self._set(updates)
-        if "img_a" in updates and self._listeners and self.session.frames is not None:
+        if "frame_count" in updates and self._listeners and self.session.frames is not None:
             for fn in self._listeners:
                 fn(self.session.scene, self.session.frames)
 
     def _on_followers(self, n: int) -> None:
+        joined = n > self.session.followers
         self.session.followers = n                      # followers need images of every change
         self._set({"follower_count": n})
+        if joined:          # the last colour changes may have been composed in the page: no image
+            self.session.request_render()
 
     def _send_weights(self, message: dict[str, Any]) -> None:
         """From the render thread: the views' weights, binary, to the pages that change the scene

@@ -90,6 +90,9 @@
       watching = true;
       watchSliders(drawer);
       new ResizeObserver(schedule).observe(main);
+      // a view appears or goes (the |Δ| view once its image exists, the second view's menu)
+      const row = document.getElementById("views");
+      if (row) new MutationObserver(schedule).observe(row, { childList: true });
       window.addEventListener("resize", schedule);
       t.state.watch(["view_full"], viewMax);
       t.state.watch(["projector", "drawer", "model_b", "show_diff", "error"], () => setTimeout(schedule, 0));
