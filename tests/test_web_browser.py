@@ -131,6 +131,13 @@ def drag(page, selector: str, dx: float = 80, dy: float = 20) -> None:
     page.mouse.up()
 
 
+def settle_on_server_scene(page) -> ex.Scene:
+    """Settle on the scene the server has now: a trigger's answer comes after every event the page
+    sent before it (a drag's last move included), so the views show the end of what was done."""
+    target = page.evaluate("window.trame.trigger('scene_link')")
+    return settle(page, lambda scene: state(page, "shown_param") == target)
+
+
 def shown_scene(page) -> ex.Scene:
     return scene_from_url_param(state(page, "shown_param"))
 
@@ -739,7 +746,8 @@ def test_the_cards_show_their_plots_and_the_difference_view(page):
 
 def test_save_scene_downloads_the_shown_scene_and_reset_camera_brings_it_home(page, tmp_path):
     drag(page, "#img-a")
-    moved = settle(page, lambda scene: scene.camera != BASE.camera)
+    moved = settle_on_server_scene(page)
+    assert moved.camera != BASE.camera
     with page.expect_download() as download:
         page.click("#save-scene")
     saved = tmp_path / "scene.toml"
@@ -752,6 +760,9 @@ def test_save_scene_downloads_the_shown_scene_and_reset_camera_brings_it_home(pa
 def test_the_lock_buttons_hold_the_rule_while_a_slider_moves(page):
     page.locator("#ctl-lock button", has_text="k_a+k_d+k_s = 1").click()
     page.wait_for_function("() => window.trame.state.get('lock') === 'sum-to-one'")
+    # the server's answer (k_a, k_d, k_s put on the rule) before the keys: a key step sent while
+    # it is on its way would be overwritten by it on the page (a trigger's answer comes after it)
+    page.evaluate("window.trame.trigger('scene_link')")
     thumb = page.locator("#ctl-ks [role=slider]")
     thumb.focus()
     for _ in range(5):

@@ -87,13 +87,14 @@ def decoded(url: str) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGB"))
 
 
-def compose_by_keys(page, key: str, *keys: str) -> ex.Scene:
-    """Press ``keys`` on slider ``key`` and wait until the page composed the last step."""
+def compose_by_keys(page, key: str, *keys: str, until=None) -> ex.Scene:
+    """Press ``keys`` on slider ``key`` and wait until the views show ``until(scene)`` (default:
+    any change of the material or lights), composed in the page."""
     n = page.evaluate("window.explorerTint.composed")
     page.locator(f"#ctl-{key} [role=slider]").focus()
     for k in keys:
         page.keyboard.press(k)
-    scene = settle(page, lambda s: s.material != BASE.material or s.lights != BASE.lights)
+    scene = settle(page, until or (lambda s: s.material != BASE.material or s.lights != BASE.lights))
     page.wait_for_function(COMPOSED, arg=n + 1, timeout=10_000)
     return scene
 
@@ -107,6 +108,7 @@ def assert_like_core(shown: np.ndarray, core: np.ndarray, mask: np.ndarray, what
 
 def assert_on_screen(page, view: str, image: np.ndarray) -> None:
     """The screen shows ``image`` where view ``view`` is: visible, at its size, its pixels."""
+    page.evaluate("document.activeElement && document.activeElement.blur()")   # no slider tooltip
     box = page.locator(f"#view-{view} .view-box")
     in_middle(box)
     canvas = page.locator(f"#cv-{view}")
@@ -122,9 +124,9 @@ def assert_on_screen(page, view: str, image: np.ndarray) -> None:
 def test_a_colour_slider_repaints_both_views_in_the_page_and_no_image_comes(teacher):
     page, wire = teacher
     images, weights = wire.images(), wire.weights()
-    scene = compose_by_keys(page, "kd", "ArrowRight", "ArrowRight", "ArrowRight")
-    assert scene.material.kd == pytest.approx(BASE.material.kd + 0.03)
-    page.wait_for_timeout(300)                      # the server's own frame of it comes meanwhile
+    kd = BASE.material.kd + 0.03
+    compose_by_keys(page, "kd", "ArrowRight", "ArrowRight", "ArrowRight",
+                    until=lambda s: s.material.kd == pytest.approx(kd))
     assert wire.images() == images and wire.weights() == weights
     side = state(page, "view_full")
     frames = render_models(shown_scene(page), window_size=(side, side))
@@ -135,13 +137,15 @@ def test_a_colour_slider_repaints_both_views_in_the_page_and_no_image_comes(teac
     assert "composed in the page" in page.inner_text("#page-time-a")
 
 
-@pytest.mark.parametrize("display", ["clamp", "tonemap", "srgb"])
+@pytest.mark.parametrize(("display", "shading"),
+                         [("clamp", "flat"), ("tonemap", "vertex"), ("srgb", "pixel")])
 def test_the_page_maps_like_the_core_with_clipped_pixels_and_the_difference_view(browser, explorer_server,
-                                                                              display):
+                                                                              display, shading):
     """A light bright enough to clip; the displays, the magenta of clipped pixels and |Δ| as the core
-    makes them (explorer.web.present.view_pixels, explorer.export.compose.heatmap)."""
+    makes them (explorer.web.present.view_pixels, explorer.export.compose.heatmap), in every
+    shading (the weights reach the pixels as the colours do)."""
     bright = BASE.with_(lights=(ex.PointLight(position=(2.0, 2.0, 4.0), intensity=2.5),),
-                        view=dataclasses.replace(BASE.view, display=display))
+                        view=dataclasses.replace(BASE.view, display=display, shading=shading))
     context, page, wire = open_page(browser, explorer_server.teacher_url, bright)
     try:
         set_state(page, lock="off", show_diff=True, show_clipped=True, view_max=1024)   # setup

@@ -20,8 +20,10 @@ import urllib.error
 import urllib.request
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import start_server
+from test_web_browser import on_screen
 
 pytestmark = pytest.mark.browser
 
@@ -31,7 +33,10 @@ READY = """() => { const s = window.trame && window.trame.state;
   const fit = document.documentElement.dataset.viewFit;     // rendered at the size this page measured
   if (!fit || s.get('view_fit_shown') !== fit || document.documentElement.dataset.layoutPending) return false;
   const i = document.querySelector('#img-a');
-  return i && i.complete && i.naturalWidth > 0 && i.getAttribute('src') === s.get('img_a')
+  // a colour change composed in the page (explorer.web.tint): painted, unless a newer image came
+  const tint = s.get('tint'), mine = window.explorerTint && window.explorerTint.last;
+  const painted = !tint || tint.seq <= s.get('img_seq') || (mine && mine.seq === tint.seq);
+  return i && i.complete && i.naturalWidth > 0 && i.getAttribute('src') === s.get('img_a') && painted
          && s.get('shown_param') === s.get('share_param'); }"""
 
 
@@ -121,15 +126,17 @@ def test_two_students_get_independent_scenes(server, students):
     (_, a), (_, b) = students
     assert len(children(server.proc.pid)) == 2                 # a process each
     b_image, b_kd = state(b, "img_a"), state(b, "kd")
+    a_before, b_before = on_screen(a), on_screen(b)
     thumb = a.locator("#ctl-kd [role=slider]")
     thumb.focus()
     for _ in range(10):
         a.keyboard.press("ArrowRight")
     a.wait_for_function(f"() => window.trame.state.get('kd') > {b_kd} + 0.05")
     ready(a)
-    a.wait_for_function("img => window.trame.state.get('img_a') !== img", arg=b_image)
+    assert on_screen(a).sum() > 1.2 * a_before.sum()            # a's views: more diffuse light
     b.wait_for_timeout(1500)                                   # time enough for a shared state to show
     assert state(b, "kd") == b_kd and state(b, "img_a") == b_image
+    assert np.array_equal(on_screen(b), b_before)
 
 
 def test_a_third_student_is_told_the_class_is_full(browser, server, students):
