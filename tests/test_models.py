@@ -5,12 +5,20 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
+import numba
 import numpy as np
 import pytest
 from numerics import MODEL_MEANINGS, Reference
 
 import explorer as ex
-from explorer.core.models import MODELS, REFLECTION_MODELS, ReflectionModel, reflection_model, register
+from explorer.core.models import (
+    COSINE_SIGNATURE,
+    MODELS,
+    REFLECTION_MODELS,
+    ReflectionModel,
+    reflection_model,
+    register,
+)
 from explorer.insight.lobe import lobe_plot_svg, scene_lobe_curves
 from explorer.insight.probe import probe
 
@@ -70,13 +78,12 @@ def test_a_new_model_is_one_cosine_and_one_entry(monkeypatch):
     """Registering a model makes the plan, the evaluator and the lobe plot use its cosine: here
     a 'mirror only' model whose cos β is the Phong cosine squared-and-clipped is enough to show
     the core calls the entry's function and nothing else."""
-    calls = []
+    phong_cosine = REFLECTION_MODELS["phong"].cosine
 
-    def squared(n_dot_l, n_dot_v, l_dot_v, out):
-        calls.append(len(out))
-        REFLECTION_MODELS["phong"].cosine(n_dot_l, n_dot_v, l_dot_v, out)
-        np.multiply(out, np.abs(out), out=out)
-        return None
+    @numba.njit(COSINE_SIGNATURE)
+    def squared(n_dot_l, n_dot_v, l_dot_v):
+        c, defined = phong_cosine(n_dot_l, n_dot_v, l_dot_v)
+        return c * abs(c), defined
 
     monkeypatch.setattr("explorer.core.models.REFLECTION_MODELS", dict(REFLECTION_MODELS))
     entry = register(ReflectionModel("squared", "Squared Phong", squared, "(r{i}·v)|r{i}·v|",
@@ -87,7 +94,8 @@ def test_a_new_model_is_one_cosine_and_one_entry(monkeypatch):
     light = [ex.DirectionalLight(direction=(0, -0.2, -1))]
     got = ex.shade(points, normals, mat, light, eye=(0.0, 1.0, 5.0), model="squared")
     phong = ex.shade(points, normals, mat, light, eye=(0.0, 1.0, 5.0), model="phong")
-    assert calls and np.allclose(got, phong ** 2, rtol=1e-12)              # (c·|c|)^h = (c^h)² for c > 0
+    assert np.allclose(got, phong ** 2, rtol=1e-12)                        # (c·|c|)^h = (c^h)² for c > 0
+    assert not np.allclose(got, phong, rtol=1e-3)                          # not Phong's own lobe
     with pytest.raises(ValueError, match="already registered"):
         register(entry)
 

@@ -5,13 +5,14 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numba
 import numpy as np
 import pytest
 
 import explorer as ex
 import explorer.core.evaluate as evaluate
 from explorer.core.integrated import shade_columns
-from explorer.core.models import REFLECTION_MODELS
+from explorer.core.models import COSINE_SIGNATURE, REFLECTION_MODELS
 
 MAT = ex.Material()
 N_UP = np.array([[0.0, 0.0, 1.0]])
@@ -224,59 +225,64 @@ def test_str_plan_is_a_readable_report():
 
 # --- shade follows the plan: a skipped term is not computed -------------------------------------
 
-def _forbid(monkeypatch, name):
-    def forbidden(*args, **kwargs):
-        raise AssertionError(f"{name} was computed although the plan skips it")
-    monkeypatch.setattr(evaluate, name, forbidden)
-
-
 def _scene(n=300):
     rng = np.random.default_rng(3)
     return rng.uniform(-1, 1, (n, 3)), rng.normal(size=(n, 3))
 
 
+@numba.njit(COSINE_SIGNATURE)
+def _everywhere_one(n_dot_l, n_dot_v, l_dot_v):
+    """A cosine that puts every point into the highlight: where the loop calls it, E_s changes."""
+    return 1.0, True
+
+
+def _with_cosine(monkeypatch, model, cosine):
+    entry = dataclasses.replace(REFLECTION_MODELS[model], cosine=cosine)
+    monkeypatch.setitem(REFLECTION_MODELS, model, entry)
+
+
 def test_no_specular_work_when_the_plan_skips_it(monkeypatch):
+    # the compiled loop does what the light table says: no E_s row, no cos β, no lobe
     points, normals = _scene()
     lights = [ex.PointLight(position=(2, 2, 2)), ex.DirectionalLight()]
+    p = ex.plan(MAT.with_(ks=0.0), lights, eye=(0, 0, 5))
+    table = evaluate.light_table(p)
+    assert table[:, evaluate.SPECULAR].tolist() == [0.0, 0.0]
+    assert table[:, evaluate.DIFFUSE].tolist() == [1.0, 1.0]
     full = ex.shade(points, normals, MAT.with_(ks=0.0), lights, eye=(0, 0, 5))
-    for name in ["_specular_weight", "lobe_inplace", "_view", "fresnel"]:
-        _forbid(monkeypatch, name)
+    with_ks = ex.shade(points, normals, MAT, lights, eye=(0, 0, 5))
+    _with_cosine(monkeypatch, "phong", _everywhere_one)
     assert (ex.shade(points, normals, MAT.with_(ks=0.0), lights, eye=(0, 0, 5)) == full).all()
+    # ... and where the plan has E_s, the loop does call the entry's cosine
+    assert not (ex.shade(points, normals, MAT, lights, eye=(0, 0, 5)) == with_ks).all()
 
 
-def test_no_attenuation_work_for_identity_or_constant(monkeypatch):
-    points, normals = _scene()
+def test_no_attenuation_work_for_identity_or_constant():
     lights = [ex.PointLight(position=(2, 2, 2)), ex.PointLight(position=(-2, 1, 2), attenuation=(2, 0, 0)),
-              ex.DirectionalLight()]
-    full = ex.shade(points, normals, MAT, lights, eye=(0, 0, 5))
-    _forbid(monkeypatch, "attenuation")
-    assert (ex.shade(points, normals, MAT, lights, eye=(0, 0, 5)) == full).all()
+              ex.DirectionalLight(), ex.PointLight(position=(0, 1, 2), attenuation=(1, 0.1, 0.02))]
+    table = evaluate.light_table(ex.plan(MAT, lights, eye=(0, 0, 5)))
+    assert table[:, evaluate.DISTANCE].tolist() == [0.0, 0.0, 0.0, 1.0]   # f_att per point: only the last
 
 
 def test_no_per_point_halfway_when_it_is_constant(monkeypatch):
     points, normals = _scene()
     lights = [ex.DirectionalLight(), ex.DirectionalLight(direction=(1, -1, 0))]
+    p = ex.plan(MAT, lights, view_direction=(0, 0, -1), model="blinn-phong")
+    assert evaluate.light_table(p)[:, evaluate.HALFWAY_CONSTANT].tolist() == [1.0, 1.0]
     full = ex.shade(points, normals, MAT, lights, view_direction=(0, 0, -1), model="blinn-phong")
-
-    def forbidden(*args):
-        raise AssertionError("n·h⃗ per point was computed although the plan has h⃗ constant")
-    blinn = REFLECTION_MODELS["blinn-phong"]
-    monkeypatch.setitem(REFLECTION_MODELS, "blinn-phong", dataclasses.replace(blinn, cosine=forbidden))
+    local = ex.shade(points, normals, MAT, lights, eye=(0, 0, 5), model="blinn-phong")
+    _with_cosine(monkeypatch, "blinn-phong", _everywhere_one)
     again = ex.shade(points, normals, MAT, lights, view_direction=(0, 0, -1), model="blinn-phong")
-    assert (again == full).all()
-    with pytest.raises(AssertionError, match="per point was computed"):   # a local eye needs it per point
-        ex.shade(points, normals, MAT, lights, eye=(0, 0, 5), model="blinn-phong")
+    assert (again == full).all()                                         # n·h⃗ per point never formed
+    # a local eye needs n·h⃗ per point: there the entry's cosine is called
+    assert not (ex.shade(points, normals, MAT, lights, eye=(0, 0, 5), model="blinn-phong") == local).all()
 
 
-def test_skipped_lights_do_no_work(monkeypatch):
-    points, normals = _scene()
-    calls = []
-    real = evaluate._towards_light
-    monkeypatch.setattr(evaluate, "_towards_light", lambda *a: calls.append(a[0]) or real(*a))
+def test_skipped_lights_do_no_work():
     lights = [ex.PointLight(position=(1, 1, 1)), ex.PointLight(position=(2, 2, 2), enabled=False),
               ex.PointLight(position=(3, 3, 3), intensity=0.0)]
-    ex.shade(points, normals, MAT, lights, eye=(0, 0, 5))
-    assert set(calls) == {(1.0, 1.0, 1.0)}
+    table = evaluate.light_table(ex.plan(MAT, lights, eye=(0, 0, 5)))
+    assert table[:, evaluate.WHERE:evaluate.WHERE + 3].tolist() == [[1.0, 1.0, 1.0]]
 
 
 def test_plan_consistency_skipped_terms_contribute_exactly_zero():

@@ -28,15 +28,26 @@ renderer keeps a frame's weights, and when only colours change it forms just the
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
 from .lights import DirectionalLight
 from .plan import ShadingPlan
-from .shading import TINY, ambient, attenuation, fresnel, halfway, lobe_inplace
-from .validation import Vector3
-from .vectors import CHUNK, Block, Columns, dot_columns, length_columns, normalize_columns
+from .pointwise import (
+    COEFFICIENTS,
+    DIFFUSE,
+    DISTANCE,
+    HALFWAY,
+    HALFWAY_CONSTANT,
+    LIGHT_COLUMNS,
+    POINT,
+    SPECULAR,
+    WHERE,
+    light_weights,
+)
+from .shading import ambient, halfway
+from .vectors import CHUNK, Block, Columns
 
 
 def shade_blocks(plans: ShadingPlan | Sequence[ShadingPlan], n_pts: int,
@@ -79,9 +90,9 @@ def term_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Column
         for w in out:
             w[0] = 1.0                                        # the weight of E_a
     if p.active_lights and n_pts:
-        # underflow to 0 is the right answer everywhere here (c^h, d², tiny coefficients, ...)
-        with np.errstate(under="ignore"):
-            _term_weights(plans, position, normal, out=[w[1:] if p.ambient else w for w in out])
+        rows = [w[1:] if p.ambient else w for w in out]
+        for k in range(0, len(plans), 2):                     # two plans per pass over the points
+            _pair_weights(plans[k:k + 2], position, normal, rows[k:k + 2])
     return list(out)
 
 
@@ -141,146 +152,42 @@ def term_colors(p: ShadingPlan) -> np.ndarray:
     return np.array(rows).reshape(-1, 3)
 
 
-def _term_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Columns,
+def _pair_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Columns,
                   out: Sequence[np.ndarray]) -> None:
-    """Per-point weights into the rows of ``out[k]`` for plan k: cos α·f_att for each diffuse
-    term, lobe·(W(α))·f_att for each specular term (vectors in world space, as given).
-
-    Only scalar products are formed per point.  With unit n, l, v:
-
-    - l = (L − p)/d, so n·l = n·(L − p)/d and l·v = (L − p)·v/d  (l is never normalized)
-    - cos β from n·l, n·v and l·v by the model's :attr:`~explorer.core.models.ReflectionModel.cosine`
-      (r·v = 2(n·l)(n·v) − l·v, n·h⃗ = (n·l + n·v)/√(2 + 2 l·v): r and h⃗ are never formed)
-
-    The geometry (n, v, l, d, n·l, f_att, the diffuse weight) is the same for every plan; only
-    the specular lobe is evaluated per plan.
-    """
+    """The light rows of one or two plans into ``out`` by one call of the compiled loop
+    :func:`light_weights` (the geometry once; a single plan is passed as both, written once)."""
     p = plans[0]
-    rows = [iter(o) for o in out]
-    n, _ = normalize_columns(normal)                          # unit normals (zero stays zero)
-    view = _view(plans, position, n) if p.specular else None
-    for i, lp in enumerate(p.active_lights):
+    viewer = np.array(p.eye if p.viewer == "local" else p.view_vector, dtype=np.float64)
+    a = _plan_arguments(plans[0], out[0])
+    b = _plan_arguments(plans[-1], out[-1])
+    light_weights(*position, *normal, viewer, p.viewer == "local", float(p.material.ks), *a, *b,
+                  len(plans) == 2)
+
+
+def _plan_arguments(q: ShadingPlan, out: np.ndarray) -> tuple[Any, ...]:
+    """What :func:`light_weights` needs of one plan: its light table, (h, Fresnel, BRDF·cos),
+    its model's scalar cosine and its rows."""
+    spec = np.array([q.material.shininess, q.material.fresnel, q.brdf_cos], dtype=np.float64)
+    return light_table(q), spec, q.reflection.cosine, out
+
+
+def light_table(p: ShadingPlan) -> np.ndarray:
+    """The active lights of plan ``p`` as the compiled loop reads them: (lights, LIGHT_COLUMNS)
+    float64, in the plan's order (the order of the rows of :func:`term_colors`).  A light the
+    plan skips is not in it; attenuation the plan folds or omits is not computed (DISTANCE = 0);
+    h⃗ = (l + v)/|l + v| is computed here once when l and v are constant (Blinn 1977)."""
+    table = np.zeros((len(p.active_lights), LIGHT_COLUMNS))
+    for row, lp in zip(table, p.active_lights, strict=False):
         light = p.light_sources[lp.index]
         if isinstance(light, DirectionalLight):
-            l: Columns | Vector3 = light.to_light             # constant unit vector
-            n_dot_l = dot_columns(n, l)
-            d = inv_d = None                                  # no distance, no attenuation
+            row[WHERE:WHERE + 3] = light.to_light
         else:
-            l, d, inv_d = _towards_light(light.position, position)   # l = (L − p)·inv_d
-            n_dot_l = dot_columns(n, l)
-            n_dot_l *= inv_d
-        f_att = attenuation(d, light.attenuation) if lp.attenuation == "distance" else None
-        if lp.diffuse:
-            w = next(rows[0])
-            np.maximum(n_dot_l, 0.0, out=w)                   # cos α = max(0, n·l)
-            if p.brdf_cos and p.fresnel:                      # reflected at the surface: not
-                w *= 1.0 - fresnel(p.material.ks, n_dot_l)    # scattered below it (1 − W(α))
-            if f_att is not None:
-                w *= f_att
-            for r in rows[1:]:
-                next(r)[...] = w                              # the same E_d for every model
-        if lp.specular:
-            inside = n_dot_l > 0                              # light behind the surface: no highlight
-            per_point = [q.active_lights[i].halfway != "constant" for q in plans]
-            l_dot_v = _l_dot_v(l, inv_d, view, n_dot_l) if any(per_point) else None
-            last = max((k for k, pp in enumerate(per_point) if pp), default=-1)
-            for k, (q, r) in enumerate(zip(plans, rows, strict=True)):
-                w = next(r)
-                # the last plan that needs l·v may use it up; the ones before get a copy
-                lv = None if l_dot_v is None or not per_point[k] else (
-                    l_dot_v if k == last else l_dot_v.copy())
-                _specular_weight(q, q.active_lights[i].halfway, n, n_dot_l, l, inv_d, view,
-                                 out=w, inside=inside.copy() if k < len(plans) - 1 else inside,
-                                 l_dot_v=lv)   # type: ignore[arg-type]
-                if f_att is not None:
-                    w *= f_att
-
-
-class _View(NamedTuple):
-    """The viewer, seen from the points of one block."""
-
-    v: Columns | Vector3          #: unit vector towards the viewer (constant at infinity)
-    n_dot_v: np.ndarray
-    defined: np.ndarray | None    #: |E − p| > 0 where the eye may sit on a point, else None
-
-
-def _view(plans: Sequence[ShadingPlan], position: Columns, n: Columns) -> _View:
-    """v per point towards the eye (local viewer), or one constant v (viewer at infinity)."""
-    p = plans[0]
-    if p.viewer == "infinite":
-        v: Columns | Vector3 = p.view_vector  # type: ignore[assignment]
-        defined = None
-    else:
-        ex, ey, ez = p.eye  # type: ignore[misc]
-        v, v_len = normalize_columns((ex - position[0], ey - position[1], ez - position[2]))
-        defined = None if v_len.min() > 0 else v_len > 0     # the eye exactly at a point
-    return _View(v, dot_columns(n, v), defined)
-
-
-#: Scales a subnormal L − p (and its length) into the normal range: 2⁻¹⁰⁷⁴·2⁶⁰⁰ ≈ 10⁻¹⁴³.
-_SUBNORMAL_SCALE = 2.0 ** 600
-
-
-def _towards_light(light_position: Vector3, position: Columns) -> tuple[Columns, np.ndarray, np.ndarray]:
-    """L − p, its length d and 1/d per point, such that l = (L − p)·(1/d) is a unit vector.
-
-    d = 0 (the light exactly at the point): L − p = 0 there, and (L − p)·(1/tiny) = 0 — that
-    light contributes nothing at that point.  0 < d < 2⁻¹⁰²² (subnormal): 1/d would overflow, so
-    there L − p and d are both scaled by 2⁶⁰⁰ first — the light is there, at full strength.
-    """
-    lx, ly, lz = light_position
-    to_light = (lx - position[0], ly - position[1], lz - position[2])
-    d = length_columns(to_light)
-    inv_d = np.maximum(d, TINY)
-    np.reciprocal(inv_d, out=inv_d)
-    subnormal = (d < TINY) & (d > 0.0)
-    if subnormal.any():                                  # only those rows: others may be 0 or huge
-        to_light = tuple(c.copy() for c in to_light)
-        for c in to_light:
-            c[subnormal] *= _SUBNORMAL_SCALE
-        inv_d[subnormal] = 1.0 / (d[subnormal] * _SUBNORMAL_SCALE)
-    return to_light, d, inv_d
-
-
-def _l_dot_v(l: Columns | Vector3, inv_d: np.ndarray | None, view: _View,
-             n_dot_l: np.ndarray) -> np.ndarray:
-    """l·v per point (``l`` = L − p with ``inv_d`` = 1/d, or a constant unit l), shared by the models."""
-    l_dot_v = dot_columns(view.v, l)
-    if inv_d is not None:
-        l_dot_v *= inv_d
-    elif np.ndim(l_dot_v) == 0:                               # l and v constant: only if asked
-        l_dot_v = np.full_like(n_dot_l, l_dot_v)              # for h per point (tests do)
-    return l_dot_v
-
-
-def _specular_weight(p: ShadingPlan, halfway_mode: str, n: Columns, n_dot_l: np.ndarray,
-                     l: Columns | Vector3, inv_d: np.ndarray | None, view: _View,
-                     out: np.ndarray, inside: np.ndarray | None = None,
-                     l_dot_v: np.ndarray | None = None) -> None:
-    """lobe = (cos β)^h, times W(α) with Fresnel, into ``out``; cos β from the plan's model.
-
-    ``l`` is the constant unit l of a directional light (``inv_d`` None) or L − p (``inv_d`` = 1/d).
-    ``inside`` (n·l > 0, overwritten) and ``l_dot_v`` (l·v, may be used up) can be passed in
-    when several models share them; else they are computed here.
-    """
-    if inside is None:
-        inside = n_dot_l > 0                                  # light behind the surface: no highlight
-    if halfway_mode == "constant":                            # Blinn 1977: h⃗ once per light
-        hx, hy, hz = halfway(np.asarray(l), np.asarray(view.v))
-        np.multiply(n[0], hx, out=out)
-        out += n[1] * hy
-        out += n[2] * hz                                      # n·h⃗
-    else:
-        if l_dot_v is None:
-            l_dot_v = _l_dot_v(l, inv_d, view, n_dot_l)
-        defined = p.reflection.cosine(n_dot_l, view.n_dot_v, l_dot_v, out)   # cos β
-        if defined is not None:
-            inside &= defined                                 # e.g. h⃗ undefined: no highlight
-        if view.defined is not None:
-            inside &= view.defined                            # v undefined: no highlight
-    lobe_inplace(out, p.material.shininess, inside)
-    if p.material.fresnel:
-        out *= fresnel(p.material.ks, n_dot_l)                # W(α), cos α = n·l
-    if p.brdf_cos:
-        out *= np.maximum(n_dot_l, 0.0)                       # the BRDF·cos form: × cos α
-
+            row[POINT] = 1.0
+            row[WHERE:WHERE + 3] = light.position
+            row[COEFFICIENTS:COEFFICIENTS + 3] = light.attenuation
+        row[DISTANCE], row[DIFFUSE], row[SPECULAR] = (lp.attenuation == "distance", lp.diffuse,
+                                                      lp.specular)
+        if lp.halfway == "constant":
+            row[HALFWAY_CONSTANT] = 1.0
+            row[HALFWAY:HALFWAY + 3] = halfway(np.asarray(light.to_light), np.asarray(p.view_vector))
+    return table

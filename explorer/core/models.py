@@ -3,7 +3,9 @@
 The models differ only in what cos β is and whether k_s is the constant of the lecture or
 Phong's original W(α).  Each is one :class:`ReflectionModel` entry in :data:`REFLECTION_MODELS`;
 the plan, the evaluator, the renderer, the probe, the lobe plot, the page and the tests iterate
-the registry, so a new model is one cosine function and one :func:`register` call.
+the registry, so a new model is one cosine function and one :func:`register` call.  A cosine is a
+scalar function of n·l, n·v and l·v compiled with numba for :data:`COSINE_SIGNATURE`: the
+evaluator's compiled loop over points calls it at every point (it is its one definition).
 
 =================  ========================  ==========================================  ==========
 name               cos β                     scalar form (unit n, l, v)                  weight
@@ -27,27 +29,23 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numba import types
 
+from .jit import njit
 from .material import Material
+from .pointwise import COSINE_SIGNATURE, COSINE_TYPE, Cosine
 from .shading import MIN_HALFWAY_LENGTH2, matched_blinn_exponent
 from .validation import check_choice
 
-#: cos β per point into ``out`` from n·l, n·v and l·v (``l_dot_v`` may be used up); returns where
-#: cos β is defined (a bool array), or None where it is defined everywhere.
-Cosine = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], "np.ndarray | None"]
 
+@njit(COSINE_SIGNATURE, nogil=True, error_model="numpy")
+def r_dot_v(n_dot_l: float, n_dot_v: float, l_dot_v: float) -> tuple[float, bool]:
+    """Phong's cos β = r·v = (2n(n·l) − l)·v = 2(n·l)(n·v) − l·v; defined everywhere.
 
-def r_dot_v(n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarray,
-            out: np.ndarray) -> None:
-    """Phong's cos β = r·v = (2n(n·l) − l)·v = 2(n·l)(n·v) − l·v, into ``out``; defined everywhere.
-
-    >>> out = np.empty(1); r_dot_v(np.array([1.0]), np.array([1.0]), np.array([1.0]), out); out
-    array([1.])
+    >>> r_dot_v(1.0, 1.0, 1.0)
+    (1.0, True)
     """
-    np.multiply(n_dot_v, 2.0, out=out)
-    out *= n_dot_l
-    out -= l_dot_v
-    return None
+    return n_dot_v * 2.0 * n_dot_l - l_dot_v, True
 
 
 def phong_normalization(shininess: float) -> float:
@@ -70,31 +68,44 @@ def blinn_normalization(shininess: float) -> float:
     return (shininess + 8.0) / 8.0
 
 
-def n_dot_halfway(n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarray,
-                  out: np.ndarray) -> np.ndarray:
-    """Blinn's cos β = n·h⃗ = (n·l + n·v)/|l + v| with |l + v|² = 2 + 2 l·v, into ``out``
-    (``l_dot_v`` is used up).
+@njit(COSINE_SIGNATURE, nogil=True, error_model="numpy")
+def n_dot_halfway(n_dot_l: float, n_dot_v: float, l_dot_v: float) -> tuple[float, bool]:
+    """Blinn's cos β = n·h⃗ = (n·l + n·v)/|l + v| with |l + v|² = 2 + 2 l·v.
 
-    Returns where h⃗ is defined, |l + v|² > :data:`~explorer.core.shading.MIN_HALFWAY_LENGTH2`;
-    elsewhere the light is opposite the viewer and ``out`` holds a finite value the caller
-    masks.  As l → −v the sum 2 + 2 l·v cancels: n·h⃗ then carries a relative error of about
+    Defined where h⃗ is, |l + v|² > :data:`~explorer.core.shading.MIN_HALFWAY_LENGTH2`;
+    elsewhere the light is opposite the viewer and cos β is a finite value the caller ignores.
+    As l → −v the sum 2 + 2 l·v cancels: n·h⃗ then carries a relative error of about
     2ε/|l + v|² (ε = 2⁻⁵²) — only at grazing highlights seen from behind the surface.
 
-    >>> out = np.empty(2)
-    >>> n_dot_halfway(np.array([1.0, 0.0]), np.array([1.0, 0.0]), np.array([1.0, -1.0]), out).tolist()
-    [True, False]
-    >>> float(out[0])
-    1.0
+    >>> n_dot_halfway(1.0, 1.0, 1.0), n_dot_halfway(0.0, 0.0, -1.0)[1]
+    ((1.0, True), False)
     """
-    len2 = l_dot_v
-    len2 *= 2.0
-    len2 += 2.0                                               # |l + v|²
-    defined = len2 > MIN_HALFWAY_LENGTH2
-    np.maximum(len2, MIN_HALFWAY_LENGTH2, out=len2)
-    np.sqrt(len2, out=len2)
-    np.add(n_dot_l, n_dot_v, out=out)
-    out /= len2
-    return defined
+    len2 = l_dot_v * 2.0 + 2.0                                # |l + v|²
+    return (n_dot_l + n_dot_v) / np.sqrt(max(len2, MIN_HALFWAY_LENGTH2)), len2 > MIN_HALFWAY_LENGTH2
+
+
+@njit(types.void(COSINE_TYPE, *[types.float64[::1]] * 4, types.boolean[::1]), nogil=True)
+def _cosines(cosine: Cosine, n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarray,
+             out: np.ndarray, defined: np.ndarray) -> None:
+    for i in range(out.size):
+        out[i], defined[i] = cosine(n_dot_l[i], n_dot_v[i], l_dot_v[i])
+
+
+def cos_beta(model: str, n_dot_l: np.ndarray, n_dot_v: np.ndarray,
+             l_dot_v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(cos β, defined) of ``model`` for arrays of n·l, n·v and l·v (broadcast), by the
+    registry's scalar cosine — for plots and probes; the evaluator calls it point by point.
+
+    >>> c, ok = cos_beta("blinn-phong", np.array([1.0, 0.0]), np.array([1.0, 0.0]), np.array([1.0, -1.0]))
+    >>> c[0].item(), ok.tolist()
+    (1.0, [True, False])
+    """
+    a, b, c = (np.ascontiguousarray(x, dtype=np.float64).ravel()
+               for x in np.broadcast_arrays(n_dot_l, n_dot_v, l_dot_v))
+    shape = np.broadcast_shapes(np.shape(n_dot_l), np.shape(n_dot_v), np.shape(l_dot_v))
+    out, defined = np.empty(a.size), np.empty(a.size, dtype=np.bool_)
+    _cosines(reflection_model(model).cosine, a, b, c, out, defined)
+    return out.reshape(shape), defined.reshape(shape)
 
 
 @dataclass(frozen=True)
@@ -103,7 +114,7 @@ class ReflectionModel:
 
     name: str             #: the key used in scenes, files, links and the API, e.g. "phong"
     title: str            #: for people, e.g. "Phong"
-    cosine: Cosine        #: cos β per point from n·l, n·v and l·v
+    cosine: Cosine        #: cos β per point from n·l, n·v and l·v (compiled for COSINE_SIGNATURE)
     cosine_text: str      #: cos β for people, ``{i}`` standing for the light's index: "r{i}·v"
     cosine_tex: str       #: the same in TeX: "r_{i}\\cdot v"
     halfway: bool         #: cos β = n·h⃗: h⃗ is constant when l and v are (Blinn 1977)

@@ -38,7 +38,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .lights import MIN_ATTENUATION_DENOMINATOR, AmbientLight, Light
+from . import pointwise
+from .lights import AmbientLight, Light
 from .material import Material
 
 #: |l + v|² at or below this (|l + v| <= 10⁻⁶) means "light opposite the viewer": h⃗ is undefined,
@@ -46,8 +47,6 @@ from .material import Material
 #: smaller threshold could not be told apart from 0; :func:`halfway` uses the same one.
 MIN_HALFWAY_LENGTH2 = 1.0e-12
 
-#: The smallest positive normal float64; 1/TINY is finite.
-TINY = float(np.finfo(np.float64).tiny)
 
 
 # --- the terms, one formula each --------------------------------------------------------------
@@ -63,8 +62,9 @@ def ambient(ambient_light: AmbientLight, material: Material) -> np.ndarray:
 
 
 def lambert(n_dot_l: np.ndarray) -> np.ndarray:
-    """cos α = max(0, n·l): Lambert's cosine law, zero behind the terminator."""
-    return np.maximum(n_dot_l, 0.0)
+    """cos α = max(0, n·l): Lambert's cosine law, zero behind the terminator
+    (:func:`explorer.core.pointwise.cos_alpha` per element)."""
+    return pointwise.cos_alpha_ufunc(n_dot_l)
 
 
 def diffuse(light: Light, material: Material, n_dot_l: np.ndarray) -> np.ndarray:
@@ -82,47 +82,28 @@ def specular_lobe(cos_beta: np.ndarray, shininess: float, n_dot_l: np.ndarray) -
     """max(0, min(cos β, 1))^h where the light is in front (n·l > 0) and cos β > 0, else 0.
 
     ``cos_beta`` is r·v (Phong) or n·h⃗ (Blinn).  h = 0 gives 1 inside the lobe and 0 outside (no
-    pow(0, 0) = 1); results below 2^-1021 (large h) are flushed to exactly 0.
+    pow(0, 0) = 1); results below 2^-1021 (large h) are exactly 0
+    (:func:`explorer.core.pointwise.lobe` per element).
 
     >>> specular_lobe(np.array([1.0000001, 0.5, -0.5, 0.0]), 2.0, np.ones(4)).tolist()
     [1.0, 0.25, 0.0, 0.0]
     >>> specular_lobe(np.array([0.5, 0.0]), 0.0, np.ones(2)).tolist()
     [1.0, 0.0]
     """
-    c, n_dot_l = np.broadcast_arrays(np.asarray(cos_beta, dtype=np.float64),
-                                     np.asarray(n_dot_l, dtype=np.float64))
-    with np.errstate(under="ignore"):
-        return lobe_inplace(np.array(c), shininess, n_dot_l > 0)
-
-
-def lobe_inplace(c: np.ndarray, shininess: float, inside: np.ndarray) -> np.ndarray:
-    """c ← min(c, 1)^h where ``inside`` and c > 0, else 0 (the rule of :func:`specular_lobe`).
-
-    Only c above the underflow cutoff can give a normal float: c^h >= 2^-1021.  Raising the
-    cutoff itself instead of every smaller c (c <= 0 included), then masking, keeps pow() away from
-    zeros and from results that underflow — both take a slow path in libm — and makes h = 0 give
-    exactly 1 inside the lobe and 0 outside (never pow(0, 0) = 1).  ``inside`` is overwritten.
-    """
-    cutoff = 2.0 ** (-1021.0 / shininess) if shininess > 0 else 0.0
-    inside &= c > cutoff
-    np.clip(c, cutoff, 1.0, out=c)                    # rounding must not give 1.0000001^h
-    np.power(c, shininess, out=c)
-    c *= inside
-    return c
+    return pointwise.lobe_ufunc(cos_beta, n_dot_l, shininess, pointwise.lobe_cutoff(float(shininess)))
 
 
 def fresnel(ks: float, cos_alpha: np.ndarray) -> np.ndarray:
     """Schlick's W(α) = k_s + (1 − k_s)(1 − cos α)^5, α the angle of incidence (cos α = n·l).
 
     The seed's note 2: Phong's original formula had W(α) instead of the constant k_s, because
-    reflection grows towards grazing angles (Fresnel).
+    reflection grows towards grazing angles (Fresnel).  cos α is clamped to [0, 1]
+    (:func:`explorer.core.pointwise.schlick` per element).
 
     >>> fresnel(0.04, np.array([1.0, 0.0])).tolist()
     [0.04, 1.0]
     """
-    t = 1.0 - np.clip(cos_alpha, 0.0, 1.0)
-    t2 = t * t
-    return ks + (1.0 - ks) * (t2 * t2 * t)
+    return pointwise.schlick_ufunc(ks, cos_alpha)
 
 
 def reflect(l: np.ndarray, n: np.ndarray) -> np.ndarray:
@@ -142,9 +123,10 @@ def halfway(l: np.ndarray, v: np.ndarray) -> np.ndarray:
     [0.0, 0.0, 0.0]
     """
     s = np.asarray(l, dtype=np.float64) + v
-    len2 = np.sum(s * s, axis=-1, keepdims=True)
-    ok = len2 > MIN_HALFWAY_LENGTH2
-    return np.where(ok, s / np.sqrt(np.where(ok, len2, 1.0)), 0.0)
+    with np.errstate(under="ignore"):                         # tiny components' squares vanish
+        len2 = np.sum(s * s, axis=-1, keepdims=True)
+        ok = len2 > MIN_HALFWAY_LENGTH2
+        return np.where(ok, s / np.sqrt(np.where(ok, len2, 1.0)), 0.0)
 
 
 def phong_specular(light: Light, material: Material, r_dot_v: np.ndarray,
@@ -170,19 +152,14 @@ def _specular(light: Light, material: Material, lobe: np.ndarray, n_dot_l: np.nd
 def attenuation(d: np.ndarray, c: Sequence[float]) -> np.ndarray:
     """f_att = 1/(c1 + c2·d + c3·d²), the lecture's compensation of light distance.
 
-    The denominator is floored at :data:`MIN_ATTENUATION_DENOMINATOR` so the factor stays finite.
+    The denominator is floored at :data:`~explorer.core.lights.MIN_ATTENUATION_DENOMINATOR` so
+    the factor stays finite (:func:`explorer.core.pointwise.attenuation` per element).
 
     >>> attenuation(np.array([0.0, 1.0, 2.0]), (1.0, 0.0, 1.0)).tolist()
     [1.0, 0.5, 0.2]
     """
     c1, c2, c3 = c
-    d = np.asarray(d, dtype=np.float64)
-    den = np.multiply(d, c3, out=np.empty(d.shape))   # c3·d
-    den += c2                                         # c2 + c3·d
-    den *= d                                          # c2·d + c3·d²
-    den += c1                                         # c1 + c2·d + c3·d²
-    np.maximum(den, MIN_ATTENUATION_DENOMINATOR, out=den)
-    return np.reciprocal(den, out=den)
+    return pointwise.attenuation_ufunc(d, c1, c2, c3)
 
 
 def matched_blinn_exponent(shininess: float) -> float:

@@ -8,7 +8,7 @@ For a viewer at angle θ_v from n, v = (sin θ_v, 0, cos θ_v), and each registe
 - Phong (1975):       (r·v)^h     = cos^h(θ_v − α)
 - Blinn-Phong (1977): (n·h⃗)^h'   with h⃗ = (l + v)/|l + v|, in this plane cos^h'((θ_v − α)/2)
 
-evaluated by the core's own scalar forms and guards (:func:`explorer.core.shading.lobe_inplace`:
+evaluated by the core's own scalar forms and guards (:func:`explorer.core.shading.specular_lobe`:
 zero behind the lobe and when n·l ≤ 0).  Both peak at the mirror direction θ_v = α; Blinn's lobe
 is about twice as wide at the same exponent, and
 :func:`explorer.core.shading.matched_blinn_exponent` makes the widths equal.  The plot shows the
@@ -29,9 +29,9 @@ import numpy as np
 
 from ..core.lights import DirectionalLight
 from ..core.material import MAX_SHININESS, Material
-from ..core.models import MODELS, reflection_model
+from ..core.models import MODELS, cos_beta, reflection_model
 from ..core.scene import Scene
-from ..core.shading import fresnel, lobe_inplace, reflect
+from ..core.shading import fresnel, reflect, specular_lobe
 from ..core.validation import check_real
 from ..core.vectors import normalize
 
@@ -107,17 +107,12 @@ def view_vectors(angles_deg: np.ndarray) -> np.ndarray:
 
 def lobe_values(model: str, l: np.ndarray, angles_deg: np.ndarray, h: float) -> np.ndarray:
     """(cos β)^h of ``model`` at the view angles θ_v (any shape), by the model's own cos β from
-    n·l, n·v and l·v and the core's guards (:func:`~explorer.core.shading.lobe_inplace`)."""
+    n·l, n·v and l·v and the core's guards (:func:`~explorer.core.shading.specular_lobe`)."""
     v = view_vectors(np.asarray(angles_deg, dtype=np.float64))
     n_dot_v = np.ascontiguousarray(v[..., 2])
     n_dot_l = np.full(n_dot_v.shape, float(NORMAL @ l))
-    out = np.empty(n_dot_v.shape)
-    defined = reflection_model(model).cosine(n_dot_l, n_dot_v, v @ l, out)
-    inside = n_dot_l > 0                                       # light behind: no highlight
-    if defined is not None:
-        inside &= defined
-    with np.errstate(under="ignore"):
-        return lobe_inplace(out, h, inside)
+    c, defined = cos_beta(model, n_dot_l, n_dot_v, v @ l)
+    return specular_lobe(np.where(defined, c, 0.0), h, n_dot_l)   # undefined: no highlight
 
 
 def lobe_curves(material: Material, incidence_deg: float, *,

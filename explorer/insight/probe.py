@@ -330,9 +330,8 @@ def _probe_light(p: ShadingPlan, i: int, point: np.ndarray, n: np.ndarray, v: np
 
 def _cos_beta(p: ShadingPlan, n_dot_l: float, n_dot_v: float, l_dot_v: float) -> float:
     """cos β of the plan's model (r·v, n·h⃗, …) by the core's own scalar form; 0 where undefined."""
-    out = np.empty(1)
-    defined = p.reflection.cosine(np.array([n_dot_l]), np.array([n_dot_v]), np.array([l_dot_v]), out)
-    return float(out[0]) if defined is None or defined[0] else 0.0
+    c, defined = p.reflection.cosine(n_dot_l, n_dot_v, l_dot_v)
+    return float(c) if defined else 0.0
 
 
 def _columns(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -16,9 +16,10 @@ packed table once and keeps every intermediate value in registers.  The arithmet
 the formulas written out in numpy, in the same order, with no fast-math (so no fused
 multiply-add): bit for bit the same image.
 
-Nothing of the lecture's shading is here: the lighting stays in the numpy core
-(:mod:`explorer.core.shading`).  The loops release the GIL (``nogil``), so :mod:`explorer.renderer.bands`
-runs one band of pixels per core.
+Nothing of the lecture's shading is here: the lighting is the core's
+(:func:`explorer.core.evaluate.term_weights`, compiled there from :mod:`explorer.core.pointwise`).
+The loops release the GIL (``nogil``), so :mod:`explorer.renderer.bands` runs one band of pixels
+per core.
 
 Conventions: a coefficient table is (F, 3·k) float64, one row per visible triangle, each affine
 map u(x, y) = u_x·x + u_y·y + u_1 stored as (u_x, u_y, u_1) and evaluated as (u_1 + u_x·x) + u_y·y.
@@ -30,25 +31,10 @@ integer division per pixel.  ``local`` is each pixel's row in the tables of visi
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
-
 import numpy as np
-from numba import njit as _numba_njit
 
+from ..core.jit import njit
 from ..core.validation import Vector3
-
-
-def njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
-    """numba's ``njit(cache=True, **options)``; where numba finds no writable place for its
-    cache (a read-only install and no writable home directory), the loops are compiled anew in
-    each process instead of failing on import."""
-    def compile_(fn: Callable[..., Any]) -> Any:
-        try:
-            return _numba_njit(cache=True, **options)(fn)
-        except RuntimeError:                   # "cannot cache function …: no locator available"
-            return _numba_njit(**options)(fn)
-    return compile_
 
 #: The columns of the surface table: the maps det, t and the normal's x, y, z numerators.
 SURFACE_MAPS = ("det", "t", "normal_x", "normal_y", "normal_z")
@@ -56,8 +42,6 @@ SURFACE_MAPS = ("det", "t", "normal_x", "normal_y", "normal_z")
 BARYCENTRIC_MAPS = ("det", "w1", "w2")
 #: Their widths: three coefficients (u_x, u_y, u_1) per map.
 SURFACE_COLUMNS, BARYCENTRIC_COLUMNS = 3 * len(SURFACE_MAPS), 3 * len(BARYCENTRIC_MAPS)
-
-
 
 
 @njit(nogil=True, inline="always")

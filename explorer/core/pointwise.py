@@ -1,0 +1,319 @@
+"""The lecture's per-point formulas as scalar functions, compiled: the one definition of each.
+
+Every formula of :mod:`explorer.core.shading` that is evaluated per point is written here once,
+on plain floats, and compiled with numba (:func:`explorer.core.jit.njit`: ``nogil``, no
+fast-math).  The evaluator's loop over points (:func:`explorer.core.evaluate.term_weights`,
+which ``ex.shade`` and the renderer both call), the public array functions of
+:mod:`explorer.core.shading` (``ex.fresnel``, ``ex.attenuation``, …) and the compiled reference of
+:mod:`explorer.benchmarks.compiled` call these functions; none has its own copy of the maths.
+The models' cos β (r·v, n·h⃗) are the registry's scalar functions in :mod:`explorer.core.models`.
+
+==========================  ===============================================================
+:func:`cos_alpha`           cos α = max(0, n·l) (Lambert)
+:func:`lobe_cutoff`         the smallest cos β whose (cos β)^h is a normal float
+:func:`lobe`                (cos β)^h, guarded
+:func:`schlick`             W(α) = k_s + (1 − k_s)(1 − cos α)^5
+:func:`attenuation`         f_att = 1/max(c1 + c2·d + c3·d², 10⁻¹²)
+:func:`length`              |a| without under- or overflow
+:func:`unit`                a/|a| and |a|; the zero vector stays zero
+:func:`towards_light`       L − p and 1/d for l = (L − p)/d; d = 0 and subnormal d guarded
+:func:`towards_viewer`      v = (E − p)/|E − p|; the eye at the point guarded
+==========================  ===============================================================
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numba import types
+
+from .jit import njit, vectorize
+from .lights import MIN_ATTENUATION_DENOMINATOR
+
+#: The smallest positive normal float64: 1/d is finite for d >= NORMAL_MIN.
+NORMAL_MIN = float(np.finfo(np.float64).tiny)
+#: The smallest positive float64 (subnormal): divisor for zero-length vectors.
+SMALLEST = float(np.finfo(np.float64).smallest_subnormal)
+#: |a| outside (SHORT, LONG) is recomputed after rescaling: below, |a|² would lose digits or
+#: vanish; above, it could overflow.
+SHORT, LONG = 1.0e-145, 1.0e145
+#: cos β at one point from n·l, n·v and l·v: ``(cos β, defined)``; where defined is False (e.g. h⃗
+#: undefined) the point gets no highlight and cos β is any finite value.  The numba signature
+#: every registered cosine is compiled for (:data:`COSINE_TYPE` is its first-class function type,
+#: which the evaluator's compiled loop takes as an argument).
+COSINE_SIGNATURE = types.Tuple((types.float64, types.boolean))(types.float64, types.float64,
+                                                                 types.float64)
+COSINE_TYPE = types.FunctionType(COSINE_SIGNATURE)
+#: A compiled scalar cosine (a numba dispatcher), as :func:`r_dot_v` and :func:`n_dot_halfway`.
+Cosine = Any
+#: Scales a subnormal L − p (and its length) into the normal range: 2⁻¹⁰⁷⁴·2⁶⁰⁰ ≈ 10⁻¹⁴³.
+SUBNORMAL_SCALE = 2.0 ** 600
+
+
+# --- the terms ----------------------------------------------------------------------------------
+
+@njit(nogil=True, error_model="numpy")
+def cos_alpha(n_dot_l: float) -> float:
+    """cos α = max(0, n·l): Lambert's cosine law, zero behind the terminator."""
+    return max(n_dot_l, 0.0)
+
+
+@njit(nogil=True, error_model="numpy")
+def lobe_cutoff(shininess: float) -> float:
+    """2^(−1021/h): only cos β above it gives (cos β)^h >= 2^−1021, a normal float; 0 for h = 0."""
+    return 2.0 ** (-1021.0 / shininess) if shininess > 0.0 else 0.0
+
+
+@njit(nogil=True, error_model="numpy")
+def lobe(cos_beta: float, n_dot_l: float, shininess: float, cutoff: float) -> float:
+    """(cos β)^h = min(cos β, 1)^h where n·l > 0 and cos β > ``cutoff`` (:func:`lobe_cutoff` of h),
+    else 0.  The caller has already decided that cos β is defined.
+
+    Guards: n·l <= 0 gives 0 — the light is behind the surface, and a highlight must not leak
+    past the terminator, even though r·v can be positive there; cos β <= 0 gives 0 (never the
+    power of a negative number: (−0.5)^2.5 is NaN); cos β is clamped to <= 1, so rounding cannot
+    make the lobe exceed 1 (1.0000001^h is 1.1 at h = 10⁶); h = 0 gives 1 inside the lobe and 0
+    outside (never pow(0, 0) = 1); results that would be below 2^−1021 (large h) are exactly 0,
+    so pow() never takes libm's slow path for results that underflow.
+    """
+    if not (n_dot_l > 0.0 and cos_beta > cutoff):
+        return 0.0
+    return min(cos_beta, 1.0) ** shininess
+
+
+@njit(nogil=True, error_model="numpy")
+def schlick(ks: float, cos_alpha: float) -> float:
+    """Schlick's W(α) = k_s + (1 − k_s)(1 − cos α)^5, cos α clamped to [0, 1]."""
+    t = 1.0 - min(max(cos_alpha, 0.0), 1.0)
+    t2 = t * t
+    return ks + (1.0 - ks) * (t2 * t2 * t)
+
+
+@njit(nogil=True, error_model="numpy")
+def attenuation(d: float, c1: float, c2: float, c3: float) -> float:
+    """f_att = 1/(c1 + c2·d + c3·d²), evaluated as 1/(c1 + (c2 + c3·d)·d).
+
+    The denominator is floored at :data:`~explorer.core.lights.MIN_ATTENUATION_DENOMINATOR`
+    (10⁻¹²), so the factor stays finite (and <= 10¹²) for any coefficients and distance.
+    """
+    return 1.0 / max((d * c3 + c2) * d + c1, MIN_ATTENUATION_DENOMINATOR)
+
+
+# --- the vectors --------------------------------------------------------------------------------
+
+@njit(nogil=True, error_model="numpy")
+def length(x: float, y: float, z: float) -> float:
+    """|a| = √(x² + y² + z²) for any finite a: where |a| < 10⁻¹⁴⁵ (|a|² loses digits or vanishes)
+    or |a| > 10¹⁴⁵ (|a|² may overflow), a is divided by its largest component first."""
+    d = math.sqrt((x * x + y * y) + z * z)
+    if d > SHORT and d < LONG:
+        return d
+    big = max(abs(x), abs(y), abs(z))
+    if big == 0.0:
+        return 0.0
+    sx, sy, sz = x / big, y / big, z / big                # largest component ±1
+    return big * math.sqrt((sx * sx + sy * sy) + sz * sz)
+
+
+@njit(nogil=True, error_model="numpy")
+def unit(x: float, y: float, z: float) -> tuple[float, float, float, float]:
+    """(a/|a|, |a|); the zero vector has no direction and stays zero (a zero normal: n·l = 0).
+
+    A subnormal |a| is rounded to a multiple of 2⁻¹⁰⁷⁴, so a/|a| can be far from unit length
+    (a = (0, 5e-324, 5e-324) has |a| = 5e-324 and a/|a| = (0, 1, 1)): there a is divided by its
+    largest component first, whose length is a normal number in [1, √3].
+    """
+    d = length(x, y, z)
+    if d >= NORMAL_MIN or d == 0.0:
+        safe = max(d, SMALLEST)                         # 0/SMALLEST keeps the zero vector
+        return x / safe, y / safe, z / safe, d
+    big = max(abs(x), abs(y), abs(z))
+    sx, sy, sz = x / big, y / big, z / big
+    s = math.sqrt((sx * sx + sy * sy) + sz * sz)
+    return sx / s, sy / s, sz / s, d
+
+
+@njit(nogil=True, error_model="numpy")
+def towards_light(lx: float, ly: float, lz: float, px: float, py: float,
+                  pz: float) -> tuple[float, float, float, float, float]:
+    """(L − p, d, 1/d) of a point light at L seen from p, such that l = (L − p)·(1/d).
+
+    d = 0 (the light exactly at the point): l is undefined; L − p = 0 and 1/d is returned as 0,
+    so l = 0 and the light contributes nothing there.  0 < d < 2⁻¹⁰²² (subnormal): 1/d would
+    overflow, and d itself carries few digits (it is rounded to a multiple of 2⁻¹⁰⁷⁴), so L − p is
+    scaled by 2⁶⁰⁰ (exactly) and l is formed from the scaled vector and its own length — the light
+    is there, at full strength, in its exact direction; d (for f_att) stays the distance.
+    """
+    tx, ty, tz = lx - px, ly - py, lz - pz
+    d = length(tx, ty, tz)
+    if d == 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    if d < NORMAL_MIN:
+        s = SUBNORMAL_SCALE
+        tx, ty, tz = tx * s, ty * s, tz * s
+        return tx, ty, tz, d, 1.0 / length(tx, ty, tz)
+    return tx, ty, tz, d, 1.0 / d
+
+
+@njit(nogil=True, error_model="numpy")
+def towards_viewer(ex: float, ey: float, ez: float, px: float, py: float,
+                   pz: float) -> tuple[float, float, float, bool]:
+    """(v, defined): v = (E − p)/|E − p| for a local viewer at E; with the eye exactly at the
+    point v is undefined (defined = False, v = 0) and the point gets no E_s."""
+    vx, vy, vz, v_len = unit(ex - px, ey - py, ez - pz)
+    return vx, vy, vz, v_len > 0.0
+
+
+@njit(nogil=True, error_model="numpy")
+def dot(ax: float, ay: float, az: float, bx: float, by: float, bz: float) -> float:
+    """a·b = (a_x·b_x + a_y·b_y) + a_z·b_z (in this order, everywhere)."""
+    return (ax * bx + ay * by) + az * bz
+
+
+# --- the formulas as numpy ufuncs -------------------------------------------------------------
+
+# The scalar formulas above as numpy ufuncs (float64 loops only: float32 input is widened); the
+# public functions of :mod:`explorer.core.shading` are these, with their arguments.
+
+@vectorize(["float64(float64)"])
+def cos_alpha_ufunc(n_dot_l: float) -> float:
+    return cos_alpha(n_dot_l)
+
+
+@vectorize(["float64(float64, float64, float64, float64)"])
+def lobe_ufunc(cos_beta: float, n_dot_l: float, shininess: float, cutoff: float) -> float:
+    return lobe(cos_beta, n_dot_l, shininess, cutoff)
+
+
+@vectorize(["float64(float64, float64)"])
+def schlick_ufunc(ks: float, cos_alpha: float) -> float:
+    return schlick(ks, cos_alpha)
+
+
+@vectorize(["float64(float64, float64, float64, float64)"])
+def attenuation_ufunc(d: float, c1: float, c2: float, c3: float) -> float:
+    return attenuation(d, c1, c2, c3)
+
+
+# --- the loop over points -------------------------------------------------------------------
+
+#: The columns of a light table (:func:`explorer.core.evaluate.light_table`): a point light (1)
+#: or a directional one (0); its position L or its constant unit l; c1, c2, c3; whether f_att is
+#: computed per point (1/0); whether the light has a diffuse and a specular term (1/0); whether h⃗
+#: is constant (1/0), and that h⃗.
+POINT, WHERE, COEFFICIENTS, DISTANCE, DIFFUSE, SPECULAR, HALFWAY_CONSTANT, HALFWAY = (
+    0, 1, 4, 7, 8, 9, 10, 11)
+LIGHT_COLUMNS = 14
+
+
+#: The columns of a plan's ``spec`` for :func:`light_weights`: h, Fresnel's W(α) (1/0), the
+#: BRDF·cos form (1/0).
+SHININESS, FRESNEL, BRDF_COS = 0, 1, 2
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def light_geometry(lights: np.ndarray, k: int, px: float, py: float, pz: float, nx: float,
+                   ny: float, nz: float, vx: float, vy: float,
+                   vz: float) -> tuple[float, float, float, bool]:
+    """(n·l, l·v, f_att, here) of light k at point p with unit n and v; here = False where the
+    light is at the point (d = 0: l is undefined, the light adds nothing)."""
+    if lights[k, POINT] != 0.0:
+        lx, ly, lz, d, inv_d = towards_light(lights[k, WHERE], lights[k, WHERE + 1],
+                                             lights[k, WHERE + 2], px, py, pz)
+        f_att = attenuation(d, lights[k, COEFFICIENTS], lights[k, COEFFICIENTS + 1],
+                            lights[k, COEFFICIENTS + 2]) if lights[k, DISTANCE] != 0.0 else 1.0
+        return (dot(nx, ny, nz, lx, ly, lz) * inv_d, dot(vx, vy, vz, lx, ly, lz) * inv_d, f_att,
+                inv_d != 0.0)
+    lx, ly, lz = lights[k, WHERE], lights[k, WHERE + 1], lights[k, WHERE + 2]   # l constant
+    return dot(nx, ny, nz, lx, ly, lz), dot(vx, vy, vz, lx, ly, lz), 1.0, True
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def light_terms(lights: np.ndarray, k: int, nx: float, ny: float, nz: float, n_dot_l: float,
+                n_dot_v: float, l_dot_v: float, f_att: float, v_defined: bool, spec: np.ndarray,
+                cutoff: float, ks: float, cosine: Cosine) -> tuple[float, float]:
+    """(cos α·f_att, lobe·(W(α))·(cos α)·f_att) of light k for one plan (``spec``, ``cosine``).
+
+    The guards, each of :mod:`explorer.core.shading`: n·l <= 0 (behind the terminator, or a zero
+    normal) gives no E_d and no E_s; where cos β is undefined (h⃗ for l = −v) or v is (the eye at
+    the point) there is no E_s.  With Fresnel and the BRDF·cos form, E_d is weighted by 1 − W(α)
+    (reflected, not scattered below the surface).
+    """
+    fresnel, brdf_cos = spec[FRESNEL] != 0.0, spec[BRDF_COS] != 0.0
+    cos_a = cos_alpha(n_dot_l)
+    e_d = cos_a
+    if brdf_cos and fresnel:
+        e_d *= 1.0 - schlick(ks, n_dot_l)
+    e_d *= f_att
+    if lights[k, SPECULAR] == 0.0:
+        return e_d, 0.0
+    if lights[k, HALFWAY_CONSTANT] != 0.0:                    # Blinn 1977: n·h⃗, h⃗ once per light
+        c = dot(nx, ny, nz, lights[k, HALFWAY], lights[k, HALFWAY + 1], lights[k, HALFWAY + 2])
+    else:
+        c, defined = cosine(n_dot_l, n_dot_v, l_dot_v)
+        if not (defined and v_defined):
+            return e_d, 0.0
+    e_s = lobe(c, n_dot_l, spec[SHININESS], cutoff)          # 0 behind the surface (n·l <= 0)
+    if fresnel:
+        e_s *= schlick(ks, n_dot_l)                           # W(α), cos α = n·l
+    if brdf_cos:
+        e_s *= cos_a                                          # the BRDF·cos form: × cos α
+    return e_d, e_s * f_att
+
+
+_COLUMN, _TABLE = types.float64[:], types.float64[:, :]
+_PLAN = (_TABLE, _COLUMN, COSINE_TYPE, _TABLE)               # lights, spec, cosine, out
+
+
+@njit(types.void(*[_COLUMN] * 6, _COLUMN, types.boolean, types.float64, *_PLAN, *_PLAN,
+                 types.boolean), nogil=True, error_model="numpy")
+def light_weights(px: np.ndarray, py: np.ndarray, pz: np.ndarray, nx: np.ndarray, ny: np.ndarray,
+                  nz: np.ndarray, viewer: np.ndarray, local: bool, ks: float,
+                  lights_a: np.ndarray, spec_a: np.ndarray, cosine_a: Cosine, out_a: np.ndarray,
+                  lights_b: np.ndarray, spec_b: np.ndarray, cosine_b: Cosine, out_b: np.ndarray,
+                  two: bool) -> None:
+    """The weights of every light's terms at every point for plan a (and plan b if ``two``),
+    compiled, the GIL released: per light of :func:`light_table`, a row of ``out`` with
+    cos α·f_att for its E_d and one with lobe·(W(α))·(cos α)·f_att for its E_s.  The points are
+    columns p and (not unit) n; the plans share everything but their ``spec``, cosine and h⃗.
+
+    Per point n is normalised (a zero normal stays zero: ambient only) and v = (E − p)/|E − p|
+    found (a local viewer at ``viewer``) or taken (``viewer`` is the unit v of one at infinity).
+    Per light only scalar products are formed, once for both plans — with unit n, l, v:
+
+    - l = (L − p)/d, so n·l = n·(L − p)·(1/d) and l·v = (L − p)·v·(1/d) (l is never normalised);
+    - cos β from n·l, n·v and l·v by the model's scalar ``cosine`` (r·v = 2(n·l)(n·v) − l·v,
+      n·h⃗ = (n·l + n·v)/√(2 + 2 l·v): r and h⃗ are never formed), or n·h⃗ with a constant h⃗.
+    """
+    cut_a, cut_b = lobe_cutoff(spec_a[SHININESS]), lobe_cutoff(spec_b[SHININESS])
+    for i in range(px.size):
+        x, y, z = px[i], py[i], pz[i]
+        ux, uy, uz, _ = unit(nx[i], ny[i], nz[i])
+        if local:
+            vx, vy, vz, v_defined = towards_viewer(viewer[0], viewer[1], viewer[2], x, y, z)
+        else:
+            vx, vy, vz, v_defined = viewer[0], viewer[1], viewer[2], True
+        n_dot_v = dot(ux, uy, uz, vx, vy, vz)
+        row = 0
+        for k in range(lights_a.shape[0]):
+            n_dot_l, l_dot_v, f_att, here = light_geometry(lights_a, k, x, y, z, ux, uy, uz,
+                                                           vx, vy, vz)
+            d_a = s_a = d_b = s_b = 0.0                       # d = 0: this light adds nothing
+            if here:
+                d_a, s_a = light_terms(lights_a, k, ux, uy, uz, n_dot_l, n_dot_v, l_dot_v, f_att,
+                                       v_defined, spec_a, cut_a, ks, cosine_a)
+                if two:
+                    d_b, s_b = light_terms(lights_b, k, ux, uy, uz, n_dot_l, n_dot_v, l_dot_v,
+                                           f_att, v_defined, spec_b, cut_b, ks, cosine_b)
+            if lights_a[k, DIFFUSE] != 0.0:
+                out_a[row, i] = d_a
+                if two:
+                    out_b[row, i] = d_b
+                row += 1
+            if lights_a[k, SPECULAR] != 0.0:
+                out_a[row, i] = s_a
+                if two:
+                    out_b[row, i] = s_b
+                row += 1
