@@ -1,5 +1,6 @@
-"""``import explorer`` must give the numpy core without loading VTK, PyVista or trame; the
-renderer's compiled loops must load even where numba cannot keep a cache."""
+"""``import explorer`` must give the core without loading VTK, PyVista or trame (numba it does
+load: the core's per-point lighting is compiled, issue "Instant sliders"); the compiled loops —
+the core's and the renderer's — must load even where numba cannot keep a cache."""
 
 import os
 import shutil
@@ -12,7 +13,7 @@ import explorer
 
 def test_core_import_needs_no_gl_or_web():
     code = ("import sys, explorer as ex; ex.shade; "
-            "bad = [m for m in ('vtk', 'pyvista', 'trame', 'matplotlib', 'numba') if m in sys.modules]; "
+            "bad = [m for m in ('vtk', 'pyvista', 'trame', 'matplotlib') if m in sys.modules]; "
             "print(bad); sys.exit(1 if bad else 0)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -25,11 +26,14 @@ def test_compiled_loops_work_without_a_writable_cache(tmp_path):
     shutil.copytree(Path(explorer.__file__).parent, package,
                     ignore=shutil.ignore_patterns("__pycache__", "study", "web", "scenes"))
     (package / "__pycache__").write_text("not a directory: no cache next to the source")
-    code = ("import numpy as np, explorer.renderer.kernels as k; "
-            "print(k.coverage(np.array([-1, 0, 2, 2], np.int32), 3)[0].tolist())")
+    code = ("import numpy as np, explorer as ex, explorer.renderer.kernels as k; "
+            "print(k.coverage(np.array([-1, 0, 2, 2], np.int32), 3)[0].tolist()); "
+            "print(ex.shade(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]), "
+            "ex.Material(color=(1, 1, 1), ka=0.0, kd=0.5, ks=0.0), "
+            "[ex.DirectionalLight(direction=(0, 0, -1))], view_direction=(0, 0, -1)).tolist())")
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env.update(HOME=os.devnull, PYTHONPATH=str(tmp_path))
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
                           cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.strip() == "[1, 2, 3]"
+    assert proc.stdout.split("\n")[:2] == ["[1, 2, 3]", "[[0.5, 0.5, 0.5]]"]   # E_d = k_d·cos 0

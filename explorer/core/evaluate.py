@@ -160,7 +160,8 @@ def _pair_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Colum
     viewer = np.array(p.eye if p.viewer == "local" else p.view_vector, dtype=np.float64)
     a = _plan_arguments(plans[0], out[0])
     b = _plan_arguments(plans[-1], out[-1])
-    light_weights(*position, *normal, viewer, p.viewer == "local", float(p.material.ks), *a, *b,
+    columns = [np.ascontiguousarray(c, dtype=np.float64) for c in (*position, *normal)]
+    light_weights(*columns, viewer, p.viewer == "local", float(p.material.ks), *a, *b,
                   len(plans) == 2)
 
 

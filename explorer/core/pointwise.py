@@ -213,107 +213,160 @@ LIGHT_COLUMNS = 14
 SHININESS, FRESNEL, BRDF_COS = 0, 1, 2
 
 
-@njit(nogil=True, error_model="numpy", inline="always")
-def light_geometry(lights: np.ndarray, k: int, px: float, py: float, pz: float, nx: float,
-                   ny: float, nz: float, vx: float, vy: float,
-                   vz: float) -> tuple[float, float, float, bool]:
-    """(n·l, l·v, f_att, here) of light k at point p with unit n and v; here = False where the
-    light is at the point (d = 0: l is undefined, the light adds nothing)."""
-    if lights[k, POINT] != 0.0:
-        lx, ly, lz, d, inv_d = towards_light(lights[k, WHERE], lights[k, WHERE + 1],
-                                             lights[k, WHERE + 2], px, py, pz)
-        f_att = attenuation(d, lights[k, COEFFICIENTS], lights[k, COEFFICIENTS + 1],
-                            lights[k, COEFFICIENTS + 2]) if lights[k, DISTANCE] != 0.0 else 1.0
-        return (dot(nx, ny, nz, lx, ly, lz) * inv_d, dot(vx, vy, vz, lx, ly, lz) * inv_d, f_att,
-                inv_d != 0.0)
-    lx, ly, lz = lights[k, WHERE], lights[k, WHERE + 1], lights[k, WHERE + 2]   # l constant
-    return dot(nx, ny, nz, lx, ly, lz), dot(vx, vy, vz, lx, ly, lz), 1.0, True
+# Each pass below is a simple loop over the points, so LLVM vectorises the common case (AVX2: four
+# points per instruction); the rare points — lengths outside (SHORT, LONG): zero, tiny or huge —
+# are then redone one by one by :func:`unit` and :func:`towards_light`, with every guard.
+_PASS = {"nogil": True, "error_model": "numpy"}
 
 
-@njit(nogil=True, error_model="numpy", inline="always")
-def light_terms(lights: np.ndarray, k: int, nx: float, ny: float, nz: float, n_dot_l: float,
-                n_dot_v: float, l_dot_v: float, f_att: float, v_defined: bool, spec: np.ndarray,
-                cutoff: float, ks: float, cosine: Cosine) -> tuple[float, float]:
-    """(cos α·f_att, lobe·(W(α))·(cos α)·f_att) of light k for one plan (``spec``, ``cosine``).
-
-    The guards, each of :mod:`explorer.core.shading`: n·l <= 0 (behind the terminator, or a zero
-    normal) gives no E_d and no E_s; where cos β is undefined (h⃗ for l = −v) or v is (the eye at
-    the point) there is no E_s.  With Fresnel and the BRDF·cos form, E_d is weighted by 1 − W(α)
-    (reflected, not scattered below the surface).
-    """
-    fresnel, brdf_cos = spec[FRESNEL] != 0.0, spec[BRDF_COS] != 0.0
-    cos_a = cos_alpha(n_dot_l)
-    e_d = cos_a
-    if brdf_cos and fresnel:
-        e_d *= 1.0 - schlick(ks, n_dot_l)
-    e_d *= f_att
-    if lights[k, SPECULAR] == 0.0:
-        return e_d, 0.0
-    if lights[k, HALFWAY_CONSTANT] != 0.0:                    # Blinn 1977: n·h⃗, h⃗ once per light
-        c = dot(nx, ny, nz, lights[k, HALFWAY], lights[k, HALFWAY + 1], lights[k, HALFWAY + 2])
-    else:
-        c, defined = cosine(n_dot_l, n_dot_v, l_dot_v)
-        if not (defined and v_defined):
-            return e_d, 0.0
-    e_s = lobe(c, n_dot_l, spec[SHININESS], cutoff)          # 0 behind the surface (n·l <= 0)
-    if fresnel:
-        e_s *= schlick(ks, n_dot_l)                           # W(α), cos α = n·l
-    if brdf_cos:
-        e_s *= cos_a                                          # the BRDF·cos form: × cos α
-    return e_d, e_s * f_att
+@njit(**_PASS)
+def _units(x: np.ndarray, y: np.ndarray, z: np.ndarray, ox: np.ndarray, oy: np.ndarray,
+           oz: np.ndarray, length_out: np.ndarray) -> None:
+    """a/|a| into o and |a| into ``length_out`` per point, as :func:`unit` gives them."""
+    rare = False
+    for i in range(x.size):
+        d = math.sqrt((x[i] * x[i] + y[i] * y[i]) + z[i] * z[i])
+        ox[i], oy[i], oz[i], length_out[i] = x[i] / d, y[i] / d, z[i] / d, d
+        rare |= not ((d > SHORT) & (d < LONG))
+    if rare:
+        for i in range(x.size):
+            if not ((length_out[i] > SHORT) & (length_out[i] < LONG)):
+                ox[i], oy[i], oz[i], length_out[i] = unit(x[i], y[i], z[i])
 
 
-_COLUMN, _TABLE = types.float64[:], types.float64[:, :]
+@njit(**_PASS)
+def _point_light(lights: np.ndarray, k: int, p: tuple, n: tuple, v: tuple, d: np.ndarray,
+                 n_dot_l: np.ndarray, l_dot_v: np.ndarray, f_att: np.ndarray) -> None:
+    """n·l, l·v, f_att and d of point light k per point: L − p and 1/d by :func:`towards_light`
+    (d = 0 gives 1/d = 0, so n·l = 0: the light adds nothing there), n·l = n·(L − p)·(1/d)."""
+    (px, py, pz), (nx, ny, nz), (vx, vy, vz) = p, n, v
+    lx, ly, lz = lights[k, WHERE], lights[k, WHERE + 1], lights[k, WHERE + 2]
+    c1, c2, c3 = lights[k, COEFFICIENTS], lights[k, COEFFICIENTS + 1], lights[k, COEFFICIENTS + 2]
+    distance = lights[k, DISTANCE] != 0.0
+    rare = False
+    for i in range(px.size):
+        tx, ty, tz = lx - px[i], ly - py[i], lz - pz[i]
+        d[i] = math.sqrt((tx * tx + ty * ty) + tz * tz)
+        inv_d = 1.0 / d[i]
+        n_dot_l[i] = dot(nx[i], ny[i], nz[i], tx, ty, tz) * inv_d
+        l_dot_v[i] = dot(vx[i], vy[i], vz[i], tx, ty, tz) * inv_d
+        f_att[i] = attenuation(d[i], c1, c2, c3) if distance else 1.0
+        rare |= not ((d[i] > SHORT) & (d[i] < LONG))
+    if rare:
+        for i in range(px.size):
+            if not ((d[i] > SHORT) & (d[i] < LONG)):
+                tx, ty, tz, d[i], inv_d = towards_light(lx, ly, lz, px[i], py[i], pz[i])
+                n_dot_l[i] = dot(nx[i], ny[i], nz[i], tx, ty, tz) * inv_d
+                l_dot_v[i] = dot(vx[i], vy[i], vz[i], tx, ty, tz) * inv_d
+                f_att[i] = attenuation(d[i], c1, c2, c3) if distance else 1.0
+
+
+@njit(**_PASS)
+def _directional_light(lights: np.ndarray, k: int, n: tuple, v: tuple, n_dot_l: np.ndarray,
+                       l_dot_v: np.ndarray, f_att: np.ndarray) -> None:
+    """n·l and l·v of directional light k per point (l constant; no f_att at infinity)."""
+    (nx, ny, nz), (vx, vy, vz) = n, v
+    lx, ly, lz = lights[k, WHERE], lights[k, WHERE + 1], lights[k, WHERE + 2]
+    for i in range(nx.size):
+        n_dot_l[i] = dot(nx[i], ny[i], nz[i], lx, ly, lz)
+        l_dot_v[i] = dot(vx[i], vy[i], vz[i], lx, ly, lz)
+        f_att[i] = 1.0
+
+
+@njit(**_PASS)
+def _diffuse_row(n_dot_l: np.ndarray, f_att: np.ndarray, spec: np.ndarray, ks: float,
+                 out: np.ndarray) -> None:
+    """E_d's weight cos α·f_att per point; with Fresnel and the BRDF·cos form × (1 − W(α)): the
+    light W(α) reflects at the surface is not scattered below it."""
+    reflected = spec[FRESNEL] != 0.0 and spec[BRDF_COS] != 0.0
+    for i in range(n_dot_l.size):
+        e_d = cos_alpha(n_dot_l[i])
+        if reflected:
+            e_d *= 1.0 - schlick(ks, n_dot_l[i])
+        out[i] = e_d * f_att[i]
+
+
+@njit(**_PASS)
+def _specular_row(lights: np.ndarray, k: int, n: tuple, n_dot_l: np.ndarray, n_dot_v: np.ndarray,
+                  l_dot_v: np.ndarray, f_att: np.ndarray, v_len: np.ndarray, spec: np.ndarray,
+                  ks: float, cosine: Cosine, out: np.ndarray) -> None:
+    """E_s's weight lobe·(W(α))·(cos α)·f_att per point.  cos β by the model's ``cosine`` from
+    n·l, n·v and l·v (r·v = 2(n·l)(n·v) − l·v, n·h⃗ = (n·l + n·v)/√(2 + 2 l·v): r and h⃗ are never
+    formed), or n·h⃗ with the light's constant h⃗ (Blinn 1977).  No E_s where cos β is undefined
+    (h⃗ for l = −v) or v is (the eye at the point, |E − p| = 0); :func:`lobe` gives none behind
+    the surface (n·l <= 0)."""
+    nx, ny, nz = n
+    shininess, fresnel, brdf_cos = spec[SHININESS], spec[FRESNEL] != 0.0, spec[BRDF_COS] != 0.0
+    cutoff = lobe_cutoff(shininess)
+    constant = lights[k, HALFWAY_CONSTANT] != 0.0
+    hx, hy, hz = lights[k, HALFWAY], lights[k, HALFWAY + 1], lights[k, HALFWAY + 2]
+    for i in range(n_dot_l.size):
+        if constant:
+            c, defined = dot(nx[i], ny[i], nz[i], hx, hy, hz), True
+        else:
+            c, defined = cosine(n_dot_l[i], n_dot_v[i], l_dot_v[i])
+        if not (defined and v_len[i] > 0.0):
+            out[i] = 0.0
+            continue
+        e_s = lobe(c, n_dot_l[i], shininess, cutoff)
+        if fresnel:
+            e_s *= schlick(ks, n_dot_l[i])                    # W(α), cos α = n·l
+        if brdf_cos:
+            e_s *= cos_alpha(n_dot_l[i])                      # the BRDF·cos form: × cos α
+        out[i] = e_s * f_att[i]
+
+
+_COLUMN, _TABLE = types.float64[::1], types.float64[:, :]
 _PLAN = (_TABLE, _COLUMN, COSINE_TYPE, _TABLE)               # lights, spec, cosine, out
 
 
 @njit(types.void(*[_COLUMN] * 6, _COLUMN, types.boolean, types.float64, *_PLAN, *_PLAN,
-                 types.boolean), nogil=True, error_model="numpy")
+                 types.boolean), **_PASS)
 def light_weights(px: np.ndarray, py: np.ndarray, pz: np.ndarray, nx: np.ndarray, ny: np.ndarray,
                   nz: np.ndarray, viewer: np.ndarray, local: bool, ks: float,
                   lights_a: np.ndarray, spec_a: np.ndarray, cosine_a: Cosine, out_a: np.ndarray,
                   lights_b: np.ndarray, spec_b: np.ndarray, cosine_b: Cosine, out_b: np.ndarray,
                   two: bool) -> None:
     """The weights of every light's terms at every point for plan a (and plan b if ``two``),
-    compiled, the GIL released: per light of :func:`light_table`, a row of ``out`` with
-    cos α·f_att for its E_d and one with lobe·(W(α))·(cos α)·f_att for its E_s.  The points are
-    columns p and (not unit) n; the plans share everything but their ``spec``, cosine and h⃗.
+    compiled, the GIL released: per light of a light table, a row of ``out`` with cos α·f_att for
+    its E_d and one with lobe·(W(α))·(cos α)·f_att for its E_s.  The points are contiguous
+    columns p and (not unit) n; the plans share all but their ``spec``, cosine and h⃗.
 
-    Per point n is normalised (a zero normal stays zero: ambient only) and v = (E − p)/|E − p|
-    found (a local viewer at ``viewer``) or taken (``viewer`` is the unit v of one at infinity).
-    Per light only scalar products are formed, once for both plans — with unit n, l, v:
-
-    - l = (L − p)/d, so n·l = n·(L − p)·(1/d) and l·v = (L − p)·v·(1/d) (l is never normalised);
-    - cos β from n·l, n·v and l·v by the model's scalar ``cosine`` (r·v = 2(n·l)(n·v) − l·v,
-      n·h⃗ = (n·l + n·v)/√(2 + 2 l·v): r and h⃗ are never formed), or n·h⃗ with a constant h⃗.
+    n is normalised (a zero normal stays zero: ambient only) and v = (E − p)/|E − p| found (a
+    local viewer at ``viewer``) or taken (``viewer`` is the unit v of one at infinity); per light,
+    n·l, l·v and f_att once for both plans (l = (L − p)/d is never formed).
     """
-    cut_a, cut_b = lobe_cutoff(spec_a[SHININESS]), lobe_cutoff(spec_b[SHININESS])
-    for i in range(px.size):
-        x, y, z = px[i], py[i], pz[i]
-        ux, uy, uz, _ = unit(nx[i], ny[i], nz[i])
-        if local:
-            vx, vy, vz, v_defined = towards_viewer(viewer[0], viewer[1], viewer[2], x, y, z)
+    m = px.size
+    n = (np.empty(m), np.empty(m), np.empty(m))
+    v = (np.empty(m), np.empty(m), np.empty(m))
+    n_len, v_len = np.empty(m), np.ones(m)
+    _units(nx, ny, nz, n[0], n[1], n[2], n_len)
+    if local:
+        ex, ey, ez = viewer[0] - px, viewer[1] - py, viewer[2] - pz
+        _units(ex, ey, ez, v[0], v[1], v[2], v_len)
+    else:
+        v[0][:], v[1][:], v[2][:] = viewer[0], viewer[1], viewer[2]
+    n_dot_v = np.empty(m)
+    for i in range(m):
+        n_dot_v[i] = dot(n[0][i], n[1][i], n[2][i], v[0][i], v[1][i], v[2][i])
+    n_dot_l, l_dot_v, f_att, d, row = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    r = 0
+    for k in range(lights_a.shape[0]):
+        if lights_a[k, POINT] != 0.0:
+            _point_light(lights_a, k, (px, py, pz), n, v, d, n_dot_l, l_dot_v, f_att)
         else:
-            vx, vy, vz, v_defined = viewer[0], viewer[1], viewer[2], True
-        n_dot_v = dot(ux, uy, uz, vx, vy, vz)
-        row = 0
-        for k in range(lights_a.shape[0]):
-            n_dot_l, l_dot_v, f_att, here = light_geometry(lights_a, k, x, y, z, ux, uy, uz,
-                                                           vx, vy, vz)
-            d_a = s_a = d_b = s_b = 0.0                       # d = 0: this light adds nothing
-            if here:
-                d_a, s_a = light_terms(lights_a, k, ux, uy, uz, n_dot_l, n_dot_v, l_dot_v, f_att,
-                                       v_defined, spec_a, cut_a, ks, cosine_a)
-                if two:
-                    d_b, s_b = light_terms(lights_b, k, ux, uy, uz, n_dot_l, n_dot_v, l_dot_v,
-                                           f_att, v_defined, spec_b, cut_b, ks, cosine_b)
-            if lights_a[k, DIFFUSE] != 0.0:
-                out_a[row, i] = d_a
-                if two:
-                    out_b[row, i] = d_b
-                row += 1
-            if lights_a[k, SPECULAR] != 0.0:
-                out_a[row, i] = s_a
-                if two:
-                    out_b[row, i] = s_b
-                row += 1
+            _directional_light(lights_a, k, n, v, n_dot_l, l_dot_v, f_att)
+        if lights_a[k, DIFFUSE] != 0.0:
+            _diffuse_row(n_dot_l, f_att, spec_a, ks, out_a[r])
+            if two:
+                _diffuse_row(n_dot_l, f_att, spec_b, ks, out_b[r])
+            r += 1
+        if lights_a[k, SPECULAR] != 0.0:
+            _specular_row(lights_a, k, n, n_dot_l, n_dot_v, l_dot_v, f_att, v_len, spec_a, ks,
+                          cosine_a, row)
+            out_a[r] = row
+            if two:
+                _specular_row(lights_b, k, n, n_dot_l, n_dot_v, l_dot_v, f_att, v_len, spec_b, ks,
+                              cosine_b, row)
+                out_b[r] = row
+            r += 1
