@@ -9,10 +9,11 @@ point and normal from perspective-correct barycentric weights, and lights it wit
 E = E_a + Σ_i (E_d,i + E_s,i)·f_att,i (Phong or Blinn-Phong; point lights with
 f_att = 1/(c1 + c2·d + c3·d²), directional lights; a local viewer or one at infinity).
 
-**The lighting here is the benchmark's own scalar loop** (:func:`_light`), written only so that the
-real renderer has something compiled to be measured against.  The product's formulas, with their
-guards and documentation, live in :mod:`explorer.core` (:mod:`explorer.core.shading`,
-:mod:`explorer.core.evaluate`); nothing in the package imports this module.  It covers what the
+**The lighting here is a plain per-pixel loop** (:func:`_light`), written so that the real
+renderer has something compiled to be measured against; the formulas it calls are the core's own
+compiled scalar definitions (:mod:`explorer.core.pointwise`, the cosines of
+:mod:`explorer.core.models`), so the package has one copy of the maths.  Nothing in the package
+imports this module.  It covers what the
 benchmark scene needs — no Fresnel W(α), no normalised lobe, no BRDF·cos form (such scenes are
 refused) — and clips nothing: a triangle with a corner behind the eye is skipped (the benchmark's
 cameras are outside the mesh).  Pixel centres are covered inclusively (a shared edge may be drawn
@@ -39,8 +40,19 @@ import numpy as np
 import explorer as ex
 from explorer.benchmarks.render import orbit, scene
 from explorer.benchmarks.shade import machine
-from explorer.core.lights import MIN_ATTENUATION_DENOMINATOR, DirectionalLight
-from explorer.renderer.kernels import njit
+from explorer.core.jit import njit
+from explorer.core.lights import DirectionalLight
+from explorer.core.models import n_dot_halfway, r_dot_v
+from explorer.core.pointwise import (
+    attenuation,
+    cos_alpha,
+    dot,
+    lobe,
+    lobe_cutoff,
+    towards_light,
+    towards_viewer,
+    unit,
+)
 from explorer.renderer.meshes import build_mesh
 from explorer.renderer.raster import camera_matrices
 from explorer.renderer.reconstruct import triangle_table
@@ -48,8 +60,6 @@ from explorer.renderer.render import Renderer
 
 #: The goal of issue 15: the renderer's per-pixel frame at most this many times the reference's.
 GOAL_RATIO = 1.5
-#: |l + v|² at or below this: h⃗ undefined, no Blinn highlight (the core's threshold).
-MIN_HALFWAY_LENGTH2 = 1.0e-12
 #: Columns of the light table: kind (0 point, 1 directional), position or unit l, c1, c2, c3,
 #: I·C_d·k_d (3), I·C_s·k_s (3).
 LIGHT_COLUMNS = 13
@@ -175,39 +185,28 @@ def rasterise(corners: np.ndarray, screen: np.ndarray, cull: int, width: int, he
                         ids[p] = t
 
 
-@njit(nogil=True, inline="always", error_model="numpy")
+# The lighting calls the core's compiled scalar formulas; compiled without a cache, because numba's
+# cache would not notice when those (in another module) change (see explorer.core.jit).
+
+@njit(nogil=True, inline="always", error_model="numpy", cache=False)
 def _light(px: float, py: float, pz: float, nx: float, ny: float, nz: float, vx: float, vy: float,
-           vz: float, has_v: bool, lights: np.ndarray, k: int, shininess: float,
-           blinn: bool) -> tuple[float, float]:
-    """The benchmark's own evaluation of light k at one point (unit n, unit v): its diffuse weight
-    cos α·f_att and specular weight (cos β)^h·f_att.  Not the product's lighting (see the module)."""
-    lx, ly, lz = lights[k, 1], lights[k, 2], lights[k, 3]
-    f_att = 1.0
-    if lights[k, 0] == 0.0:                            # point light: l = (L − p)/d
-        lx, ly, lz = lx - px, ly - py, lz - pz
-        d = np.sqrt(lx * lx + ly * ly + lz * lz)
-        if d == 0.0:
-            return 0.0, 0.0
-        inv_d = 1.0 / d
-        lx, ly, lz = lx * inv_d, ly * inv_d, lz * inv_d
-        den = lights[k, 4] + (lights[k, 5] + lights[k, 6] * d) * d
-        f_att = 1.0 / max(den, MIN_ATTENUATION_DENOMINATOR)
-    n_dot_l = nx * lx + ny * ly + nz * lz
-    if n_dot_l <= 0.0:                                 # behind the terminator: no E_d, no E_s
-        return 0.0, 0.0
-    if not has_v:
-        return n_dot_l * f_att, 0.0
-    n_dot_v = nx * vx + ny * vy + nz * vz
-    l_dot_v = lx * vx + ly * vy + lz * vz
-    if blinn:                                          # n·h⃗ = (n·l + n·v)/|l + v|
-        s = 2.0 + 2.0 * l_dot_v
-        cos_beta = (n_dot_l + n_dot_v) / np.sqrt(s) if s > MIN_HALFWAY_LENGTH2 else -1.0
-    else:                                              # r·v = 2(n·l)(n·v) − l·v
-        cos_beta = 2.0 * n_dot_l * n_dot_v - l_dot_v
-    lobe = 0.0
-    if cos_beta > 0.0:
-        lobe = 1.0 if shininess == 0.0 else min(cos_beta, 1.0) ** shininess
-    return n_dot_l * f_att, lobe * f_att
+           vz: float, has_v: bool, n_dot_v: float, lights: np.ndarray, k: int, shininess: float,
+           cutoff: float, blinn: bool) -> tuple[float, float]:
+    """Light k at one point (unit n, unit v): its diffuse weight cos α·f_att and specular weight
+    (cos β)^h·f_att, by the core's own formulas and guards (:mod:`explorer.core.pointwise`, the
+    registry's cosines of :mod:`explorer.core.models`)."""
+    if lights[k, 0] == 0.0:                            # point light: L − p and 1/d, guarded
+        lx, ly, lz, d, inv_d = towards_light(lights[k, 1], lights[k, 2], lights[k, 3], px, py, pz)
+        f_att = attenuation(d, lights[k, 4], lights[k, 5], lights[k, 6])
+    else:
+        lx, ly, lz, inv_d, f_att = lights[k, 1], lights[k, 2], lights[k, 3], 1.0, 1.0
+    n_dot_l = dot(nx, ny, nz, lx, ly, lz) * inv_d
+    e_d = cos_alpha(n_dot_l) * f_att
+    if not has_v:                                      # the eye at the point: no E_s
+        return e_d, 0.0
+    l_dot_v = dot(vx, vy, vz, lx, ly, lz) * inv_d
+    c, defined = n_dot_halfway(n_dot_l, n_dot_v, l_dot_v) if blinn else r_dot_v(n_dot_l, n_dot_v, l_dot_v)
+    return e_d, (lobe(c, n_dot_l, shininess, cutoff) * f_att if defined else 0.0)
 
 
 @njit(nogil=True, inline="always", error_model="numpy")
@@ -232,7 +231,7 @@ def _surface(px: float, py: float, t: int, corners: np.ndarray, screen: np.ndarr
             q0 * normals[a, 2] + q1 * normals[b, 2] + q2 * normals[c, 2])
 
 
-@njit(nogil=True, error_model="numpy")
+@njit(nogil=True, error_model="numpy", cache=False)
 def shade(ids: np.ndarray, width: int, height: int, corners: np.ndarray, screen: np.ndarray,
           points: np.ndarray, normals: np.ndarray, ray: np.ndarray, parallel: bool,
           lights: np.ndarray, ambient: np.ndarray, shininess: float, blinn: bool, local: bool,
@@ -242,6 +241,7 @@ def shade(ids: np.ndarray, width: int, height: int, corners: np.ndarray, screen:
     ``ray``: the eye (perspective: d = p − eye) or the direction of projection (parallel).  One
     loop body on purpose: split into a per-pixel function (inlined or not) it ran several times
     slower here."""
+    cutoff = lobe_cutoff(shininess)
     for p in range(width * height):
         t = ids[p]
         if t < 0:
@@ -252,22 +252,16 @@ def shade(ids: np.ndarray, width: int, height: int, corners: np.ndarray, screen:
         dx, dy, dz = (ray[0], ray[1], ray[2]) if parallel else (qx - ray[0], qy - ray[1], qz - ray[2])
         if nx * dx + ny * dy + nz * dz > 0.0:              # facing away from the camera: flip
             nx, ny, nz = -nx, -ny, -nz
-        length = np.sqrt(nx * nx + ny * ny + nz * nz)
-        if length > 0.0:
-            inv = 1.0 / length
-            nx, ny, nz = nx * inv, ny * inv, nz * inv
-        vx, vy, vz = viewer[0], viewer[1], viewer[2]
-        has_v = True
+        nx, ny, nz, _ = unit(nx, ny, nz)                   # a zero normal stays zero
         if local:                                          # v = (E − p)/|E − p|
-            vx, vy, vz = vx - qx, vy - qy, vz - qz
-            v_len = np.sqrt(vx * vx + vy * vy + vz * vz)
-            has_v = v_len > 0.0
-            if has_v:
-                inv = 1.0 / v_len
-                vx, vy, vz = vx * inv, vy * inv, vz * inv
+            vx, vy, vz, has_v = towards_viewer(viewer[0], viewer[1], viewer[2], qx, qy, qz)
+        else:
+            vx, vy, vz, has_v = viewer[0], viewer[1], viewer[2], True
+        n_dot_v = dot(nx, ny, nz, vx, vy, vz)
         r, g, b = ambient[0], ambient[1], ambient[2]
         for k in range(lights.shape[0]):
-            wd, ws = _light(qx, qy, qz, nx, ny, nz, vx, vy, vz, has_v, lights, k, shininess, blinn)
+            wd, ws = _light(qx, qy, qz, nx, ny, nz, vx, vy, vz, has_v, n_dot_v, lights, k, shininess,
+                            cutoff, blinn)
             r += wd * lights[k, 7] + ws * lights[k, 10]
             g += wd * lights[k, 8] + ws * lights[k, 11]
             b += wd * lights[k, 9] + ws * lights[k, 12]
