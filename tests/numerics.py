@@ -117,6 +117,9 @@ class Reference:
             nl_lo, nl_hi = n_dot_l - delta, n_dot_l + delta
             front_sure = nl_lo > 0                                 # certainly in front
             front_maybe = nl_hi > 0
+            # on sharp rows the sign of n·l is exact, its value only to a few ulps (the core forms
+            # n·(L − p)·(1/d)): W(α) = (1 − cos α)⁵ at cos α = 1 − ε is ε⁵, not 0
+            nl_lo, nl_hi = nl_lo - 1e-15 * np.abs(n_dot_l), nl_hi + 1e-15 * np.abs(n_dot_l)
             d_lo, d_hi = np.maximum(nl_lo, 0), np.maximum(nl_hi, 0)
             if cos_form and fresnel:                               # both factors grow with n·l
                 d_lo = d_lo * (1 - _schlick(material.ks, nl_lo))

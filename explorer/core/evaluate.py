@@ -15,10 +15,13 @@ E_s,i (any model)          lobe·(W(α))·(cos α)·f_att              I·C_s·k
 lobe's normalisation when the material asks for it, else 1.)
 
 so a block of points is a (terms, k) weight matrix times the (terms, 3) colours.  The weights
-are formed from scalar products only — r and h⃗ are never built (see :func:`_term_weights`) —
-in float64, following a :class:`~explorer.core.plan.ShadingPlan`: a term the plan skips is not
-computed.  Every formula and guard comes from :mod:`explorer.core.shading`, which documents them;
-the lobe's cos β from the plan's entry in :mod:`explorer.core.models`.
+are formed from scalar products only — r and h⃗ are never built — in float64, following a
+:class:`~explorer.core.plan.ShadingPlan`: a term the plan skips is not computed.  They are
+computed by one compiled loop over the points (:func:`explorer.core.pointwise.light_weights`,
+numba, the GIL released), which reads the plan as a light table (:func:`light_table`) and calls
+the lecture's formulas as compiled scalar functions — their one definition, documented with
+their guards in :mod:`explorer.core.shading` — and the plan's cos β from its entry in
+:mod:`explorer.core.models`.  ``ex.shade`` and the renderer both come here.
 
 The weights depend only on the lighting's geometry (:func:`weight_key`), never on a colour: the
 renderer keeps a frame's weights, and when only colours change it forms just the product
@@ -81,19 +84,30 @@ def term_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Column
     geometry (:func:`explorer.core.integrated.shade_columns_models` checks it); inputs are trusted.
 
     The weights depend only on what :func:`weight_key` lists, never on a colour or intensity.
+    Plans whose terms are the same (the same lights with E_d and E_s, e.g. Phong and Blinn-Phong)
+    go through the compiled loop two at a time, sharing n, v, l, d, n·l and f_att; a plan with
+    other terms (Phong with W(α) has an E_s where k_s = 0 gives Phong none) goes on its own.
     """
     n_pts = position[0].shape[0]
     if out is None:
         out = [np.empty((term_colors(q).shape[0], n_pts)) for q in plans]
-    p = plans[0]
-    if p.ambient:
-        for w in out:
+    rows = []
+    for q, w in zip(plans, out, strict=True):
+        if q.ambient:
             w[0] = 1.0                                        # the weight of E_a
-    if p.active_lights and n_pts:
-        rows = [w[1:] if p.ambient else w for w in out]
-        for k in range(0, len(plans), 2):                     # two plans per pass over the points
-            _pair_weights(plans[k:k + 2], position, normal, rows[k:k + 2])
+        rows.append(w[1:] if q.ambient else w)
+    k = 0
+    while k < len(plans):                                     # two plans per pass over the points
+        two = k + 1 < len(plans) and _terms(plans[k]) == _terms(plans[k + 1])
+        if plans[k].active_lights and n_pts:
+            _pair_weights(plans[k:k + 2 if two else k + 1], position, normal, rows[k:k + 2 if two else k + 1])
+        k += 2 if two else 1
     return list(out)
+
+
+def _terms(q: ShadingPlan) -> tuple[tuple[int, bool, bool], ...]:
+    """Which light has which terms: plans with the same share one pass of the loop."""
+    return tuple((lp.index, lp.diffuse, lp.specular) for lp in q.active_lights)
 
 
 def compose(weights: np.ndarray, colors: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
