@@ -387,7 +387,9 @@ def test_benchmark_script_runs_and_prints_a_table(capsys):
     assert out.startswith("`shade` throughput, 64 points, 3 repeats")
     assert "| case | median ns/point/light | min | max |" in out
     rows = {m[1]: tuple(map(float, m.groups()[1:]))
-            for m in re.finditer(r"^\| ([^|]+?) \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \|$", out, re.M)}
+            # the marginal cost is a difference of times: at 64 points and with the lights compiled,
+            # noise can make it negative
+            for m in re.finditer(r"^\| ([^|]+?) \| (-?[\d.]+) \| (-?[\d.]+) \| (-?[\d.]+) \|$", out, re.M)}
     names = ["phong, 2 point lights, local viewer", "blinn-phong, 2 point lights, local viewer",
              "blinn-phong, 2 directional lights, viewer at infinity (h constant)",
              "phong via shade_columns (renderer path, no validation)", "phong, 1 point light",
