@@ -1,5 +1,10 @@
 """The Phong reflectance model of the lecture, one function per formula.
 
+The per-point formulas are written once, as compiled scalar functions, in
+:mod:`explorer.core.pointwise`; the array functions here (``ex.diffuse``, ``ex.fresnel``,
+``ex.attenuation``, …) apply those to arrays, and the evaluator's compiled loop calls them point
+by point.
+
 Notation (the seed's): I = light intensity · colour, C_d = diffuse (material) colour, C_s =
 highlight colour, k_a, k_d, k_s = coefficients, h = exponent; n = unit surface normal, l = unit
 vector to the light, v = unit vector to the viewer, r = 2n(n·l) − l the mirrored light vector,

@@ -76,22 +76,16 @@ def squared_length_columns(a: Columns) -> np.ndarray:
     return len2
 
 
-def length_columns(a: Columns, *, bounded: bool = True) -> np.ndarray:
-    """|a| per row, also where |a|² would underflow (|a| < 1e-145: rescaled first).
-
-    ``bounded=True`` is for differences of points (every |coordinate| <= 1e150, so |a|² cannot
-    overflow); ``bounded=False`` also rescales rows whose square would overflow (|a| > 1e145).
+def length_columns(a: Columns) -> np.ndarray:
+    """|a| per row for any finite components: rows whose square would under- or overflow
+    (|a| < 1e-145 or > 1e145) are rescaled by their largest component first.
 
     >>> length_columns((np.array([3e-200, 0.0]), np.array([4e-200, 0.0]), np.zeros(2))).tolist()
     [5e-200, 0.0]
     """
-    if bounded:
+    with np.errstate(over="ignore", under="ignore"):       # such rows are redone below
         len2 = squared_length_columns(a)
-        extreme = not len2.min(initial=np.inf) > TINY2
-    else:
-        with np.errstate(over="ignore", under="ignore"):   # such rows are redone below
-            len2 = squared_length_columns(a)
-        extreme = not (len2.min(initial=np.inf) > TINY2 and len2.max(initial=0.0) < HUGE2)
+    extreme = not (len2.min(initial=np.inf) > TINY2 and len2.max(initial=0.0) < HUGE2)
     length = np.sqrt(len2, out=len2)
     if extreme:
         length = _careful_length(*a, length)
@@ -104,7 +98,7 @@ def normalize_columns(a: Columns) -> tuple[Columns, np.ndarray]:
     Works for any finite components: rows whose squared length would under- or overflow
     (|a| < 1e-145 or > 1e145) are rescaled by their largest component first.
     """
-    length = length_columns(a, bounded=False)
+    length = length_columns(a)
     # |a| = 0 only where x = y = z = 0, and 0/SMALLEST keeps the zero vector; every other length
     # (even a subnormal one) is >= SMALLEST and divides as usual
     safe = np.maximum(length, SMALLEST)
