@@ -150,9 +150,9 @@ def _plan_key(q: ShadingPlan) -> tuple[Any, ...]:
 
 def term_colors(p: ShadingPlan) -> np.ndarray:
     """The constant RGB factor of each per-point weight, in the order :func:`shade_blocks` and
-    :func:`_term_weights` use: E_a = I_a·C_d·k_a first (if the plan has it), then per light
-    I·C_d·k_d for a diffuse term and I·C_s·k_s (or I·C_s with Fresnel's W(α)) for a specular one,
-    times the lobe's normalisation N(h) when the plan has one."""
+    :func:`explorer.core.pointwise.light_weights` use: E_a = I_a·C_d·k_a first (if the plan has
+    it), then per light I·C_d·k_d for a diffuse term and I·C_s·k_s (or I·C_s with Fresnel's W(α))
+    for a specular one, times the lobe's normalisation N(h) when the plan has one."""
     mat = p.material
     with np.errstate(under="ignore"):                         # tiny products vanish: right
         rows = [ambient(p.ambient_light, mat)] if p.ambient else []

@@ -95,7 +95,9 @@ def specular_lobe(cos_beta: np.ndarray, shininess: float, n_dot_l: np.ndarray) -
     >>> specular_lobe(np.array([0.5, 0.0]), 0.0, np.ones(2)).tolist()
     [1.0, 0.0]
     """
-    return pointwise.lobe_ufunc(cos_beta, n_dot_l, shininess, pointwise.lobe_cutoff(float(shininess)))
+    with np.errstate(under="ignore"):                         # underflow to 0 is the answer
+        return pointwise.lobe_ufunc(cos_beta, n_dot_l, shininess,
+                                    pointwise.lobe_cutoff(float(shininess)))
 
 
 def fresnel(ks: float, cos_alpha: np.ndarray) -> np.ndarray:
@@ -108,7 +110,8 @@ def fresnel(ks: float, cos_alpha: np.ndarray) -> np.ndarray:
     >>> fresnel(0.04, np.array([1.0, 0.0])).tolist()
     [0.04, 1.0]
     """
-    return pointwise.schlick_ufunc(ks, cos_alpha)
+    with np.errstate(under="ignore"):                         # (1 − cos α)⁵ may vanish: right
+        return pointwise.schlick_ufunc(ks, cos_alpha)
 
 
 def reflect(l: np.ndarray, n: np.ndarray) -> np.ndarray:
@@ -164,7 +167,8 @@ def attenuation(d: np.ndarray, c: Sequence[float]) -> np.ndarray:
     [1.0, 0.5, 0.2]
     """
     c1, c2, c3 = c
-    return pointwise.attenuation_ufunc(d, c1, c2, c3)
+    with np.errstate(under="ignore"):                         # tiny c2·d, c3·d² vanish: right
+        return pointwise.attenuation_ufunc(d, c1, c2, c3)
 
 
 def matched_blinn_exponent(shininess: float) -> float:
