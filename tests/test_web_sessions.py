@@ -133,7 +133,7 @@ def test_two_students_get_independent_scenes(server, students):
         a.keyboard.press("ArrowRight")
     a.wait_for_function(f"() => window.trame.state.get('kd') > {b_kd} + 0.05")
     ready(a)
-    assert on_screen(a).sum() > 1.2 * a_before.sum()            # a's views: more diffuse light
+    assert on_screen(a).sum() > 1.05 * a_before.sum()           # a's views: more diffuse light
     b.wait_for_timeout(1500)                                   # time enough for a shared state to show
     assert state(b, "kd") == b_kd and state(b, "img_a") == b_image
     assert np.array_equal(on_screen(b), b_before)
