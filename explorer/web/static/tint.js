@@ -188,7 +188,7 @@
     document.dispatchEvent(new CustomEvent("explorer-composed", { detail: { seq: tint.seq, ms: stats.lastMs } }));
     for (const s of slots) {
       const note = document.getElementById("page-time-" + s);
-      if (note) note.textContent = `composed in the page from the weights: ${stats.lastMs.toFixed(1)} ms`;
+      if (note) note.textContent = `composed in the page from the weights W: ${stats.lastMs.toFixed(1)} ms (both views)`;
     }
   }
 
