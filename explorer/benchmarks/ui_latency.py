@@ -268,6 +268,10 @@ def _steps(page: object, i: int) -> list[tuple[str, list[float]]]:
         page.wait_for_function(SETTLED_JS, timeout=60_000)  # type: ignore[attr-defined]
         page.wait_for_timeout(60)  # type: ignore[attr-defined]
     page.evaluate(COMPOSE_JS, True)  # type: ignore[attr-defined]
+    # the page asks for the weights again: a frame and their message, which the next round's
+    # first step must not wait behind
+    page.wait_for_function(SETTLED_JS, timeout=60_000)  # type: ignore[attr-defined]
+    page.wait_for_timeout(PICK_UP)  # type: ignore[attr-defined]
     return out
 
 
