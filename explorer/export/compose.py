@@ -144,7 +144,8 @@ def nice_scale(largest: float) -> float:
 
 
 @cache
-def _colormap_table(name: str = COLORMAP) -> np.ndarray:
+def colormap_table(name: str = COLORMAP) -> np.ndarray:
+    """The heat-map's 256 colours, (256, 3) uint8: level i of :func:`heatmap` is row i."""
     import matplotlib
 
     return np.round(matplotlib.colormaps[name](np.linspace(0.0, 1.0, 256))[:, :3] * 255).astype(np.uint8)
@@ -156,7 +157,7 @@ def heatmap(diff: np.ndarray, scale: float, mask: np.ndarray | None = None) -> n
     Pixels outside ``mask`` (background) are black.
     """
     index = np.clip(np.round(np.asarray(diff) / scale * 255.0), 0, 255).astype(np.intp)
-    out = _colormap_table()[index]
+    out = colormap_table()[index]
     if mask is not None:
         out[~np.asarray(mask, bool)] = 0
     return out
@@ -308,7 +309,7 @@ def _colour_bar(image: Image.Image, draw: ImageDraw.ImageDraw, lay: Layout, st: 
     left, _, right, bottom = lay.panel_box(i)
     y0, thick = bottom + st.px(10), st.px(14)
     width = right - left
-    ramp = _colormap_table()[np.round(np.linspace(0, 255, width)).astype(np.intp)]
+    ramp = colormap_table()[np.round(np.linspace(0, 255, width)).astype(np.intp)]
     image.paste(Image.fromarray(np.ascontiguousarray(np.broadcast_to(ramp, (thick, width, 3)))),
                 (left, y0))
     draw.rectangle((left, y0, right - 1, y0 + thick - 1), outline=INK)

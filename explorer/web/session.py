@@ -254,7 +254,8 @@ class Session:
         """
         full = self.render_size()
         size = interactive_size(full) if interactive else full
-        self.seq += 0 if composed else 1                  # a composed frame shows the tint's seq
+        if not composed:                                  # a composed frame shows the tint's seq
+            self.seq += 1
         self._publish({"busy": True})
         self.worker.submit(FrameJob(self.scene, self.options["show_clipped"], self.options["show_diff"],
                                     self.probe_at, size=size, final=size == full, seq=self.seq,

@@ -48,7 +48,7 @@ def weights_message(frames: Mapping[str, Any], keys: Mapping[str, str], wid: int
     (row by row, one bit each, ``np.packbits`` order), ``w`` the (terms, covered) weights of those
     pixels as little-endian bytes (off the surface every weight is 0: not sent), ``heat`` the |Δ|
     view's colour table (256 × RGB bytes), ``clip`` the colour of clipped pixels."""
-    from ..export.compose import CLIPPED_COLOR, heatmap
+    from ..export.compose import CLIPPED_COLOR, colormap_table
 
     first = next(iter(frames.values()))
     height, width = first.rgb.shape[:2]
@@ -63,9 +63,8 @@ def weights_message(frames: Mapping[str, Any], keys: Mapping[str, str], wid: int
         data = w.astype("<f4" if wide else "<f2")
         views[keys[model]] = {"terms": int(w.shape[0]), "dtype": "float32" if wide else "float16",
                               "w": data.tobytes()}
-    ramp = heatmap(np.linspace(0.0, 1.0, 256)[None, :], 1.0)[0]
     return {"wid": int(wid), "width": int(width), "height": int(height),
-            "mask": np.packbits(mask).tobytes(), "heat": ramp.astype(np.uint8).tobytes(),
+            "mask": np.packbits(mask).tobytes(), "heat": colormap_table().tobytes(),
             "clip": list(CLIPPED_COLOR), "views": views}
 
 
