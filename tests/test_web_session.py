@@ -27,12 +27,18 @@ def small_scene(**changes) -> ex.Scene:
 
 
 class Page:
-    """A session plus everything it published, as a page would hold it."""
+    """A session plus everything it published, as a page would hold it (``values``) and in the
+    order it came (``published``); ``send_weights`` as the web app's (None: the page composes nothing)."""
 
-    def __init__(self, scene: ex.Scene | None = None) -> None:
+    def __init__(self, scene: ex.Scene | None = None, *, send_weights=None) -> None:
         self.values: dict = {}
-        self.session = Session(scene or small_scene(), publish=self.values.update)
+        self.published: list[dict] = []
+        self.session = Session(scene or small_scene(), publish=self._publish, send_weights=send_weights)
         self.values.update(self.session.state())
+
+    def _publish(self, updates: dict) -> None:
+        self.published.append(dict(updates))
+        self.values.update(updates)
 
     def change(self, **changes):
         self.values.update(changes)

@@ -7,11 +7,11 @@ import dataclasses
 
 import numpy as np
 import pytest
+from test_web_session import Page
 
 import explorer as ex
 from explorer.core.evaluate import term_colors
 from explorer.renderer.render import render_models
-from explorer.web.session import Session
 from explorer.web.tint import FLOAT16_MAX, geometry, weights_message
 
 SIZE = (48, 40)
@@ -94,28 +94,12 @@ def test_weights_beyond_float16_go_as_float32():
     assert np.array_equal(sent, frames["phong"].term_weights()[0][:, frames["phong"].mask])
 
 
-class Composing:
-    """A session whose page composes: it records what was published and the weights sent."""
+class Composing(Page):
+    """A session whose page composes: the weights it was sent, besides what was published."""
 
     def __init__(self) -> None:
-        self.values: dict = {}
         self.sent: list[dict] = []
-        self.published: list[dict] = []
-        self.session = Session(scene(), publish=self.publish, send_weights=self.sent.append)
-        self.values.update(self.session.state())
-
-    def publish(self, updates: dict) -> None:
-        self.published.append(dict(updates))
-        self.values.update(updates)
-
-    def change(self, **changes) -> dict:
-        self.values.update(changes)
-        updates = self.session.on_change(dict(self.values), set(changes))
-        self.values.update(updates)
-        return updates
-
-    def settle(self) -> None:
-        assert self.session.worker.wait_idle(60)
+        super().__init__(scene(), send_weights=self.sent.append)
 
 
 @pytest.fixture
