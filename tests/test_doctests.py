@@ -7,7 +7,9 @@ import pytest
 
 CORE_MODULES = ["explorer", "explorer.core.validation", "explorer.core.vectors", "explorer.core.material",
                 "explorer.core.lights", "explorer.core.scene", "explorer.core.plan", "explorer.core.shading",
-                "explorer.core.balance", "explorer.renderer.bands"]
+                "explorer.core.balance", "explorer.renderer.bands",
+                # the transport's bounds (explorer serve)
+                "explorer.web.outbox", "explorer.web.admission", "explorer.web.access"]
 
 
 @pytest.mark.parametrize("name", CORE_MODULES)

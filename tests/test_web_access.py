@@ -256,13 +256,18 @@ def test_malformed_calls_and_wrong_arguments_are_refused_without_a_traceback(exp
                     await teacher.call(method, args)
                 assert refused.value.code == -32602
             assert "state" in await teacher.call("trame.state.get")     # still serving, same connection
+    from explorer.web.admission import NOTES_PER_INTERVAL
+
     lines = len(explorer_server.lines)
     run(go())
-    deadline = time.monotonic() + 10                  # the four log lines: waited for, not slept for
-    while "".join(explorer_server.lines[lines:]).count("refused a call") < 4 and time.monotonic() < deadline:
+    # four refusals, but one connection may cause only NOTES_PER_INTERVAL lines per interval
+    deadline = time.monotonic() + 10                  # the log lines: waited for, not slept for
+    while "".join(explorer_server.lines[lines:]).count("refused a call") < NOTES_PER_INTERVAL \
+            and time.monotonic() < deadline:
         time.sleep(0.05)
     new = "".join(explorer_server.lines[lines:])
-    assert new.count("refused a call") == 4 and "Traceback" not in new
+    assert NOTES_PER_INTERVAL < 4
+    assert new.count("refused a call") == NOTES_PER_INTERVAL and "Traceback" not in new
 
 
 def test_a_short_link_with_a_deep_key_is_refused_and_the_server_keeps_answering(explorer_server):

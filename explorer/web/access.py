@@ -65,6 +65,18 @@ DEFAULT_MAX_FOLLOWERS = 100
 #: A follower's messages: a burst of ``FOLLOWER_BURST``, then ``FOLLOWER_RATE`` per second.
 FOLLOWER_BURST, FOLLOWER_RATE = 20.0, 5.0
 
+#: What a wrong token, and a private server without the token, answer.
+FORBIDDEN_PAGE = """<!doctype html><meta charset="utf-8"><title>Lighting Explorer: wrong token</title>
+<body style="font: 18px sans-serif; margin: 3em"><h1>This token is not this server's</h1>
+<p>The address carries a token that this explorer server did not issue (it makes a new one each time
+it starts). Ask the teacher for the current address, or open <a href="/">the page without a token</a>
+to follow the teacher's screen.</p></body>"""
+
+TOKEN_NEEDED_PAGE = """<!doctype html><meta charset="utf-8"><title>Lighting Explorer: token needed</title>
+<body style="font: 18px sans-serif; margin: 3em"><h1>This explorer is private</h1>
+<p>This explorer belongs to a notebook and shows nothing without its token. Open it from the
+notebook that started it (its cell shows the explorer with the token in its address).</p></body>"""
+
 _COOKIE_LABEL = b"lighting-explorer-teacher"
 
 
@@ -148,6 +160,8 @@ class Access:
     #: Other ports of the same host whose pages may connect (a student's own explorer process
     #: serves the websocket of a page that the class's server served: see ``explorer.web.classroom``).
     sibling_ports: tuple[int, ...] = ()
+    #: A private server (a notebook's) has no followers: nothing is served without the token.
+    private: bool = False
     teacher_secret: str = field(default_factory=lambda: secrets.token_urlsafe(32))
     follower_secret: str = field(default_factory=lambda: secrets.token_urlsafe(32))
     roles: dict[str, str] = field(default_factory=dict)
@@ -157,6 +171,8 @@ class Access:
 
     def __post_init__(self) -> None:
         check_token(self.token)
+        if self.private:
+            self.max_followers = 0
         self.allowed_origins = tuple(normalize_origin(o) for o in self.allowed_origins)
         if isinstance(self.max_followers, bool) or not isinstance(self.max_followers, int) \
                 or not 0 <= self.max_followers <= 10_000:
@@ -191,7 +207,7 @@ class Access:
         """The role a hello with ``secret`` gives, or None (refused: wslink's default among others)."""
         if _same(secret, self.teacher_secret):
             return TEACHER
-        if _same(secret, self.follower_secret):
+        if _same(secret, self.follower_secret) and not self.private:
             return FOLLOWER
         return None
 

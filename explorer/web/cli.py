@@ -149,9 +149,11 @@ def run(args: argparse.Namespace) -> int:
 
     from .access import DEFAULT_MAX_FOLLOWERS, Access, new_token
     from .app import App
+    from .httpguard import raise_open_files_limit
     from .state import StateError
 
     _log_to_stderr()
+    raise_open_files_limit()       # a thousand half-open connections must not lock the class out
     os.environ["WSLINK_READY_MSG"] = ""      # wslink's own start-up note would follow our first line
     if args.student_of:
         from .student import run_student

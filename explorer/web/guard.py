@@ -15,12 +15,29 @@ is served yet) and adds:
   (and its page is given the real values back), and a malformed message closes that connection
   with one log line instead of a traceback.
 
+What a connection can cost the others is bounded too:
+
+- **a slow reader costs only itself**: every message goes through the connection's own
+  :class:`~explorer.web.outbox.Outbox` (bounded in bytes and time; trame's state "latest wins"),
+  never through wslink's one lock for all peers;
+- **authenticate or leave**: a websocket without the teacher's cookie holds a pending slot
+  (:mod:`explorer.web.admission`: a few per address, never the followers' or seats' places) until
+  its hello, which must come within :data:`~explorer.web.admission.HELLO_TIMEOUT` seconds;
+  anything but hello before hello, and any text frame, closes it unanswered;
+- **HTTP that waits is cut** (:mod:`explorer.web.httpguard`): request headers within a deadline,
+  a bound on half-open connections per address, accept errors logged once per interval;
+- **logs are bounded**: client text is quoted only as a short prefix, and the lines a connection
+  can cause are rate-limited (:class:`~explorer.web.admission.Notes`);
+- a **private** server (``ex.show()``: ``Access(private=True)``) serves nothing without the
+  teacher's cookie or token — no page, no secret, no websocket.
+
 wslink's handler is extended in place (its class is swapped for the subclass) because wslink
 registered its bound ``handleWsRequest`` as the ``/ws`` route before trame lets us in.
 """
 
 from __future__ import annotations
 
+import asyncio
 import inspect
 import logging
 import time
@@ -33,7 +50,20 @@ from aiohttp import WSCloseCode, web
 from wslink.backends.aiohttp import AioHttpWsHandler
 from wslink.chunking import HEADER_LENGTH, UnChunker, _decode_header
 
-from .access import FOLLOWER, MAX_MESSAGE_BYTES, TEACHER, Access, changed_keys, forwarded_prefix, malformed
+from .access import (
+    FOLLOWER,
+    FORBIDDEN_PAGE,
+    MAX_MESSAGE_BYTES,
+    TEACHER,
+    TOKEN_NEEDED_PAGE,
+    Access,
+    changed_keys,
+    forwarded_prefix,
+    malformed,
+)
+from .admission import HELLO_TIMEOUT, Notes, PendingSlots, Slot, quote
+from .httpguard import harden_http
+from .outbox import Outbox, pack
 
 log = logging.getLogger("explorer.web")
 
@@ -42,16 +72,14 @@ log = logging.getLogger("explorer.web")
 MAX_PENDING_MESSAGES = 2
 #: Largest message before hello (wslink's own default for unauthenticated clients).
 MAX_HELLO_BYTES = 512
-#: Websocket connections at once besides the followers (the teacher's tabs, reconnecting pages).
-EXTRA_CONNECTIONS = 20
+#: Unsent bytes a connection may have queued before it is dropped (explorer.web.outbox): the
+#: teacher's page is sent the views' weights (several MB at 1024²); a follower's frames merge.
+MAX_QUEUED_BYTES = {TEACHER: 96 * 2**20, FOLLOWER: 16 * 2**20}
+#: wslink's error code for a result msgpack cannot carry (``wslink/protocol.py``).
+RESULT_SERIALIZE_ERROR = -32002
+#: The request key of a websocket's pending slot (explorer.web.admission).
+_SLOT = web.RequestKey("explorer_pending_slot", Slot)
 VIEW_ONLY = "view only: this page follows the teacher's screen and cannot change it"
-
-FORBIDDEN_PAGE = """<!doctype html><meta charset="utf-8"><title>Lighting Explorer: wrong token</title>
-<body style="font: 18px sans-serif; margin: 3em"><h1>This token is not this server's</h1>
-<p>The address carries a token that this explorer server did not issue (it makes a new one each time
-it starts). Ask the teacher for the current address, or open <a href="/">the page without a token</a>
-to follow the teacher's screen.</p></body>"""
-
 
 class BoundedUnChunker(UnChunker):
     """wslink's un-chunker with a bound on partial messages and on malformed chunk headers."""
@@ -77,10 +105,11 @@ class GuardedHandler(AioHttpWsHandler):
         await super().onConnect(request, client_id)
         self.unchunkers[client_id] = BoundedUnChunker()
         self.unchunkers[client_id].set_max_message_size(MAX_HELLO_BYTES)
+        self.guard.connected(request, client_id, self.connections[client_id])
 
     async def onClose(self, client_id: str) -> None:
         was_follower = self.guard.access.roles.get(client_id) == FOLLOWER
-        self.guard.access.forget(client_id)
+        self.guard.disconnected(client_id)
         if was_follower:
             self.guard.followers_changed()
         await super().onClose(client_id)
@@ -89,18 +118,57 @@ class GuardedHandler(AioHttpWsHandler):
         role = self.guard.access.role_of_secret(token)
         if role is None or not self.guard.access.admit(client_id, role):
             return False
+        self.guard.said_hello(client_id, role)
         if role == FOLLOWER:
             self.guard.followers_changed()
         return True
 
+    # --- sending: through each connection's own bounded outbox (explorer.web.outbox) ------------
+
+    async def sendWrappedMessage(self, rpcid: str, content: Any, method: str = "",
+                                 client_id: str | None = None, skip_last_active_client: bool = False) -> None:
+        try:
+            packed = pack(rpcid, content)
+        except (TypeError, ValueError, OverflowError):
+            # wslink's answer to a result msgpack cannot carry (the result itself is not sent)
+            await self.sendWrappedError(rpcid, RESULT_SERIALIZE_ERROR, "Method result cannot be serialized",
+                                        client_id=client_id)
+            return
+        for cid in self._recipients(client_id, skip_last_active_client):
+            self.guard.outbox(cid).put(rpcid, content, packed)
+        self.network_monitor.network_call_completed()
+
+    async def sendWrappedError(self, rpcid: str, code: int, message: str, data: Any = None,
+                               client_id: str | None = None) -> None:
+        error = {"code": code, "message": message, **({"data": data} if data else {})}
+        for cid in [client_id] if client_id else list(self.connections):
+            self.guard.outbox(cid).put(rpcid, error, error=True)
+        self.network_monitor.network_call_completed()
+
+    def _recipients(self, client_id: str | None, skip_last_active_client: bool) -> list[str]:
+        """The authenticated connections a message goes to: ``client_id`` or all, never the page whose
+        change this is when ``skip_last_active_client`` (trame does not echo a page's own changes)."""
+        last = self.web_app.last_active_client_id if skip_last_active_client else None
+        ids = [client_id] if client_id else list(self.connections)
+        return [c for c in ids if self.isClientAuthenticated(c) and c != last]
+
+    # --- receiving ----------------------------------------------------------------------------
+
     async def onMessage(self, is_binary: bool, msg: Any, client_id: str) -> None:
-        self.guard.access.last_message = time.monotonic()     # a student's idle timeout counts from here
+        if not is_binary:            # the explorer's pages send only binary (wslink would log it all)
+            size = len(msg.data) if isinstance(msg.data, (str, bytes)) else 0
+            self.guard.note(client_id, "closing a connection that sent a text frame (%d bytes)", size)
+            await self._close(client_id, "text frames are not accepted")
+            return
+        if client_id in self.authentified_client_ids:
+            self.guard.access.last_message = time.monotonic()   # a student's idle timeout counts from here
         try:
             await super().onMessage(is_binary, msg, client_id)
         except (ValueError, TypeError, KeyError, AttributeError, msgpack.UnpackException) as exc:
             # a malformed or oversized message is not a server error: one line, and that
             # connection (only) is closed
-            log.warning("closing a connection that sent a bad message: %s", str(exc).split("\n", 1)[0])
+            self.guard.note(client_id, "closing a connection that sent a bad message: %s",
+                            quote(str(exc).split("\n", 1)[0]))
             await self._close(client_id, "bad message")
 
     async def onCompleteMessage(self, rpc: Any, client_id: str) -> None:
@@ -109,31 +177,41 @@ class GuardedHandler(AioHttpWsHandler):
             raise ValueError("a message that is not a wslink call")
         access = self.guard.access
         role = access.roles.get(client_id)
-        if role is None:                              # only hello passes (wslink refuses the rest)
-            await super().onCompleteMessage(rpc, client_id)
-            role = access.roles.get(client_id)
-            if role is not None:
-                self.unchunkers[client_id].set_max_message_size(MAX_MESSAGE_BYTES[role])
-            elif rpc["method"] == "wslink.hello":
-                full = access.role_of_secret(_hello_secret(rpc)) == FOLLOWER
-                await self._close(client_id, "the class is full" if full else "authentication failed")
+        if role is None:
+            await self._before_hello(rpc, client_id)
             return
         wrong = malformed(rpc)
         if wrong is None and rpc["method"] == "trame.trigger" and not self.guard.trigger_ok(*rpc["args"]):
-            wrong = f"no trigger {rpc['args'][0][:80]!r} takes these arguments"
+            wrong = f"no trigger {quote(rpc['args'][0])} takes these arguments"
         if wrong is not None:
-            log.warning("refused a call: %s", wrong)
+            self.guard.note(client_id, "refused a call: %s", wrong)
             await self.sendWrappedError(rpc["id"], -32602, wrong, client_id=client_id)
             return
         if role == FOLLOWER:
             if not access.within_rate(client_id):
-                log.warning("closing a follower's connection that sent too many messages")
+                self.guard.note(client_id, "closing a follower's connection that sent too many messages")
                 await self._close(client_id, "too many messages")
                 return
             if not access.follower_may(rpc):
                 await self._refuse(rpc, client_id)
                 return
         await super().onCompleteMessage(rpc, client_id)
+
+    async def _before_hello(self, rpc: dict[str, Any], client_id: str) -> None:
+        """Only hello passes before hello; anything else closes the connection unanswered."""
+        if rpc["method"] != "wslink.hello":
+            self.guard.note("before-hello", "closing a connection that sent %s before hello",
+                            quote(rpc["method"]))
+            await self._close(client_id, "say hello first")
+            return
+        await super().onCompleteMessage(rpc, client_id)
+        role = self.guard.access.roles.get(client_id)
+        if role is not None:
+            self.unchunkers[client_id].set_max_message_size(MAX_MESSAGE_BYTES[role])
+            return
+        private = self.guard.access.private
+        full = not private and self.guard.access.role_of_secret(_hello_secret(rpc)) == FOLLOWER
+        await self._close(client_id, "the class is full" if full else "authentication failed")
 
     async def _refuse(self, rpc: dict[str, Any], client_id: str) -> None:
         """Answer a follower's change: its page gets the server's values back, and the reason."""
@@ -146,9 +224,10 @@ class GuardedHandler(AioHttpWsHandler):
         await self.sendWrappedError(rpc["id"], -32000, VIEW_ONLY, client_id=client_id)
 
     async def _close(self, client_id: str, reason: str) -> None:
-        ws = self.connections.get(client_id)
-        if ws is not None and not ws.closed:
-            await ws.close(code=WSCloseCode.POLICY_VIOLATION, message=reason.encode())
+        """Close with a reason after what is already queued (a peer that does not take it is dropped)."""
+        box = self.guard.outboxes.get(client_id)
+        if box is not None:
+            box.finish(WSCloseCode.POLICY_VIOLATION, reason)
 
 
 def _hello_secret(rpc: dict[str, Any]) -> Any:
@@ -169,6 +248,10 @@ class Guard:
         self._on_followers = on_followers
         self._get_port = get_port
         self._handlers: list[GuardedHandler] = []
+        self.pending = PendingSlots()
+        self.notes = Notes()
+        self.outboxes: dict[str, Outbox] = {}
+        self._slots: dict[str, Slot] = {}
 
     def followers_changed(self) -> None:
         self._on_followers(self.access.followers)
@@ -183,6 +266,49 @@ class Guard:
             handler.__class__ = GuardedHandler
             handler.guard = self
             self._handlers.append(handler)
+        harden_http(ws_server, self.notes)
+
+    # --- connections ------------------------------------------------------------------------
+
+    def connected(self, request: web.Request, client_id: str, ws: Any) -> None:
+        """A websocket is open: its outbox, its pending slot, and the deadline for its hello."""
+        peer = request.remote or "?"
+        self.outboxes[client_id] = Outbox(ws, request.transport, max_bytes=MAX_QUEUED_BYTES[FOLLOWER],
+                                           name=f"a connection from {peer}")
+        slot = request.get(_SLOT)
+        if slot is not None:
+            self._slots[client_id] = slot
+        asyncio.get_running_loop().call_later(HELLO_TIMEOUT, self._hello_deadline, client_id)
+
+    def said_hello(self, client_id: str, role: str) -> None:
+        slot = self._slots.pop(client_id, None)
+        if slot is not None:
+            slot.release()
+        self.outboxes[client_id].max_bytes = MAX_QUEUED_BYTES[role]
+
+    def disconnected(self, client_id: str) -> None:
+        self.access.forget(client_id)
+        slot = self._slots.pop(client_id, None)
+        if slot is not None:
+            slot.release()
+        box = self.outboxes.pop(client_id, None)
+        if box is not None:
+            box.close()
+        self.notes.forget(client_id)
+
+    def outbox(self, client_id: str) -> Outbox:
+        return self.outboxes[client_id]
+
+    def note(self, client_id: str, fmt: str, *args: object) -> None:
+        """A log line about what a connection did, rate-limited per connection."""
+        self.notes.note(client_id, fmt, *args)
+
+    def _hello_deadline(self, client_id: str) -> None:
+        box = self.outboxes.get(client_id)
+        if box is not None and client_id not in self.access.roles:
+            self.notes.note("hello-timeout", "dropping a websocket that did not say hello within %.0f s",
+                            HELLO_TIMEOUT)
+            box.drop("no hello")
 
     # --- HTTP ------------------------------------------------------------------------------------
 
@@ -190,20 +316,32 @@ class Guard:
         name = self.access.cookie_name(self._get_port())
         return self.access.is_teacher_cookie(request.cookies.get(name))
 
-    def _connections(self) -> int:
-        return sum(len(h.connections) for h in self._handlers)
-
     @web.middleware
     async def _middleware(self, request: web.Request, handler: Any) -> web.StreamResponse:
-        if request.headers.get("Upgrade", "").lower() == "websocket":
-            if not self.access.origin_allowed(request.headers.get("Origin"), request.host):
-                log.warning("refused a websocket from another origin: %.200s", request.headers.get("Origin"))
-                return web.Response(status=403, text="websocket from another origin refused")
-            if self._connections() >= self.access.max_followers + EXTRA_CONNECTIONS:
-                return web.Response(status=503, text="the class is full")
-        elif request.method == "GET" and "token" in request.query:
+        teacher = self._is_teacher(request)
+        if request.method == "GET" and "token" in request.query:
             return self._take_token(request)
-        return await handler(request)
+        if self.access.private and not teacher:
+            return web.Response(status=403, text=TOKEN_NEEDED_PAGE, content_type="text/html")
+        if request.headers.get("Upgrade", "").lower() != "websocket":
+            return await handler(request)
+        if not self.access.origin_allowed(request.headers.get("Origin"), request.host):
+            self.notes.note("origin", "refused a websocket from another origin: %s",
+                            quote(request.headers.get("Origin")))
+            return web.Response(status=403, text="websocket from another origin refused")
+        if teacher:                     # the token's page always gets in
+            return await handler(request)
+        slot = self.pending.take(request.remote)
+        if slot is None:
+            self.notes.note("pending", "refused a websocket from %s: too many connections that have not "
+                            "said hello", request.remote)
+            return web.Response(status=503, text="too many connections from this address are waiting "
+                                                 "to say hello; try again in a few seconds")
+        request[_SLOT] = slot
+        try:
+            return await handler(request)
+        finally:
+            slot.release()
 
     def _take_token(self, request: web.Request) -> web.Response:
         """``?token=`` → the teacher's cookie, and the same address without the token."""

@@ -4,7 +4,9 @@
 event loop (so the page stays live while a cell computes), bound to 127.0.0.1 on a free port,
 and displays an iframe of the teacher's page (the URL with its token).  The server is the one
 ``explorer serve`` runs, with the same :class:`~explorer.web.access.Access` and guard: token →
-HttpOnly SameSite=Strict cookie, per-role websocket secrets, Origin checks, view-only followers.
+HttpOnly SameSite=Strict cookie, websocket secrets, Origin checks — and it is **private**: no
+followers, and without the token or its cookie every request gets a page saying a token is
+needed (on a JupyterHub node every user shares 127.0.0.1, so a port is no secret).
 
 Where the iframe points:
 
@@ -157,6 +159,7 @@ class NotebookExplorer:
 
         from .access import Access
         from .app import App
+        from .httpguard import raise_open_files_limit
 
         ready = self._ready
 
@@ -165,8 +168,11 @@ class NotebookExplorer:
                 if not ready.done():
                     ready.set_result(self.server.port)
 
+        raise_open_files_limit()
         server = get_server(self._thread.name, client_type="vue3")
-        self._app = _NotebookApp(server, scene=scene, access=Access(self.token))
+        # private: no followers, nothing served without the token (every user of a JupyterHub
+        # node shares this loopback address)
+        self._app = _NotebookApp(server, scene=scene, access=Access(self.token, private=True))
         return server.start(host="127.0.0.1", port=0, exec_mode="coroutine", thread=True,
                             open_browser=False, show_connection_info=False, timeout=0,
                             disable_logging=True)

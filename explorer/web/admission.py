@@ -1,0 +1,120 @@
+"""Connections that have not said who they are, and log lines a client can cause: both bounded.
+
+A websocket that has not completed wslink's hello holds a *pending slot*: at most
+:data:`PENDING_PER_ADDRESS` per client address and :data:`MAX_PENDING` in all.  Slots are taken
+before the upgrade and given back at hello (or when the connection ends), so sockets that never
+say hello cost only their own address's slots — never the followers' or the seats' limits, and
+never the teacher's page, which proves itself with its cookie and takes no slot.
+
+:class:`Notes` rate-limits what a client can make the server log: a few lines per key and
+interval, then one line saying how many were suppressed.
+
+>>> slots = PendingSlots(per_address=2, total=10)
+>>> a, b = slots.take("10.0.0.7"), slots.take("10.0.0.7")
+>>> slots.take("10.0.0.7") is None, slots.take("10.0.0.8") is not None
+(True, True)
+>>> a.release(); a.release(); slots.take("10.0.0.7") is not None      # release is idempotent
+True
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections import Counter
+from dataclasses import dataclass
+
+log = logging.getLogger("explorer.web")
+
+#: Seconds a websocket has to complete hello before it is closed.
+HELLO_TIMEOUT = 5.0
+#: Websockets before hello from one address (a classroom behind one NAT opens a few at once), and
+#: in all.
+PENDING_PER_ADDRESS, MAX_PENDING = 16, 256
+#: Lines of one kind a client can cause per :data:`NOTE_INTERVAL` seconds.
+NOTES_PER_INTERVAL, NOTE_INTERVAL = 3, 10.0
+#: How much of anything a client sent a log line may quote.
+QUOTE_CHARS = 120
+
+
+def quote(text: object) -> str:
+    """A short, printable prefix of client-sent text for a log line.
+
+    >>> quote("x" * 500)[-12:], quote("a\\nb")
+    ('xxx… (500 ch)', "'a\\\\nb'")
+    """
+    text = str(text)
+    shown = repr(text[:QUOTE_CHARS])
+    return shown + f"… ({len(text)} ch)" if len(text) > QUOTE_CHARS else shown
+
+
+@dataclass
+class Slot:
+    """One pending connection's place; :meth:`release` gives it back (once)."""
+
+    owner: PendingSlots
+    address: str
+    held: bool = True
+
+    def release(self) -> None:
+        if self.held:
+            self.held = False
+            self.owner.counts[self.address] -= 1
+            if self.owner.counts[self.address] <= 0:
+                del self.owner.counts[self.address]
+
+
+class PendingSlots:
+    """The pending websockets per client address (module docstring)."""
+
+    def __init__(self, per_address: int = PENDING_PER_ADDRESS, total: int = MAX_PENDING) -> None:
+        self.per_address, self.total = per_address, total
+        self.counts: Counter[str] = Counter()
+
+    def take(self, address: str | None) -> Slot | None:
+        """A slot for a connection from ``address``, or None when its address (or all) are full."""
+        address = address or "?"
+        if self.counts[address] >= self.per_address or sum(self.counts.values()) >= self.total:
+            return None
+        self.counts[address] += 1
+        return Slot(self, address)
+
+
+class Notes:
+    """Rate-limited warnings: ``note(key, fmt, *args)`` logs at most :data:`NOTES_PER_INTERVAL`
+    lines per key and interval; the next one after a quiet interval says how many were dropped.
+
+    >>> notes, lines = Notes(per_interval=1, interval=60), []
+    >>> notes.emit = lambda line: lines.append(line)
+    >>> for i in range(4):
+    ...     notes.note("refused:c1", "refused a call %d", i)
+    >>> notes.note("refused:c1", "refused a call %d", 9, now=time.monotonic() + 61)
+    >>> lines
+    ['refused a call 0', 'refused a call 9 (3 more like it suppressed)']
+    """
+
+    def __init__(self, per_interval: int = NOTES_PER_INTERVAL, interval: float = NOTE_INTERVAL) -> None:
+        self.per_interval, self.interval = per_interval, interval
+        self._window: dict[str, tuple[float, int, int]] = {}     # key → (start, shown, suppressed)
+
+    def emit(self, line: str) -> None:
+        log.warning("%s", line)
+
+    def note(self, key: str, fmt: str, *args: object, now: float | None = None) -> None:
+        now = time.monotonic() if now is None else now
+        start, shown, suppressed = self._window.get(key, (now, 0, 0))
+        if now - start >= self.interval:
+            start, shown = now, 0
+        if shown >= self.per_interval:
+            self._window[key] = (start, shown, suppressed + 1)
+            return
+        line = fmt % args
+        if suppressed:
+            line += f" ({suppressed} more like it suppressed)"
+        self._window[key] = (start, shown + 1, 0)
+        if len(self._window) > 10_000:                 # keys of long-gone connections
+            self._window = {k: v for k, v in self._window.items() if now - v[0] < self.interval}
+        self.emit(line)
+
+    def forget(self, key: str) -> None:
+        self._window.pop(key, None)

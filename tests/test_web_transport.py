@@ -1,0 +1,148 @@
+"""No connection can stall the class: raw sockets that stop reading, never say hello, send text
+frames or half a request, against a running ``explorer serve`` (explorer.web.outbox, .admission,
+.httpguard, .guard).  Each case runs a few seconds; every socket is on 127.0.0.1."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import time
+import urllib.request
+
+import pytest
+
+from explorer.benchmarks.rawsocket import TEXT, RawSocket
+from explorer.benchmarks.wsclient import Client
+from explorer.web.admission import HELLO_TIMEOUT, PENDING_PER_ADDRESS
+from explorer.web.httpguard import HALF_OPEN_PER_ADDRESS, HEADER_TIMEOUT
+
+HOST = "127.0.0.1"
+
+
+def run(coro):
+    return asyncio.run(coro)
+
+
+def port_of(server) -> int:
+    return int(server.url.rsplit(":", 1)[1].strip("/"))
+
+
+def follower_secret(server) -> str:
+    request = urllib.request.Request(server.url + "paraview/", data=b"{}", method="POST")
+    with urllib.request.urlopen(request, timeout=10) as answer:
+        return json.loads(answer.read())["secret"]
+
+
+async def timed(coro) -> float:
+    start = time.monotonic()
+    await coro
+    return time.monotonic() - start
+
+
+def test_a_follower_that_stops_reading_stalls_nobody(explorer_server):
+    """A follower says hello and never reads again (4 kB receive buffer) while the teacher orbits
+    with large views (the stuck socket's buffers fill within seconds): the teacher's calls keep
+    answering within a second, and a follower that joins then gets frames."""
+    stuck = RawSocket.websocket(HOST, port_of(explorer_server), rcvbuf=4096)
+    stuck.send_call("system:c0:0", "wslink.hello", [{"secret": follower_secret(explorer_server)}])
+
+    async def orbit(teacher: Client, seconds: float) -> list[float]:
+        latencies, start = [], time.monotonic()
+        while time.monotonic() - start < seconds:
+            latencies.append(await timed(teacher.trigger("orbit", 7, 0, timeout=5)))
+            await asyncio.sleep(0.02)
+        return latencies
+
+    async def go() -> tuple[list[float], int]:
+        async with await Client.open(explorer_server.url, token=explorer_server.token) as teacher:
+            await teacher.update({"view_fit": [1400, 1400]})
+            latencies = await orbit(teacher, 8)
+            async with await Client.open(explorer_server.url) as follower:
+                latencies += await orbit(teacher, 3)
+                frames = len(follower.pushed("frame_count"))
+            await teacher.update({"view_fit": [600, 600]})
+            return latencies, frames
+
+    try:
+        latencies, frames = run(go())
+    finally:
+        stuck.close()
+    assert len(latencies) > 30 and max(latencies) < 1.0, f"slowest teacher call {max(latencies):.2f} s"
+    assert frames >= 5, "a follower that reads got no frames"
+
+
+def test_a_socket_that_calls_before_hello_is_closed_unanswered(explorer_server):
+    raw = RawSocket.websocket(HOST, port_of(explorer_server))
+    try:
+        raw.send_call("rpc:c0:1", "trame.state.get")
+        raw.sock.settimeout(5)
+        data = b""
+        while chunk := raw.sock.recv(65536):
+            data += chunk
+        assert data[:1] == b"\x88", "the server answered instead of closing"      # a close frame only
+        assert b"Unauthorized" not in data and len(data) < 200
+    finally:
+        raw.close()
+
+
+def test_sockets_that_never_say_hello_cost_only_their_own_address(explorer_server):
+    port = port_of(explorer_server)
+    silent = [RawSocket.websocket(HOST, port) for _ in range(PENDING_PER_ADDRESS)]
+    try:
+        with pytest.raises(ConnectionError, match="503"):
+            RawSocket.websocket(HOST, port).close()
+
+        async def teacher_gets_in() -> None:           # the token's page takes no pending slot
+            async with await Client.open(explorer_server.url, token=explorer_server.token) as teacher:
+                assert "state" in await teacher.call("trame.state.get", timeout=5)
+        run(teacher_gets_in())
+        started = time.monotonic()
+        assert all(s.closed_by_server(timeout=HELLO_TIMEOUT + 5) for s in silent)
+        assert time.monotonic() - started < HELLO_TIMEOUT + 5
+
+        async def follower_gets_in() -> None:
+            async with await Client.open(explorer_server.url) as follower:
+                assert "state" in await follower.call("trame.state.get", timeout=5)
+        run(follower_gets_in())
+    finally:
+        for s in silent:
+            s.close()
+
+
+def test_a_text_frame_closes_the_connection_and_is_not_logged(explorer_server):
+    marker = "TEXT-FRAME-MARKER-" * 4000                     # 72 kB
+    lines = len(explorer_server.lines)
+    before = sum(map(len, explorer_server.lines))
+    raw = RawSocket.websocket(HOST, port_of(explorer_server))
+    try:
+        raw.send_call("system:c0:0", "wslink.hello", [{"secret": follower_secret(explorer_server)}])
+        raw.send_frame(marker.encode(), opcode=TEXT)
+        assert raw.closed_by_server(timeout=5)
+    finally:
+        raw.close()
+    deadline = time.monotonic() + 5
+    while not any("text frame" in line for line in explorer_server.lines[lines:]) \
+            and time.monotonic() < deadline:
+        time.sleep(0.05)
+    new = "".join(explorer_server.lines[lines:])
+    assert "text frame" in new and "TEXT-FRAME-MARKER" not in new
+    assert sum(map(len, explorer_server.lines)) - before < 2000
+
+
+def test_a_request_header_that_never_ends_is_cut_and_half_open_connections_are_bounded(explorer_server):
+    port = port_of(explorer_server)
+    slow = [RawSocket(HOST, port) for _ in range(HALF_OPEN_PER_ADDRESS)]
+    try:
+        for s in slow:
+            s.send(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: ")      # and never the rest
+        extra = RawSocket(HOST, port)
+        assert extra.closed_by_server(timeout=3), "one half-open connection too many was kept"
+        extra.close()
+        started = time.monotonic()
+        assert all(s.closed_by_server(timeout=HEADER_TIMEOUT + 5) for s in slow)
+        assert time.monotonic() - started < HEADER_TIMEOUT + 5
+        with urllib.request.urlopen(explorer_server.url, timeout=10) as page:       # still serving
+            assert page.status == 200
+    finally:
+        for s in slow:
+            s.close()
