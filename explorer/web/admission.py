@@ -40,8 +40,8 @@ QUOTE_CHARS = 120
 def quote(text: object) -> str:
     """A short, printable prefix of client-sent text for a log line.
 
-    >>> quote("x" * 500)[-12:], quote("a\\nb")
-    ('xxx… (500 ch)', "'a\\\\nb'")
+    >>> quote("x" * 500)[-14:], quote("a\\nb")
+    ("xx'… (500 ch)", "'a\\\\nb'")
     """
     text = str(text)
     shown = repr(text[:QUOTE_CHARS])
