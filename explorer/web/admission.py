@@ -41,7 +41,7 @@ def quote(text: object) -> str:
     """A short, printable prefix of client-sent text for a log line.
 
     >>> quote("x" * 500)[-14:], quote("a\\nb")
-    ("xx'… (500 ch)", "'a\\\\nb'")
+    ("xxx'… (500 ch)", "'a\\\\nb'")
     """
     text = str(text)
     shown = repr(text[:QUOTE_CHARS])
