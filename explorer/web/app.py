@@ -7,7 +7,6 @@ state.  One server process has one state: every browser tab shows the same scene
 can change it; the others follow (:mod:`explorer.web.guard` enforces it on the server).
 
 Hooks for other parts of the explorer (lessons, the accuracy panel):
-
 - :attr:`App.scene` the current scene; :meth:`App.apply_scene` sets every control from a Scene;
 - :meth:`App.add_frame_listener` ``fn(scene, frames)`` after each frame is shown;
 - :meth:`App.run_in_worker` long work off the event loop with the page's progress bar;
@@ -232,10 +231,11 @@ class App(TrameApp):
         if not mesh_upload:
             return
         try:
-            path, name = files.save_mesh_upload(mesh_upload)
-            spec = await self.run_in_worker(lambda: files.check_mesh_file(path, name),
-                                            f"loading mesh {name} …")
-            self._set({**self.session.use_mesh(spec, name), "mesh_upload": None})
+            (path, name), evicted = files.save_mesh_upload(mesh_upload), []
+            spec = await self.run_in_worker(lambda: files.check_mesh_file(path, name, evicted),
+                                            f"loading {name} …")
+            self._set({**self.session.use_mesh(spec, name), "mesh_upload": None,
+                       "upload_note": files.evicted_note(evicted)})
         except StateError as exc:
             self._set({"error": str(exc), "mesh_upload": None})
 

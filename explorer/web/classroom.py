@@ -83,7 +83,7 @@ class ClassDir:
         self.owned = path is None
         self.path = Path(tempfile.mkdtemp(prefix="explorer-class-") if path is None else path)
         if self.owned:
-            for sub in ("tickets", "logs"):
+            for sub in ("tickets", "logs", "uploads"):
                 (self.path / sub).mkdir(mode=0o700)
 
     def write(self, name: str, text: str) -> None:

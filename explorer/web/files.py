@@ -37,8 +37,13 @@ from .state import StateError
 
 #: Largest scene file (TOML or PNG with an embedded scene) accepted.
 MAX_SCENE_BYTES = 8 * 1024 * 1024
-#: How many uploaded meshes the server keeps; the least recently used beyond that is removed.
+#: How many uploaded meshes the server keeps, and how many bytes of them on disk; the least
+#: recently used beyond either is removed (the page is told which).
 MAX_UPLOADS = 32
+MAX_UPLOAD_BYTES = 100 * 2**20
+#: Bytes of uploads on disk across every explorer of a class (sessions mode: every student's
+#: folder is under the class's ``uploads/``, :func:`share_uploads_in`); the oldest go first.
+MAX_CLASS_UPLOAD_BYTES = 2**30
 #: How a scene for the page names a stored mesh: ``upload:<id>``.
 UPLOAD_PREFIX = "upload:"
 #: The one answer to a scene from the page that names a file path (existing or not).
@@ -46,6 +51,7 @@ NAMES_A_PATH = ("a scene from the page may use a built-in mesh or a mesh uploade
                 "this one names a file path")
 
 _UPLOAD_DIR: str | None = None
+_CLASS_UPLOADS: str | None = None
 
 
 @dataclass(frozen=True)
@@ -56,17 +62,26 @@ class _Stored:
     path: str
     name: str
     owned: bool
+    size: int = 0               # bytes on disk that count against the quotas (uploads only)
 
 
 _STORED: OrderedDict[str, _Stored] = OrderedDict()     # id → file, least recently used first
 _STORED_LOCK = threading.Lock()                        # the page thread and the render worker
 
 
+def share_uploads_in(folder: str) -> None:
+    """Keep this process's uploads in ``folder`` (a class's, shared by every student's process),
+    so that :data:`MAX_CLASS_UPLOAD_BYTES` holds across them."""
+    global _CLASS_UPLOADS
+    os.makedirs(folder, mode=0o700, exist_ok=True)
+    _CLASS_UPLOADS = folder
+
+
 def upload_dir() -> str:
     """The private folder for uploaded meshes (created on first use, removed at exit)."""
     global _UPLOAD_DIR
     if _UPLOAD_DIR is None:
-        _UPLOAD_DIR = tempfile.mkdtemp(prefix="explorer-uploads-")
+        _UPLOAD_DIR = tempfile.mkdtemp(prefix="explorer-uploads-", dir=_CLASS_UPLOADS)
         atexit.register(shutil.rmtree, _UPLOAD_DIR, ignore_errors=True)
     return _UPLOAD_DIR
 
@@ -241,13 +256,28 @@ def save_mesh_upload(file: Any) -> tuple[str, str]:
     except OSError as exc:
         _unlink(path)
         raise StateError(f"mesh file {name!r} cannot be stored on the server ({exc.strerror})") from None
-    _remember(upload_id, _Stored(path, name, owned=True))
+    _remember(upload_id, _Stored(path, name, owned=True, size=len(content)), evict=False)
     return path, name
 
 
-def check_mesh_file(path: str, name: str) -> MeshSpec:
+def evicted_note(names: list[str]) -> str:
+    """What the page says when older uploads were removed to make room.
+
+    >>> evicted_note(["a.stl", "b.obj"])
+    'removed older uploads to stay within 100 MB: a.stl, b.obj (upload them again to use them)'
+    """
+    if not names:
+        return ""
+    shown = ", ".join(names[:5]) + (f" and {len(names) - 5} more" if len(names) > 5 else "")
+    return (f"removed older uploads to stay within {MAX_UPLOAD_BYTES // 2**20} MB: {shown} "
+            "(upload them again to use them)")
+
+
+def check_mesh_file(path: str, name: str, evicted: list[str] | None = None) -> MeshSpec:
     """Read and validate a stored mesh (worker thread); forget and remove the file and raise if it
-    is no good.  The message names the file by ``name`` (the browser's), never by ``path``."""
+    is no good.  The message names the file by ``name`` (the browser's), never by ``path``.  Once it
+    is good, older uploads beyond the quotas are removed (a bad file costs no good one) and their
+    browser's names appended to ``evicted``."""
     from ..renderer.meshes import build_mesh
 
     spec = MeshSpec(path=path)
@@ -260,6 +290,9 @@ def check_mesh_file(path: str, name: str) -> MeshSpec:
                               (f"mesh file {name!r} ", "")):
             message = short + message.removeprefix(prefix) if message.startswith(prefix) else message
         raise StateError(f"mesh file {name!r} cannot be used: {message}") from None
+    gone = _evict() + _keep_class_quota(path)
+    if evicted is not None:
+        evicted.extend(gone)
     return spec
 
 
@@ -274,15 +307,52 @@ def _id_of(path: str) -> str | None:
     return None
 
 
-def _remember(upload_id: str, stored: _Stored) -> None:
-    """Keep ``stored`` under ``upload_id``; beyond :data:`MAX_UPLOADS`, the least recently used
-    is forgotten (and removed if it was uploaded)."""
+def _remember(upload_id: str, stored: _Stored, *, evict: bool = True) -> None:
+    """Keep ``stored`` under ``upload_id`` (and, with ``evict``, within the quotas: :func:`_evict`)."""
     with _STORED_LOCK:
         _STORED[upload_id] = stored
-        dropped = [_STORED.popitem(last=False)[1] for _ in range(len(_STORED) - MAX_UPLOADS)]
+    if evict:
+        _evict()
+
+
+def _evict() -> list[str]:
+    """Beyond :data:`MAX_UPLOADS` files or :data:`MAX_UPLOAD_BYTES` bytes, forget the least
+    recently used (and remove them if they were uploaded); the browser's names of those removed."""
+    with _STORED_LOCK:
+        dropped = []
+        while len(_STORED) > 1 and (len(_STORED) > MAX_UPLOADS
+                                    or sum(s.size for s in _STORED.values()) > MAX_UPLOAD_BYTES):
+            dropped.append(_STORED.popitem(last=False)[1])
     for old in dropped:
         if old.owned:
             _unlink(old.path)
+    return [old.name for old in dropped if old.owned]
+
+
+def _keep_class_quota(newest: str) -> list[str]:
+    """Remove the oldest uploads of the whole class (any student's) while the class's folder holds
+    more than :data:`MAX_CLASS_UPLOAD_BYTES`; never ``newest``.  The names of this process's own."""
+    if _CLASS_UPLOADS is None:
+        return []
+    files = []
+    for folder in os.scandir(_CLASS_UPLOADS):
+        if folder.is_dir(follow_symlinks=False):
+            files += [(f.stat().st_mtime, f.stat().st_size, f.path) for f in os.scandir(folder.path)
+                      if f.is_file(follow_symlinks=False)]
+    total, gone = sum(size for _, size, _ in files), []
+    for _, size, path in sorted(files):
+        if total <= MAX_CLASS_UPLOAD_BYTES:
+            break
+        if path == newest:
+            continue
+        with _STORED_LOCK:
+            upload_id = _id_of(path)
+            mine = _STORED.pop(upload_id) if upload_id is not None else None
+        _unlink(path)
+        total -= size
+        if mine is not None:
+            gone.append(mine.name)
+    return gone
 
 
 def _forget(path: str) -> None:

@@ -18,11 +18,13 @@ It is an ``explorer serve`` on a port of the launcher's range with three differe
 from __future__ import annotations
 
 import asyncio
+import atexit
 import contextlib
 import logging
 import os
 import signal
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -48,6 +50,47 @@ _M_ARENA_MAX = -8
 #: Seconds without a new frame after which a student's process gives freed memory back (glibc
 #: keeps freed frame buffers in its heap otherwise: ``malloc_trim``).
 QUIET_TRIM = 2
+
+
+#: Bytes of output a student's process writes into its log in the class's folder; then it stops.
+MAX_LOG_BYTES = 2**20
+
+
+def cap_output(limit: int = MAX_LOG_BYTES) -> None:
+    """Send this process's stdout and stderr (file descriptors 1 and 2, so C libraries' writes
+    too) through a pipe that copies at most ``limit`` bytes into the log file they were, then one
+    line saying that the rest is dropped.  Whatever a page makes the process print, the class's
+    disk holds at most ``limit`` per student."""
+    log_fd = os.dup(1)
+    read_end, write_end = os.pipe()
+    os.dup2(write_end, 1)
+    os.dup2(write_end, 2)
+    os.close(write_end)
+
+    def copy() -> None:
+        written = 0
+        while chunk := os.read(read_end, 65536):
+            if written < limit:
+                part = chunk[: limit - written]
+                os.write(log_fd, part)
+                written += len(part)
+                if written >= limit:
+                    os.write(log_fd, f"\n[this log reached its cap of {limit} bytes: the rest of this "
+                                     "student's output is dropped]\n".encode())
+
+    thread = threading.Thread(target=copy, daemon=True, name="explorer-log-cap")
+    thread.start()
+
+    def flush_at_exit() -> None:        # the last lines (a traceback) reach the log before the end
+        with contextlib.suppress(Exception):
+            sys.stdout.flush()
+            sys.stderr.flush()
+        for fd in (1, 2):
+            with contextlib.suppress(OSError):
+                os.close(fd)
+        thread.join(1.0)
+
+    atexit.register(flush_at_exit)
 
 
 def closed_grace(idle_timeout: int) -> int:
@@ -247,11 +290,14 @@ def run_student(args: Any) -> int:
     (the command line the launcher runs; nothing on it comes from a browser)."""
     from trame.app import get_server
 
+    from . import files
     from .app import App
 
     die_with_parent()
     few_arenas()
+    cap_output()
     class_dir = ClassDir(args.student_of)
+    files.share_uploads_in(str(class_dir.path / "uploads"))     # the class's quota holds across seats
     try:
         access = student_access(take_ticket(class_dir, args.ticket or ""), args.class_port,
                                 tuple(args.allow_origin))

@@ -41,6 +41,7 @@ def mesh_card() -> None:
         tip(f"Upload a mesh ({', '.join(MESH_EXTENSIONS)}, up to {MAX_MESH_BYTES // 2**20} MB); "
             "a file that is not a usable mesh changes nothing")
     note("mesh file: {{ mesh_file_name }}", v_if="mesh_file_name")
+    note("{{ upload_note }}", v_if="upload_note", id="upload-note")
 
 
 def viewer_card() -> None:
