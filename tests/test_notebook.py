@@ -151,6 +151,41 @@ def test_a_notebook_on_localhost_gets_a_frame_on_localhost_that_can_change_the_s
         kernel.run("w.close()")
 
 
+def test_a_notebook_explorer_serves_nothing_without_its_token(kernel):
+    """Every user of a JupyterHub node shares 127.0.0.1: a visitor without the token gets a page
+    saying so — no explorer page, no websocket secret, no websocket — and the token still works."""
+    import json
+    import urllib.error
+    import urllib.request
+
+    port = int(kernel.text("import explorer as ex\nw = ex.show()\nprint(w.port)"))
+    token = kernel.text("print(w.token)")
+    base = f"http://127.0.0.1:{port}/"
+    try:
+        for request in (urllib.request.Request(base), urllib.request.Request(base + "index.html"),
+                        urllib.request.Request(base + "paraview/", data=b"{}", method="POST"),
+                        urllib.request.Request(base + "ws", headers={
+                            "Upgrade": "websocket", "Connection": "Upgrade", "Sec-WebSocket-Version": "13",
+                            "Sec-WebSocket-Key": "dGhlIHNhbXBsZSBub25jZQ=="})):
+            with pytest.raises(urllib.error.HTTPError) as refused:
+                urllib.request.urlopen(request, timeout=10)
+            body = refused.value.read().decode()
+            assert refused.value.code == 403 and "private" in body and "secret" not in body
+            with pytest.raises(json.JSONDecodeError):
+                json.loads(body)
+
+        class NoRedirect(urllib.request.HTTPRedirectHandler):
+            def redirect_request(self, *args, **kwargs):
+                return None
+
+        opener = urllib.request.build_opener(NoRedirect)
+        with pytest.raises(urllib.error.HTTPError) as redirected:
+            opener.open(f"{base}?token={token}", timeout=10)
+        assert redirected.value.code == 302 and "explorer-teacher" in redirected.value.headers["Set-Cookie"]
+    finally:
+        kernel.run("w.close()")
+
+
 def test_show_names_bad_arguments():
     low, high = HEIGHT_RANGE
     for height in (0, -5, 12.5, True, "600", high + 1, low - 1):

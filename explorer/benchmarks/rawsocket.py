@@ -28,18 +28,21 @@ TEXT, BINARY = 0x1, 0x2
 class RawSocket:
     """One TCP connection to the server; :meth:`websocket` also completes the upgrade."""
 
-    def __init__(self, host: str, port: int, *, rcvbuf: int | None = None, timeout: float = 10.0) -> None:
+    def __init__(self, host: str, port: int, *, rcvbuf: int | None = None, timeout: float = 10.0,
+                 source: str | None = None) -> None:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         if rcvbuf is not None:              # before connect, so the window is small from the start
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+        if source is not None:              # another loopback address: another "machine" in the room
+            self.sock.bind((source, 0))
         self.sock.settimeout(timeout)
         self.sock.connect((host, port))
 
     @classmethod
     def websocket(cls, host: str, port: int, path: str = "/ws", *, rcvbuf: int | None = None,
-                  cookie: str | None = None) -> RawSocket:
+                  cookie: str | None = None, source: str | None = None) -> RawSocket:
         """Open ``path`` as a websocket (no ``Origin``: a script); ``ConnectionError`` unless 101."""
-        raw = cls(host, port, rcvbuf=rcvbuf)
+        raw = cls(host, port, rcvbuf=rcvbuf, source=source)
         key = base64.b64encode(os.urandom(16)).decode()
         lines = [f"GET {path} HTTP/1.1", f"Host: {host}:{port}", "Upgrade: websocket", "Connection: Upgrade",
                  f"Sec-WebSocket-Key: {key}", "Sec-WebSocket-Version: 13"]

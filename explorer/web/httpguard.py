@@ -100,7 +100,9 @@ class HalfOpen:
             if self.counts[address] >= self.per_address:
                 notes.note("half-open", "closed a connection from %s: %d others from there have not sent a "
                            "request yet", address, self.per_address)
-                transport.abort()
+                # not at once: aiohttp starts this connection's task after this call, and that
+                # task must still find the connection open (it ends cleanly when it is lost)
+                asyncio.get_running_loop().call_soon(transport.abort)
                 return
             self.counts[address] += 1
             self._waiting[handler] = address
