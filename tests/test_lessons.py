@@ -288,8 +288,18 @@ def test_markdown_escapes_html_and_sets_formulas():
     assert '<span class="formula">E<sub>s,i</sub> = (n·h)<sup>h</sup></span>' in out
     assert "href" not in out
     assert markdown_to_html("1. a\n2. b") == "<ol>\n<li>a</li>\n<li>b</li>\n</ol>"
-    assert markdown_to_html("```\n<b>*x*</b>\n```") == "<pre><code>&lt;b&gt;*x*&lt;/b&gt;</code></pre>"
+    assert markdown_to_html("```\n<b>*x*</b>\n```") == "<pre><code>&lt;b&gt;*x*&lt;/b&gt;\n</code></pre>"
     assert markdown_to_html("**k_d** and *k_s*") == "<p><strong>k_d</strong> and <em>k_s</em></p>"
+
+
+def test_formulas_are_read_before_emphasis_and_tex_spaces_become_spaces():
+    from explorer.lessons.markdown import inline_to_html, markdown_to_text
+
+    assert inline_to_html("$a*b$ and $c*d$") == \
+        '<span class="formula">a*b</span> and <span class="formula">c*d</span>'
+    display = markdown_to_html("text\n\n$$∫ cos θ dω = π \\qquad N(h) = (h + 2)/2$$")
+    assert display.endswith('<div class="formula display">∫ cos θ dω = π \u2003\u2003 N(h) = (h + 2)/2</div>')
+    assert markdown_to_text("raise $k_d$, *then* `look`") == "raise k_d, then look"
 
 
 # --- measures on a hand-made frame ---------------------------------------------------------------

@@ -4,6 +4,14 @@
 format and reads it back) writes every field with a comment for people, or with ``compact=True`` only
 the fields that differ from their defaults (what a link carries).  Floats are written with
 ``repr``, so a scene read back is equal to the one written.
+
+Why not tomli-w (the usual TOML writer): it writes no comments -- ``tomli_w.dumps`` has no way to
+attach one, its only options are ``multiline_strings`` and ``indent`` (1.2.0) -- and the comments
+are this format's documentation for the teacher who edits a scene file; and it sets every array one
+number per line, so the default scene becomes 65 lines without a single comment instead of the 36
+commented lines here (measured on ``Scene()``).  What is written by hand is only TOML's values
+(bool, int, float through ``repr``, basic strings with their escapes, arrays); ``tomllib`` reads them
+back and tests/test_scenefile.py checks that every scene round-trips exactly.
 """
 
 from __future__ import annotations

@@ -1,19 +1,23 @@
-"""A tiny Markdown → HTML converter for the subset the lessons use — no dependency, nothing executed.
+"""The lessons' Markdown as HTML: CommonMark through markdown-it-py, plus the lecture's formulas.
 
-Block level: ``#``…``####`` headings, paragraphs, ``-``/``*`` and ``1.`` lists (one level),
-fenced code blocks (```), ``>`` quotes, and display formulas on a line of their own between
-``$$``.  Inline: ``*emphasis*``, ``**strong**``, ```code```, ``[text](url)`` links and formulas
-between ``$`` signs.
+markdown-it-py (the CommonMark parser Jupyter and MyST use) reads the Markdown, with
+mdit-py-plugins' ``dollarmath`` for the formulas; this module sets the formulas the lecture's way
+and keeps the course closed:
 
-Formulas use the lecture's plain notation with two conveniences: ``X_ab`` (or ``X_{a,b}``) sets a
-subscript and ``x^h`` (or ``x^{...}`` / ``x^(...)``) a superscript, so ``$E_d = I·C_d·k_d·cos α$``
-renders as E<sub>d</sub> = I·C<sub>d</sub>·k<sub>d</sub>·cos α.  Everything else is escaped: a
-lesson file cannot inject HTML or script into the web page or the handout.
-
-Links stay inside the course: ``[text](#anchor)`` and relative paths (``[text](02-diffuse.html)``)
-become links; anything that leaves it -- another host (``//host/…``, ``https:``), another scheme
-(``javascript:``, ``data:``, ``file:``), an absolute path -- is written as plain text,
-``text (address)``, since the explorer and its handouts work offline and never reach the network.
+- **Formulas.** ``$...$`` inline and ``$$...$$`` on lines of their own (a display formula) are read
+  before emphasis, so ``_`` and ``*`` inside them are maths, not markup.  A formula uses the
+  lecture's plain notation with two conveniences: ``X_ab`` (or ``X_{a,b}``) sets a subscript and
+  ``x^h`` (or ``x^{...}`` / ``x^(...)``) a superscript, so ``$E_d = I·C_d·k_d·cos α$`` renders as
+  E<sub>d</sub> = I·C<sub>d</sub>·k<sub>d</sub>·cos α; TeX's spaces ``\\quad`` and ``\\qquad``
+  become one and two em spaces.
+- **Nothing executed.** Raw HTML is escaped (markdown-it's ``html`` option off), images and
+  ``<autolinks>`` are off: a lesson file cannot inject HTML or script into the web page or the
+  handout, and the page never fetches anything.
+- **Links stay inside the course.** ``[text](#anchor)`` and relative paths
+  (``[text](02-diffuse.html)``) become links; anything that leaves it -- another host
+  (``//host/…``, ``https:``), another scheme (``javascript:``, ``data:``, ``file:``), an absolute
+  path -- is written as plain text, ``text (address)``, since the explorer and its handouts work
+  offline and never reach the network.
 
 >>> print(markdown_to_html("Ambient: $E_a = C_d·k_a$, *constant*."))
 <p>Ambient: <span class="formula">E<sub>a</sub> = C<sub>d</sub>·k<sub>a</sub></span>, <em>constant</em>.</p>
@@ -23,20 +27,21 @@ from __future__ import annotations
 
 import html
 import re
+from collections.abc import MutableMapping, Sequence
+from typing import Any
+
+from markdown_it import MarkdownIt
+from markdown_it.renderer import RendererHTML
+from markdown_it.token import Token
+from mdit_py_plugins.dollarmath import dollarmath_plugin
 
 _SUB = re.compile(r"_(\{[^{}]*\}|[A-Za-z0-9α-ω]+)")
 _SUP = re.compile(r"\^(\{[^{}]*\}|\([^()]*\)|[A-Za-z0-9α-ω.]+)")
-_INLINE = re.compile(
-    r"(?P<code>`[^`]+`)"
-    r"|(?P<formula>\$[^$]+\$)"
-    r"|(?P<strong>\*\*(?=\S)(?:[^*]|\*(?!\*))+?(?<=\S)\*\*)"
-    r"|(?P<em>\*(?=\S)[^*]+?(?<=\S)\*)"
-    r"|(?P<link>\[[^\]]+\]\([^)\s]+\))")
+#: TeX's horizontal spaces, as the lecture writes them between two formulas on one line
+_SPACES = ((r"\qquad", "\u2003\u2003"), (r"\quad", "\u2003"))
 #: A link that stays in the course: ``#anchor`` or a relative path (no scheme, no leading ``/``,
 #: so no ``//host``; ASCII only, no backslash, which browsers read as ``/``).
 _LOCAL_LINK = re.compile(r"#[\w.-]*|[\w.-][\w./-]*(?:#[\w.-]*)?", re.ASCII)
-_LIST_ITEM = re.compile(r"^\s{0,3}(?:[-*]|(\d+)[.)])\s+(.*)$")
-_HEADING = re.compile(r"^(#{1,4})\s+(.*?)\s*#*\s*$")
 
 
 def formula_to_html(text: str) -> str:
@@ -44,8 +49,12 @@ def formula_to_html(text: str) -> str:
 
     >>> formula_to_html("(r·v)^h, E_{s,i}")
     '(r·v)<sup>h</sup>, E<sub>s,i</sub>'
+    >>> formula_to_html(r"a = π \\qquad b")
+    'a = π \\u2003\\u2003 b'
     """
     out = html.escape(text, quote=False)
+    for tex, space in _SPACES:
+        out = out.replace(tex, space)
 
     def group(m: re.Match[str]) -> str:
         g = m.group(1)
@@ -55,41 +64,72 @@ def formula_to_html(text: str) -> str:
     return _SUB.sub(lambda m: f"<sub>{group(m)}</sub>", out)
 
 
+# --- rendering: formulas, heading levels shifted for embedding, links kept inside the course ---
+
+_Env = MutableMapping[str, Any]
+
+
+def _render_formula_inline(self: RendererHTML, tokens: Sequence[Token], idx: int, options: Any,
+                           env: _Env) -> str:
+    return f'<span class="formula">{formula_to_html(tokens[idx].content.strip())}</span>'
+
+
+def _render_formula_block(self: RendererHTML, tokens: Sequence[Token], idx: int, options: Any,
+                          env: _Env) -> str:
+    return f'<div class="formula display">{formula_to_html(tokens[idx].content.strip())}</div>\n'
+
+
+def _render_heading(self: RendererHTML, tokens: Sequence[Token], idx: int, options: Any,
+                    env: _Env) -> str:
+    """``<hN>`` with N shifted by ``env["heading_offset"]`` (at most 6)."""
+    level = min(int(tokens[idx].tag[1:]) + env.get("heading_offset", 0), 6)
+    return f"<h{level}>" if tokens[idx].nesting == 1 else f"</h{level}>\n"
+
+
+def _render_link_open(self: RendererHTML, tokens: Sequence[Token], idx: int, options: Any,
+                      env: _Env) -> str:
+    """A link inside the course opens ``<a>``; any other leaves its label as text (see link_close)."""
+    href = str(tokens[idx].attrGet("href") or "")
+    local = bool(_LOCAL_LINK.fullmatch(href))
+    env.setdefault("links", []).append(None if local else href)
+    return self.renderToken(tokens, idx, options, env) if local else ""
+
+
+def _render_link_close(self: RendererHTML, tokens: Sequence[Token], idx: int, options: Any,
+                       env: _Env) -> str:
+    """``</a>``, or `` (address)`` after the label of a link that leaves the course."""
+    href = env["links"].pop()
+    if href is None:
+        return "</a>"
+    return f" ({html.escape(_MD.normalizeLinkText(href), quote=False)})"
+
+
+def _parser() -> MarkdownIt:
+    md = MarkdownIt("commonmark", {"html": False})
+    md.disable(["image", "autolink", "html_inline", "html_block"])
+    md.validateLink = lambda url: True      # every link parses; _render_link_open decides
+    dollarmath_plugin(md, allow_labels=False, allow_blank_lines=False)   # math_inline, math_block
+    for name, rule in (("math_inline", _render_formula_inline), ("math_block", _render_formula_block),
+                       ("heading_open", _render_heading), ("heading_close", _render_heading),
+                       ("link_open", _render_link_open), ("link_close", _render_link_close)):
+        md.add_render_rule(name, rule)
+    return md
+
+
+_MD = _parser()
+
+
 def inline_to_html(text: str) -> str:
-    """Inline Markdown (emphasis, strong, code, links, $formulas$) as HTML; the rest escaped."""
-    parts: list[str] = []
-    pos = 0
-    for m in _INLINE.finditer(text):
-        parts.append(html.escape(text[pos:m.start()], quote=False))
-        token = m.group(0)
-        if m.lastgroup == "code":
-            parts.append(f"<code>{html.escape(token[1:-1], quote=False)}</code>")
-        elif m.lastgroup == "formula":
-            parts.append(f'<span class="formula">{formula_to_html(token[1:-1])}</span>')
-        elif m.lastgroup == "strong":
-            parts.append(f"<strong>{inline_to_html(token[2:-2])}</strong>")
-        elif m.lastgroup == "em":
-            parts.append(f"<em>{inline_to_html(token[1:-1])}</em>")
-        else:
-            parts.append(_link(*token[1:-1].split("](", 1)))
-        pos = m.end()
-    parts.append(html.escape(text[pos:], quote=False))
-    return "".join(parts)
+    """Inline Markdown (emphasis, strong, code, links, $formulas$) as HTML; the rest escaped.
 
-
-def _link(label: str, url: str) -> str:
-    """A link inside the course, or ``label (url)`` as text for anything that leaves it.
-
-    >>> _link("next", "02-diffuse.html"), _link("x", "//evil.example/x")
-    ('<a href="02-diffuse.html">next</a>', 'x (//evil.example/x)')
+    >>> inline_to_html("[next](02-diffuse.html), [x](//evil.example/x)")
+    '<a href="02-diffuse.html">next</a>, x (//evil.example/x)'
     """
-    if _LOCAL_LINK.fullmatch(url):
-        return f'<a href="{html.escape(url)}">{inline_to_html(label)}</a>'
-    return f"{inline_to_html(label)} ({html.escape(url, quote=False)})"
+    return _MD.renderInline(text, {})
 
 
 def markdown_to_html(text: str, *, heading_offset: int = 0) -> str:
-    """Convert the lessons' Markdown subset to HTML (see the module docstring).
+    """The lessons' Markdown as HTML (see the module docstring).
 
     ``heading_offset`` shifts heading levels (1 turns ``#`` into ``<h2>``), for embedding.
 
@@ -100,87 +140,19 @@ def markdown_to_html(text: str, *, heading_offset: int = 0) -> str:
     <li><span class="formula">E<sub>d</sub></span> diffuse</li>
     </ul>
     """
-    lines = text.replace("\r\n", "\n").split("\n")
-    out: list[str] = []
-    para: list[str] = []
-    i = 0
-
-    def flush() -> None:
-        if para:
-            out.append("<p>" + inline_to_html(" ".join(s.strip() for s in para)) + "</p>")
-            para.clear()
-
-    while i < len(lines):
-        line = lines[i]
-        stripped = line.strip()
-        if not stripped:
-            flush()
-            i += 1
-        elif stripped.startswith("```"):
-            flush()
-            block, i = _code_block(lines, i)
-            out.append(block)
-        elif stripped.startswith("$$") and stripped.endswith("$$") and len(stripped) > 4:
-            flush()
-            out.append(f'<div class="formula display">{formula_to_html(stripped[2:-2].strip())}</div>')
-            i += 1
-        elif m := _HEADING.match(line):
-            flush()
-            level = min(len(m.group(1)) + heading_offset, 6)
-            out.append(f"<h{level}>{inline_to_html(m.group(2))}</h{level}>")
-            i += 1
-        elif stripped.startswith(">"):
-            flush()
-            block, i = _quote_block(lines, i)
-            out.append(block)
-        elif m := _LIST_ITEM.match(line):
-            flush()
-            block, i = _list_block(lines, i, ordered=bool(m.group(1)))
-            out.append(block)
-        else:
-            para.append(line)
-            i += 1
-    flush()
-    return "\n".join(out)
-
-
-def _code_block(lines: list[str], i: int) -> tuple[str, int]:
-    """The fenced code block opening at line i, escaped; and the line after its closing fence."""
-    j = i + 1
-    while j < len(lines) and not lines[j].strip().startswith("```"):
-        j += 1
-    code = "\n".join(lines[i + 1:j])
-    return f"<pre><code>{html.escape(code, quote=False)}</code></pre>", j + 1
-
-
-def _quote_block(lines: list[str], i: int) -> tuple[str, int]:
-    """The block quote starting at line i (its lines converted as Markdown); the line after it."""
-    quote = []
-    while i < len(lines) and lines[i].strip().startswith(">"):
-        quote.append(lines[i].strip()[1:].strip())
-        i += 1
-    return "<blockquote>" + markdown_to_html("\n".join(quote)) + "</blockquote>", i
-
-
-def _list_block(lines: list[str], i: int, *, ordered: bool) -> tuple[str, int]:
-    """The list starting at line i (items with indented continuation lines); the line after it."""
-    tag = "ol" if ordered else "ul"
-    items: list[str] = []
-    while i < len(lines):
-        m = _LIST_ITEM.match(lines[i])
-        if m:
-            items.append(m.group(2).strip())
-        elif lines[i].strip() and lines[i].startswith((" ", "\t")) and items:
-            items[-1] += " " + lines[i].strip()          # continuation line
-        else:
-            break
-        i += 1
-    return "\n".join([f"<{tag}>", *(f"<li>{inline_to_html(item)}</li>" for item in items), f"</{tag}>"]), i
+    return _MD.render(text, {"heading_offset": heading_offset}).rstrip("\n")
 
 
 def markdown_to_text(text: str) -> str:
-    """The Markdown with its markup removed (for terminals: ``explorer lessons list``)."""
-    text = re.sub(r"\$([^$]+)\$", r"\1", text)
-    text = re.sub(r"\*\*([^*]+)\*\*|\*([^*]+)\*", lambda m: m.group(1) or m.group(2), text)
-    text = re.sub(r"`([^`]+)`", r"\1", text)
-    return re.sub(r"\[([^\]]+)\]\([^)]+\)", r"\1", text)
+    """Inline Markdown with its markup removed (for terminals: ``explorer lessons list``).
+
+    >>> markdown_to_text("*Raise* $k_d$ in [the diffuse lesson](02-diffuse.html) &amp; `look`")
+    'Raise k_d in the diffuse lesson & look'
+    """
+    parts = []
+    for token in _MD.parseInline(text, {})[0].children or []:
+        if token.type in ("text", "code_inline", "math_inline"):
+            parts.append(token.content)
+        elif token.type in ("softbreak", "hardbreak"):
+            parts.append("\n")
+    return "".join(parts)
