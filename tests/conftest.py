@@ -40,9 +40,10 @@ class Server:
     """A running ``explorer serve`` process: its ``url`` (a follower's), ``teacher_url``, ``token``
     and its output so far."""
 
-    def __init__(self, extra: Sequence[str] = (), timeout: float = 90.0) -> None:
-        cmd = [sys.executable, "-m", "explorer", "serve", "--host", "127.0.0.1", "--port", "0", *extra]
-        self.proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+    def __init__(self, extra: Sequence[str] = (), timeout: float = 90.0,
+                 explorer: Sequence[str] = (sys.executable, "-m", "explorer"), cwd: Path = ROOT) -> None:
+        cmd = [*explorer, "serve", "--host", "127.0.0.1", "--port", "0", *extra]
+        self.proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                      text=True, bufsize=1, env={**os.environ, "PYTHONUNBUFFERED": "1"})
         self.lines: list[str] = []
         found = threading.Event()
