@@ -27,7 +27,10 @@ from hypothesis import Phase, settings
 #: For tests/mutations.py: a failing example is enough there, and shrinking one can take minutes.
 settings.register_profile("mutation", phases=[Phase.explicit, Phase.reuse, Phase.generate], deadline=None)
 
-CHROMIUM = "/usr/bin/chromium"
+#: The browser: $EXPLORER_CHROMIUM, else Debian's chromium, else Playwright's own (``playwright install
+#: chromium``, e.g. on macOS or Ubuntu, whose chromium is a snap).
+CHROMIUM = os.environ.get("EXPLORER_CHROMIUM") or (
+    "/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",
                  "--no-first-run", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync"]

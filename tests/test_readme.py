@@ -22,3 +22,74 @@ def test_readme_opens_with_run_and_test_commands():
 def test_ci_runs_exactly_the_readme_test_command():
     ci_lines = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
     assert _readme_commands()["test"] in ci_lines
+
+
+def test_ci_installs_nothing_but_what_the_readme_test_command_installs():
+    """.ci/run is the README's test command and nothing else (so a fresh CI machine proves it)."""
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+    commands = [line.strip() for line in ci if line.strip() and not line.lstrip().startswith("#")]
+    assert commands == ["set -euo pipefail", 'cd "$(dirname "$0")/.."', _readme_commands()["test"]]
+
+
+def test_both_commands_start_with_the_system_packages():
+    cmds = _readme_commands()
+    assert cmds["run"].startswith("sh tools/setup-system && ")
+    assert cmds["test"].startswith("sh tools/setup-system --test && ")
+
+
+# --- tools/setup-system, run against stand-ins for dpkg-query, apt-get, sudo, id, uname, python3 ------
+
+GL = ["libegl1", "libgl1", "libgl1-mesa-dri", "libglx-mesa0", "fonts-dejavu-core"]
+FAKES = {
+    "dpkg-query": 'for p in $FAKE_INSTALLED; do [ "$p" = "$3" ] && { printf "install ok installed"; '
+                  "exit 0; }; done; exit 1",
+    "apt-get": 'echo "apt-get $*" >> "$FAKE_LOG"',
+    "sudo": 'echo "sudo" >> "$FAKE_LOG"; "$@"',
+    "id": 'echo "$FAKE_UID"',
+    "uname": "echo Linux",
+    "python3": 'exit "$FAKE_VENV"',
+}
+
+
+def _setup_system(tmp_path, *args: str, installed=(), uid=1000, venv_works=True, chromium=False):
+    """Run tools/setup-system with only the stand-ins on PATH; its exit code, output and the log
+    of what it asked sudo and apt-get to do."""
+    import os
+    import shutil
+    import subprocess
+
+    bin_ = tmp_path / "bin"
+    bin_.mkdir()
+    for name, body in FAKES.items() | ({"chromium": "exit 0"}.items() if chromium else set()):
+        (bin_ / name).write_text(f"#!/bin/sh\n{body}\n")
+        (bin_ / name).chmod(0o755)
+    for real in ("grep", "env"):
+        (bin_ / real).symlink_to(shutil.which(real))
+    log = tmp_path / "log"
+    log.touch()
+    env = {"PATH": str(bin_), "FAKE_INSTALLED": " ".join(installed), "FAKE_UID": str(uid),
+           "FAKE_VENV": "0" if venv_works else "1", "FAKE_LOG": str(log)}
+    done = subprocess.run([shutil.which("sh"), str(ROOT / "tools" / "setup-system"), *args], env=env,
+                          capture_output=True, text=True, timeout=30, cwd=tmp_path)
+    assert os.environ.get("PATH")                      # the real PATH was never touched
+    return done.returncode, done.stdout + done.stderr, log.read_text().splitlines()
+
+
+def test_setup_system_runs_no_apt_when_everything_is_there(tmp_path):
+    code, out, log = _setup_system(tmp_path, "--test", installed=GL, chromium=True)
+    assert (code, log) == (0, [])
+    assert "installed" in out
+
+
+def test_setup_system_installs_what_is_missing_with_sudo_when_not_root(tmp_path):
+    code, out, log = _setup_system(tmp_path, "--test", installed=["libgl1"], venv_works=False)
+    missing = ["python3-venv", *(p for p in GL if p != "libgl1"), "chromium"]
+    assert code == 0, out
+    assert log == ["sudo", "apt-get update -qq", "sudo",
+                   "apt-get install -y -qq --no-install-recommends " + " ".join(missing)]
+
+
+def test_setup_system_as_root_needs_no_sudo_and_run_needs_no_chromium(tmp_path):
+    code, out, log = _setup_system(tmp_path, installed=GL[1:], uid=0)
+    assert code == 0, out
+    assert log == ["apt-get update -qq", "apt-get install -y -qq --no-install-recommends libegl1"]
