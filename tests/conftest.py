@@ -27,7 +27,10 @@ from hypothesis import Phase, settings
 #: For tests/mutations.py: a failing example is enough there, and shrinking one can take minutes.
 settings.register_profile("mutation", phases=[Phase.explicit, Phase.reuse, Phase.generate], deadline=None)
 
-CHROMIUM = "/usr/bin/chromium"
+#: The browser: $EXPLORER_CHROMIUM, else Debian's chromium, else Playwright's own (``playwright install
+#: chromium``, e.g. on macOS or Ubuntu, whose chromium is a snap).
+CHROMIUM = os.environ.get("EXPLORER_CHROMIUM") or (
+    "/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",
                  "--no-first-run", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync"]
@@ -40,9 +43,10 @@ class Server:
     """A running ``explorer serve`` process: its ``url`` (a follower's), ``teacher_url``, ``token``
     and its output so far."""
 
-    def __init__(self, extra: Sequence[str] = (), timeout: float = 90.0) -> None:
-        cmd = [sys.executable, "-m", "explorer", "serve", "--host", "127.0.0.1", "--port", "0", *extra]
-        self.proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+    def __init__(self, extra: Sequence[str] = (), timeout: float = 90.0,
+                 explorer: Sequence[str] = (sys.executable, "-m", "explorer"), cwd: Path = ROOT) -> None:
+        cmd = [*explorer, "serve", "--host", "127.0.0.1", "--port", "0", *extra]
+        self.proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                      text=True, bufsize=1, env={**os.environ, "PYTHONUNBUFFERED": "1"})
         self.lines: list[str] = []
         found = threading.Event()
