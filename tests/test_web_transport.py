@@ -146,3 +146,25 @@ def test_a_request_header_that_never_ends_is_cut_and_half_open_connections_are_b
     finally:
         for s in slow:
             s.close()
+
+
+def test_followers_are_not_sent_the_teachers_uploads(explorer_server, tmp_path):
+    """A 20 MB mesh the teacher uploads is the teacher's page's own: followers get the rendered
+    mesh, not the file (a follower's bounded outbox would otherwise drop it)."""
+    import pyvista as pv
+
+    source = tmp_path / "ball.stl"
+    pv.Icosphere(nsub=2).save(source)
+
+    async def go() -> list:
+        async with await Client.open(explorer_server.url, token=explorer_server.token) as teacher, \
+                await Client.open(explorer_server.url) as follower:
+            await teacher.update({"mesh_upload": {"name": "ball.stl", "content": source.read_bytes()}})
+            deadline = time.monotonic() + 60
+            while "ball.stl" not in str(follower.pushed("mesh_file_name")) and time.monotonic() < deadline:
+                await asyncio.sleep(0.05)
+            assert "ball.stl" in str(follower.pushed("mesh_file_name"))
+            await teacher.update({"mesh_name": "sphere"})
+            return follower.pushed("mesh_upload")
+
+    assert all(value is None for value in run(go()))

@@ -11,8 +11,9 @@ follower keeps reading frames:
 - ``half-open HTTP``: 1,100 connections that send half a request header, with the server's
   soft limit of open files at 1,024 (it raises it to the hard limit);
 - ``text frames``: 10 text frames of 4 MiB before hello;
-- ``upload fill``: the page uploads 8 meshes of ~19 MiB (the teacher's own page alone, or a
-  student's on their own explorer; the latency then is the class teacher's).
+- ``upload fill``: the page uploads 8 meshes of ~19 MiB: on the single and the class server the
+  teacher's own page (its calls then wait for its own uploads: reported, not counted as an
+  attack), on the student's port the student (the latency then is the class teacher's).
 
 Per case it prints the worst latency of the teacher's calls, whether a new teacher page (a new
 connection with the token) connects while the attack goes on, the frames a reading follower got,
@@ -284,7 +285,9 @@ async def run_case(case: str, target: Target, seconds: float, since: float) -> d
     await asyncio.to_thread(thread.join, 30)
     if reader is not None:
         await reader.close()
-    return {"mode": target.mode, "case": case, "worst_ms": max(latencies) * 1000, "calls": len(latencies),
+    own = uploads is not None and watched is target.page       # the uploader's own calls wait for it
+    return {"mode": target.mode, "case": case + (" (the page's own)" if own else ""), "own": own,
+            "worst_ms": max(latencies) * 1000, "calls": len(latencies),
             "new_page": connects, "frames": frames, "log_bytes": target.log_bytes() - log_before,
             "disk_mb": uploads_bytes(since) / 2**20}
 
@@ -363,8 +366,8 @@ def main(argv: list[str] | None = None) -> int:
             stop(served)
         clean = served.proc.returncode in (0, -signal.SIGTERM)
         print(f"\n{group[0]} server: exit {served.proc.returncode} ({'clean' if clean else 'CRASHED'})")
-    worst = max((r["worst_ms"] for r in rows), default=0)
-    print(f"\nworst teacher call over all cases: {worst:.0f} ms; "
+    worst = max((r["worst_ms"] for r in rows if not r["own"]), default=0)
+    print(f"\nworst call of a page not attacking over all cases: {worst:.0f} ms; "
           f"largest log growth: {max((r['log_bytes'] for r in rows), default=0) / 1024:.1f} kB")
     return 0 if worst < 1000 else 1
 

@@ -57,6 +57,9 @@ FOLLOWER_METHODS = frozenset({"trame.state.get", "trame.lifecycle.update"})
 FOLLOWER_LIFECYCLE = frozenset({"client_connected", "client_exited", "client_unmounted"})
 #: Triggers that only read the scene (the share link and the scene file of what is shown).
 FOLLOWER_TRIGGERS = frozenset({"scene_link", "scene_toml"})
+#: State keys a follower is never sent: the teacher's uploads (a 20 MB mesh file is the teacher's
+#: page's own business; a follower's page shows the mesh once it is rendered).
+FOLLOWER_HIDDEN_KEYS = frozenset({"mesh_upload", "scene_upload"})
 #: Largest message a connection may announce: a follower only reads; the teacher uploads meshes
 #: (at most MAX_MESH_BYTES) with a little msgpack around them.
 MAX_MESSAGE_BYTES = {TEACHER: MAX_MESH_BYTES + 2 * 1024 * 1024, FOLLOWER: 64 * 1024}
@@ -317,6 +320,18 @@ def malformed(rpc: Mapping[str, Any]) -> str | None:
         return None if ok else f"{method} takes [name, [arguments], {{}}]"
     ok = len(args) == 1 and isinstance(args[0], str) and len(args[0]) <= 4000
     return None if ok else f"{method} takes one short text"
+
+
+def follower_view(content: Any) -> Any:
+    """What a follower is sent of a state publication: ``content`` itself, or a copy without
+    :data:`FOLLOWER_HIDDEN_KEYS` (empty when nothing else is left).
+
+    >>> follower_view({"ks": 0.5, "mesh_upload": {"name": "a.stl", "content": b"..."}})
+    {'ks': 0.5}
+    """
+    if not isinstance(content, dict) or not FOLLOWER_HIDDEN_KEYS & content.keys():
+        return content
+    return {k: v for k, v in content.items() if k not in FOLLOWER_HIDDEN_KEYS}
 
 
 def changed_keys(rpc: Mapping[str, Any], limit: int = 200) -> list[str]:

@@ -7,7 +7,9 @@ say hello cost only their own address's slots — never the followers' or the se
 never the teacher's page, which proves itself with its cookie and takes no slot.
 
 :class:`Notes` rate-limits what a client can make the server log: a few lines per key and
-interval, then one line saying how many were suppressed.
+interval, then one line saying how many were suppressed.  :class:`BoundedUnChunker` is wslink's
+un-chunker with bounds on partial messages (it allocates a message's announced size at its first
+chunk) and on malformed chunk headers.
 
 >>> slots = PendingSlots(per_address=2, total=10)
 >>> a, b = slots.take("10.0.0.7"), slots.take("10.0.0.7")
@@ -23,9 +25,15 @@ import logging
 import time
 from collections import Counter
 from dataclasses import dataclass
+from typing import Any
+
+from wslink.chunking import HEADER_LENGTH, UnChunker, _decode_header
 
 log = logging.getLogger("explorer.web")
 
+#: Partial (chunked) messages one connection may have in flight: wslink's un-chunker allocates
+#: each message's announced size when its first chunk arrives.
+MAX_PENDING_MESSAGES = 2
 #: Seconds a websocket has to complete hello before it is closed.
 HELLO_TIMEOUT = 5.0
 #: Websockets before hello from one address (a classroom behind one NAT opens a few at once), and
@@ -118,3 +126,25 @@ class Notes:
 
     def forget(self, key: str) -> None:
         self._window.pop(key, None)
+
+
+class BoundedUnChunker(UnChunker):
+    """wslink's un-chunker with a bound on partial messages and on malformed chunk headers."""
+
+    def process_chunk(self, chunk: bytes) -> Any:
+        if len(chunk) < HEADER_LENGTH:
+            raise ValueError(f"a message chunk of {len(chunk)} bytes is shorter than its header")
+        msg_id, offset, total = _decode_header(chunk[:HEADER_LENGTH])
+        pending = self.pending_messages.get(msg_id)
+        if pending is None and len(self.pending_messages) >= MAX_PENDING_MESSAGES:
+            raise ValueError(f"more than {MAX_PENDING_MESSAGES} partial messages at once")
+        if offset + len(chunk) - HEADER_LENGTH > total:
+            raise ValueError("a message chunk reaches past the message's announced size")
+        return super().process_chunk(chunk)
+
+
+def hello_secret(rpc: dict[str, Any]) -> Any:
+    """The secret a ``wslink.hello`` call carries (None if it carries none)."""
+    args = rpc.get("args")
+    first = args[0] if isinstance(args, list) and args else None
+    return first.get("secret") if isinstance(first, dict) else None

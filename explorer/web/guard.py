@@ -48,7 +48,6 @@ from urllib.parse import urlencode
 import msgpack
 from aiohttp import WSCloseCode, web
 from wslink.backends.aiohttp import AioHttpWsHandler
-from wslink.chunking import HEADER_LENGTH, UnChunker, _decode_header
 
 from .access import (
     FOLLOWER,
@@ -58,18 +57,16 @@ from .access import (
     TOKEN_NEEDED_PAGE,
     Access,
     changed_keys,
+    follower_view,
     forwarded_prefix,
     malformed,
 )
-from .admission import HELLO_TIMEOUT, Notes, PendingSlots, Slot, quote
+from .admission import HELLO_TIMEOUT, BoundedUnChunker, Notes, PendingSlots, Slot, hello_secret, quote
 from .httpguard import harden_http
 from .outbox import Outbox, pack
 
 log = logging.getLogger("explorer.web")
 
-#: Partial (chunked) messages one connection may have in flight: wslink's un-chunker allocates
-#: each message's announced size when its first chunk arrives.
-MAX_PENDING_MESSAGES = 2
 #: Largest message before hello (wslink's own default for unauthenticated clients).
 MAX_HELLO_BYTES = 512
 #: Unsent bytes a connection may have queued before it is dropped (explorer.web.outbox): the
@@ -80,21 +77,6 @@ RESULT_SERIALIZE_ERROR = -32002
 #: The request key of a websocket's pending slot (explorer.web.admission).
 _SLOT = web.RequestKey("explorer_pending_slot", Slot)
 VIEW_ONLY = "view only: this page follows the teacher's screen and cannot change it"
-
-class BoundedUnChunker(UnChunker):
-    """wslink's un-chunker with a bound on partial messages and on malformed chunk headers."""
-
-    def process_chunk(self, chunk: bytes) -> Any:
-        if len(chunk) < HEADER_LENGTH:
-            raise ValueError(f"a message chunk of {len(chunk)} bytes is shorter than its header")
-        msg_id, offset, total = _decode_header(chunk[:HEADER_LENGTH])
-        pending = self.pending_messages.get(msg_id)
-        if pending is None and len(self.pending_messages) >= MAX_PENDING_MESSAGES:
-            raise ValueError(f"more than {MAX_PENDING_MESSAGES} partial messages at once")
-        if offset + len(chunk) - HEADER_LENGTH > total:
-            raise ValueError("a message chunk reaches past the message's announced size")
-        return super().process_chunk(chunk)
-
 
 class GuardedHandler(AioHttpWsHandler):
     """wslink's aiohttp websocket handler with the classroom's roles (see the module docstring)."""
@@ -134,7 +116,12 @@ class GuardedHandler(AioHttpWsHandler):
             await self.sendWrappedError(rpcid, RESULT_SERIALIZE_ERROR, "Method result cannot be serialized",
                                         client_id=client_id)
             return
+        roles = self.guard.access.roles
         for cid in self._recipients(client_id, skip_last_active_client):
+            if roles.get(cid) == FOLLOWER and (shown := follower_view(content)) is not content:
+                if shown:                                       # without the teacher's uploads
+                    self.guard.outbox(cid).put(rpcid, shown)
+                continue
             self.guard.outbox(cid).put(rpcid, content, packed)
         self.network_monitor.network_call_completed()
 
@@ -210,7 +197,7 @@ class GuardedHandler(AioHttpWsHandler):
             self.unchunkers[client_id].set_max_message_size(MAX_MESSAGE_BYTES[role])
             return
         private = self.guard.access.private
-        full = not private and self.guard.access.role_of_secret(_hello_secret(rpc)) == FOLLOWER
+        full = not private and self.guard.access.role_of_secret(hello_secret(rpc)) == FOLLOWER
         await self._close(client_id, "the class is full" if full else "authentication failed")
 
     async def _refuse(self, rpc: dict[str, Any], client_id: str) -> None:
@@ -228,12 +215,6 @@ class GuardedHandler(AioHttpWsHandler):
         box = self.guard.outboxes.get(client_id)
         if box is not None:
             box.finish(WSCloseCode.POLICY_VIOLATION, reason)
-
-
-def _hello_secret(rpc: dict[str, Any]) -> Any:
-    args = rpc.get("args")
-    first = args[0] if isinstance(args, list) and args else None
-    return first.get("secret") if isinstance(first, dict) else None
 
 
 class Guard:
