@@ -168,3 +168,26 @@ def test_followers_are_not_sent_the_teachers_uploads(explorer_server, tmp_path):
             return follower.pushed("mesh_upload")
 
     assert all(value is None for value in run(go()))
+
+
+def test_a_students_output_is_capped_in_its_log(tmp_path):
+    """Whatever a page makes a student's process print — Python's or a C library's writes to fd 2
+    — its log file in the class folder holds at most the cap, then one line saying so."""
+    import subprocess
+    import sys
+
+    code = ("import os, sys\n"
+            "from explorer.web.student import cap_output\n"
+            "cap_output(limit=5000)\n"
+            "print('ready line', flush=True)\n"
+            "for i in range(300):\n"
+            "    os.write(2, b'C-level write %d ' % i + b'x' * 60 + b'\\n')\n"
+            "    print('python line', i, 'y' * 60)\n"
+            "raise SystemExit(3)\n")
+    log = tmp_path / "student.txt"
+    with log.open("w") as out:
+        done = subprocess.run([sys.executable, "-c", code], stdout=out, stderr=out, timeout=60)
+    text = log.read_text()
+    assert done.returncode == 3
+    assert text.startswith("ready line") and "reached its cap of 5000 bytes" in text
+    assert len(text.encode()) < 5000 + 200 and "C-level write 0 " in text
