@@ -158,7 +158,8 @@ def test_a_notebook_explorer_serves_nothing_without_its_token(kernel):
     import urllib.error
     import urllib.request
 
-    port = int(kernel.text("import explorer as ex\nw = ex.show()\nprint(w.port)"))
+    kernel.run("import explorer as ex\nw = ex.show()")
+    port = int(kernel.text("print(w.port)"))
     token = kernel.text("print(w.token)")
     base = f"http://127.0.0.1:{port}/"
     try:
