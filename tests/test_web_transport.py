@@ -191,3 +191,38 @@ def test_a_students_output_is_capped_in_its_log(tmp_path):
     assert done.returncode == 3
     assert text.startswith("ready line") and "reached its cap of 5000 bytes" in text
     assert len(text.encode()) < 5000 + 200 and "C-level write 0 " in text
+
+
+def test_in_sessions_mode_a_students_port_and_the_class_server_keep_their_bounds():
+    """Sockets that never say hello, or call before it, against one student's own port and the
+    class's server: the student's explorer and the teacher's keep answering, and the seats stay
+    free for students (sockets before hello take none)."""
+    from conftest import start_server
+
+    from explorer.benchmarks.hostile_transport import join_as_student
+
+    server = start_server("--sessions", "1", "--idle-timeout", "120")
+    class_port = port_of(server)
+    try:
+        async def go() -> list[float]:
+            student, student_port, _ = await join_as_student(server.url)
+            silent = [RawSocket.websocket(HOST, p) for p in (student_port, class_port) for _ in range(8)]
+            callers = [RawSocket.websocket(HOST, p) for p in (student_port, class_port)]
+            try:
+                for c in callers:
+                    c.send_call("rpc:c0:1", "trame.state.get")
+                assert all(c.closed_by_server(timeout=5) for c in callers)
+                async with await Client.open(server.url, token=server.token) as teacher:
+                    latencies = [await timed(who.trigger("orbit", 5, 0, timeout=5))
+                                 for _ in range(10) for who in (student, teacher)]
+                assert all(s.closed_by_server(timeout=HELLO_TIMEOUT + 5) for s in silent)
+            finally:
+                for s in silent + callers:
+                    s.close()
+                await student.close()
+            return latencies
+
+        latencies = run(go())
+    finally:
+        server.stop()
+    assert max(latencies) < 1.0, f"slowest call {max(latencies):.2f} s"
