@@ -212,9 +212,21 @@ class GuardedHandler(AioHttpWsHandler):
 
     async def _close(self, client_id: str, reason: str) -> None:
         """Close with a reason after what is already queued (a peer that does not take it is dropped)."""
-        box = self.guard.outboxes.get(client_id)
-        if box is not None:
-            box.finish(WSCloseCode.POLICY_VIOLATION, reason)
+        self.guard.outbox(client_id).finish(WSCloseCode.POLICY_VIOLATION, reason)
+
+
+class _Closed:
+    def put(self, *_: Any, **__: Any) -> None:
+        pass
+
+    def drop(self, why: str) -> None:
+        pass
+
+    def finish(self, code: int, reason: str) -> None:
+        pass
+
+
+_CLOSED: Any = _Closed()
 
 
 class Guard:
@@ -278,7 +290,9 @@ class Guard:
         self.notes.forget(client_id)
 
     def outbox(self, client_id: str) -> Outbox:
-        return self.outboxes[client_id]
+        """The connection's outbox (a closed one that drops everything while it is still opening
+        or already gone: wslink lists a connection before its upgrade has finished)."""
+        return self.outboxes.get(client_id) or _CLOSED
 
     def note(self, client_id: str, fmt: str, *args: object) -> None:
         """A log line about what a connection did, rate-limited per connection."""
