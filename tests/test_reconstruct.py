@@ -7,7 +7,7 @@ import pytest
 import pyvista as pv
 
 import explorer as ex
-from explorer.renderer.raster import camera_matrices
+from explorer.renderer.projection import camera_matrices
 from explorer.renderer.rays import camera_rays, ndc_axes, pixel_rays
 from explorer.renderer.reconstruct import Coverage, coverage, reconstruct, triangle_table
 

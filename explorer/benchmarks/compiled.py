@@ -3,8 +3,9 @@
     python -m explorer.benchmarks.compiled [--repeat N] [--size W H] [--resolution R]
 
 What a per-pixel frame costs when written as plain compiled loops on **one thread**, without VTK
-and without numpy passes: numba rasterises the triangles into a z-buffer (the renderer's camera
-matrices, :func:`explorer.renderer.raster.camera_matrices`), reconstructs each covered pixel's
+and without numpy passes: the renderer's own compiled z-buffer draws the triangle ids
+(:func:`explorer.renderer.zbuffer.draw`, with the renderer's camera matrices and clipping
+range), then one loop here reconstructs each covered pixel's
 point and normal from perspective-correct barycentric weights, and lights it with the lecture's
 E = E_a + Σ_i (E_d,i + E_s,i)·f_att,i (Phong or Blinn-Phong; point lights with
 f_att = 1/(c1 + c2·d + c3·d²), directional lights; a local viewer or one at infinity).
@@ -15,9 +16,7 @@ compiled scalar definitions (:mod:`explorer.core.pointwise`, the cosines of
 :mod:`explorer.core.models`), so the package has one copy of the maths.  Nothing in the package
 imports this module.  It covers what the
 benchmark scene needs — no Fresnel W(α), no normalised lobe, no BRDF·cos form (such scenes are
-refused) — and clips nothing: a triangle with a corner behind the eye is skipped (the benchmark's
-cameras are outside the mesh).  Pixel centres are covered inclusively (a shared edge may be drawn
-twice; the z-buffer keeps one), back faces are culled where the renderer culls them.  The loops
+refused).  Back faces are culled where the renderer culls them.  The loops
 are plain scalar code in IEEE arithmetic (no fast-math, no SIMD): per pixel the shading is bound
 by the latency of sqrt, division and libm's pow, which numpy's passes run vectorised.
 
@@ -54,9 +53,10 @@ from explorer.core.pointwise import (
     unit,
 )
 from explorer.renderer.meshes import build_mesh
-from explorer.renderer.raster import camera_matrices
+from explorer.renderer.projection import camera_matrices, clipping_range
 from explorer.renderer.reconstruct import triangle_table
 from explorer.renderer.render import Renderer
+from explorer.renderer.zbuffer import draw, edge, mesh_arrays
 
 #: The goal of issue 15: the renderer's per-pixel frame at most this many times the reference's.
 GOAL_RATIO = 1.5
@@ -72,6 +72,7 @@ class Mesh:
     points: np.ndarray          # (V, 3) float64
     normals: np.ndarray         # (V, 3) float64
     corners: np.ndarray         # (T, 3) int64
+    bounds: tuple[float, ...]   # xmin, xmax, ymin, ymax, zmin, zmax
     cull: str                   # "none", "back" or "front" — as the renderer decides
 
 
@@ -89,10 +90,11 @@ class Lighting:
 
 def mesh_of(s: ex.Scene) -> Mesh:
     """The scene's mesh as the renderer prepares it (same vertices, normals and corners)."""
-    table = triangle_table(build_mesh(s.mesh))
-    return Mesh(points=np.ascontiguousarray(np.stack(table.points, axis=1)),
-                normals=np.ascontiguousarray(np.stack(table.normals, axis=1)),
-                corners=np.ascontiguousarray(table.corners, dtype=np.int64), cull=table.cull)
+    prepared = build_mesh(s.mesh)
+    table = triangle_table(prepared)
+    points, corners, bounds = mesh_arrays(prepared)
+    return Mesh(points=points, normals=np.ascontiguousarray(np.stack(table.normals, axis=1)),
+                corners=corners, bounds=bounds, cull=table.cull)
 
 
 def lighting_of(s: ex.Scene, model: str) -> Lighting:
@@ -126,65 +128,6 @@ def lighting_of(s: ex.Scene, model: str) -> Lighting:
 
 # --- the compiled loops -----------------------------------------------------------------------
 
-@njit(nogil=True, error_model="numpy")
-def project(points: np.ndarray, m: np.ndarray, width: int, height: int, out: np.ndarray) -> None:
-    """Each vertex through the composite projection ``m`` (world → NDC) into (V, 4) ``out``:
-    screen x in pixels (columns), screen y in pixels (rows, 0 at the top), NDC z and 1/w
-    (1/w <= 0: behind the eye)."""
-    for i in range(points.shape[0]):
-        x, y, z = points[i, 0], points[i, 1], points[i, 2]
-        w = m[3, 0] * x + m[3, 1] * y + m[3, 2] * z + m[3, 3]
-        inv_w = 1.0 / w if w > 0.0 else 0.0
-        out[i, 0] = ((m[0, 0] * x + m[0, 1] * y + m[0, 2] * z + m[0, 3]) * inv_w + 1.0) * 0.5 * width
-        out[i, 1] = (1.0 - (m[1, 0] * x + m[1, 1] * y + m[1, 2] * z + m[1, 3]) * inv_w) * 0.5 * height
-        out[i, 2] = (m[2, 0] * x + m[2, 1] * y + m[2, 2] * z + m[2, 3]) * inv_w
-        out[i, 3] = inv_w
-
-
-@njit(nogil=True, inline="always", error_model="numpy")
-def _edge(ax: float, ay: float, bx: float, by: float, px: float, py: float) -> float:
-    """Twice the signed area of (a, b, p) in screen coordinates."""
-    return (bx - ax) * (py - ay) - (by - ay) * (px - ax)
-
-
-@njit(nogil=True, error_model="numpy")
-def rasterise(corners: np.ndarray, screen: np.ndarray, cull: int, width: int, height: int,
-              depth: np.ndarray, ids: np.ndarray) -> None:
-    """The z-buffer: per pixel centre the nearest triangle's id into the flat ``ids`` (−1 where
-    none).  ``cull``: 0 none, 1 back faces, 2 front faces (counter-clockwise in NDC is the
-    front; the screen's y points down, so there the front's area is negative)."""
-    depth[:] = np.inf
-    ids[:] = -1
-    for t in range(corners.shape[0]):
-        a, b, c = corners[t, 0], corners[t, 1], corners[t, 2]
-        if screen[a, 3] <= 0.0 or screen[b, 3] <= 0.0 or screen[c, 3] <= 0.0:
-            continue                                   # a corner behind the eye: not clipped
-        x0, y0, x1, y1, x2, y2 = screen[a, 0], screen[a, 1], screen[b, 0], screen[b, 1], \
-            screen[c, 0], screen[c, 1]
-        area = _edge(x0, y0, x1, y1, x2, y2)
-        if area == 0.0 or (cull == 1 and area > 0.0) or (cull == 2 and area < 0.0):
-            continue
-        inv_area = 1.0 / area
-        c0 = max(int(np.ceil(min(x0, x1, x2) - 0.5)), 0)
-        c1 = min(int(np.floor(max(x0, x1, x2) - 0.5)), width - 1)
-        r0 = max(int(np.ceil(min(y0, y1, y2) - 0.5)), 0)
-        r1 = min(int(np.floor(max(y0, y1, y2) - 0.5)), height - 1)
-        z0, z1, z2 = screen[a, 2], screen[b, 2], screen[c, 2]
-        for row in range(r0, r1 + 1):
-            py = row + 0.5
-            for col in range(c0, c1 + 1):
-                px = col + 0.5
-                w0 = _edge(x1, y1, x2, y2, px, py) * inv_area
-                w1 = _edge(x2, y2, x0, y0, px, py) * inv_area
-                w2 = _edge(x0, y0, x1, y1, px, py) * inv_area
-                if w0 >= 0.0 and w1 >= 0.0 and w2 >= 0.0:
-                    z = w0 * z0 + w1 * z1 + w2 * z2
-                    p = row * width + col
-                    if z < depth[p]:
-                        depth[p] = z
-                        ids[p] = t
-
-
 # The lighting calls the core's compiled scalar formulas; compiled without a cache, because numba's
 # cache would not notice when those (in another module) change (see explorer.core.jit).
 
@@ -209,7 +152,7 @@ def _light(px: float, py: float, pz: float, nx: float, ny: float, nz: float, vx:
     return e_d, (lobe(c, n_dot_l, shininess, cutoff) * f_att if defined else 0.0)
 
 
-@njit(nogil=True, inline="always", error_model="numpy")
+@njit(nogil=True, inline="always", error_model="numpy", cache=False)
 def _surface(px: float, py: float, t: int, corners: np.ndarray, screen: np.ndarray,
              points: np.ndarray, normals: np.ndarray) -> tuple[float, float, float, float, float, float]:
     """The pixel centre (px, py) on triangle t: the point and (unnormalised) normal from
@@ -218,9 +161,9 @@ def _surface(px: float, py: float, t: int, corners: np.ndarray, screen: np.ndarr
     a, b, c = corners[t, 0], corners[t, 1], corners[t, 2]
     x0, y0, x1, y1, x2, y2 = screen[a, 0], screen[a, 1], screen[b, 0], screen[b, 1], \
         screen[c, 0], screen[c, 1]
-    q0 = _edge(x1, y1, x2, y2, px, py) * screen[a, 3]
-    q1 = _edge(x2, y2, x0, y0, px, py) * screen[b, 3]
-    q2 = _edge(x0, y0, x1, y1, px, py) * screen[c, 3]
+    q0 = edge(x1, y1, x2, y2, px, py) * screen[a, 3]
+    q1 = edge(x2, y2, x0, y0, px, py) * screen[b, 3]
+    q2 = edge(x0, y0, x1, y1, px, py) * screen[c, 3]
     s = 1.0 / (q0 + q1 + q2)
     q0, q1, q2 = q0 * s, q1 * s, q2 * s
     return (q0 * points[a, 0] + q1 * points[b, 0] + q2 * points[c, 0],
@@ -268,9 +211,6 @@ def shade(ids: np.ndarray, width: int, height: int, corners: np.ndarray, screen:
         rgb[p, 0], rgb[p, 1], rgb[p, 2] = r, g, b
 
 
-CULL = {"none": 0, "back": 1, "front": 2}
-
-
 def render(s: ex.Scene, mesh: Mesh, lighting: Lighting, size: tuple[int, int],
            timings: dict[str, float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One frame of the reference pipeline: (rgb (H, W, 3), mask (H, W), ids (H, W)).  Per frame:
@@ -279,14 +219,11 @@ def render(s: ex.Scene, mesh: Mesh, lighting: Lighting, size: tuple[int, int],
     "shade" (reconstruction and lighting)."""
     t0 = time.perf_counter()
     width, height = size
-    matrices = camera_matrices(s.camera, width / height)
-    screen = np.empty((mesh.points.shape[0], 4))
-    project(mesh.points, matrices.projection, width, height, screen)
-    ids = np.empty(width * height, dtype=np.int64)
-    depth = np.empty(width * height)
-    inside = all(lo <= e <= hi for e, lo, hi in zip(s.camera.position, mesh.points.min(axis=0),
-                                                    mesh.points.max(axis=0), strict=True))
-    rasterise(mesh.corners, screen, CULL["none" if inside else mesh.cull], width, height, depth, ids)
+    matrices = camera_matrices(s.camera, width / height, clipping_range(mesh.bounds, s.camera))
+    inside = all(lo <= e <= hi for e, lo, hi in zip(s.camera.position, mesh.bounds[::2],
+                                                    mesh.bounds[1::2], strict=True))
+    ids, screen = draw(mesh.points, mesh.corners, matrices, "none" if inside else mesh.cull, size)
+    ids = ids.reshape(-1)
     t1 = time.perf_counter()
     rgb = np.zeros((width * height, 3))
     ray = np.asarray(matrices.direction if matrices.parallel else matrices.position, dtype=np.float64)

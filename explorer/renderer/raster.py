@@ -1,5 +1,8 @@
 """Rasterization by VTK: a *visibility buffer* — which triangle covers each pixel centre.
 
+The renderer's option ``raster="vtk"`` (``--raster vtk``), and the tests' oracle for the default,
+:mod:`explorer.renderer.zbuffer`, which draws the same buffer without a GL stack.
+
 VTK draws the triangle mesh unlit, every triangle in its own colour RGB = id + 1 (24 bits,
 so up to 16 777 214 triangles), on a black background, with **anti-aliasing off** (multisampling
 or FXAA would blend two ids into a third).  Reading the pixels back and decoding the colours gives
@@ -24,29 +27,18 @@ import threading
 import time
 import weakref
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ..core.scene import Camera
+from .projection import CameraMatrices, view_depths
 
 #: Largest triangle count the 24-bit id colours can encode (0 is the background).
 MAX_TRIANGLES = 2**24 - 2
 
 #: Largest window side accepted.
 MAX_WINDOW_SIDE = 4096
-
-
-@dataclass(frozen=True)
-class CameraMatrices:
-    """The VTK camera as used for one render: composite projection (world → NDC) and its inverse."""
-
-    projection: np.ndarray         # (4, 4) world → normalized device coordinates
-    inverse: np.ndarray            # (4, 4) NDC → world
-    position: tuple[float, float, float]
-    direction: tuple[float, float, float]
-    parallel: bool
 
 
 def id_colors(n_triangles: int) -> np.ndarray:
@@ -169,7 +161,7 @@ class Rasterizer:
             window.SetSize(width, height)
         vtk_camera = renderer.GetActiveCamera()
         _set_camera(vtk_camera, camera)
-        if _depth_range(mesh.bounds, camera) <= 0.0:   # all of the mesh behind the camera:
+        if view_depths(mesh.bounds, camera).max() <= 0.0:   # all of the mesh behind the camera:
             vtk_camera.SetClippingRange(0.01, 1.0)      # nothing to draw (VTK's reset would give a
             ids = np.full((height, width), -1, dtype=np.int32)    # degenerate range)
             t1 = t2 = time.perf_counter()
@@ -236,13 +228,6 @@ def _id_actor(mesh: Any) -> Any:
     return actor
 
 
-def _depth_range(bounds: Any, camera: Camera) -> float:
-    """How far in front of the camera the farthest corner of the bounding box lies."""
-    b = np.asarray(bounds, dtype=np.float64).reshape(3, 2)
-    corners = np.array(np.meshgrid(b[0], b[1], b[2])).reshape(3, -1).T
-    return float(((corners - np.asarray(camera.position)) @ np.asarray(camera.direction)).max())
-
-
 def _set_camera(vtk_camera: Any, camera: Camera) -> None:
     """Copy every field of ``camera`` into the VTK camera (nothing stale survives)."""
     vtk_camera.SetPosition(*camera.position)
@@ -252,15 +237,6 @@ def _set_camera(vtk_camera: Any, camera: Camera) -> None:
     vtk_camera.SetParallelProjection(camera.parallel_projection)
     vtk_camera.SetParallelScale(camera.parallel_scale)
     vtk_camera.OrthogonalizeViewUp()
-
-
-def camera_matrices(camera: Camera, aspect: float) -> CameraMatrices:
-    """The projection of ``camera`` as VTK computes it, without a render window (aspect = W/H)."""
-    from vtkmodules.vtkRenderingCore import vtkCamera
-
-    vtk_camera = vtkCamera()
-    _set_camera(vtk_camera, camera)
-    return _matrices(vtk_camera, camera, aspect)
 
 
 def _matrices(vtk_camera: Any, camera: Camera, aspect: float) -> CameraMatrices:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.vectors import Columns
-from .raster import CameraMatrices
+from .projection import CameraMatrices
 
 
 def ndc_axes(width: int, height: int) -> tuple[np.ndarray, np.ndarray]:

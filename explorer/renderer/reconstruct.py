@@ -35,7 +35,7 @@ import numpy as np
 from ..core.vectors import Columns, dot_columns
 from . import kernels
 from .bands import serial
-from .raster import CameraMatrices
+from .projection import CameraMatrices
 from .rays import Rays, camera_rays, ndc_axes
 
 #: |d·N̂| below this fraction of max|d| (the ray within ~1e-12 rad of the triangle's plane) means

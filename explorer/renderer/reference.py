@@ -28,7 +28,7 @@ from ..core.scene import MODELS, MeshSpec, Scene
 from ..core.validation import check_choice
 from .frame import Frame, PixelSample
 from .meshes import SPHERE_RADIUS, TORUS_RING_RADIUS, TORUS_TUBE_RADIUS, sphere_normals, torus_normals
-from .raster import CameraMatrices, camera_matrices
+from .projection import CameraMatrices, camera_matrices
 from .rays import pixel_rays
 from .render import check_window_size
 

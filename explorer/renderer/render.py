@@ -2,7 +2,7 @@
 
 The data flow is the lecture's pipeline, one stage per module::
 
-    scene → plan → rasterize (VTK, ids only) → reconstruct (rays, barycentrics) → shade (numpy)
+    scene → plan → rasterize (ids only: zbuffer, or VTK) → reconstruct (rays, barycentrics) → shade
 
 - ``"flat"``: one face normal, lighting evaluated once per face at its centroid;
 - ``"vertex"`` (Gouraud): lighting at the vertices with the vertex normals, the colours
@@ -18,9 +18,9 @@ Two-sided lighting: a surface seen from behind is shaded with its flipped normal
 vertex: per triangle; pixel: per pixel).
 
 A :class:`Renderer` caches what does not change between two scenes: the prepared mesh and its
-triangle tables, the VTK actor, and per (mesh, camera, window size) the visibility buffer and its
-reconstruction.  Changing only material, lights or ambient light re-shades; moving the camera
-rasterizes again (ids only).  The module-level :func:`render` uses one shared Renderer.
+triangle tables, the rasteriser's copy of it (VTK: an actor), and per (mesh, camera, window size)
+the visibility buffer and its reconstruction.  Changing only material, lights or ambient light
+re-shades; moving the camera rasterizes again (ids only).  :func:`render` uses a shared Renderer.
 """
 
 from __future__ import annotations
@@ -43,7 +43,8 @@ from . import kernels
 from .bands import Bands, serial
 from .frame import Frame, PixelSample
 from .meshes import build_mesh
-from .raster import MAX_WINDOW_SIDE, CameraMatrices, Rasterizer
+from .projection import CameraMatrices
+from .raster import MAX_WINDOW_SIDE
 from .reconstruct import (
     BandRunner,
     Coverage,
@@ -54,6 +55,7 @@ from .reconstruct import (
     triangle_table,
 )
 from .samples import Samples, flat_samples, pixel_samples, sampler, vertex_samples
+from .zbuffer import check_raster, default_raster, rasterizer
 
 #: Visibility buffers with their reconstructions take ~80 bytes per pixel; the cache keeps at
 #: most this many pixels (six 512² buffers, ~130 MB) besides the one in use.
@@ -142,19 +144,23 @@ class _Weights:
 class Renderer:
     """Renders scenes, caching meshes, triangle tables and visibility buffers (LRU, bounded).
 
-    Thread-safe: calls are serialized by a lock; VTK runs on its own thread.
+    ``raster``: what draws the visibility buffers, "numba" (:mod:`explorer.renderer.zbuffer`, no
+    GL needed) or "vtk" (:mod:`explorer.renderer.raster`, EGL/OpenGL); default ``$EXPLORER_RASTER``,
+    else "numba".  Thread-safe: calls are serialized by a lock; the rasteriser runs on its own thread.
     ``counters`` counts the expensive steps actually done ("mesh", "raster", "reconstruct",
     "weights", "shade") — re-rendering after a material change leaves "raster" unchanged, and
     after a change of colours only (k_d, C_d, a light's intensity, …) also "weights".
     """
 
-    def __init__(self, *, max_meshes: int = 4, max_rasters: int = 6, workers: int | None = None) -> None:
+    def __init__(self, *, max_meshes: int = 4, max_rasters: int = 6, workers: int | None = None,
+                 raster: str | None = None) -> None:
+        self.raster = default_raster() if raster is None else check_raster(raster)
         self._lock = threading.RLock()
         self.bands = Bands(workers)             # per-pixel stages: one band of the image per core
         self._meshes: OrderedDict[Any, tuple[Any, Any, TriangleTable]] = OrderedDict()
         self._rasters: OrderedDict[Any, _Raster] = OrderedDict()
         self._max_meshes, self._max_rasters = max_meshes, max_rasters
-        self._rasterizer: Rasterizer | None = None
+        self._rasterizer: Any = None            # a ZBuffer or VTK's Rasterizer, made on first use
         self.counters = {"mesh": 0, "raster": 0, "reconstruct": 0, "weights": 0, "shade": 0}
         self._weights: _Weights | None = None   # the last frame's term weights, for re-colouring
 
@@ -177,7 +183,7 @@ class Renderer:
         plans = {m: scene.plan(m) for m in models}     # validate before any work
         with self._lock:
             t0 = time.perf_counter()
-            # the black images are made while VTK draws (it releases the GIL), off the critical path
+            # the black images are made while the ids are drawn (GIL released), off the critical path
             raster, raster_time, images = self._raster(
                 scene, size, meanwhile=lambda drawing: _black_images(size, len(models), touch=drawing))
             samples, rec_time = raster.samples(shading, self.counters, self.bands)
@@ -214,7 +220,7 @@ class Renderer:
                 self._rasters.popitem(last=False)
 
     def close(self) -> None:
-        """Free the VTK window, the worker threads and the caches."""
+        """Free the rasteriser (VTK's window), the worker threads and the caches."""
         with self._lock:
             self.bands.close()
             if self._rasterizer is not None:
@@ -308,7 +314,7 @@ class Renderer:
     def _raster(self, scene: Scene, size: tuple[int, int],
                 meanwhile: Callable[[bool], Any]) -> tuple[_Raster, float, Any]:
         """(visibility buffer, seconds spent drawing it now (0 when cached), ``meanwhile(drawing)``):
-        ``meanwhile(True)`` runs on this thread while VTK draws, ``meanwhile(False)`` after a
+        ``meanwhile(True)`` runs on this thread while the ids are drawn, ``meanwhile(False)`` after a
         cache hit."""
         key, prepared, table = self._mesh(scene.mesh)
         raster_key = (key, scene.camera, size)
@@ -317,7 +323,7 @@ class Renderer:
         if raster is None:
             t0 = time.perf_counter()
             if self._rasterizer is None:
-                self._rasterizer = Rasterizer(max_meshes=self._max_meshes)
+                self._rasterizer = rasterizer(self.raster, self._max_meshes)
             drawing = self._rasterizer.submit(key, prepared, scene.camera, size,
                                               cull=table.may_cull(scene.camera.position))
             extra = meanwhile(True)
@@ -351,7 +357,7 @@ def _weigher(raster: _Raster, samples: Samples, plan: ShadingPlan, kept: _Weight
 
 def _black_images(size: tuple[int, int], count: int, *, touch: bool) -> list[np.ndarray]:
     """``count`` black (H, W, 3) images of ``size`` = (W, H), for the covered pixels' colours to
-    be scattered into.  ``touch``: write the zeros now (while VTK draws), so that the memory is
+    be scattered into.  ``touch``: write the zeros now (while the ids are drawn), so that the memory is
     ready before the scatter; else leave zeroing to the allocator (pages untouched by the
     scatter may never need it)."""
     width, height = size
@@ -365,26 +371,30 @@ def _black_images(size: tuple[int, int], count: int, *, touch: bool) -> list[np.
 
 # --- the shared renderer --------------------------------------------------------------------
 
-_SHARED: dict[str, Renderer] = {}
+_SHARED: dict[tuple[str, str], Renderer] = {}
 _SHARED_LOCK = threading.Lock()
 
 
-def default_renderer(name: str = "default") -> Renderer:
-    """The shared Renderer called ``name``, created on first use: "default" is the one behind
-    :func:`render`; a separate name (the study panel's "study") keeps its own caches."""
+def default_renderer(name: str = "default", raster: str | None = None) -> Renderer:
+    """The shared Renderer called ``name`` drawing with ``raster`` (default: :func:`default_raster`),
+    created on first use: "default" is the one behind :func:`render`; a separate name (the study
+    panel's "study") keeps its own caches."""
+    key = (name, default_raster() if raster is None else check_raster(raster))
     with _SHARED_LOCK:
-        if name not in _SHARED:
-            _SHARED[name] = Renderer()
-        return _SHARED[name]
+        if key not in _SHARED:
+            _SHARED[key] = Renderer(raster=key[1])
+        return _SHARED[key]
 
 
 def render(scene: Scene, shading: str | None = None, model: str | None = None,
-           window_size: Sequence[int] | None = None) -> Frame:
-    """Render ``scene`` with the shared, caching :class:`Renderer` (see :meth:`Renderer.render`)."""
-    return default_renderer().render(scene, shading, model, window_size)
+           window_size: Sequence[int] | None = None, *, raster: str | None = None) -> Frame:
+    """Render ``scene`` with the shared, caching :class:`Renderer` (see :meth:`Renderer.render`);
+    ``raster``: "numba" or "vtk" (see :class:`Renderer`)."""
+    return default_renderer(raster=raster).render(scene, shading, model, window_size)
 
 
 def render_models(scene: Scene, models: Sequence[str] | None = None, shading: str | None = None,
-                  window_size: Sequence[int] | None = None) -> dict[str, Frame]:
-    """:meth:`Renderer.render_models` on the shared renderer."""
-    return default_renderer().render_models(scene, models, shading, window_size)
+                  window_size: Sequence[int] | None = None, *,
+                  raster: str | None = None) -> dict[str, Frame]:
+    """:meth:`Renderer.render_models` on the shared renderer drawing with ``raster``."""
+    return default_renderer(raster=raster).render_models(scene, models, shading, window_size)

@@ -21,7 +21,7 @@ import numpy as np
 from ..core.vectors import dot_columns
 from . import kernels
 from .frame import PixelSample
-from .raster import CameraMatrices
+from .projection import CameraMatrices
 from .reconstruct import Coverage, Reconstruction, TriangleTable
 
 
