@@ -85,6 +85,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="magnify the panels N× (1…8, nearest neighbour)")
     parser.add_argument("--save-scene", metavar="SCENE.toml",
                         help="also write the scene (after the overrides) as a scene file")
+    add_raster_argument(parser)
+
+
+def add_raster_argument(parser: argparse.ArgumentParser) -> None:
+    """``--raster numba|vtk`` (``explorer render`` and ``explorer serve``)."""
+    from ..renderer.zbuffer import RASTER_VARIABLE, RASTERS
+
+    parser.add_argument("--raster", choices=RASTERS, default=None,
+                        help="what draws the triangle ids: numba (compiled, no system GL needed) or "
+                             f"vtk (VTK through EGL/OpenGL, needs Mesa's libEGL); default "
+                             f"${RASTER_VARIABLE}, else numba")
 
 
 def _fail(message: str) -> int:
@@ -141,12 +152,14 @@ def _options(stored: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]
     return options
 
 
-def render_frames(scene: Any) -> dict[str, Any]:
-    """model → Frame for the scene's ``view.models`` with its shading and size (raster shared)."""
+def render_frames(scene: Any, raster: str | None = None) -> dict[str, Any]:
+    """model → Frame for the scene's ``view.models`` with its shading and size (raster shared),
+    the ids drawn by ``raster`` ("numba" or "vtk"; default
+    :func:`~explorer.renderer.zbuffer.default_raster`)."""
     from ..renderer.render import Renderer
 
     view = scene.view
-    return Renderer().render_models(scene, models=view.models, shading=view.shading,
+    return Renderer(raster=raster).render_models(scene, models=view.models, shading=view.shading,
                                     window_size=tuple(view.size))
 
 
@@ -168,7 +181,7 @@ def run(args: argparse.Namespace) -> int:
     from .pngmeta import save_png
 
     try:
-        frames = render_frames(scene)
+        frames = render_frames(scene, args.raster)
     except ValueError as exc:          # a mesh file that is missing or not a mesh, an empty mesh…
         return _fail(f"{args.source}: cannot render this scene: {exc}")
     image = side_by_side(frames, display=scene.view.display, diff=options["diff"],

@@ -19,6 +19,8 @@ import argparse
 import os
 import sys
 
+from ..export.cli import add_raster_argument
+
 
 def _port(text: str) -> int:
     try:
@@ -107,6 +109,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     for hidden in ("--student-of", "--ticket"):       # how the launcher starts a student's explorer
         parser.add_argument(hidden, help=argparse.SUPPRESS)
     parser.add_argument("--class-port", type=_port, default=0, help=argparse.SUPPRESS)
+    add_raster_argument(parser)
     parser.add_argument("--no-browser", action="store_true",
                         help="accepted for compatibility: the explorer never opens a browser itself")
 
@@ -143,6 +146,10 @@ def run(args: argparse.Namespace) -> int:
         if not os.path.isdir(folder):
             print(f"explorer serve: --lessons {folder!r} is not a folder", file=sys.stderr)
             return 2
+    if args.raster:                          # every Renderer of this server and its students' processes
+        from ..renderer.zbuffer import RASTER_VARIABLE
+
+        os.environ[RASTER_VARIABLE] = args.raster
     # trame parses sys.argv itself unless TRAME_ARGS is set: keep our options to ourselves
     os.environ.setdefault("TRAME_ARGS", "")
     from trame.app import get_server
