@@ -125,18 +125,19 @@ def test_render_from_worker_threads(renderer):
         assert pool.submit(ex.render, s, window_size=SIZE).result().mask.any()
 
 
-def test_renderers_dropped_without_close_release_their_threads():
+@pytest.mark.parametrize(("raster", "prefix"), [("vtk", "explorer-vtk"), ("numba", "explorer-zbuffer")])
+def test_renderers_dropped_without_close_release_their_threads(raster, prefix):
     import gc
     import threading
 
-    def vtk_threads():
-        return {t for t in threading.enumerate() if t.name.startswith("explorer-vtk")}
+    def raster_threads():
+        return {t for t in threading.enumerate() if t.name.startswith(prefix)}
 
     for _ in range(3):
-        before = vtk_threads()
-        r = Renderer()
+        before = raster_threads()
+        r = Renderer(raster=raster)
         r.render(scene(), window_size=SIZE)
-        (mine,) = vtk_threads() - before                       # this renderer's VTK thread
+        (mine,) = raster_threads() - before                    # this renderer's rasteriser thread
         del r
         gc.collect()
         mine.join(timeout=2.0)                                 # it ends after freeing the window

@@ -42,6 +42,7 @@ from __future__ import annotations
 import os
 import threading
 import time
+import weakref
 from collections import OrderedDict
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any
@@ -269,6 +270,8 @@ class ZBuffer:
         self._lock = threading.Lock()
         self._meshes: OrderedDict[Any, tuple[np.ndarray, np.ndarray, tuple[float, ...]]] = OrderedDict()
         self._max_meshes = max_meshes
+        # the thread ends when the object is closed or dropped (the finalizer holds no reference to it)
+        self._finalizer = weakref.finalize(self, self._executor.shutdown, wait=False)
         self.renders = 0                       # how many visibility buffers were drawn
 
     def visibility(self, key: Any, mesh: Any, camera: Camera, window_size: tuple[int, int],
@@ -285,7 +288,7 @@ class ZBuffer:
     def close(self) -> None:
         """End the drawing thread and forget the meshes."""
         with self._lock:
-            self._executor.shutdown(wait=False)
+            self._finalizer()
             self._meshes.clear()
 
     def _draw(self, key: Any, mesh: Any, camera: Camera, window_size: tuple[int, int],
