@@ -231,6 +231,24 @@ def test_the_command_runs_as_a_program(tmp_path) -> None:
 
 
 
+def test_raster_option_picks_the_rasteriser_and_both_draw_the_same_picture(tmp_path, monkeypatch) -> None:
+    from explorer.renderer import render as render_module
+    from explorer.renderer.zbuffer import RASTER_VARIABLE
+
+    monkeypatch.delenv(RASTER_VARIABLE, raising=False)
+    used: list[str] = []
+    make = render_module.rasterizer
+    monkeypatch.setattr(render_module, "rasterizer", lambda name, n: used.append(name) or make(name, n))
+    images = {}
+    for option in ([], ["--raster", "vtk"], ["--raster", "numba"]):
+        out = tmp_path / f"{'-'.join(option) or 'default'}.png"
+        assert render(SPHERE, "-o", out, "--size", SIZE, *option) == 0
+        images[tuple(option)] = pixels(out)
+    assert used == ["numba", "vtk", "numba"]
+    same = (images[()] == images[("--raster", "vtk")]).all(axis=-1)
+    assert same.mean() >= 0.999
+
+
 def test_the_render_options_load_no_heavy_library() -> None:
     code = ("import sys, argparse, explorer.export.cli as c; c.add_arguments(argparse.ArgumentParser()); "
             "print(sorted(m for m in ('PIL', 'matplotlib', 'vtk', 'pyvista') if m in sys.modules))")

@@ -204,6 +204,19 @@ def test_the_renderer_draws_with_the_chosen_rasteriser(monkeypatch):
         Renderer()
 
 
+def test_serve_passes_its_raster_option_to_every_renderer_it_starts(monkeypatch, tmp_path, capsys):
+    """``explorer serve --raster vtk`` names the rasteriser in $EXPLORER_RASTER, which the
+    server's Renderers and its students' processes (started with its environment) read."""
+    from explorer.cli import build_parser
+    from explorer.web import cli
+
+    monkeypatch.setenv(zbuffer.RASTER_VARIABLE, "numba")
+    args = build_parser().parse_args(["serve", "--raster", "vtk", "--scene", str(tmp_path / "none.toml")])
+    assert cli.run(args) == 2                               # stops at the missing scene, before serving
+    assert zbuffer.default_raster() == "vtk" and Renderer().raster == "vtk"
+    assert "none.toml" in capsys.readouterr().err
+
+
 def test_both_rasterisers_give_the_same_frame():
     s = ex.load_scene("explorer/scenes/sphere.toml")
     a, b = ex.render(s, raster="numba"), ex.render(s, raster="vtk")

@@ -135,6 +135,10 @@ def _log_to_stderr() -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Start the server (blocks until it is stopped). Returns 0, or 2 for a bad --scene."""
+    if args.raster:                          # every Renderer of this server and its students' processes
+        from ..renderer.zbuffer import RASTER_VARIABLE
+
+        os.environ[RASTER_VARIABLE] = args.raster
     scene = None
     if args.scene:
         try:
@@ -146,10 +150,6 @@ def run(args: argparse.Namespace) -> int:
         if not os.path.isdir(folder):
             print(f"explorer serve: --lessons {folder!r} is not a folder", file=sys.stderr)
             return 2
-    if args.raster:                          # every Renderer of this server and its students' processes
-        from ..renderer.zbuffer import RASTER_VARIABLE
-
-        os.environ[RASTER_VARIABLE] = args.raster
     # trame parses sys.argv itself unless TRAME_ARGS is set: keep our options to ourselves
     os.environ.setdefault("TRAME_ARGS", "")
     from trame.app import get_server
