@@ -56,7 +56,7 @@ from explorer.renderer.meshes import build_mesh
 from explorer.renderer.projection import camera_matrices, clipping_range
 from explorer.renderer.reconstruct import triangle_table
 from explorer.renderer.render import Renderer
-from explorer.renderer.zbuffer import draw, edge, mesh_arrays
+from explorer.renderer.zbuffer import default_raster, draw, edge, mesh_arrays
 
 #: The goal of issue 15: the renderer's per-pixel frame at most this many times the reference's.
 GOAL_RATIO = 1.5
@@ -315,8 +315,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     times, workers = measure(args.repeat, size, args.resolution, args.models, args.workers)
     triangles = 2 * args.resolution * (args.resolution - 2)
     print(f"per-pixel frame, one model, sphere of {triangles:,} triangles, {size[0]}×{size[1]}, "
-          f"2 point lights, local viewer; renderer ({workers} worker(s), VTK raster) vs the compiled "
-          f"reference (numba, 1 thread), alternating, medians of {args.repeat} frames each, ms\n")
+          f"2 point lights, local viewer; renderer ({workers} worker(s), {default_raster()} raster) vs "
+          f"the compiled reference (numba, 1 thread), alternating, medians of {args.repeat} frames, ms\n")
     print("\n".join(table(times, args.models)))
     print(f"\nmachine: {machine()}")
     return 0
