@@ -43,6 +43,7 @@ from urllib.parse import urlsplit
 import aiohttp
 
 from .rawsocket import TEXT, RawSocket
+from .ui_latency import stop_server
 from .wsclient import Client
 
 HOST = "127.0.0.1"
@@ -99,12 +100,7 @@ def start(extra: list[str]) -> Served:
 
 
 def stop(served: Served) -> None:
-    if served.proc.poll() is None:
-        served.proc.send_signal(signal.SIGTERM)
-        try:
-            served.proc.wait(20)
-        except subprocess.TimeoutExpired:
-            served.proc.kill()
+    stop_server(served.proc)
 
 
 def uploads_bytes(since: float) -> int:
