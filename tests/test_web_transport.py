@@ -226,3 +226,16 @@ def test_in_sessions_mode_a_students_port_and_the_class_server_keep_their_bounds
     finally:
         server.stop()
     assert max(latencies) < 1.0, f"slowest call {max(latencies):.2f} s"
+
+
+def test_log_lines_are_bounded_per_connection_and_in_all():
+    from explorer.web.admission import Notes
+
+    notes, lines = Notes(per_interval=3, interval=10, total=5), []
+    notes.emit = lines.append
+    for connection in range(20):                      # 20 connections, 4 refusals each
+        for i in range(4):
+            notes.note(f"c{connection}", "refused a call %d from %d", i, connection, now=100.0)
+    assert len(lines) == 5 and lines[:3] == [f"refused a call {i} from 0" for i in range(3)]
+    notes.note("c0", "refused a call %d from %d", 9, 0, now=111.0)            # the next interval
+    assert lines[-1] == "refused a call 9 from 0 (1 more like it suppressed)"

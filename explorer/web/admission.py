@@ -39,8 +39,8 @@ HELLO_TIMEOUT = 5.0
 #: Websockets before hello from one address (a classroom behind one NAT opens a few at once), and
 #: in all.
 PENDING_PER_ADDRESS, MAX_PENDING = 16, 256
-#: Lines of one kind a client can cause per :data:`NOTE_INTERVAL` seconds.
-NOTES_PER_INTERVAL, NOTE_INTERVAL = 3, 10.0
+#: Lines of one kind a client can cause per :data:`NOTE_INTERVAL` seconds, and of all kinds.
+NOTES_PER_INTERVAL, NOTE_INTERVAL, ALL_NOTES_PER_INTERVAL = 3, 10.0, 30
 #: How much of anything a client sent a log line may quote.
 QUOTE_CHARS = 120
 
@@ -89,8 +89,9 @@ class PendingSlots:
 
 
 class Notes:
-    """Rate-limited warnings: ``note(key, fmt, *args)`` logs at most :data:`NOTES_PER_INTERVAL`
-    lines per key and interval; the next one after a quiet interval says how many were dropped.
+    """Rate-limited warnings: ``note(key, fmt, *args)`` logs at most ``per_interval`` lines per key
+    and interval, and ``total`` lines of all keys; the next line after a quiet interval says how
+    many were dropped.
 
     >>> notes, lines = Notes(per_interval=1, interval=60), []
     >>> notes.emit = lambda line: lines.append(line)
@@ -101,9 +102,11 @@ class Notes:
     ['refused a call 0', 'refused a call 9 (3 more like it suppressed)']
     """
 
-    def __init__(self, per_interval: int = NOTES_PER_INTERVAL, interval: float = NOTE_INTERVAL) -> None:
-        self.per_interval, self.interval = per_interval, interval
+    def __init__(self, per_interval: int = NOTES_PER_INTERVAL, interval: float = NOTE_INTERVAL,
+                 total: int = ALL_NOTES_PER_INTERVAL) -> None:
+        self.per_interval, self.interval, self.total = per_interval, interval, total
         self._window: dict[str, tuple[float, int, int]] = {}     # key → (start, shown, suppressed)
+        self._all = (time.monotonic(), 0)                         # (start, shown) of every key
 
     def emit(self, line: str) -> None:
         log.warning("%s", line)
@@ -113,13 +116,16 @@ class Notes:
         start, shown, suppressed = self._window.get(key, (now, 0, 0))
         if now - start >= self.interval:
             start, shown = now, 0
-        if shown >= self.per_interval:
+        if now - self._all[0] >= self.interval:
+            self._all = (now, 0)
+        if shown >= self.per_interval or self._all[1] >= self.total:
             self._window[key] = (start, shown, suppressed + 1)
             return
         line = fmt % args
         if suppressed:
             line += f" ({suppressed} more like it suppressed)"
         self._window[key] = (start, shown + 1, 0)
+        self._all = (self._all[0], self._all[1] + 1)
         if len(self._window) > 10_000:                 # keys of long-gone connections
             self._window = {k: v for k, v in self._window.items() if now - v[0] < self.interval}
         self.emit(line)

@@ -271,7 +271,8 @@ class Guard:
         slot = request.get(_SLOT)
         if slot is not None:
             self._slots[client_id] = slot
-        asyncio.get_running_loop().call_later(HELLO_TIMEOUT, self._hello_deadline, client_id)
+        loop = asyncio.get_running_loop()
+        loop.call_later(HELLO_TIMEOUT, self._hello_deadline, client_id, loop.time() + HELLO_TIMEOUT)
 
     def said_hello(self, client_id: str, role: str) -> None:
         slot = self._slots.pop(client_id, None)
@@ -298,12 +299,17 @@ class Guard:
         """A log line about what a connection did, rate-limited per connection."""
         self.notes.note(client_id, fmt, *args)
 
-    def _hello_deadline(self, client_id: str) -> None:
+    def _hello_deadline(self, client_id: str, due: float) -> None:
         box = self.outboxes.get(client_id)
-        if box is not None and client_id not in self.access.roles:
-            self.notes.note("hello-timeout", "dropping a websocket that did not say hello within %.0f s",
-                            HELLO_TIMEOUT)
-            box.drop("no hello")
+        if box is None or client_id in self.access.roles:
+            return
+        loop = asyncio.get_running_loop()
+        if loop.time() - due > 0.5:          # the loop itself was busy (a long compile): the hello
+            loop.call_later(HELLO_TIMEOUT, self._hello_deadline, client_id, loop.time() + HELLO_TIMEOUT)
+            return                           # may be waiting to be read: give it the time again
+        self.notes.note("hello-timeout", "dropping a websocket that did not say hello within %.0f s",
+                        HELLO_TIMEOUT)
+        box.drop("no hello")
 
     # --- HTTP ------------------------------------------------------------------------------------
 
