@@ -22,6 +22,7 @@ True
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections import Counter
 from dataclasses import dataclass
@@ -106,7 +107,7 @@ class Notes:
                  total: int = ALL_NOTES_PER_INTERVAL) -> None:
         self.per_interval, self.interval, self.total = per_interval, interval, total
         self._window: dict[str, tuple[float, int, int]] = {}     # key → (start, shown, suppressed)
-        self._all = (time.monotonic(), 0)                         # (start, shown) of every key
+        self._all = (-math.inf, 0)                                # (start, shown) of every key
 
     def emit(self, line: str) -> None:
         log.warning("%s", line)
