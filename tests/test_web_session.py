@@ -308,7 +308,11 @@ def test_only_the_latest_uploads_are_kept(tmp_path, monkeypatch):
     import os
 
     monkeypatch.setattr(files, "MAX_UPLOADS", 2)
-    stored = [_upload(tmp_path, f"m{i}.stl")[0] for i in range(3)]
+    stored = []
+    for i in range(3):                     # as the page's upload goes: stored, then read as a mesh
+        path, name = _upload(tmp_path, f"m{i}.stl")
+        files.check_mesh_file(path, name)
+        stored.append(path)
     assert [os.path.exists(p) for p in stored] == [False, True, True]
     references = [files.page_scene(ex.Scene(mesh=ex.MeshSpec(path=p))).mesh.path for p in stored[1:]]
     assert [files.scene_from_link(_link(ex.Scene(mesh=ex.MeshSpec(path=r)))).mesh.path
