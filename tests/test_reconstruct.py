@@ -65,10 +65,14 @@ def test_affine_maps_match_moller_trumbore(kind):
     np.testing.assert_allclose(rec.w0, 1 - u - v, rtol=1e-9, atol=1e-9)
     hit = o + t[:, None] * d
     np.testing.assert_allclose(np.stack(rec.position, 1), hit, rtol=1e-9, atol=1e-9)
-    # the normal: interpolated with the barycentrics, turned towards the camera, any length
+    # the normal: interpolated with the barycentrics, any length, flipped where the camera sees
+    # the triangle's back — the side of its plane N = e₁ × e₂ its vertex normals point away from
+    # (not where the interpolated normal faces away: that is a silhouette of a front face)
     nv = np.asarray(mesh.point_data["Normals"])[corners]
     expected = (1 - u - v)[:, None] * nv[:, 0] + u[:, None] * nv[:, 1] + v[:, None] * nv[:, 2]
-    expected *= np.where(np.einsum("ij,ij->i", expected, d) > 0, -1.0, 1.0)[:, None]
+    face = np.cross(p[1] - p[0], p[2] - p[0])
+    sigma = np.sign(np.einsum("ij,ij->i", face, nv.sum(axis=1)))
+    expected *= np.where(sigma * np.einsum("ij,ij->i", face, d) > 0, -1.0, 1.0)[:, None]
     got = np.stack(rec.normal, 1)
     unit = np.linalg.norm(expected, axis=1) > 1e-3                # well-defined directions only
     np.testing.assert_allclose((got / np.linalg.norm(got, axis=1, keepdims=True))[unit],
@@ -152,9 +156,7 @@ def numpy_evaluation(rec, width, height):
     o, d = (moving, fixed) if rec.rays.parallel else (fixed, moving)
     t = at(surface, 1) * inv
     p = [t * d[j] + o[j] for j in range(3)]
-    n = [at(surface, 2 + j) for j in range(3)]
-    away = (n[0] * d[0] + n[1] * d[1]) + n[2] * d[2] > 0.0
-    n = [np.where(away, -c, c) for c in n]
+    n = [at(surface, 2 + j) for j in range(3)]               # already turned to the side seen
     return inv, at(weights, 1) * inv, at(weights, 2) * inv, p, n
 
 

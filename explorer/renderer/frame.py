@@ -43,7 +43,7 @@ class PixelSample:
 
     k = 1 sample for "pixel" (the hit point, interpolated unit normal) and "flat" (the centroid,
     the unit face normal); k = 3 for "vertex" (the corners, their normals, the barycentric
-    weights).  Normals are already flipped towards the camera (two-sided lighting).
+    weights).  Normals are already flipped where the camera sees a triangle's back (two-sided lighting).
     """
 
     points: np.ndarray     # (k, 3)

@@ -4,7 +4,7 @@
 - :func:`triangle_maps` sets up Möller–Trumbore once per visible triangle, as affine maps of the
   pixel's NDC (x, y);
 - :func:`surface` and :func:`barycentric` evaluate those maps per pixel: the ray's hit, the
-  interpolated two-sided normal, the barycentric weights;
+  interpolated two-sided normal (turned by the triangle's side, not its own), the barycentric weights;
 - :func:`face_colours` and :func:`blend_corners` spread the colours of faces (flat) or corners
   (per vertex) over the pixels; :func:`put_rows` writes the per-pixel colours (Phong shading)
   into the image.
@@ -72,6 +72,15 @@ def _put(out: np.ndarray, f: int, k: int, m: Vector3) -> None:
     out[f, 3 * k], out[f, 3 * k + 1], out[f, 3 * k + 2] = m
 
 
+@njit(nogil=True, inline="always")
+def _normals_side(n: Vector3, n0: Vector3, dn1: Vector3, dn2: Vector3) -> float:
+    """σ = sign(N·(n₀ + n₁ + n₂)) = sign(N·(3n₀ + (n₁ − n₀) + (n₂ − n₀))): +1 when the vertex
+    normals lie on the side the face normal N = e₁ × e₂ points to, −1 for the other (1 when neither)."""
+    side = _dot(n, (3.0 * n0[0] + dn1[0] + dn2[0], 3.0 * n0[1] + dn1[1] + dn2[1],
+                    3.0 * n0[2] + dn1[2] + dn2[2]))
+    return -1.0 if side < 0.0 else 1.0
+
+
 @njit(nogil=True)
 def triangle_maps(faces: np.ndarray, frames: np.ndarray, parallel: bool, varying: np.ndarray,
                   constant: np.ndarray, surface: bool) -> np.ndarray:
@@ -83,9 +92,12 @@ def triangle_maps(faces: np.ndarray, frames: np.ndarray, parallel: bool, varying
     affine — either way det and the numerators of w₁, w₂ and t are affine in (x, y):
     barycentrics are ratios of affine functions (perspective-correct interpolation).  So is the
     interpolated normal: n₀ + w₁·(n₁ − n₀) + w₂·(n₂ − n₀) = [n₀·det + (n₁ − n₀)·w₁num +
-    (n₂ − n₀)·w₂num]/det, whose numerator has n's direction up to the sign of det (which the
-    two-sided flip settles anyway).  All maps of a triangle are scaled by the same 1/|N|
-    (ratios unchanged), so det = −d·N̂; a degenerate triangle (N = 0) keeps the scale 1.
+    (n₂ − n₀)·w₂num]/det, whose numerator is n times det: det = −d·N > 0 where the camera sees
+    the side N points to, so the numerator times σ (:func:`_normals_side`) is n **two-sided**,
+    turned to the side of the *triangle* the camera sees — never by the interpolated normal, which
+    near a silhouette may face away on a triangle facing the camera (flipped, it would let a light
+    behind the object light the rim: a closed surface is never lit through itself).  All maps of
+    a triangle are scaled by the same 1/|N|, so det = −d·N̂; a degenerate one (N = 0) keeps 1.
 
     ``frames`` (6, 3, T): p₀, e₁, e₂, n₀, n₁ − n₀, n₂ − n₀ of every triangle; ``varying`` and
     ``constant`` as for :func:`surface`.  Returns the :data:`SURFACE_MAPS` (``surface``) or the
@@ -121,12 +133,13 @@ def triangle_maps(faces: np.ndarray, frames: np.ndarray, parallel: bool, varying
             continue
         _put(out, f, 1, t_map)
         n0, dn1, dn2 = _column(frames[3], tri), _column(frames[4], tri), _column(frames[5], tri)
-        for i in range(3):                           # n₀·det + (n₁ − n₀)·w₁ + (n₂ − n₀)·w₂
+        sigma = _normals_side(n, n0, dn1, dn2)
+        for i in range(3):                           # σ·(n₀·det + (n₁ − n₀)·w₁ + (n₂ − n₀)·w₂)
             for j in range(3):
                 c = dn1[i] * w1[j] + dn2[i] * w2[j]
                 if j == 2 or not parallel:           # a parallel camera's det has no x, y terms
                     c += n0[i] * det[j]
-                out[f, 6 + 3 * i + j] = c
+                out[f, 6 + 3 * i + j] = c * sigma
     return out
 
 
@@ -174,7 +187,8 @@ def surface(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: 
             varying: np.ndarray, constant: np.ndarray, min_det: float,
             inv_det: np.ndarray, p: np.ndarray, n: np.ndarray) -> None:
     """Pixels ``start:stop``: 1/det into ``inv_det``, the hit p = o + t·d into the rows of the
-    (3, N) ``p`` and the normal numerator, turned towards the camera (n·d <= 0), into ``n``.
+    (3, N) ``p`` and the normal numerator — already turned to the side of its triangle the
+    camera sees (:func:`triangle_maps`) — into ``n``.
 
     ``table``: the :data:`SURFACE_MAPS` per visible triangle; ``local``: each pixel's row in it.
     ``varying`` (3, 3): the ray's affine part, rows u_x, u_y, u_1 (the direction for a perspective
@@ -190,10 +204,7 @@ def surface(start: int, stop: int, pixel: np.ndarray, local: np.ndarray, width: 
         o, d = (moving, fixed) if parallel else (fixed, moving)
         for j in range(3):
             p[j, i] = t * d[j] + o[j]                    # p = o + t·d
-        nx, ny, nz = _affine(c, 2, x, y), _affine(c, 3, x, y), _affine(c, 4, x, y)
-        if (nx * d[0] + ny * d[1]) + nz * d[2] > 0.0:    # facing away from the camera: flip
-            nx, ny, nz = -nx, -ny, -nz
-        n[0, i], n[1, i], n[2, i] = nx, ny, nz
+        n[0, i], n[1, i], n[2, i] = _affine(c, 2, x, y), _affine(c, 3, x, y), _affine(c, 4, x, y)
 
 
 @njit(nogil=True)

@@ -8,8 +8,12 @@ For every covered pixel we know *which* triangle is seen (:mod:`explorer.rendere
 2. Möller–Trumbore intersects it with the triangle: p = o + t·d = w₀·p₀ + w₁·p₁ + w₂·p₂ with
    barycentric weights w₀ = 1 − w₁ − w₂;
 3. the normal is interpolated, n = w₀·n₀ + w₁·n₁ + w₂·n₂ (Phong shading re-normalizes it in
-   :func:`explorer.core.integrated.shade_columns`), and flipped where it faces away from the camera
-   (two-sided lighting: n·(−d) < 0 → n := −n).
+   :func:`explorer.core.integrated.shade_columns`), and flipped where the camera sees the back of
+   the triangle (two-sided lighting) — the back as the triangle's plane and its vertex normals
+   define it, not where the interpolated normal faces away: near a silhouette a triangle facing
+   the camera can have an interpolated normal facing away, and flipping that one would turn it
+   into the surface, so that a light behind the object lit the rim — **a closed surface is never
+   lit through itself**.
 
 The ray is affine in the pixel's NDC (x, y), so per triangle Möller–Trumbore's determinant and
 numerators are affine maps of (x, y) (:func:`explorer.renderer.kernels.triangle_maps`): they are set up
@@ -90,6 +94,25 @@ class TriangleTable:
     def face_normal(self) -> Columns:
         """The geometric normal e₁ × e₂ (unnormalized) per triangle: winding order decides its sign."""
         return _cross(self.e1, self.e2)
+
+    @cached_property
+    def normals_side(self) -> np.ndarray:
+        """σ = sign(N·(n₀ + n₁ + n₂)) per triangle: +1 where the vertex normals lie on the side the
+        face normal N points to, −1 on the other (1 when neither) — which side is the outside."""
+        n_sum = tuple(3.0 * a + b + c for a, b, c in zip(self.n0, self.dn1, self.dn2, strict=True))
+        return np.where(dot_columns(self.face_normal, n_sum) < 0.0, -1.0, 1.0)
+
+    def seen_from_behind(self, faces: np.ndarray, towards_camera: Columns) -> np.ndarray:
+        """Per triangle of ``faces``: does the camera (``towards_camera``, a vector from the
+        triangle to it) see the side its normals point away from?  Decided by the triangle's plane,
+        σ·N·(towards camera) < 0, not by an interpolated normal (which near a silhouette may face
+        away on a triangle that faces the camera); a degenerate triangle (N = 0) by its normals."""
+        normal = tuple(c[faces] for c in self.face_normal)
+        side = self.normals_side[faces] * dot_columns(normal, towards_camera)
+        n_sum = tuple(3.0 * a[faces] + b[faces] + c[faces]
+                      for a, b, c in zip(self.n0, self.dn1, self.dn2, strict=True))
+        fallback = dot_columns(n_sum, towards_camera)
+        return np.where(side != 0.0, side < 0.0, fallback < 0.0)
 
 
 def triangle_table(mesh: Any) -> TriangleTable:
@@ -221,7 +244,7 @@ class Reconstruction:
 
     @property
     def normal(self) -> Columns:
-        """n ∝ n₀ + w₁·(n₁ − n₀) + w₂·(n₂ − n₀), turned towards the camera (n·d ≤ 0): two-sided."""
+        """n ∝ n₀ + w₁·(n₁ − n₀) + w₂·(n₂ − n₀), flipped where the camera sees its triangle's back."""
         return self._surface()[1]
 
     def maps(self, *, surface: bool) -> np.ndarray:
@@ -279,7 +302,8 @@ class Reconstruction:
 
     def _centroids(self, bad: np.ndarray, p: Columns, nrm: Columns) -> None:
         """Pixels whose ray runs along the triangle: the ray's point nearest the centroid, and
-        the normal at the centroid, n₀ + (n₁ − n₀ + n₂ − n₀)/3 (towards the camera)."""
+        the normal at the centroid, n₀ + (n₁ − n₀ + n₂ − n₀)/3 (flipped where the camera sees the
+        triangle's back, :meth:`TriangleTable.seen_from_behind`)."""
         tri = self.cover.triangle[bad]
         centre = tuple(c[tri] for c in self.table.centroid)
         height, width = self.cover.shape
@@ -288,7 +312,7 @@ class Reconstruction:
         t = dot_columns(tuple(c - oo for c, oo in zip(centre, o, strict=True)), d_b) / dot_columns(d_b, d_b)
         n = [n0[tri] + (dn1[tri] + dn2[tri]) / 3.0 for n0, dn1, dn2 in
              zip(self.table.n0, self.table.dn1, self.table.dn2, strict=True)]
-        sign = np.where(dot_columns(n, d_b) > 0.0, -1.0, 1.0)
+        sign = np.where(self.table.seen_from_behind(tri, tuple(-c for c in d_b)), -1.0, 1.0)
         for i in range(3):
             p[i][bad] = o[i] + t * d_b[i]
             nrm[i][bad] = n[i] * sign

@@ -6,8 +6,11 @@
   the pixel's barycentric weights;
 - pixel (Phong shading): one sample per covered pixel, its hit point and interpolated normal.
 
-Every sample's normal is two-sided — turned towards the camera — so a surface seen from behind
-is lit on the side the camera sees.
+Every sample's normal is two-sided — flipped where the camera sees the back of its triangle (the
+side of the triangle's plane its vertex normals point away from) — so a surface seen from behind
+is lit on the side the camera sees, and a closed surface is never lit through itself (near a
+silhouette an interpolated normal may face away from the camera on a triangle that faces it:
+it is not flipped, so a light behind the object does not light the rim).
 """
 
 from __future__ import annotations
@@ -101,15 +104,15 @@ def vertex_samples(table: TriangleTable, cover: Coverage, camera: CameraMatrices
                    rec: Reconstruction) -> Samples:
     """Gouraud: samples at the corners of the visible triangles, weights = barycentrics per pixel.
 
-    A triangle faces the camera when its interpolated normal at the centroid, ∝ n₀ + n₁ + n₂, does;
-    a back-facing triangle uses its vertices with −n.  Each (vertex, side) is one sample.
+    A triangle seen from behind — the camera on the side of its plane its vertex normals point away
+    from (:meth:`~explorer.renderer.reconstruct.TriangleTable.seen_from_behind`; not decided by
+    the normal at the centroid, which near a silhouette can face away on a triangle facing the
+    camera) — uses its vertices with −n.  Each (vertex, side) is one sample.
     """
     faces = cover.faces
     corners = table.corners[faces]                                   # (F, 3) vertex ids
-    n_sum = tuple(3.0 * a[faces] + b[faces] + c[faces]               # 3n₀ + (n₁ − n₀) + (n₂ − n₀)
-                  for a, b, c in zip(table.n0, table.dn1, table.dn2, strict=True))
     centroid = tuple(c[faces] for c in table.centroid)
-    back = dot_columns(n_sum, _towards_camera(camera, centroid)) < 0
+    back = table.seen_from_behind(faces, _towards_camera(camera, centroid))
     n_v = table.points[0].size
     key = corners + (n_v * back)[:, None]                           # vertex id, + V for the back side
     used = np.zeros(2 * n_v, dtype=bool)
