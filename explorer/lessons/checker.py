@@ -100,7 +100,7 @@ class TaskChecker:
         frames = self.frames(scene) if models_needed(plain) else None
         start = self.start_frames() if self.ratio_models else None
         render = self.frames if any(t.needs_variants for t in self.step.tasks) else None
-        return evaluate_tasks(self.step, scene, frames, start, render)
+        return evaluate_tasks(self.step, scene, frames, start, render, self.step.scene)
 
 
 def verify_lesson(lesson: Any, *, size: tuple[int, int] = CHECK_SIZE, renderer: Any = None) -> list[str]:

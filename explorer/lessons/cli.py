@@ -2,8 +2,10 @@
 
 - ``list``: every lesson in course order with its goal, steps and tasks; broken lesson files
   (file and field) and replaced lessons at the end.  Exit status 1 if a file could not be used.
-- ``check``: every task must be open at its step's start and done at its solution (renders small
-  frames for image tasks).  Exit status 1 on any problem.
+- ``check``: every task must be open at its step's start and done at its solution, and no move
+  of the off-idea battery (:mod:`.battery`: lights off, I × 5, k_a = 1 …) may complete it unless
+  the task allows that move with a reason (renders small frames for image tasks).  Exit status 1
+  on any problem.
 - ``export --out DIR [--size WxH]``: figures and offline HTML handouts (:mod:`.export`).
 
 ``--lessons DIR`` (repeatable) adds a teacher's folder after the built-in course; a lesson there
@@ -41,7 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                       help="only this lesson (repeatable)")
     sub.add_parser("list", parents=[common], help="list the lessons, their steps and tasks")
     sub.add_parser("check", parents=[common, only],
-                   help="check that every task fails at its start and passes at its solution")
+                   help="check that every task fails at its start, passes at its solution and "
+                        "at no off-idea move of the battery")
     p = sub.add_parser("export", parents=[common, only],
                        help="render every lesson's figures and write offline HTML handouts")
     p.add_argument("--out", required=True, metavar="DIR", help="folder to write into (created if needed)")
@@ -80,16 +83,21 @@ def _list(course: Any) -> int:
             for task in step.tasks:
                 print(f"      [ ] {markdown_to_text(task.text)}")
                 print(f"          check: {describe_task(task)}")
+                if task.keep:
+                    print(f"          keeps: {', '.join(task.keep)}")
+                for move, why in task.allow.items():
+                    print(f"          allows {move}: {why}")
     print(f"{len(course.lessons)} lesson(s), {sum(len(s.tasks) for s in course.lessons)} task(s)")
     return 0
 
 
 def _check(lessons: list[Any]) -> int:
-    from .checker import verify_lesson
+    from .battery import battery_problems
+    from .checker import TaskChecker, verify_lesson
 
     problems = []
     for lesson in lessons:
-        found = verify_lesson(lesson)
+        found = verify_lesson(lesson) + battery_problems(lesson, TaskChecker)
         print(f"{'ok  ' if not found else 'FAIL'} {lesson.id}: {len(lesson.tasks)} task(s)")
         problems += found
     for p in problems:

@@ -9,8 +9,13 @@ measure                      meaning
 ============================ ==================================================================
 ``mean_brightness``          mean Y over the covered pixels of the region
 ``max_brightness``           largest Y there
-``highlight_area``           pixels whose Y ≥ ``threshold``·(largest Y) (threshold default 0.9)
+``highlight_area``           pixels whose E_s (its luminance) ≥ ``threshold``·(largest E_s)
+                             (threshold default 0.9); NaN — "no highlight" — where E_s is 0
+                             everywhere (k_s = 0, C_s = 0, the light off …)
 ``highlight_radius``         √(highlight_area / π): the radius of a disc of that area, pixels
+``mean_ambient``             mean Y of the term E_a alone (from the frame's term weights)
+``mean_diffuse``             mean Y of E_d alone (all lights, or ``light = i``), ``max_diffuse``
+``mean_specular``            mean Y of E_s alone (all lights, or ``light = i``), ``max_specular``
 ``clipped_fraction``         share of covered pixels where some channel > 1 (the "overflow")
 ``coverage``                 share of the region's pixels covered by the mesh
 ``mean_code``                mean 8-bit code the display sends to the screen (the scene's
@@ -25,6 +30,10 @@ measure                      meaning
                              the pixels both cover (sphere and torus only; NaN for other meshes)
 ``mean_error``               the mean of that error
 ============================ ==================================================================
+
+The term measures read E = Σ_t W_t·C_t (:meth:`explorer.renderer.frame.Frame.term_weights`): a
+task about one term measures that term, which k_a, I or another term cannot fake.  A frame without
+term weights (an analytic reference) has the highlight of its whole brightness.
 
 Regions: ``all``, ``left_half``, ``right_half``, ``top_half``, ``bottom_half`` and ``center``
 (the middle half of the width and of the height).  Pixel counts depend on the frame size: compare
@@ -55,7 +64,7 @@ REGIONS: dict[str, str] = {
 MEASURES: dict[str, str] = {
     "mean_brightness": "mean brightness (luminance) of the object",
     "max_brightness": "largest brightness on the object",
-    "highlight_area": "highlight area in pixels (brightness ≥ threshold·max)",
+    "highlight_area": "highlight area in pixels (E_s ≥ threshold·max E_s)",
     "highlight_radius": "highlight radius in pixels (of a disc with the highlight's area)",
     "clipped_fraction": "share of the object's pixels that overflow (a channel > 1)",
     "coverage": "share of the region covered by the object",
@@ -63,7 +72,14 @@ MEASURES: dict[str, str] = {
     "mean_displayed": "mean luminance the screen emits (sRGB monitor, relative to white, 0 … 1)",
     "max_error": "largest error against the exact render, in 8-bit levels (sphere and torus)",
     "mean_error": "mean error against the exact render, in 8-bit levels (sphere and torus)",
+    "mean_ambient": "mean brightness of the ambient term E_a alone",
+    "mean_diffuse": "mean brightness of the diffuse term E_d alone",
+    "max_diffuse": "largest brightness of the diffuse term E_d alone",
+    "mean_specular": "mean brightness of the specular term E_s alone",
+    "max_specular": "largest brightness of the specular term E_s alone",
 }
+#: Measures of one term of E (from the frame's term weights); E_d and E_s may name a light.
+TERM_MEASURES = ("mean_ambient", "mean_diffuse", "max_diffuse", "mean_specular", "max_specular")
 #: Measures that need the exact reference render (:mod:`explorer.renderer.reference`).
 REFERENCE_MEASURES = ("max_error", "mean_error")
 
@@ -115,17 +131,65 @@ def _max(frame: Any, region: str, threshold: float) -> float:
     return float(y[inside].max()) if inside.any() else float("nan")
 
 
-def _highlight_area(frame: Any, region: str, threshold: float) -> float:
+def term_rows(plan: Any, term: str, light: int | None = None) -> list[int]:
+    """The rows of the frame's term weights (in :func:`explorer.core.evaluate.term_colors`'s
+    order: E_a, then per active light E_d, E_s) that belong to ``term`` ("E_a", "E_d", "E_s"),
+    of every light or of light number ``light``."""
+    rows, k = [], 0
+    if plan.ambient:
+        if term == "E_a":
+            rows.append(0)
+        k = 1
+    for lp in plan.active_lights:
+        for has, name in ((lp.diffuse, "E_d"), (lp.specular, "E_s")):
+            if has:
+                if name == term and light in (None, lp.index):
+                    rows.append(k)
+                k += 1
+    return rows
+
+
+def term_brightness(frame: Any, term: str, light: int | None = None) -> np.ndarray | None:
+    """(H, W) luminance of one term of E alone, Y(Σ_rows W_t·C_t); None for a frame without term
+    weights."""
+    if getattr(frame, "weigher", None) is None:
+        return None
+    w, c = frame.term_weights()
+    rows = term_rows(frame.plan, term, light)
+    if not rows:
+        return np.zeros(np.shape(frame.mask))
+    rgb = np.tensordot(np.asarray(w[rows], dtype=np.float64), c[rows], axes=(0, 0))
+    return brightness(rgb)
+
+
+def _term(term: str, reduce: str) -> Callable[..., float]:
+    def value(frame: Any, region: str, threshold: float, light: int | None = None) -> float:
+        inside = region_mask(region, np.shape(frame.mask)) & np.asarray(frame.mask, bool)
+        y = term_brightness(frame, term, light)
+        if y is None or not inside.any():
+            return float("nan")
+        return float(y[inside].mean() if reduce == "mean" else y[inside].max())
+    return value
+
+
+def _highlight_area(frame: Any, region: str, threshold: float, light: int | None = None) -> float:
+    """Pixels whose E_s ≥ threshold·max E_s (the whole brightness for a frame without term
+    weights); NaN without a highlight (E_s = 0 there) or without object pixels."""
     inside, y = _pixels(frame, region)
+    specular = term_brightness(frame, "E_s", light)
+    if specular is not None:
+        y = specular
     if not inside.any():
         return float("nan")
     values = y[inside]
     top = values.max()
-    return float(np.count_nonzero(values >= threshold * top)) if top > 0 else 0.0
+    if top <= 0:
+        return float("nan") if specular is not None else 0.0
+    return float(np.count_nonzero(values >= threshold * top))
 
 
-def _highlight_radius(frame: Any, region: str, threshold: float) -> float:
-    return float(np.sqrt(_highlight_area(frame, region, threshold) / np.pi))
+def _highlight_radius(frame: Any, region: str, threshold: float, light: int | None = None) -> float:
+    return float(np.sqrt(_highlight_area(frame, region, threshold, light) / np.pi))
 
 
 def _clipped(frame: Any, region: str, threshold: float) -> float:
@@ -200,15 +264,19 @@ def _mean_error(frame: Any, region: str, threshold: float) -> float:
     return float(e.mean()) if e.size else float("nan")
 
 
-_FUNCTIONS: dict[str, Callable[[Any, str, float], float]] = {
+_FUNCTIONS: dict[str, Callable[..., float]] = {
     "mean_brightness": _mean, "max_brightness": _max, "highlight_area": _highlight_area,
     "highlight_radius": _highlight_radius, "clipped_fraction": _clipped, "coverage": _coverage,
     "max_error": _max_error, "mean_error": _mean_error, "mean_code": _mean_code,
     "mean_displayed": _mean_displayed,
+    "mean_ambient": _term("E_a", "mean"), "mean_diffuse": _term("E_d", "mean"),
+    "max_diffuse": _term("E_d", "max"), "mean_specular": _term("E_s", "mean"),
+    "max_specular": _term("E_s", "max"),
 }
 
 
-def measure(frame: Any, name: str, region: str = "all", threshold: float = 0.9) -> float:
+def measure(frame: Any, name: str, region: str = "all", threshold: float = 0.9,
+            light: int | None = None) -> float:
     """The named measure of ``frame`` in ``region``; NaN where the region shows no object.
 
     ``frame`` is an :class:`explorer.renderer.render.Frame` (or anything with ``rgb``, ``mask`` and
@@ -218,4 +286,6 @@ def measure(frame: Any, name: str, region: str = "all", threshold: float = 0.9) 
     """
     if name not in _FUNCTIONS:
         raise ValueError(f"unknown measure {name!r}; allowed: {', '.join(MEASURES)}")
+    if name in TERM_MEASURES or name.startswith("highlight_"):
+        return _FUNCTIONS[name](frame, region, threshold, light)  # type: ignore[call-arg]
     return _FUNCTIONS[name](frame, region, threshold)

@@ -8,6 +8,7 @@ so "reset to lesson start" is ``lesson.scene`` and "next step" is ``lesson.steps
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -61,7 +62,9 @@ class Task:
       the number is then compared with ``value`` by ``op``.
 
     ``op`` ``"within"`` means |x − value| ≤ ``tolerance``.  ``solution`` is a partial scene table
-    that completes the task from the step's start (the tests check both).
+    that completes the task from the step's start (the tests check both).  ``keep``: fields that
+    must stay as the step started (:mod:`explorer.lessons.keep`); ``allow``: moves of the off-idea
+    battery (:mod:`explorer.lessons.battery`) that are legitimate answers, each with its reason.
     """
 
     id: str
@@ -82,6 +85,9 @@ class Task:
     hint: str = ""
     on: Table | None = None              #: compare = "toggle": the change measured ...
     off: Table | None = None             #: ... against this one, both on the current state
+    light: int | None = None             #: a term measure (E_d, E_s) of this light only (from 0)
+    keep: tuple[str, ...] = ()           #: fields that must stay as the step started (keep.py)
+    allow: dict[str, str] = dataclasses.field(default_factory=dict)   #: battery move → its reason
 
     @property
     def needs_frames(self) -> bool:

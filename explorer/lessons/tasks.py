@@ -29,11 +29,13 @@ import numpy as np
 from ..core.lights import DirectionalLight
 from ..core.scene import Scene
 from ..core.shading import attenuation
+from .keep import LIGHT_TABLE, TABLES, symbol
 from .measures import REFERENCE_MEASURES, REGIONS, has_reference, measure
 from .model import Lesson, Step, Task, TaskStatus
 from .taskspec import (  # noqa: F401  (re-exported: the task format lives in taskspec)
     COMPARES,
     DERIVED,
+    HIGHLIGHT_MEASURES,
     KINDS,
     OPS,
     PLAN_FIELDS,
@@ -212,6 +214,42 @@ def describe_task(task: Task) -> str:
     return f"{left} {_need(task)}"
 
 
+# ---------------------------------------------------------------------------------- keep
+
+_PLAIN = (bool, int, float, str, list)
+
+
+def _kept_value(scene: Scene, path: str) -> Any:
+    """The value ``keep`` compares in ``scene``: a whole table, a light, or a state field (None
+    where it does not exist)."""
+    if path in TABLES:
+        return getattr(scene, path)
+    m = LIGHT_TABLE.fullmatch(path)
+    if m:
+        i = int(m.group(1))
+        return scene.lights[i] if i < len(scene.lights) else None
+    try:
+        return state_value(scene, path)
+    except _Missing:
+        return None
+
+
+def kept_fields(keep: Sequence[str], scene: Scene, start: Scene) -> list[str]:
+    """The messages for the fields of ``keep`` that differ between ``scene`` and the step's
+    ``start``, in the lecture's symbols: "keep k_a at 0.1 (now 1)", "keep the lights as the step
+    started"; empty when all are kept."""
+    broken = []
+    for path in keep:
+        now, then = _kept_value(scene, path), _kept_value(start, path)
+        if isinstance(then, _PLAIN):
+            if not compare(now, "==", then):
+                shown = "missing" if now is None else _fmt(now)
+                broken.append(f"keep {symbol(path)} at {_fmt(then)} (now {shown})")
+        elif now != then:
+            broken.append(f"keep {symbol(path)} as the step started")
+    return broken
+
+
 # ---------------------------------------------------------------------------------- evaluating
 
 Frames = Mapping[str, Any]
@@ -232,9 +270,9 @@ def _toggle_value(task: Task, scene: Scene, render: Render | None) -> tuple[Any,
         except ValueError as exc:
             raise _Missing(f"the change cannot be made here: {exc}") from None
         frame = render(variant)[task.model]
-        value = measure(frame, task.measure, task.region, task.threshold)  # type: ignore[arg-type]
+        value = measure(frame, task.measure, task.region, task.threshold, task.light)  # type: ignore[arg-type]
         if math.isnan(value):
-            raise _Missing(f"no object pixels in {REGIONS[task.region]}")
+            raise _Missing(_nothing_there(task))
         values.append(value)
     a, b = values
     name = task.measure.replace("_", " ")  # type: ignore[union-attr]
@@ -250,7 +288,7 @@ def _image_value(task: Task, frames: Frames | None, start_frames: Frames | None)
         return source[model]
 
     def m(frame: Any, region: str) -> float:
-        return measure(frame, task.measure, region, task.threshold)  # type: ignore[arg-type]
+        return measure(frame, task.measure, region, task.threshold, task.light)  # type: ignore[arg-type]
 
     frame = get(frames, task.model, "rendered")
     if task.measure in REFERENCE_MEASURES and not has_reference(frame.scene):
@@ -259,7 +297,7 @@ def _image_value(task: Task, frames: Frames | None, start_frames: Frames | None)
     a = m(frame, task.region)  # type: ignore[arg-type]
     name = task.measure.replace("_", " ")  # type: ignore[union-attr]
     if math.isnan(a):
-        raise _Missing(f"no object pixels in {REGIONS[task.region]}")
+        raise _Missing(_nothing_there(task))
     if task.compare == "value":
         return a, f"{name} {_fmt(a)}"
     if task.compare == "ratio":
@@ -276,6 +314,14 @@ def _image_value(task: Task, frames: Frames | None, start_frames: Frames | None)
     return x, label.format(x=_fmt(x))
 
 
+def _nothing_there(task: Task) -> str:
+    """Why a measure is NaN: no object pixels in the region, or no highlight (E_s = 0) there."""
+    where = REGIONS[task.region]
+    if task.measure in HIGHLIGHT_MEASURES:
+        return f"no highlight in {where} (E_s = 0 there)"
+    return f"no object pixels in {where}"
+
+
 def _ratio(a: float, b: float, both_zero: str) -> float:
     """a/b, infinite for b = 0 < a; 0/0 cannot be measured (``both_zero`` says so)."""
     if b == 0:
@@ -286,9 +332,16 @@ def _ratio(a: float, b: float, both_zero: str) -> float:
 
 
 def evaluate_task(task: Task, scene: Scene, frames: Frames | None = None,
-                  start_frames: Frames | None = None, render: Render | None = None) -> TaskStatus:
+                  start_frames: Frames | None = None, render: Render | None = None,
+                  start: Scene | None = None) -> TaskStatus:
     """Check one task against ``scene`` (and its frames, for image tasks; ``render`` makes the
-    frames of the changed scenes a ``compare = "toggle"`` task measures)."""
+    frames of the changed scenes a ``compare = "toggle"`` task measures).  ``start``: the step's
+    start, which the fields the task keeps (``task.keep``) must still match; a change there leaves
+    the task open with a message ("keep I of light 1 at 1 (now 5)")."""
+    if task.keep and start is not None:
+        broken = kept_fields(task.keep, scene, start)
+        if broken:
+            return TaskStatus(task, False, None, "; ".join(broken))
     try:
         if task.needs_variants:
             x, what = _toggle_value(task, scene, render)
@@ -320,15 +373,16 @@ def tasks_of(lesson_or_step: Lesson | Step | Task | Sequence[Task]) -> tuple[Tas
 
 def evaluate_tasks(lesson_or_step: Lesson | Step | Task | Sequence[Task], scene: Scene,
                    frames: Frames | None = None, start_frames: Frames | None = None,
-                   render: Render | None = None) -> list[TaskStatus]:
+                   render: Render | None = None, start: Scene | None = None) -> list[TaskStatus]:
     """Check the tasks of a step (or lesson) against ``scene``.
 
     ``frames``: dict model → :class:`explorer.renderer.render.Frame` rendered from ``scene`` — only image
     tasks need them (``task.needs_frames``, ``task.models``); ``start_frames``: the same, rendered
     from the step's start scene ``step.scene`` — only ``compare = "ratio"`` tasks need them;
-    ``render``: scene → frames, for ``compare = "toggle"`` tasks, which render the state twice.
+    ``render``: scene → frames, for ``compare = "toggle"`` tasks, which render the state twice;
+    ``start``: the step's start scene, for the fields tasks keep (``task.keep``).
     Render both the same size (small is fine: 128²).  A task whose frames are missing stays open
     with :attr:`TaskStatus.error` set.  :class:`explorer.lessons.checker.TaskChecker` does the
     rendering for you.
     """
-    return [evaluate_task(t, scene, frames, start_frames, render) for t in tasks_of(lesson_or_step)]
+    return [evaluate_task(t, scene, frames, start_frames, render, start) for t in tasks_of(lesson_or_step)]

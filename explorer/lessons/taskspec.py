@@ -18,7 +18,8 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from ..core.scene import BUILTIN_MESHES, DISPLAYS, MODELS, SHADINGS, VIEWERS
-from .measures import MEASURES, REGIONS
+from .keep import LIGHT_TABLE, TABLES
+from .measures import MEASURES, REGIONS, TERM_MEASURES
 from .model import Task
 
 KINDS: tuple[str, ...] = ("state", "plan", "image")
@@ -64,11 +65,11 @@ PLAN_FIELDS: dict[str, Any] = {
                  "halfway": ("text", ("none", "constant", "per point")), "scale": "number"},
 }
 
-_COMMON_KEYS = ("text", "kind", "solution", "hint")
+_COMMON_KEYS = ("text", "kind", "solution", "hint", "keep", "allow")
 _KEYS = {"state": ("field", "op", "value", "tolerance"),
          "plan": ("field", "op", "value", "tolerance", "model"),
          "image": ("measure", "region", "threshold", "compare", "to", "region_b", "model_b", "model",
-                   "on", "off", "op", "value", "tolerance")}
+                   "on", "off", "op", "value", "tolerance", "light")}
 _SEGMENT = re.compile(r"([A-Za-z_][A-Za-z0-9_+]*)(?:\[(\d+)\])?")   # fullmatch, not "$" ("ks\n")
 
 
@@ -226,7 +227,50 @@ def _common(data: dict[str, Any]) -> dict[str, Any]:
     hint = data.get("hint", "")
     if not isinstance(hint, str):
         raise TaskSpecError("hint", f"must be a string, got {hint!r}")
-    return {"text": text.strip(), "solution": solution, "hint": hint.strip()}
+    return {"text": text.strip(), "solution": solution, "hint": hint.strip(),
+            "keep": _keep(data.get("keep", [])), "allow": _allow(data.get("allow", {}))}
+
+
+def _keep(keep: Any) -> tuple[str, ...]:
+    """``keep``: a list of field paths or tables that must stay as the step started."""
+    if not isinstance(keep, list):
+        raise TaskSpecError("keep", f"must be a list of fields, e.g. [\"lights\", \"material.ka\"], "
+                                    f"got {keep!r}")
+    try:
+        return tuple(check_keep_path(path) for path in keep)
+    except ValueError as exc:
+        raise TaskSpecError("keep", str(exc)) from None
+
+
+def check_keep_path(path: Any) -> str:
+    """``path`` if ``keep`` may name it (a state field or one of :data:`~.keep.TABLES`, or
+    ``lights[i]``); ValueError saying what is allowed otherwise.
+
+    >>> check_keep_path("lights"), check_keep_path("lights[0].intensity")
+    ('lights', 'lights[0].intensity')
+    """
+    if isinstance(path, str) and (path in TABLES or LIGHT_TABLE.fullmatch(path)):
+        return path
+    try:
+        field_type(STATE_FIELDS, path)
+    except ValueError as exc:
+        raise ValueError(f"{exc}; or one of the tables {', '.join(TABLES)}, lights[i]") from None
+    return path
+
+
+def _allow(allow: Any) -> dict[str, str]:
+    """``allow``: battery moves that answer the task, each with the reason why."""
+    from .battery import MOVES
+
+    if not isinstance(allow, dict):
+        raise TaskSpecError("allow", f"must be a table move = \"reason\", got {allow!r}")
+    for move, why in allow.items():
+        if move not in MOVES:
+            raise TaskSpecError("allow", f"unknown move {move!r}{_close(move, list(MOVES))}; "
+                                         f"allowed: {_allowed(list(MOVES))}")
+        if not isinstance(why, str) or not why.strip():
+            raise TaskSpecError("allow", f"{move!r} needs its reason as text, got {why!r}")
+    return dict(allow)
 
 
 def _field_check(data: dict[str, Any], kind: str, default_model: str) -> dict[str, Any]:
@@ -265,6 +309,14 @@ def _image_check(data: dict[str, Any], default_model: str) -> dict[str, Any]:
         if key in data and compare != "relative_to":
             raise TaskSpecError(key, "only compare = \"relative_to\" uses region_b and model_b")
     kw.update(_toggle(data, compare))
+    if "light" in data:
+        if kw["measure"] not in TERM_MEASURES:
+            raise TaskSpecError("light", f"only the term measures ({', '.join(TERM_MEASURES)}) "
+                                         "measure one light")
+        index = data["light"]
+        if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < 64:
+            raise TaskSpecError("light", f"must be a light number from 0, got {index!r}")
+        kw["light"] = index
     if compare == "relative_to":
         if "region_b" not in data and "model_b" not in data:
             raise TaskSpecError("compare", "compare = \"relative_to\" needs region_b (another region) "
