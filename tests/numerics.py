@@ -142,19 +142,21 @@ class Reference:
                 defined_sure = v_defined & (len2 > HALFWAY_LIMIT2 + 1e-14)
                 defined_maybe = v_defined & (len2 > HALFWAY_LIMIT2 - 1e-14)
             lobe_lo, lobe_hi = _lobe(c - c_delta, h), _lobe(c + c_delta, h)
-            if fresnel:
-                weight_lo, weight_hi = _schlick(material.ks, nl_hi), _schlick(material.ks, nl_lo)
-                color = radiance * color_s * norm
+            if fresnel:          # Schlick per channel: F0 = k_s·C_s (Real-Time Rendering 4th ed., 9.16)
+                f0 = material.ks * color_s
+                weight_lo, weight_hi = _schlick(f0, nl_hi[:, None]), _schlick(f0, nl_lo[:, None])
+                color = radiance * norm
             else:
-                weight_lo = weight_hi = np.ones(k)
+                weight_lo = weight_hi = np.ones((k, 1))
                 color = radiance * color_s * material.ks * norm
             if cos_form:
-                weight_lo, weight_hi = weight_lo * np.maximum(nl_lo, 0), weight_hi * np.maximum(nl_hi, 0)
+                weight_lo = weight_lo * np.maximum(nl_lo, 0)[:, None]
+                weight_hi = weight_hi * np.maximum(nl_hi, 0)[:, None]
             sure = front_sure & defined_sure & here
             maybe = front_maybe & defined_maybe & here
             with np.errstate(under="ignore"):
-                self.specular_lo += np.outer(np.where(sure, lobe_lo * weight_lo * f_att, 0.0), color)
-                self.specular_hi += np.outer(np.where(maybe, lobe_hi * weight_hi * f_att, 0.0), color)
+                self.specular_lo += np.where(sure, lobe_lo * f_att, 0.0)[:, None] * weight_lo * color
+                self.specular_hi += np.where(maybe, lobe_hi * f_att, 0.0)[:, None] * weight_hi * color
 
     @property
     def lo(self) -> np.ndarray:

@@ -71,9 +71,11 @@ def _check_terms(scene, material, plan, weights):
         if lp.diffuse:
             alone.check(np.outer(weights[row], colors[row]), part="ambient+diffuse")
             row += 1
-        if lp.specular:
-            alone.check(np.outer(weights[row], colors[row]), part="specular")
-            row += 1
+        if lp.specular:                        # two rows with W(α) per channel (a tinted C_s)
+            rows = 2 if plan.fresnel_per_channel else 1
+            alone.check(sum(np.outer(weights[row + j], colors[row + j]) for j in range(rows)),
+                        part="specular")
+            row += rows
     assert row == colors.shape[0]
 
 

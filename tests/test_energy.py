@@ -4,10 +4,13 @@ formulas written here, not the core's."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 import explorer as ex
+from explorer.core.integrated import shade_columns
 
 SUN = [ex.DirectionalLight(direction=(0.0, 0.0, -1.0))]   # l = n = (0, 0, 1)
 
@@ -86,11 +89,16 @@ def test_with_fresnel_the_brdf_cos_form_takes_w_out_of_e_d():
     enter it; without the BRDF·cos form E_d keeps k_d whatever W(α)."""
     cos_alpha = np.linspace(0.01, 1.0, 50)
     normals = np.stack([np.sqrt(1 - cos_alpha ** 2), np.zeros_like(cos_alpha), cos_alpha], axis=1)
-    diffuse = ex.Material(color=(1, 1, 1), ka=0.0, kd=0.6, ks=0.04, shininess=30.0, fresnel=True,
-                          specular_color=(0, 0, 0))
-    lecture = ex.shade(np.zeros_like(normals), normals, diffuse, SUN, view_direction=(0, 0, -1))[:, 0]
-    cos_form = ex.shade(np.zeros_like(normals), normals, diffuse.with_(brdf_cos=True), SUN,
-                        view_direction=(0, 0, -1))[:, 0]
+    diffuse = ex.Material(color=(1, 1, 1), ka=0.0, kd=0.6, ks=0.04, shininess=30.0, fresnel=True)
+
+    def e_d(material):                                  # E_d alone: W(α) reflects even with C_s = 0
+        p = ex.plan(material, SUN, view_direction=(0, 0, -1), ambient=ex.AmbientLight(intensity=0.0))
+        skip = dataclasses.replace(p, specular=False, lights=tuple(
+            dataclasses.replace(lp, specular=False) for lp in p.lights))
+        cols = tuple(np.zeros(len(normals)) for _ in range(3)), tuple(np.ascontiguousarray(normals.T))
+        return shade_columns(skip, *cols)[:, 0]
+
+    lecture, cos_form = e_d(diffuse), e_d(diffuse.with_(brdf_cos=True))
     w = 0.04 + 0.96 * (1 - cos_alpha) ** 5
     np.testing.assert_allclose(lecture, 0.6 * cos_alpha, rtol=1e-12)
     np.testing.assert_allclose(cos_form, 0.6 * cos_alpha * (1 - w), rtol=1e-12)

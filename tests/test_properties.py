@@ -659,10 +659,17 @@ def test_the_terms_add_up(scene):
     mat = scene.material
     full = scene.shade()
     # k_s = 0 turns E_s off — unless W(α) is in its place (a W(α) model, or Fresnel weighting E_d
-    # by 1 − W(α) in the BRDF·cos form): then no C_s does
+    # by 1 − W(α) in the BRDF·cos form): then no material does (even C_s = 0 has F0 = 0 and
+    # reflects (1 − cos α)^5 at grazing light), so the plan is told to skip every E_s
     w_alpha = MODEL_MEANINGS[scene.model][1] or (mat.brdf_cos and mat.fresnel)
-    without_spec = scene.shade(material=mat.with_(specular_color=(0.0, 0.0, 0.0))
-                               if w_alpha else mat.with_(ks=0.0, fresnel=False))
+    if w_alpha:
+        p = ex.plan(mat, scene.lights, model=scene.model, ambient=scene.ambient, **scene.viewer)
+        skip = replace(p, specular=False, lights=tuple(replace(lp, specular=False) for lp in p.lights))
+        cols = (tuple(np.ascontiguousarray(scene.points.T)), tuple(np.ascontiguousarray(scene.normals.T)))
+        with strict():
+            without_spec = shade_columns(skip, *cols)
+    else:
+        without_spec = scene.shade(material=mat.with_(ks=0.0, fresnel=False))
     only_spec = scene.shade(material=mat.with_(ka=0.0, kd=0.0))
     np.testing.assert_allclose(full, without_spec + only_spec, rtol=1e-12, atol=1e-300)
     ref = scene.reference()

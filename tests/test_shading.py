@@ -318,8 +318,11 @@ def reference_shade(points, normals, material, lights, *, eye=None, view_directi
         inside = (n_dot_l > 0) & (c > 0) & v_defined
         with np.errstate(under="ignore"):
             lobe = np.where(inside, np.minimum(np.where(inside, c, 1.0), 1.0) ** mat.shininess, 0.0)
-        w = mat.ks + (1 - mat.ks) * (1 - cos_alpha) ** 5 if mat.fresnel else mat.ks
-        e_s = np.outer(lobe * w, i_light * np.asarray(mat.specular_color))
+        if mat.fresnel:            # Schlick per channel, F0 = k_s·C_s (Real-Time Rendering 4th ed., 9.16)
+            f0 = mat.ks * np.asarray(mat.specular_color)
+            e_s = np.outer(lobe, i_light) * (f0 + (1 - f0) * ((1 - cos_alpha) ** 5)[:, None])
+        else:
+            e_s = np.outer(lobe * mat.ks, i_light * np.asarray(mat.specular_color))
         e += (e_d + e_s) * f_att[:, None]
     return e
 

@@ -66,6 +66,24 @@ def test_geometry_changes_exactly_when_the_weights_do(change, same):
     assert geometry(a, SIZE) != geometry(a, (SIZE[0], SIZE[1] + 1))
 
 
+@pytest.mark.parametrize("before, after, same", [
+    ((1.0, 0.78, 0.34), (0.95, 0.64, 0.54), True),                   # one tint for another: colours
+    ((1.0, 1.0, 1.0), (1.0, 0.78, 0.34), False),                     # white → tinted: W(α) per channel
+])
+def test_with_fresnel_a_tinted_c_s_has_its_own_weights_but_not_the_tints(before, after, same):
+    """W(α) per channel adds a term (of colour I·(1 − C_s)) where C_s is tinted: the geometry — the
+    weights the page holds — changes when C_s turns from white to a tint, never between tints."""
+    a = scene(material=material(fresnel=True, specular_color=before))
+    b = scene(material=material(fresnel=True, specular_color=after))
+    assert (geometry(a, SIZE) == geometry(b, SIZE)) is same
+    fa, fb = render_models(a), render_models(b)
+    for model in fa:
+        wa, wb = fa[model].term_weights()[0], fb[model].term_weights()[0]
+        assert (wa.shape == wb.shape and np.array_equal(wa, wb)) is same
+        w, c = fb[model].term_weights()
+        assert np.abs(np.einsum("thw,tc->hwc", w.astype(np.float64), c) - fb[model].rgb).max() < 1e-6
+
+
 def test_the_weights_message_is_binary_and_exact_to_float16():
     frames = render_models(scene())
     message = weights_message(frames, {"phong": "a", "blinn-phong": "b"}, wid=7)

@@ -9,7 +9,15 @@ term                       weight per point                       colour (consta
 E_a                        1                                      I_a·C_d·k_a
 E_d,i (Lambert)            cos α·f_att = max(0, n·l)·f_att        I·C_d·k_d
 E_s,i (any model)          lobe·(W(α))·(cos α)·f_att              I·C_s·k_s·N (I·C_s·N with W(α))
+E_s,i, W(α) per channel    lobe·(1 − cos α)^5·(cos α)·f_att       I·(1 − C_s)·N
 =========================  =====================================  ===========================
+
+(W(α) per channel, :attr:`~explorer.core.plan.ShadingPlan.fresnel_per_channel`: with Fresnel and
+a tinted C_s each channel has F = F0 + (1 − F0)(1 − cos α)^5, F0 = k_s·C_s — Schlick with an RGB
+F0 (Real-Time Rendering, 4th ed., eq. 9.16).  F = C_s·W(α) + (1 − C_s)·(1 − cos α)^5 with W(α)
+the Schlick of k_s, so E_s keeps its row and gains a second one, 0 for a white C_s, which is then
+left out: a white C_s shades exactly as a single W(α).  E_d's 1 − W(α) in the BRDF·cos form
+stays that of k_s.)
 
 (cos α on E_s, and 1 − W(α) on E_d with Fresnel, only in the BRDF·cos form; N = N(h) the
 lobe's normalisation when the material asks for it, else 1.)
@@ -105,9 +113,9 @@ def term_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Column
     return list(out)
 
 
-def _terms(q: ShadingPlan) -> tuple[tuple[int, bool, bool], ...]:
+def _terms(q: ShadingPlan) -> tuple[tuple[int, bool, bool, bool], ...]:
     """Which light has which terms: plans with the same share one pass of the loop."""
-    return tuple((lp.index, lp.diffuse, lp.specular) for lp in q.active_lights)
+    return tuple((lp.index, lp.diffuse, lp.specular, q.fresnel_per_channel) for lp in q.active_lights)
 
 
 def compose(weights: np.ndarray, colors: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -124,7 +132,8 @@ def weight_key(plans: Sequence[ShadingPlan]) -> tuple[Any, ...]:
     k_d, C_d, C_s, the ambient light, a light's colour or intensity — or k_s without Fresnel, or
     c1 of a constant attenuation — changes only the :func:`term_colors`, so the renderer re-uses
     the weights and re-colours (a matrix product per pixel) instead of shading again.  In the key:
-    the model, the viewer, which terms exist, h, Fresnel (with k_s, which W(α) uses) and each
+    the model, the viewer, which terms exist, h, Fresnel (with k_s, which W(α) uses, and whether
+    W(α) is per channel — C_s tinted or white, which decides the rows; not C_s itself) and each
     active light's position or direction and distance compensation.
     """
     return tuple(_plan_key(q) for q in plans)
@@ -145,14 +154,15 @@ def _plan_key(q: ShadingPlan) -> tuple[Any, ...]:
                        lp.halfway, where, compensation))
     return (q.model, q.viewer, q.eye, q.view_vector, q.ambient, q.specular, q.fresnel,
             q.halfway_constant, mat.shininess, mat.fresnel, mat.ks if mat.fresnel else None,
-            q.brdf_cos, tuple(lights))
+            q.brdf_cos, q.fresnel_per_channel, tuple(lights))
 
 
 def term_colors(p: ShadingPlan) -> np.ndarray:
     """The constant RGB factor of each per-point weight, in the order :func:`shade_blocks` and
     :func:`explorer.core.pointwise.light_weights` use: E_a = I_a·C_d·k_a first (if the plan has
     it), then per light I·C_d·k_d for a diffuse term and I·C_s·k_s (or I·C_s with Fresnel's W(α))
-    for a specular one, times the lobe's normalisation N(h) when the plan has one."""
+    for a specular one, times the lobe's normalisation N(h) when the plan has one — and with W(α)
+    per channel I·(1 − C_s)·N after it (:func:`term_labels` names the rows)."""
     mat = p.material
     with np.errstate(under="ignore"):                         # tiny products vanish: right
         rows = [ambient(p.ambient_light, mat)] if p.ambient else []
@@ -163,7 +173,21 @@ def term_colors(p: ShadingPlan) -> np.ndarray:
             if lp.specular:
                 rows.append(radiance * np.asarray(mat.specular_color) * (1.0 if mat.fresnel else mat.ks)
                             * p.normalization)
+                if p.fresnel_per_channel:
+                    rows.append(radiance * (1.0 - np.asarray(mat.specular_color)) * p.normalization)
     return np.array(rows).reshape(-1, 3)
+
+
+def term_labels(p: ShadingPlan) -> list[tuple[str, int | None]]:
+    """What each row of :func:`term_colors` (and of the weights) is: ("E_a", None), then per active
+    light ("E_d", i) and ("E_s", i) — twice for E_s with W(α) per channel."""
+    labels: list[tuple[str, int | None]] = [("E_a", None)] if p.ambient else []
+    for lp in p.active_lights:
+        if lp.diffuse:
+            labels.append(("E_d", lp.index))
+        if lp.specular:
+            labels += [("E_s", lp.index)] * (2 if p.fresnel_per_channel else 1)
+    return labels
 
 
 def _pair_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Columns,
@@ -182,7 +206,8 @@ def _pair_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Colum
 def _plan_arguments(q: ShadingPlan, out: np.ndarray) -> tuple[Any, ...]:
     """What :func:`light_weights` needs of one plan: its light table, (h, Fresnel, BRDF·cos),
     its model's scalar cosine and its rows."""
-    spec = np.array([q.material.shininess, q.material.fresnel, q.brdf_cos], dtype=np.float64)
+    spec = np.array([q.material.shininess, q.material.fresnel, q.brdf_cos, q.fresnel_per_channel],
+                    dtype=np.float64)
     return light_table(q), spec, q.reflection.cosine, out
 
 

@@ -95,6 +95,16 @@ class ShadingPlan:
         return reflection_model(self.model)
 
     @property
+    def fresnel_per_channel(self) -> bool:
+        """W(α) per channel: with Fresnel and a tinted C_s, F = F0 + (1 − F0)(1 − cos α)^5 for each
+        channel with F0 = k_s·C_s — a metal's tint fades to white at grazing light.  The core
+        writes it as C_s·W(α) + (1 − C_s)·(1 − cos α)^5 (W(α) the Schlick of k_s): the first is
+        the term it has for a white C_s, the second one more specular term per light, of colour
+        I·(1 − C_s), that is 0 for white C_s (so it is left out there)."""
+        return (self.fresnel and self.specular
+                and tuple(float(c) for c in self.material.specular_color) != (1.0, 1.0, 1.0))
+
+    @property
     def active_lights(self) -> tuple[LightPlan, ...]:
         """The lights that contribute."""
         return tuple(lp for lp in self.lights if lp.active)
@@ -109,7 +119,8 @@ class ShadingPlan:
                  "viewer: at infinity, v constant" if self.viewer == "infinite"
                  else "viewer: local, v per point"]
         if self.fresnel and self.specular:
-            lines.append("specular weight: Fresnel W(α) (Schlick) instead of k_s")
+            lines.append("specular weight: Fresnel W(α) (Schlick) instead of k_s"
+                         + (", per channel: F0 = k_s·C_s" if self.fresnel_per_channel else ""))
         if self.material.normalized and self.specular:
             lines.append(f"lobe normalised: × {self.reflection.normalization_text} = "
                          f"{self.normalization:.4g}")
@@ -185,7 +196,8 @@ def _light_plan(i: int, light: Light, material: Material, model: ReflectionModel
                 viewer: str) -> LightPlan:
     """What light ``i`` needs: skipped (and why), its terms, its attenuation and its vectors."""
     diffuse_on = material.kd > 0 and any(c > 0 for c in material.color)
-    specular_on = (material.ks > 0 or material.fresnel) and any(c > 0 for c in material.specular_color)
+    # with W(α) even C_s = 0 reflects at grazing light: F0 = k_s·C_s = 0 still has (1 − cos α)^5
+    specular_on = material.fresnel or (material.ks > 0 and any(c > 0 for c in material.specular_color))
     directional = isinstance(light, DirectionalLight)
     reason = None
     if not light.enabled:

@@ -209,8 +209,8 @@ LIGHT_COLUMNS = 14
 
 
 #: The columns of a plan's ``spec`` for :func:`light_weights`: h, Fresnel's W(α) (1/0), the
-#: BRDF·cos form (1/0).
-SHININESS, FRESNEL, BRDF_COS = 0, 1, 2
+#: BRDF·cos form (1/0), W(α) per channel (1/0: a second E_s row per light, the grazing part).
+SHININESS, FRESNEL, BRDF_COS, PER_CHANNEL = 0, 1, 2, 3
 
 
 # Each pass below is a simple loop over the points, so LLVM vectorises the common case (AVX2: four
@@ -289,12 +289,13 @@ def _diffuse_row(n_dot_l: np.ndarray, f_att: np.ndarray, spec: np.ndarray, ks: f
 @njit(**_PASS)
 def _specular_row(lights: np.ndarray, k: int, n: tuple, n_dot_l: np.ndarray, n_dot_v: np.ndarray,
                   l_dot_v: np.ndarray, f_att: np.ndarray, v_len: np.ndarray, spec: np.ndarray,
-                  ks: float, cosine: Cosine, out: np.ndarray) -> None:
-    """E_s's weight lobe·(W(α))·(cos α)·f_att per point.  cos β by the model's ``cosine`` from
-    n·l, n·v and l·v (r·v = 2(n·l)(n·v) − l·v, n·h⃗ = (n·l + n·v)/√(2 + 2 l·v): r and h⃗ are never
-    formed), or n·h⃗ with the light's constant h⃗ (Blinn 1977).  No E_s where cos β is undefined
-    (h⃗ for l = −v) or v is (the eye at the point, |E − p| = 0); :func:`lobe` gives none behind
-    the surface (n·l <= 0)."""
+                  ks: float, cosine: Cosine, grazing: bool, out: np.ndarray) -> None:
+    """E_s's weight lobe·(W(α))·(cos α)·f_att per point; with ``grazing`` the second row of W(α)
+    per channel instead, lobe·(1 − cos α)^5·(cos α)·f_att (Schlick's W of k_s = 0).  cos β by the
+    model's ``cosine`` from n·l, n·v and l·v (r·v = 2(n·l)(n·v) − l·v,
+    n·h⃗ = (n·l + n·v)/√(2 + 2 l·v): r and h⃗ are never formed), or n·h⃗ with the light's constant
+    h⃗ (Blinn 1977).  No E_s where cos β is undefined (h⃗ for l = −v) or v is (the eye at the
+    point, |E − p| = 0); :func:`lobe` gives none behind the surface (n·l <= 0)."""
     nx, ny, nz = n
     shininess, fresnel, brdf_cos = spec[SHININESS], spec[FRESNEL] != 0.0, spec[BRDF_COS] != 0.0
     cutoff = lobe_cutoff(shininess)
@@ -309,7 +310,9 @@ def _specular_row(lights: np.ndarray, k: int, n: tuple, n_dot_l: np.ndarray, n_d
             out[i] = 0.0
             continue
         e_s = lobe(c, n_dot_l[i], shininess, cutoff)
-        if fresnel:
+        if grazing:
+            e_s *= schlick(0.0, n_dot_l[i])                   # (1 − cos α)^5: the white part
+        elif fresnel:
             e_s *= schlick(ks, n_dot_l[i])                    # W(α), cos α = n·l
         if brdf_cos:
             e_s *= cos_alpha(n_dot_l[i])                      # the BRDF·cos form: × cos α
@@ -329,7 +332,8 @@ def light_weights(px: np.ndarray, py: np.ndarray, pz: np.ndarray, nx: np.ndarray
                   two: bool) -> None:
     """The weights of every light's terms at every point for plan a (and plan b if ``two``),
     compiled, the GIL released: per light of a light table, a row of ``out`` with cos α·f_att for
-    its E_d and one with lobe·(W(α))·(cos α)·f_att for its E_s.  The points are contiguous
+    its E_d and one with lobe·(W(α))·(cos α)·f_att for its E_s (and, with W(α) per channel, one
+    with lobe·(1 − cos α)^5·(cos α)·f_att).  The points are contiguous
     columns p and (not unit) n; the plans share all but their ``spec``, cosine and h⃗.
 
     n is normalised (a zero normal stays zero: ambient only) and v = (E − p)/|E − p| found (a
@@ -362,11 +366,13 @@ def light_weights(px: np.ndarray, py: np.ndarray, pz: np.ndarray, nx: np.ndarray
                 _diffuse_row(n_dot_l, f_att, spec_b, ks, out_b[r])
             r += 1
         if lights_a[k, SPECULAR] != 0.0:
-            _specular_row(lights_a, k, n, n_dot_l, n_dot_v, l_dot_v, f_att, v_len, spec_a, ks,
-                          cosine_a, row)
-            out_a[r] = row
-            if two:
-                _specular_row(lights_b, k, n, n_dot_l, n_dot_v, l_dot_v, f_att, v_len, spec_b, ks,
-                              cosine_b, row)
-                out_b[r] = row
-            r += 1
+            for part in range(2 if spec_a[PER_CHANNEL] != 0.0 else 1):
+                grazing = part == 1
+                _specular_row(lights_a, k, n, n_dot_l, n_dot_v, l_dot_v, f_att, v_len, spec_a, ks,
+                              cosine_a, grazing, row)
+                out_a[r] = row
+                if two:
+                    _specular_row(lights_b, k, n, n_dot_l, n_dot_v, l_dot_v, f_att, v_len, spec_b,
+                                  ks, cosine_b, grazing, row)
+                    out_b[r] = row
+                r += 1

@@ -15,6 +15,7 @@ h⃗ = (l + v)/|l + v| Blinn's halfway vector.  All colours are component-wise p
 - :func:`phong_specular` E_s = I·C_s·k_s·(cos β)^h,        cos β = r·v   (Phong, 1975)
 - :func:`blinn_specular` E_s = I·C_s·k_s·(n·h⃗)^h                         (Blinn, 1977)
 - :func:`fresnel`        W(α) = k_s + (1 − k_s)(1 − cos α)^5            (Schlick's W(α))
+- :func:`fresnel_rgb`    F = F0 + (1 − F0)(1 − cos α)^5, F0 = k_s·C_s   (W(α) per channel)
 - :func:`attenuation`    f_att = 1/(c1 + c2·d + c3·d²)                  (distance compensation)
 - :func:`~explorer.core.integrated.shade`  E = E_a + Σ_i (E_d,i + E_s,i)·f_att,i  (the integrated model)
 
@@ -153,8 +154,26 @@ def blinn_specular(light: Light, material: Material, n_dot_h: np.ndarray,
 
 
 def _specular(light: Light, material: Material, lobe: np.ndarray, n_dot_l: np.ndarray) -> np.ndarray:
+    color = np.asarray(material.specular_color, dtype=np.float64)
+    if material.fresnel and not np.all(color == 1.0):          # W(α) per channel (a tinted C_s)
+        return np.multiply.outer(lobe, light.radiance) * fresnel_rgb(material.ks, color, n_dot_l)
     weight = fresnel(material.ks, n_dot_l) if material.fresnel else material.ks
-    return np.multiply.outer(lobe * weight, light.radiance * np.asarray(material.specular_color))
+    return np.multiply.outer(lobe * weight, light.radiance * color)
+
+
+def fresnel_rgb(ks: float, specular_color: Sequence[float], cos_alpha: np.ndarray) -> np.ndarray:
+    """W(α) per channel, Schlick with an RGB F0 = k_s·C_s: F = F0 + (1 − F0)(1 − cos α)^5, shape
+    (..., 3) — what multiplies I·(cos β)^h in E_s with Fresnel (Real-Time Rendering, 4th ed.,
+    eq. 9.16).  Written as C_s·W(α) + (1 − C_s)·(1 − cos α)^5, the core's two terms; for a white
+    C_s it is W(α) itself, and a tinted highlight (a metal's) turns white at grazing light.
+
+    >>> fresnel_rgb(1.0, (1.0, 0.78, 0.34), np.array([1.0, 0.0])).round(2).tolist()
+    [[1.0, 0.78, 0.34], [1.0, 1.0, 1.0]]
+    """
+    color = np.asarray(specular_color, dtype=np.float64)
+    w = fresnel(ks, cos_alpha)[..., None]
+    grazing = fresnel(0.0, cos_alpha)[..., None]              # (1 − cos α)^5
+    return color * w + (1.0 - color) * grazing
 
 
 def attenuation(d: np.ndarray, c: Sequence[float]) -> np.ndarray:

@@ -186,6 +186,8 @@ def _diffuse_lines(p: ShadingPlan, i: int, radiance: str, lt: Any) -> list[str]:
 def _specular_lines(p: ShadingPlan, i: int, radiance: str, lt: Any, base_h: float | None) -> list[str]:
     """E_s,i = I_i·C_s·k_s·(r_i·v)^h or ·(n·h⃗_i)^h, k_s → W(α_i) with Fresnel; probe values substituted."""
     mat = p.material
+    if p.fresnel_per_channel:
+        return _per_channel_lines(p, i, radiance, lt, base_h)
     weight = rf"W(\alpha_{{{i}}})" if mat.fresnel else "k_s"
     weight_num = weight if mat.fresnel else num(mat.ks)
     lobe = f"({p.reflection.tex(i)})"
@@ -217,6 +219,27 @@ def _specular_lines(p: ShadingPlan, i: int, radiance: str, lt: Any, base_h: floa
             w += rf" = {num(lt.specular_weight)}"
         lines.append(w + "$")
     return lines
+
+
+def _per_channel_lines(p: ShadingPlan, i: int, radiance: str, lt: Any, base_h: float | None) -> list[str]:
+    """E_s,i = I_i·F(α_i)·(cos β)^h with W(α) per channel: F = F0 + (1 − F0)(1 − cos α)^5, F0 = k_s·C_s."""
+    mat = p.material
+    lobe, exp = f"({p.reflection.tex(i)})", "h" if base_h is None else "{h'}"
+    norm = r"\,N(h)" if p.normalization != 1.0 else ""
+    norm_num = rf"\cdot {num(p.normalization)}" if norm else ""
+    cos = rf"\,\cos\alpha_{{{i}}}" if p.brdf_cos else ""
+    lines = [rf"$E_{{s,{i}}} = I_{{{i}}}\,F(\alpha_{{{i}}}){norm}\,{lobe}^{exp}{cos} = {radiance}\cdot "
+             rf"F(\alpha_{{{i}}}){norm_num}\,{lobe}^{{{num(mat.shininess)}}}{cos}$"]
+    f0 = tuple(mat.ks * c for c in mat.specular_color)
+    f = (rf"$F(\alpha_{{{i}}}) = F_0 + (1 - F_0)(1 - \cos\alpha_{{{i}}})^5$ per channel, "
+         rf"$F_0 = k_s\,C_s = {rgb(f0)}$")
+    if lt is not None and lt.fresnel_rgb is not None:
+        f += rf" $= {rgb(lt.fresnel_rgb)}$"
+        lobe_num = rf"{num(lt.cos_beta, 4)}^{{{num(mat.shininess)}}}" if lt.lobe > 0 else "0"
+        cos_num = rf"\cdot {num(lt.cos_alpha, 4)}" if cos else ""
+        lines.append(rf"$\quad = {radiance}\cdot {rgb(lt.fresnel_rgb)}{norm_num}\cdot {lobe_num}"
+                     rf"{cos_num} = {rgb(lt.E_s)}$")
+    return [*lines, f + " (a tinted highlight turns white at grazing light)"]
 
 
 def _attenuation_lines(c: Sequence[float] | None, kind: str, i: int, lt: Any) -> list[str]:

@@ -31,7 +31,7 @@ from ..core.lights import DirectionalLight
 from ..core.material import MAX_SHININESS, Material
 from ..core.models import MODELS, cos_beta, reflection_model
 from ..core.scene import Scene
-from ..core.shading import fresnel, reflect, specular_lobe
+from ..core.shading import fresnel, fresnel_rgb, reflect, specular_lobe
 from ..core.validation import check_real
 from ..core.vectors import normalize
 
@@ -47,7 +47,8 @@ class Lobe:
 
     ``fwhm_deg`` is the full width at half maximum in θ_v (cut at the horizon ±90°), None when the
     lobe is zero (light behind).  ``weight`` is the factor in front of it at this incidence: k_s,
-    or W(α) for a Fresnel model.
+    or W(α) for a Fresnel model; ``weight_rgb`` W(α) per channel, F = F0 + (1 − F0)(1 − cos α)^5
+    with F0 = k_s·C_s, where Fresnel meets a tinted C_s (else None).
     """
 
     model: str
@@ -55,6 +56,7 @@ class Lobe:
     values: np.ndarray
     fwhm_deg: float | None
     weight: float
+    weight_rgb: tuple[float, float, float] | None = None
 
     @property
     def title(self) -> str:
@@ -150,8 +152,11 @@ def lobe_curves(material: Material, incidence_deg: float, *,
         h = float(exponents.get(entry.name, material.shininess))
         mat = entry.material(material)
         weight = float(fresnel(mat.ks, np.array(l[2]))) if mat.fresnel else mat.ks
+        tinted = mat.fresnel and tuple(mat.specular_color) != (1.0, 1.0, 1.0)
+        per_channel = (tuple(float(c) for c in fresnel_rgb(mat.ks, mat.specular_color, np.array(l[2])))
+                       if tinted else None)
         lobes.append(Lobe(entry.name, h, lobe_values(entry.name, l, angles, h),
-                          _half_max_width(entry.name, l, mirror_deg, h), weight))
+                          _half_max_width(entry.name, l, mirror_deg, h), weight, per_channel))
     return LobeCurves(incidence_deg=alpha, angles_deg=angles, light=_vec(l), mirror=_vec(r),
                       mirror_deg=mirror_deg, lobes=tuple(lobes))
 
@@ -318,6 +323,8 @@ def _legend(curves: LobeCurves, font: int) -> list[str]:
         y = 6 + row * (font + 5)
         width = "" if lobe.fwhm_deg is None else f", width {lobe.fwhm_deg:.1f}° at ½ max"
         weight = f", W(α) = {lobe.weight:.3g}" if entry.fresnel else ""
+        if lobe.weight_rgb is not None:                       # W(α) per channel: F0 = k_s·C_s
+            weight = ", F(α) = (" + ", ".join(f"{c:.2g}" for c in lobe.weight_rgb) + ")"
         out.append(f'<rect x="6" y="{y}" width="{font}" height="{font}" fill="{color}" '
                    f'fill-opacity="0.5" stroke="{color}"/>')
         out.append(f'<text class="legend-{lobe.model}" x="{font + 11}" y="{y + font - 1}" fill="#222">'

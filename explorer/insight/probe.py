@@ -33,7 +33,7 @@ from ..core.lights import DirectionalLight
 from ..core.models import reflection_model
 from ..core.plan import ShadingPlan
 from ..core.scene import Scene
-from ..core.shading import attenuation, fresnel, halfway, reflect, specular_lobe
+from ..core.shading import attenuation, fresnel, fresnel_rgb, halfway, reflect, specular_lobe
 from ..core.validation import Vector3, check_choice, check_vector
 from ..core.vectors import normalize
 
@@ -73,6 +73,8 @@ class LightProbe:
     E_d: Vector3
     E_s: Vector3
     contribution: Vector3  #: (E_d,i + E_s,i)·f_att,i
+    #: W(α) per channel, F = F0 + (1 − F0)(1 − cos α)^5 with F0 = k_s·C_s (None: one W(α) or k_s)
+    fresnel_rgb: Vector3 | None = None
 
     @property
     def incidence_deg(self) -> float:
@@ -178,13 +180,19 @@ def _sample_rows(s: SampleProbe, model: str, fresnel_on: bool) -> list[tuple[str
                  (f"r{i} = 2n(n·l{i}) − l{i}", fmt_vec(lp.r)), (f"r{i}·v", fmt(lp.r_dot_v)),
                  (f"h⃗{i} = (l{i}+v)/|l{i}+v|", fmt_vec(lp.h)), (f"n·h⃗{i}", fmt(lp.n_dot_h)),
                  (f"({reflection_model(model).text(i)})^h", fmt(lp.lobe)),
-                 (f"W(α{i}) = k_s + (1−k_s)(1−cos α{i})⁵" if fresnel_on else "k_s",
-                  fmt(lp.specular_weight)),
+                 _weight_row(lp, i, fresnel_on),
                  (f"f_att,{lp.index + 1} = 1/(c1+c2·d+c3·d²)", fmt(lp.f_att)),
                  (f"E_d,{lp.index + 1}", fmt_vec(lp.E_d)), (f"E_s,{lp.index + 1}", fmt_vec(lp.E_s)),
                  (f"(E_d,{lp.index + 1} + E_s,{lp.index + 1})·f_att", fmt_vec(lp.contribution))]
     rows.append(("E = E_a + Σ (E_d + E_s)·f_att", fmt_vec(s.total)))
     return rows
+
+
+def _weight_row(lp: LightProbe, i: str, fresnel_on: bool) -> tuple[str, str]:
+    """The specular weight's row: k_s, W(α), or W(α) per channel (a tinted C_s) as RGB."""
+    if lp.fresnel_rgb is not None:
+        return (f"F(α{i}) = F0 + (1−F0)(1−cos α{i})⁵, F0 = k_s·C_s", fmt_vec(lp.fresnel_rgb))
+    return (f"W(α{i}) = k_s + (1−k_s)(1−cos α{i})⁵" if fresnel_on else "k_s", fmt(lp.specular_weight))
 
 
 def _plain(obj: Any) -> Any:
@@ -320,12 +328,17 @@ def _probe_light(p: ShadingPlan, i: int, point: np.ndarray, n: np.ndarray, v: np
     weight = float(fresnel(mat.ks, n_dot_l)) if mat.fresnel else mat.ks
     e_d = next(terms) if lp.diffuse else np.zeros(3)           # E_d,i·f_att,i
     e_s = next(terms) if lp.specular else np.zeros(3)          # E_s,i·f_att,i
+    per_channel = None
+    if lp.specular and p.fresnel_per_channel:                  # its second row: (1 − C_s)·(1 − cos α)⁵
+        e_s = e_s + next(terms)
+        per_channel = _vec(fresnel_rgb(mat.ks, mat.specular_color, np.array(n_dot_l)))
     return LightProbe(
         index=i, kind=light.kind, active=lp.active, skipped_because=lp.skipped_because, l=_vec(l),
         d=d, n_dot_l=n_dot_l, cos_alpha=max(0.0, n_dot_l), r=_vec(r), r_dot_v=r_dot_v, h=_vec(hv),
         n_dot_h=n_dot_h, cos_beta=cos_beta, lobe=lobe, specular_weight=float(weight),
         attenuation=lp.attenuation, f_att=f_att, diffuse_on=lp.diffuse, specular_on=lp.specular,
-        E_d=_vec(e_d / f_att), E_s=_vec(e_s / f_att), contribution=_vec(e_d + e_s))
+        E_d=_vec(e_d / f_att), E_s=_vec(e_s / f_att), contribution=_vec(e_d + e_s),
+        fresnel_rgb=per_channel)
 
 
 def _cos_beta(p: ShadingPlan, n_dot_l: float, n_dot_v: float, l_dot_v: float) -> float:

@@ -16,6 +16,8 @@ measure                      meaning
 ``mean_ambient``             mean Y of the term E_a alone (from the frame's term weights)
 ``mean_diffuse``             mean Y of E_d alone (all lights, or ``light = i``), ``max_diffuse``
 ``mean_specular``            mean Y of E_s alone (all lights, or ``light = i``), ``max_specular``
+``specular_whiteness``       min/max of the RGB of E_s summed over the region: 1 for a white
+                             highlight, 0.34 for gold's C_s (NaN without a highlight)
 ``clipped_fraction``         share of covered pixels where some channel > 1 (the "overflow")
 ``coverage``                 share of the region's pixels covered by the mesh
 ``mean_code``                mean 8-bit code the display sends to the screen (the scene's
@@ -77,9 +79,11 @@ MEASURES: dict[str, str] = {
     "max_diffuse": "largest brightness of the diffuse term E_d alone",
     "mean_specular": "mean brightness of the specular term E_s alone",
     "max_specular": "largest brightness of the specular term E_s alone",
+    "specular_whiteness": "how white the highlight is: min/max of the RGB of E_s (1 = white)",
 }
 #: Measures of one term of E (from the frame's term weights); E_d and E_s may name a light.
-TERM_MEASURES = ("mean_ambient", "mean_diffuse", "max_diffuse", "mean_specular", "max_specular")
+TERM_MEASURES = ("mean_ambient", "mean_diffuse", "max_diffuse", "mean_specular", "max_specular",
+                 "specular_whiteness")
 #: Measures that need the exact reference render (:mod:`explorer.renderer.reference`).
 REFERENCE_MEASURES = ("max_error", "mean_error")
 
@@ -135,31 +139,38 @@ def term_rows(plan: Any, term: str, light: int | None = None) -> list[int]:
     """The rows of the frame's term weights (in :func:`explorer.core.evaluate.term_colors`'s
     order: E_a, then per active light E_d, E_s) that belong to ``term`` ("E_a", "E_d", "E_s"),
     of every light or of light number ``light``."""
-    rows, k = [], 0
-    if plan.ambient:
-        if term == "E_a":
-            rows.append(0)
-        k = 1
-    for lp in plan.active_lights:
-        for has, name in ((lp.diffuse, "E_d"), (lp.specular, "E_s")):
-            if has:
-                if name == term and light in (None, lp.index):
-                    rows.append(k)
-                k += 1
-    return rows
+    from ..core.evaluate import term_labels
+
+    return [k for k, (name, i) in enumerate(term_labels(plan))
+            if name == term and (light is None or i == light)]
 
 
-def term_brightness(frame: Any, term: str, light: int | None = None) -> np.ndarray | None:
-    """(H, W) luminance of one term of E alone, Y(Σ_rows W_t·C_t); None for a frame without term
-    weights."""
+def term_rgb(frame: Any, term: str, light: int | None = None) -> np.ndarray | None:
+    """(H, W, 3) one term of E alone, Σ_rows W_t·C_t; None for a frame without term weights."""
     if getattr(frame, "weigher", None) is None:
         return None
     w, c = frame.term_weights()
     rows = term_rows(frame.plan, term, light)
     if not rows:
-        return np.zeros(np.shape(frame.mask))
-    rgb = np.tensordot(np.asarray(w[rows], dtype=np.float64), c[rows], axes=(0, 0))
-    return brightness(rgb)
+        return np.zeros((*np.shape(frame.mask), 3))
+    return np.tensordot(np.asarray(w[rows], dtype=np.float64), c[rows], axes=(0, 0))
+
+
+def term_brightness(frame: Any, term: str, light: int | None = None) -> np.ndarray | None:
+    """(H, W) luminance of one term of E alone, Y(Σ_rows W_t·C_t); None for a frame without term
+    weights."""
+    rgb = term_rgb(frame, term, light)
+    return None if rgb is None else brightness(rgb)
+
+
+def _whiteness(frame: Any, region: str, threshold: float, light: int | None = None) -> float:
+    """min/max of the RGB of E_s summed over the region's object pixels (NaN: no highlight)."""
+    inside = region_mask(region, np.shape(frame.mask)) & np.asarray(frame.mask, bool)
+    rgb = term_rgb(frame, "E_s", light)
+    if rgb is None or not inside.any():
+        return float("nan")
+    total = rgb[inside].sum(axis=0)
+    return float(total.min() / total.max()) if total.max() > 0 else float("nan")
 
 
 def _term(term: str, reduce: str) -> Callable[..., float]:
@@ -271,7 +282,7 @@ _FUNCTIONS: dict[str, Callable[..., float]] = {
     "mean_displayed": _mean_displayed,
     "mean_ambient": _term("E_a", "mean"), "mean_diffuse": _term("E_d", "mean"),
     "max_diffuse": _term("E_d", "max"), "mean_specular": _term("E_s", "mean"),
-    "max_specular": _term("E_s", "max"),
+    "max_specular": _term("E_s", "max"), "specular_whiteness": _whiteness,
 }
 
 
