@@ -138,7 +138,8 @@ def test_a_colour_slider_repaints_both_views_in_the_page_and_no_image_comes(teac
 
 
 @pytest.mark.parametrize(("display", "shading"),
-                         [("clamp", "flat"), ("tonemap", "vertex"), ("srgb", "pixel")])
+                         [("clamp", "flat"), ("tonemap", "vertex"), ("srgb", "pixel"),
+                          ("exposure", "pixel"), ("tonemap-srgb", "flat")])
 def test_the_page_maps_like_the_core_with_clipped_pixels_and_the_difference_view(browser, explorer_server,
                                                                               display, shading):
     """A light bright enough to clip; the displays, the magenta of clipped pixels and |Δ| as the core
@@ -162,7 +163,7 @@ def test_the_page_maps_like_the_core_with_clipped_pixels_and_the_difference_view
         side = state(page, "view_full")
         frames = render_models(shown_scene(page), window_size=(side, side))
         a, b = frames["phong"], frames["blinn-phong"]
-        if display != "tonemap":
+        if display in ("clamp", "srgb"):
             assert a.clipped.sum() > 100                  # the case is there
         for view, frame in (("a", a), ("b", b)):
             assert_like_core(canvas_pixels(page, view), view_pixels(frame, display, True), frame.mask, view)

@@ -43,3 +43,25 @@ def test_clicking_srgb_shows_the_srgb_encoded_core_frame_and_clamp_brings_the_ra
     frame = render_models(scene, window_size=(side, side))["phong"]
     assert_screen_shows(page, "a", _shown_as(frame, "clamp"))
     assert np.array_equal(frame.to_uint8(), frame.to_uint8("clamp"))
+
+
+def test_exposure_and_tonemap_srgb_are_buttons_that_show_the_core_frame_and_fit_the_card(page):  # noqa: F811
+    from explorer.renderer.render import render_models
+
+    card = page.locator("#ctl-display").bounding_box()
+    for value, words in (("exposure", "fixed white point"), ("tonemap-srgb", "then encoded")):
+        button = page.locator(f"#display-{value}")
+        box = button.bounding_box()
+        assert box and card and box["x"] >= card["x"] - 1
+        assert box["x"] + box["width"] <= card["x"] + card["width"] + 1
+        button.hover()
+        page.get_by_role("tooltip").filter(has_text=words).first.wait_for(state="visible", timeout=10_000)
+        page.mouse.move(5, 5)
+        button.click()
+        scene = settle(page, until=lambda s, v=value: s.view.display == v)
+        side = state(page, "view_full")
+        frames = render_models(scene, window_size=(side, side))
+        assert_screen_shows(page, "a", _shown_as(frames["phong"], value))
+        assert not page.locator("#ctl-show_clipped").is_visible()        # neither marks clipping
+    page.click("#display-clamp")
+    settle(page, until=lambda s: s.view.display == "clamp")

@@ -25,11 +25,14 @@ from .validation import Vector3, check_choice, check_real, check_vector, shown
 
 Viewer = Literal["local", "infinite"]
 Shading = Literal["flat", "vertex", "pixel"]
-Display = Literal["clamp", "tonemap", "srgb"]
+Display = Literal["clamp", "tonemap", "srgb", "exposure", "tonemap-srgb"]
 
 VIEWERS: tuple[str, ...] = ("local", "infinite")
 SHADINGS: tuple[str, ...] = ("flat", "vertex", "pixel")
-DISPLAYS: tuple[str, ...] = ("clamp", "tonemap", "srgb")
+#: How linear E becomes 8-bit codes (:mod:`explorer.renderer.frame`): cut at 1; tone-mapped to the
+#: frame's own white point; cut and sRGB-encoded; tone-mapped to a fixed white point (an exposure:
+#: a brighter scene looks brighter, for comparing); tone-mapped to the frame's white, then encoded.
+DISPLAYS: tuple[str, ...] = ("clamp", "tonemap", "srgb", "exposure", "tonemap-srgb")
 
 #: Built-in meshes by name (see :mod:`explorer.renderer.meshes`); ``resolution`` means, per mesh:
 #: sphere → theta = phi resolution; icosphere → subdivisions; torus → segments around the ring;

@@ -20,7 +20,9 @@ SHADING_NAMES: dict[str, str] = {"pixel": "per-pixel (Phong shading)",
 
 DISPLAY_NAMES: dict[str, str] = {"clamp": "clamp (values > 1 cut to 1)",
                                  "tonemap": "tone-mapped (Reinhard, one white point)",
-                                 "srgb": "sRGB (values > 1 cut to 1, then sRGB-encoded)"}
+                                 "srgb": "sRGB (values > 1 cut to 1, then sRGB-encoded)",
+                                 "exposure": "exposure (Reinhard, fixed white point E = 4)",
+                                 "tonemap-srgb": "tone-mapped (one white point), then sRGB-encoded"}
 
 _SEP = "   "
 

@@ -218,7 +218,7 @@ def side_by_side(frames: Mapping[str, Any] | Sequence[Any], *, display: str = "c
 
     image = Image.new("RGB", (lay.width, lay.height), PAGE)
     draw = ImageDraw.Draw(image)
-    white = _shared_white(items) if display == "tonemap" else None
+    white = _shared_white(items) if display in ("tonemap", "tonemap-srgb") else None
     labels: list[tuple[str, str]] = []
     for i, (model, frame) in enumerate(items):
         pixels = (frame.to_uint8(display=display) if white is None

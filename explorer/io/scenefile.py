@@ -52,7 +52,7 @@ is this scene without the two lights (``lights`` defaults to none: ambient light
     shading = "pixel"                 # "flat" | "vertex" (Gouraud) | "pixel" (Phong shading)
     models = ["phong", "blinn-phong"] # one or two reflection models, side by side
     size = [512, 512]                 # [width, height] of each image in pixels, 16 ... 1024
-    display = "clamp"                 # "clamp" | "tonemap" | "srgb" (sRGB-encoded)
+    display = "clamp"                 # "clamp" | "tonemap" | "srgb" | "exposure" | "tonemap-srgb"
     blinn_exponent = "same"           # "same" h for Blinn-Phong | "matched" to Phong's highlight
 
     [[lights]]                        # one [[lights]] table per light, at most 4

@@ -21,7 +21,8 @@ measure                      meaning
 ``clipped_fraction``         share of covered pixels where some channel > 1 (the "overflow")
 ``coverage``                 share of the region's pixels covered by the mesh
 ``mean_code``                mean 8-bit code the display sends to the screen (the scene's
-                             ``view.display``: clamp, tonemap or srgb), 0 … 255, as the luma
+                             ``view.display``: clamp, tonemap, srgb, exposure or tonemap-srgb),
+                             0 … 255, as the luma
                              0.2126·R' + 0.7152·G' + 0.0722·B' of the codes
 ``mean_displayed``           mean luminance the screen emits there, relative to its white, 0 … 1:
                              each code decoded as a monitor that follows sRGB does (≈ code^2.2),

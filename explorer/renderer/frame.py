@@ -12,6 +12,12 @@ values above 1 are the lecture's "overflow" (``Frame.clipped``).  For a display 
 - ``"srgb"``: min(E, 1) encoded with the sRGB transfer function of IEC 61966-2-1, then ·255 and
   rounded: the screen then emits light in proportion to E (:func:`srgb_encode`; its inverse, what
   a monitor does with a code, :func:`srgb_decode`).
+- ``"exposure"``: the same Reinhard curve with a **fixed** white point W = :data:`EXPOSURE_WHITE`
+  (4): every frame is mapped alike, so a scene that reflects more light looks brighter — the
+  display for comparing brightness; values above W are cut.  "tonemap" instead maps every frame's
+  own largest value to white, so a brighter scene does not look brighter.
+- ``"tonemap-srgb"``: "tonemap", then sRGB-encoded — what a renderer for photographs does:
+  compress the range, then encode for the screen.
 
 "clamp" and "srgb" both cut values above 1 (:data:`CLIPPING_DISPLAYS`: they can mark clipped
 pixels); "clamp" is the default, so images and scene files made before "srgb" existed are unchanged.
@@ -30,6 +36,10 @@ from ..core.validation import check_choice
 
 #: The displays that cut values above 1 (where marking clipped pixels means something).
 CLIPPING_DISPLAYS: tuple[str, ...] = ("clamp", "srgb")
+#: The "exposure" display's fixed white point: E = 4 maps to 255 in every frame.
+EXPOSURE_WHITE = 4.0
+#: The displays that tone-map (with the frame's white point, or the fixed one of "exposure").
+TONEMAP_DISPLAYS: tuple[str, ...] = ("tonemap", "exposure", "tonemap-srgb")
 #: IEC 61966-2-1 (sRGB): linear segment 12.92·x up to x = 0.0031308, then 1.055·x^(1/2.4) − 0.055.
 SRGB_THRESHOLD = 0.0031308
 SRGB_SLOPE = 12.92
@@ -94,18 +104,20 @@ class Frame:
         """(H, W, 3) uint8 for a PNG: ``display`` "clamp", "tonemap" or "srgb" (default: the
         scene's); see the module docstring.
 
-        ``white`` overrides the tone-mapping white point W (e.g. one W shared by two panels
-        shown side by side); it must be ≥ 1.
+        ``white`` overrides the tone-mapping white point W of "tonemap" and "tonemap-srgb" (e.g.
+        one W shared by two panels shown side by side); it must be ≥ 1.  "exposure" always uses
+        :data:`EXPOSURE_WHITE`.
         """
         display = self.scene.view.display if display is None else display
         check_choice("display", display, DISPLAYS)
         e = self.rgb
-        if display == "tonemap":
-            w = self.white_point() if white is None else float(white)
+        if display in TONEMAP_DISPLAYS:
+            w = EXPOSURE_WHITE if display == "exposure" else (
+                self.white_point() if white is None else float(white))
             if not w >= 1.0 or not np.isfinite(w):
                 raise ValueError(f"white must be a finite number >= 1, got {white!r}")
             e = tonemap(e, w)
-        elif display == "srgb":
+        if display in ("srgb", "tonemap-srgb"):
             return to_codes(srgb_encode(clamp(e)))
         return to_codes(clamp(e))
 

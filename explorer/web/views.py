@@ -77,7 +77,8 @@ def model_view(view: str) -> None:
         html.Div(classes="readout page-time", id=f"page-time-{view}")
         with html.Div(classes="readout plan", id=f"plan-{view}"):
             html.Div("{{ line }}", v_for=f"line in plan_{view}", key="line")
-        html.Div(f"{{{{ clipped_{view} }}}}", classes="readout", v_if="display !== 'tonemap' && show_clipped")
+        html.Div(f"{{{{ clipped_{view} }}}}", classes="readout",
+                 v_if="(display === 'clamp' || display === 'srgb') && show_clipped")
 
 
 def diff_view() -> None:

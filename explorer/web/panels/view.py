@@ -70,7 +70,7 @@ def display_card() -> None:
                "a third view: the per-pixel difference of the two views (largest over R, G, B), with "
                "its scale")
     display_toggle()
-    with html.Div(v_if="display !== 'tonemap'"):
+    with html.Div(v_if="display === 'clamp' || display === 'srgb'"):
         switch("show_clipped", "mark clipped pixels",
                "paint pixels where some channel exceeds 1 (overflow) magenta — clamp and sRGB both cut "
                "them to 1")
@@ -88,6 +88,10 @@ DISPLAY_ITEMS = [
      "largest value) so that nothing clips; no sRGB encoding"),
     ("srgb", "sRGB", "sRGB: E cut to 1, then sRGB-encoded (12.92·E or 1.055·E^(1/2.4) − 0.055) "
      "before 8 bits: the monitor emits light in proportion to E (E = 0.28 → code 144, raw 71)"),
+    ("exposure", "exposure", "exposure: the tone map with a fixed white point, E = 4 → 255, in "
+     "every frame: a scene that reflects more light looks brighter (for comparing); E > 4 is cut"),
+    ("tonemap-srgb", "tone-map + sRGB", "tone-map, then sRGB: the range compressed to the frame's "
+     "white point, then encoded for the screen — as a renderer for photographs does"),
 ]
 
 

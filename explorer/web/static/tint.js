@@ -4,7 +4,8 @@
 // the topic "explorer.weights"); a colour change then brings only the term colours C (the state's
 // `tint`).  This page multiplies and adds — E = Σ_t W_t·C_t per pixel — and applies the display
 // mapping of Frame.to_uint8 (explorer/renderer/frame.py: clamp, extended Reinhard with the white
-// point W = max(1, largest covered value), sRGB), the magenta of clipped pixels and the |Δ| heat map
+// point W = max(1, largest covered value) or exposure's fixed W = 4, sRGB, tone map then sRGB),
+// the magenta of clipped pixels and the |Δ| heat map
 // (explorer/export/compose.py: nice_scale, the colour table sent with the weights).  Every cosine,
 // lobe and attenuation is in W: nothing of the lighting is computed here.
 //
@@ -108,16 +109,20 @@
   const clampCode = (x) => (x >= 1 ? 255 : x > 0 ? Math.round(255 * x) : 0);
   const srgbCode = (x) => (x >= 1 ? 255 : x > 0 ? Math.round(255 * (x <= SRGB.threshold ? SRGB.slope * x
     : (1 + SRGB.offset) * Math.pow(x, 1 / SRGB.gamma) - SRGB.offset)) : 0);
-  const reinhard = (w2) => (x) => (x > 0 ? Math.round(255 * (x * (1 + x / w2) / (1 + x))) : 0);
+  const reinhardValue = (w2) => (x) => (x > 0 ? x * (1 + x / w2) / (1 + x) : 0);
+  const reinhard = (w2) => { const f = reinhardValue(w2); return (x) => clampCode(f(x)); };
+  const EXPOSURE_WHITE = 4;                 // frame.EXPOSURE_WHITE: "exposure" maps E = 4 to 255
 
   function display(v, mode, markClipped) {   // Frame.to_uint8 (+ the clipped marking) into v.image
     const covered = held.covered, m = covered.length, out = v.image.data, [r, g, b] = v.e;
     const mark = markClipped && CLIPPING.includes(mode), clip = held.clip;
     let code = mode === "srgb" ? srgbCode : clampCode;
-    if (mode === "tonemap") {
+    if (mode === "exposure") code = reinhard(EXPOSURE_WHITE * EXPOSURE_WHITE);
+    if (mode === "tonemap" || mode === "tonemap-srgb") {
       let white = 1;                                      // W = max(1, the largest covered value)
       for (let j = 0; j < m; j++) white = Math.max(white, r[j], g[j], b[j]);
-      code = reinhard(white * white);
+      const f = reinhardValue(white * white);
+      code = mode === "tonemap" ? (x) => clampCode(f(x)) : (x) => srgbCode(f(x));
     }
     for (let j = 0; j < m; j++) {
       const k = 4 * covered[j], x = r[j], y = g[j], z = b[j];
