@@ -33,7 +33,8 @@ COURSE_ORDER = [  # (id, a word its title must contain) — the issue's course, 
     ("08-blinn-simplification", "Blinn's simplification"), ("09-shading-frequency", "Shading frequency"),
     ("10-accuracy-cost", "accuracy"), ("11-fresnel", "Fresnel"), ("12-hard-cases", "Hard cases"),
     ("13-energy-and-normalisation", "Energy"),
-    ("14-linear-light-and-the-display", "display"), ("15-brdf-cos", "BRDF·cos")]
+    ("14-linear-light-and-the-display", "display"), ("15-brdf-cos", "BRDF·cos"),
+    ("16-grazing-highlights", "grazing")]
 
 
 @pytest.fixture(scope="module")
