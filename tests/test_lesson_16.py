@@ -38,20 +38,25 @@ def _area_ratio(frames):
     return a["blinn-phong"] / a["phong"]
 
 
-def test_overhead_the_matched_highlights_agree_grazing_phong_is_round_blinn_a_streak():
-    overhead = _frames(LESSON.steps[0].scene)
-    assert _area_ratio(overhead) == pytest.approx(1.0, abs=0.05)        # "within a few per cent"
+def test_from_low_down_blinns_is_narrower_grazing_phong_is_round_blinn_a_streak():
+    start = _frames(LESSON.steps[0].scene)
+    assert _area_ratio(start) == pytest.approx(0.38, abs=0.02)             # "about 38 %"
     grazing = _frames(LESSON.steps[1].scene)
     phong, blinn = _extent(grazing["phong"]), _extent(grazing["blinn-phong"])
-    assert phong == pytest.approx((62, 62), abs=2) and blinn == pytest.approx((12, 63), abs=2)
-    assert abs(phong[0] - phong[1]) <= 2 and blinn[1] > 4 * blinn[0]     # a blob and a streak
-    assert "about 62 × 62 pixels" in _text() and "about 12 × 63 pixels" in _text()
+    assert phong == pytest.approx((52, 54), abs=2) and blinn == pytest.approx((12, 54), abs=2)
+    assert abs(phong[0] - phong[1]) <= 3 and blinn[1] > 4 * blinn[0]     # a blob and a streak
+    for frame in grazing.values():                                       # both inside the frame
+        rows = np.nonzero(term_brightness(frame, "E_s").max(axis=1) > 0.05)[0]
+        assert 0 < rows.min() and rows.max() < 255
+    text = _text()
+    assert "about 38 % of Phong's area" in text
+    assert "about 52 × 54 pixels" in text and "about 12 × 54 pixels" in text
 
 
-def test_with_the_same_h_the_streak_is_a_smear_1_6_times_phongs_area():
+def test_with_the_same_h_the_streak_is_a_smear_1_8_times_phongs_area():
     same = _frames(apply_changes(LESSON.steps[2].scene, {"view": {"blinn_exponent": "same"}}))
-    assert _area_ratio(same) == pytest.approx(1.6, abs=0.05)
-    assert "1.6 times Phong's area here" in _text()
+    assert _area_ratio(same) == pytest.approx(1.8, abs=0.05)
+    assert "1.8 times Phong's area here" in _text()
 
 
 @pytest.mark.browser
@@ -61,7 +66,7 @@ def test_the_lesson_opens_in_the_page_and_the_same_h_completes_its_last_task(pag
     page.locator("#lesson-list .v-list-item", has_text="grazing light").click()
     page.wait_for_selector(".lesson-task[data-state=open]")
     assert "round blob or a streak" in page.inner_text("#lesson")
-    settle(page, lambda scene: scene.lights[0].position == (0.0, 0.0, 2.0))
+    settle(page, lambda scene: scene.lights[0].position == (0.0, 2.5, 1.0))
     for step in (1, 2):
         page.click("#lesson-next")
         page.wait_for_function("n => window.trame.state.get('lesson').step_index === n", arg=step)

@@ -52,9 +52,9 @@ INITIAL_STATE: dict[str, Any] = {
     "view_w": 512, "view_h": 512, "view_full": 512, "view_fit": None, "view_fit_shown": None,
     "refining": False,
     "max_side_items": MAX_SIDE_ITEMS, "trame__title": TITLE,
-    "probe": None, "lobe_plot": "", "lobe_text": "", "formula_img": "", "formula_text": "",
-    "formula_note": "", "mesh_upload": None, "scene_upload": None, "mesh_items": mesh_items(),
-    "model_items": model_items(), "model_b_items": model_items(second=True),
+    "probe": None, "lobe_plot": "", "lobe_text": "", "albedo_plot": "", "albedo_text": "",
+    "formula_img": "", "formula_text": "", "formula_note": "", "mesh_upload": None, "scene_upload": None,
+    "mesh_items": mesh_items(), "model_items": model_items(), "model_b_items": model_items(second=True),
     "open_panels": ["material", "lights"], "follower_count": 0,
     **{f"l{i}_att_plot": "" for i in range(LIGHT_SLOTS)},
     **{f"l{i}_att_text": "" for i in range(LIGHT_SLOTS)},
@@ -340,9 +340,8 @@ class App(TrameApp):
                     with html.Div(classes="content-main"):
                         views.views_row()
                         with html.Div(classes="insights"):
-                            views.probe_card()
-                            views.lobe_card()
-                            views.formula_card()
+                            for card in views.INSIGHT_CARDS:
+                                card()
                         self._panels("below")
                     side = [p.show or "true" for p in self.panels if p.where == "side"]
                     if side:

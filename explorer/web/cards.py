@@ -1,4 +1,5 @@
-"""The insight cards' contents: specular lobe plot and the formula with live numbers.
+"""The insight cards' contents: specular lobe plot, the formula with live numbers, and the
+directional albedo (the fraction of the light the material reflects, against α).
 
 Both come from :mod:`explorer.insight` (the core's own functions); this module only picks the
 inputs (the scene, the probed pixel) and turns the results into page-state values.  They are
@@ -58,7 +59,21 @@ def formula_updates(scene: Scene, frames: Mapping[str, Any] | None,
         return {"formula_img": "", "formula_text": "", "formula_note": f"formula unavailable: {exc}"}
 
 
+def albedo_updates(scene: Scene) -> dict[str, Any]:
+    """The directional albedo ρ(α) of the first view's model (state keys ``albedo_plot``,
+    ``albedo_text``), by quadrature of the core's own E (:mod:`explorer.insight.albedo`)."""
+    from ..insight.albedo import albedo_plot_svg, albedo_text, scene_albedo
+
+    try:
+        curve = scene_albedo(scene)
+    except ValueError as exc:
+        return {"albedo_plot": "", "albedo_text": str(exc)}
+    name = REFLECTION_MODELS[curve.model].title
+    return {"albedo_plot": svg_data_url(albedo_plot_svg(curve)),
+            "albedo_text": f"{name}: {albedo_text(curve)}"}
+
+
 def insight_updates(scene: Scene, frames: Mapping[str, Any] | None,
                     probe_at: tuple[str, int, int] | None) -> dict[str, Any]:
-    """Both insight cards."""
-    return {**lobe_updates(scene), **formula_updates(scene, frames, probe_at)}
+    """The insight cards: lobes, formula, albedo."""
+    return {**lobe_updates(scene), **formula_updates(scene, frames, probe_at), **albedo_updates(scene)}

@@ -143,6 +143,17 @@ def lobe_card() -> None:
             html.Div("{{ lobe_text }}", classes="note")
 
 
+def albedo_card() -> None:
+    """The fraction of incoming light the material reflects against the angle of incidence, with
+    the consistency rule's k_d + k_s: where the lecture's forms gain or lose light."""
+    with v3.VCard(variant="outlined", classes="insight", id="albedo-card"):
+        v3.VCardTitle("reflected fraction ρ(α)", classes="text-subtitle-1 py-1")
+        with v3.VCardText():
+            html.Img(src=("albedo_plot",), v_if="albedo_plot", classes="insight-img", id="albedo-plot",
+                     alt=("albedo_text",))
+            html.Div("{{ albedo_text }}", classes="note", id="albedo-text")
+
+
 def formula_card() -> None:
     """The integrated formula of the configuration, the live numbers substituted (rendered offline)."""
     with v3.VCard(variant="outlined", classes="insight", id="formula-card"):
@@ -151,3 +162,7 @@ def formula_card() -> None:
             html.Img(src=("formula_img",), v_if="formula_img", classes="insight-img formula",
                      id="formula-img", alt=("formula_text",))
             html.Div("{{ formula_note }}", classes="note")
+
+
+#: The cards under the views, in order: probe, lobes, formula, the reflected fraction ρ(α).
+INSIGHT_CARDS = (probe_card, lobe_card, formula_card, albedo_card)
