@@ -49,18 +49,20 @@ def test_the_plot_and_the_text_say_where_the_rule_is_broken():
 def test_the_page_shows_the_albedo_card_and_n_h_moves_its_numbers(page):  # noqa: F811
     card = page.locator("#albedo-card")
     card.scroll_into_view_if_needed()
-    shown = "() => (document.querySelector('#albedo-text') || {}).innerText?.includes('k_d + k_s')"
-    page.wait_for_function(shown)
     scene = settle(page)
-    before = page.inner_text("#albedo-text")
     expected = directional_albedo(scene.material_for(scene.view.models[0]), scene.view.models[0])
-    assert f"{expected.albedo[0]:.3g} at 0°" in before and f"k_d + k_s = {expected.bound:.3g}" in before
+    says = f"{expected.albedo[0]:.3g} at 0°"           # the card follows the frame: wait for this scene's
+    page.wait_for_function("t => (document.querySelector('#albedo-text') || {}).innerText?.includes(t)",
+                           arg=says, timeout=20_000)
+    before = page.inner_text("#albedo-text")
+    assert says in before and f"k_d + k_s = {expected.bound:.3g}" in before
     assert page.locator("#albedo-plot").evaluate("e => e.naturalWidth") > 100
     page.locator("#ctl-normalized input").check()
     settle(page, lambda s: s.material.normalized)
-    page.wait_for_function("b => document.querySelector('#albedo-text').innerText !== b", arg=before)
-    after = page.inner_text("#albedo-text")
     normalised = directional_albedo(settle(page).material_for(scene.view.models[0]), scene.view.models[0])
-    assert f"{normalised.albedo[0]:.3g} at 0°" in after
+    says = f"{normalised.albedo[0]:.3g} at 0°"
+    assert says not in before
+    page.wait_for_function("t => document.querySelector('#albedo-text').innerText.includes(t)",
+                           arg=says, timeout=20_000)
     page.locator("#ctl-normalized input").uncheck()
     settle(page, lambda s: not s.material.normalized)
