@@ -19,7 +19,7 @@ from __future__ import annotations
 from dataclasses import MISSING, fields
 from typing import Any
 
-from ..core.scene import MeshSpec, Scene
+from ..core.scene import DISPLAYS, MeshSpec, Scene
 from .sceneformat import FORMAT_VERSION, TABLES, SceneFileError
 
 _NOTES = {  # the comment written after each field by scene_to_string
@@ -35,7 +35,7 @@ _NOTES = {  # the comment written after each field by scene_to_string
     "material.brdf_cos": "true: E_s x cos(a); with fresnel E_d x (1 - W(a))",
     "ambient.intensity": "I_a = intensity * color", "camera.view_angle": "vertical field of view, degrees",
     "view.shading": '"flat" | "vertex" (Gouraud) | "pixel" (Phong shading)',
-    "view.size": "[width, height] of each image", "view.display": '"clamp" | "tonemap" | "srgb"',
+    "view.size": "[width, height] of each image", "view.display": " | ".join(f'"{d}"' for d in DISPLAYS),
     "view.blinn_exponent": '"same" h for Blinn-Phong | "matched" to Phong\'s highlight',
     "point.attenuation": "(c1, c2, c3): divide by c1 + c2*d + c3*d^2",
     "directional.direction": "the way the light travels (l = -direction)",

@@ -14,8 +14,8 @@ The samples of each frequency, and how a pixel's colour is made from them, are i
 :mod:`explorer.renderer.samples`.  All three are lit by the same numpy core (the terms' weights of
 :func:`explorer.core.evaluate.term_weights` times their colours, as in
 :func:`explorer.core.integrated.shade`), so they differ only where the lecture says they do.
-Two-sided lighting: a surface seen from behind is shaded with its flipped normal (flat: per face;
-vertex: per triangle; pixel: per pixel).
+Two-sided lighting: a surface seen from behind is shaded with its flipped normal, decided per
+triangle by the side of its plane the camera sees (a closed surface is never lit through itself).
 
 A :class:`Renderer` caches what does not change between two scenes: the prepared mesh and its
 triangle tables, the rasteriser's copy of it (VTK: an actor), and per (mesh, camera, window size)
