@@ -174,16 +174,34 @@ def _surface(px: float, py: float, t: int, corners: np.ndarray, screen: np.ndarr
             q0 * normals[a, 2] + q1 * normals[b, 2] + q2 * normals[c, 2])
 
 
+@njit(nogil=True, inline="always", error_model="numpy", cache=False)
+def _seen_from_behind(t: int, corners: np.ndarray, points: np.ndarray, normals: np.ndarray,
+                      tx: float, ty: float, tz: float) -> bool:
+    """The renderer's two-sided rule (``TriangleTable.seen_from_behind``): does the camera, in the
+    direction (tx, ty, tz) from the triangle, see the side of triangle t's plane that its vertex
+    normals point away from?  σ·N·t < 0 with N = (p₁ − p₀)×(p₂ − p₀) and σ the side of N the
+    normals' sum is on; a degenerate triangle (N = 0) by the normals' sum itself."""
+    a, b, c = corners[t, 0], corners[t, 1], corners[t, 2]
+    ex1, ey1, ez1 = points[b, 0] - points[a, 0], points[b, 1] - points[a, 1], points[b, 2] - points[a, 2]
+    ex2, ey2, ez2 = points[c, 0] - points[a, 0], points[c, 1] - points[a, 1], points[c, 2] - points[a, 2]
+    fx, fy, fz = ey1 * ez2 - ez1 * ey2, ez1 * ex2 - ex1 * ez2, ex1 * ey2 - ey1 * ex2
+    sx, sy, sz = (normals[a, 0] + normals[b, 0] + normals[c, 0], normals[a, 1] + normals[b, 1]
+                  + normals[c, 1], normals[a, 2] + normals[b, 2] + normals[c, 2])
+    sigma = -1.0 if fx * sx + fy * sy + fz * sz < 0.0 else 1.0
+    side = sigma * (fx * tx + fy * ty + fz * tz)
+    return side < 0.0 if side != 0.0 else sx * tx + sy * ty + sz * tz < 0.0
+
+
 @njit(nogil=True, error_model="numpy", cache=False)
 def shade(ids: np.ndarray, width: int, height: int, corners: np.ndarray, screen: np.ndarray,
           points: np.ndarray, normals: np.ndarray, ray: np.ndarray, parallel: bool,
           lights: np.ndarray, ambient: np.ndarray, shininess: float, blinn: bool, local: bool,
           viewer: np.ndarray, rgb: np.ndarray) -> None:
-    """Every covered pixel: reconstruct point and normal, turn the normal towards the camera
-    (two-sided), normalise it, and light it into row p of the (H·W, 3) ``rgb`` (zeroed before).
-    ``ray``: the eye (perspective: d = p − eye) or the direction of projection (parallel).  One
-    loop body on purpose: split into a per-pixel function (inlined or not) it ran several times
-    slower here."""
+    """Every covered pixel: reconstruct point and normal, flip the normal where the camera sees the
+    triangle's back (two-sided, as the renderer decides it), normalise it, and light it into row p
+    of the (H·W, 3) ``rgb`` (zeroed before).  ``ray``: the eye (perspective: d = p − eye) or the
+    direction of projection (parallel).  One loop body on purpose: split into a per-pixel function
+    (inlined or not) it ran several times slower here."""
     cutoff = lobe_cutoff(shininess)
     for p in range(width * height):
         t = ids[p]
@@ -193,7 +211,7 @@ def shade(ids: np.ndarray, width: int, height: int, corners: np.ndarray, screen:
         px, py = p - row * width + 0.5, row + 0.5
         qx, qy, qz, nx, ny, nz = _surface(px, py, t, corners, screen, points, normals)
         dx, dy, dz = (ray[0], ray[1], ray[2]) if parallel else (qx - ray[0], qy - ray[1], qz - ray[2])
-        if nx * dx + ny * dy + nz * dz > 0.0:              # facing away from the camera: flip
+        if _seen_from_behind(t, corners, points, normals, -dx, -dy, -dz):    # its back: flip
             nx, ny, nz = -nx, -ny, -nz
         nx, ny, nz, _ = unit(nx, ny, nz)                   # a zero normal stays zero
         if local:                                          # v = (E − p)/|E − p|
