@@ -10,6 +10,8 @@ with extra options (e.g. for the lessons).
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
 import os
 import re
 import signal
@@ -90,6 +92,12 @@ class Server:
                 self.proc.kill()
                 self.proc.wait(5)
         return self.proc.returncode
+
+
+def run_async(coro):  # noqa: ANN001, ANN201 - a coroutine and its result
+    """Run ``coro`` on its own event loop, in a thread (Playwright's sync API may own this one's)."""
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        return pool.submit(asyncio.run, coro).result()
 
 
 def start_server(*extra: str) -> Server:

@@ -7,7 +7,6 @@ through :class:`explorer.benchmarks.wsclient.Client`, sending the bytes a script
 from __future__ import annotations
 
 import asyncio
-import concurrent.futures
 import subprocess
 import sys
 import time
@@ -15,6 +14,7 @@ import urllib.error
 import urllib.request
 
 import pytest
+from conftest import run_async
 
 from explorer.benchmarks.wsclient import DEFAULT_SECRET, Client, RemoteError
 from explorer.web.access import FOLLOWER, MAX_MESSAGE_BYTES, TEACHER, Access, changed_keys, check_token
@@ -97,10 +97,7 @@ def test_a_bad_token_option_is_refused_by_the_cli():
 
 # --- against a real server ------------------------------------------------------------------
 
-def run(coro):
-    """Run ``coro`` on its own event loop, in a thread (Playwright's sync API may own this one's)."""
-    with concurrent.futures.ThreadPoolExecutor(1) as pool:
-        return pool.submit(asyncio.run, coro).result()
+run = run_async
 
 
 def test_the_first_line_is_the_teachers_url(explorer_server):

@@ -10,6 +10,7 @@ import time
 import urllib.request
 
 import pytest
+from conftest import run_async
 
 from explorer.benchmarks.rawsocket import TEXT, RawSocket
 from explorer.benchmarks.wsclient import Client
@@ -19,8 +20,7 @@ from explorer.web.httpguard import HALF_OPEN_PER_ADDRESS, HEADER_TIMEOUT
 HOST = "127.0.0.1"
 
 
-def run(coro):
-    return asyncio.run(coro)
+run = run_async       # its own loop in a thread: Playwright's sync API may own this thread's
 
 
 def port_of(server) -> int:
