@@ -34,8 +34,8 @@ COLUMNS: tuple[str, ...] = (
 
 MEASURES = """\
 **What is timed.** *Frame* = one `Renderer.render` call after the camera moved (a new camera
-position each repeat, orbiting the object by a fraction of a degree): VTK's visibility-buffer
-render and read-back, reconstruction of points and normals, shading, image — what the explorer
+position each repeat, orbiting the object by a fraction of a degree): the visibility buffer drawn
+(the compiled z-buffer, `explorer/renderer/zbuffer.py`), reconstruction of points and normals, shading, image — what the explorer
 pays while the user drags the view.  *Shade* = the renderer's own `frame.timings["shade"]` in
 those frames.  *Re-shade* = a whole `render` call after only the exponent h changed (same
 camera: the renderer reuses its visibility buffer and per-pixel geometry and evaluates the
