@@ -347,8 +347,8 @@ def main(argv: list[str] | None = None) -> int:
     soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)      # this side opens 1,100 sockets too
     resource.setrlimit(resource.RLIMIT_NOFILE, (hard, hard))
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
-    print("| server | case | teacher's worst call, ms | new teacher page | follower frames | log growth "
-          "| uploads on disk |\n|---|---|---:|---|---:|---:|---:|", flush=True)
+    print("| server | case | worst call of the page not attacking, ms | new teacher page | follower frames "
+          "| log growth | uploads on disk |\n|---|---|---:|---|---:|---:|---:|", flush=True)
     rows: list[dict[str, Any]] = []
     for group in (["single"], ["class", "student"]):
         wanted = [m for m in group if m in modes]
