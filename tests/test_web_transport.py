@@ -239,3 +239,42 @@ def test_log_lines_are_bounded_per_connection_and_in_all():
     assert len(lines) == 5 and lines[:3] == [f"refused a call {i} from 0" for i in range(3)]
     notes.note("c0", "refused a call %d from %d", 9, 0, now=111.0)            # the next interval
     assert lines[-1] == "refused a call 9 from 0 (1 more like it suppressed)"
+
+
+def test_a_full_upload_folder_sends_the_oldest_out_and_the_page_is_told(tmp_path):
+    """Six meshes of ~18 MB through the page's upload on a server of its own: the explorer keeps
+    at most 100 MB on disk, and its page is told which upload went."""
+    import glob
+    import os
+    import tempfile
+
+    import pyvista as pv
+    from conftest import start_server
+
+    from explorer.web.files import MAX_UPLOAD_BYTES
+
+    source = tmp_path / "big.stl"
+    pv.Sphere(theta_resolution=420, phi_resolution=420).triangulate().save(source, binary=True)
+    content = source.read_bytes()
+    assert 15 * 2**20 < len(content) < 20 * 2**20
+    before = set(glob.glob(os.path.join(tempfile.gettempdir(), "explorer-uploads-*")))
+    server = start_server()
+    try:
+        async def go() -> list[str]:
+            async with await Client.open(server.url, token=server.token) as teacher:
+                for i in range(6):
+                    seen = len(teacher.pushed("mesh_upload"))
+                    await teacher.update({"mesh_upload": {"name": f"big{i}.stl", "content": content}},
+                                         timeout=120)
+                    deadline = time.monotonic() + 120
+                    while len(teacher.pushed("mesh_upload")) <= seen and time.monotonic() < deadline:
+                        await asyncio.sleep(0.05)
+                return teacher.pushed("upload_note")
+
+        notes = run(go())
+        (folder,) = set(glob.glob(os.path.join(tempfile.gettempdir(), "explorer-uploads-*"))) - before
+        on_disk = sum(os.path.getsize(os.path.join(folder, f)) for f in os.listdir(folder))
+    finally:
+        server.stop()
+    assert on_disk <= MAX_UPLOAD_BYTES and not os.path.exists(folder)      # and removed at the end
+    assert any("big0.stl" in note and "100 MB" in note for note in notes), notes
