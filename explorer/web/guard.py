@@ -275,20 +275,21 @@ class Guard:
         loop.call_later(HELLO_TIMEOUT, self._hello_deadline, client_id, loop.time() + HELLO_TIMEOUT)
 
     def said_hello(self, client_id: str, role: str) -> None:
-        slot = self._slots.pop(client_id, None)
-        if slot is not None:
-            slot.release()
+        self._release_slot(client_id)
         self.outboxes[client_id].max_bytes = MAX_QUEUED_BYTES[role]
 
     def disconnected(self, client_id: str) -> None:
         self.access.forget(client_id)
-        slot = self._slots.pop(client_id, None)
-        if slot is not None:
-            slot.release()
+        self._release_slot(client_id)
         box = self.outboxes.pop(client_id, None)
         if box is not None:
             box.close()
         self.notes.forget(client_id)
+
+    def _release_slot(self, client_id: str) -> None:
+        slot = self._slots.pop(client_id, None)
+        if slot is not None:
+            slot.release()
 
     def outbox(self, client_id: str) -> Outbox:
         """The connection's outbox (a closed one that drops everything while it is still opening
