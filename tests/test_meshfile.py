@@ -152,12 +152,31 @@ def test_vtk_xml_piece_counts_are_checked(tmp_path, no_child):
 # --- the child's limits -------------------------------------------------------------------------
 
 def test_the_memory_limit_stops_the_child(tmp_path, private_tmp):
-    # 3M points (the cap) whose surface has 4M triangles: ~0.8 GB to build, far over 450 MiB
+    # 700 MiB holds the child's imports (numba, PyVista: ~0.55 GiB of address space) and a small
+    # mesh, not 3M points (the cap) whose surface has 4M triangles (~0.8 GB more to build)
+    import pyvista as pv
+
+    small = tmp_path / "ball.stl"
+    pv.Icosphere(nsub=2).save(small)
+    assert meshfile.read(str(small), name="ball.stl", memory_limit=700 * 2**20).triangles.shape == (320, 3)
     path = write(tmp_path, "wide.vtk", legacy_vtk_grid(1000, 1000, 3))
     with pytest.raises(ValueError, match=r"'wide.vtk' needs more memory to read than allowed \(the memory "
-                                         r"limit is 450 MiB\)"):
-        meshfile.read(path, name="wide.vtk", memory_limit=450 * 2**20)
+                                         r"limit is 700 MiB\)"):
+        meshfile.read(path, name="wide.vtk", memory_limit=700 * 2**20)
     assert os.listdir(private_tmp) == []
+
+
+def test_a_limit_below_what_the_readers_need_is_said_as_memory(tmp_path, private_tmp):
+    """Below the imports' own need the loader fails to map a library or a lazy import gets
+    ENOMEM: that is the memory limit too, not an unreadable file."""
+    import pyvista as pv
+
+    small = tmp_path / "ball.stl"
+    pv.Icosphere(nsub=2).save(small)
+    for mib in range(300, 500, 20):         # where it fails: MemoryError, ENOMEM, or a library unmapped
+        with pytest.raises(ValueError, match=rf"needs more memory to read than allowed \(the memory limit is "
+                                             rf"{mib} MiB\)"):
+            meshfile.read(str(small), name="ball.stl", memory_limit=mib * 2**20)
 
 
 def test_the_time_limit_kills_the_child(tmp_path, private_tmp):

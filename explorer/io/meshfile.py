@@ -22,6 +22,7 @@ the same files.
 
 from __future__ import annotations
 
+import errno
 import math
 import os
 import signal
@@ -43,7 +44,7 @@ from .meshheader import (  # noqa: F401  (the caps are part of this module's int
     check_header,
 )
 
-#: Address space of the child that parses a file (importing PyVista needs about 0.35 GiB).
+#: Address space of the child that parses a file (its imports, numba and PyVista, need about 0.55 GiB).
 MEMORY_LIMIT = 2 * 1024**3
 #: Seconds the child may take before it is killed.
 TIME_LIMIT = 30.0
@@ -200,6 +201,18 @@ def _parse(path: str) -> dict[str, np.ndarray]:
     return out
 
 
+def _out_of_memory(exc: BaseException) -> bool:
+    """Whether the address-space cap stopped a lazy import or a library's ``mmap`` (VTK's readers
+    load as the file's type asks): ENOMEM, or the dynamic loader failing to map a library."""
+    text = str(exc)
+    return getattr(exc, "errno", None) == errno.ENOMEM or "failed to map segment" in text \
+        or "Cannot allocate memory" in text
+
+
+def _unreadable(exc: BaseException) -> str:
+    return "unreadable\t" + (str(exc).split("\n", 1)[0].strip().rstrip(".") or type(exc).__name__)
+
+
 def _child(argv: list[str]) -> int:
     """``python -m explorer.io.meshfile PATH FOLDER MEMORY SECONDS``: write the arrays or error.txt."""
     path, folder, memory, seconds = argv[0], argv[1], int(argv[2]), float(argv[3])
@@ -213,8 +226,10 @@ def _child(argv: list[str]) -> int:
         report = "memory\t"
     except _Refused as exc:
         report = f"refused\t{exc}"
+    except (OSError, ImportError) as exc:     # the limit met outside Python's allocator
+        report = "memory\t" if _out_of_memory(exc) else _unreadable(exc)
     except Exception as exc:   # noqa: BLE001 - PyVista raises many types for unreadable files
-        report = "unreadable\t" + (str(exc).split("\n", 1)[0].strip().rstrip(".") or type(exc).__name__)
+        report = _unreadable(exc)
     with open(os.path.join(folder, _ERROR_FILE), "w", encoding="utf-8") as fh:
         fh.write(report[:2000])
     return 3
