@@ -267,7 +267,8 @@ class Guard:
         """A websocket is open: its outbox, its pending slot, and the deadline for its hello."""
         peer = request.remote or "?"
         self.outboxes[client_id] = Outbox(ws, request.transport, max_bytes=MAX_QUEUED_BYTES[FOLLOWER],
-                                           name=f"a connection from {peer}")
+                                           name=f"a connection from {peer}",
+                                           note=lambda fmt, *args: self.notes.note("dropped", fmt, *args))
         slot = request.get(_SLOT)
         if slot is not None:
             self._slots[client_id] = slot
@@ -308,9 +309,7 @@ class Guard:
         if loop.time() - due > 0.5:          # the loop itself was busy (a long compile): the hello
             loop.call_later(HELLO_TIMEOUT, self._hello_deadline, client_id, loop.time() + HELLO_TIMEOUT)
             return                           # may be waiting to be read: give it the time again
-        self.notes.note("hello-timeout", "dropping a websocket that did not say hello within %.0f s",
-                        HELLO_TIMEOUT)
-        box.drop("no hello")
+        box.drop(f"no hello within {HELLO_TIMEOUT:.0f} s")
 
     # --- HTTP ------------------------------------------------------------------------------------
 

@@ -69,8 +69,10 @@ class Entry:
 class Outbox:
     """The unsent messages of one connection and the task that sends them (module docstring)."""
 
-    def __init__(self, ws: Any, transport: Any, *, max_bytes: int, name: str = "a connection") -> None:
+    def __init__(self, ws: Any, transport: Any, *, max_bytes: int, name: str = "a connection",
+                 note: Any = log.warning) -> None:
         self.ws, self.transport, self.max_bytes, self.name = ws, transport, max_bytes, name
+        self.note = note                 # ``note(fmt, *args)``: the guard's is rate-limited
         self.queue: deque[Entry] = deque()
         self.queued_bytes = 0
         self.dropped = False
@@ -111,7 +113,7 @@ class Outbox:
         if self.dropped:
             return
         self.dropped = True
-        log.warning("dropping %s that does not read: %s", self.name, why)
+        self.note("dropping %s: %s", self.name, why)
         self.queue.clear()
         self.queued_bytes = 0
         with contextlib.suppress(Exception):
