@@ -59,7 +59,7 @@ _LAZY = {
     "compare": "explorer.renderer.compare",
     "ErrorStats": "explorer.renderer.compare",
     "build_mesh": "explorer.renderer.meshes",
-    "show": "explorer.web.notebook",
+    "show": "explorer.web.server.notebook",
 }
 
 __all__ = [

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 #: sub-command -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "render": ("explorer.export.cli", "render a scene (TOML or PNG with an embedded scene) to a PNG"),
-    "serve": ("explorer.web.cli", "start the web explorer (binds 127.0.0.1 unless told otherwise)"),
+    "serve": ("explorer.web.server.cli", "start the web explorer (binds 127.0.0.1 unless told otherwise)"),
     "bench": ("explorer.study.cli", "measure what accuracy costs in time; write tables and plots"),
     "lessons": ("explorer.lessons.cli", "list the lessons or export them as figures and handouts"),
 }

@@ -43,13 +43,18 @@ ROOT = Path(__file__).resolve().parents[1]
 
 class Server:
     """A running ``explorer serve`` process: its ``url`` (a follower's), ``teacher_url``, ``token``
-    and its output so far."""
+    and its output so far.  It runs with ``EXPLORER_ONE_WRITER=1`` (:mod:`explorer.web.server.onewriter`):
+    a test whose server logged page state written outside the bridge fails (:func:`one_writer`)."""
+
+    running: list[Server] = []
 
     def __init__(self, extra: Sequence[str] = (), timeout: float = 90.0,
                  explorer: Sequence[str] = (sys.executable, "-m", "explorer"), cwd: Path = ROOT) -> None:
         cmd = [*explorer, "serve", "--host", "127.0.0.1", "--port", "0", *extra]
         self.proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                     text=True, bufsize=1, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                                     text=True, bufsize=1,
+                                     env={**os.environ, "PYTHONUNBUFFERED": "1", "EXPLORER_ONE_WRITER": "1"})
+        Server.running.append(self)
         self.lines: list[str] = []
         found = threading.Event()
         self.url = self.token = self.teacher_url = self.first_line = ""
@@ -92,6 +97,18 @@ class Server:
                 self.proc.kill()
                 self.proc.wait(5)
         return self.proc.returncode
+
+
+@pytest.fixture(autouse=True)
+def one_writer() -> Iterator[None]:
+    """Fail a test during which a server it talks to wrote page state outside the bridge."""
+    seen = {id(server): len(server.lines) for server in Server.running}
+    yield
+    from explorer.web.server.onewriter import MARK
+
+    wrong = [line for server in Server.running for line in server.lines[seen.get(id(server), 0):]
+             if MARK in line]
+    assert wrong == [], "".join(wrong)
 
 
 def run_async(coro):  # noqa: ANN001, ANN201 - a coroutine and its result

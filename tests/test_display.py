@@ -144,7 +144,7 @@ def test_scene_files_and_links_carry_srgb_and_old_files_stay_clamp():
 
 
 def test_the_page_marks_clipped_pixels_with_srgb_too(frames):
-    from explorer.web.present import view_pixels
+    from explorer.web.session.present import view_pixels
 
     frame = frames["phong"]
     for display in ("clamp", "srgb"):

@@ -9,7 +9,7 @@ CORE_MODULES = ["explorer", "explorer.core.validation", "explorer.core.vectors",
                 "explorer.core.lights", "explorer.core.scene", "explorer.core.plan", "explorer.core.shading",
                 "explorer.core.balance", "explorer.renderer.bands",
                 # the transport's bounds (explorer serve)
-                "explorer.web.outbox", "explorer.web.admission", "explorer.web.access"]
+                "explorer.web.server.outbox", "explorer.web.server.admission", "explorer.web.server.access"]
 
 
 @pytest.mark.parametrize("name", CORE_MODULES)

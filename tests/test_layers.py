@@ -156,3 +156,70 @@ def test_no_module_or_function_grows_past_its_size():
                 if length > MAX_FUNCTION_LINES:
                     too_long.append(f"{path.relative_to(PACKAGE)}: {node.name}() {length} lines")
     assert too_long == []
+
+
+#: The web layer's three rooms and what each may import of the others (``web/__init__`` none).
+WEB_ROOMS = {"session": set(), "page": {"session"}, "server": {"session", "page"}}
+#: Packages only the page and the server may import: the session is plain Python, so its whole
+#: behaviour can be tested without a browser or a socket.
+TRANSPORT = ("trame", "trame_server", "trame_client", "trame_vuetify", "aiohttp", "wslink")
+#: Widgets belong to the page.
+WIDGETS = ("trame.widgets", "trame.ui")
+
+
+def third_party_imports(path: Path) -> set[str]:
+    """Every absolute module name ``path`` imports (the ones inside functions too)."""
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            found.add(node.module)
+    return found
+
+
+def room(name: str) -> str | None:
+    parts = name.split(".")
+    return parts[2] if len(parts) > 3 and parts[1] == "web" else None
+
+
+def test_the_web_layer_is_three_rooms():
+    web = PACKAGE / "web"
+    assert sorted(p.name for p in web.glob("*.py")) == ["__init__.py"]
+    assert {d.name for d in web.iterdir() if (d / "__init__.py").is_file()} == set(WEB_ROOMS)
+
+
+def test_each_web_room_imports_only_the_rooms_it_may():
+    wrong = []
+    for name, targets in graph().items():
+        here = room(name)
+        for target in targets:
+            there = room(target)
+            if here is not None and there is not None and there != here and there not in WEB_ROOMS[here]:
+                wrong.append(f"{name} imports {target}")
+            if here is None and there is not None and layer(name) not in (None, "web", "benchmarks"):
+                wrong.append(f"{name} imports {target}")
+    assert wrong == []
+
+
+def test_the_session_imports_no_transport_and_only_the_page_builds_widgets():
+    wrong = []
+    for name, path in modules().items():
+        for target in third_party_imports(path):
+            top = target.split(".")[0]
+            if room(name) == "session" and top in TRANSPORT:
+                wrong.append(f"{name} imports {target}")
+            if room(name) != "page" and target.startswith(WIDGETS):
+                wrong.append(f"{name} builds widgets ({target})")
+    assert wrong == []
+
+
+def test_the_room_checks_see_a_wrong_import():
+    """The checks above read the imports they should: a session module importing trame is seen."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        bad = Path(tmp) / "bad.py"
+        bad.write_text("def f():\n    from trame.widgets import html\n    import aiohttp\n")
+        assert third_party_imports(bad) == {"trame.widgets", "aiohttp"}
+    assert room("explorer.web.session.state") == "session" and room("explorer.web") is None

@@ -36,8 +36,8 @@ def test_a_scene_file_beyond_the_limits_is_refused_with_a_clear_message(text, wo
 
 
 def test_the_same_scene_through_an_upload_is_refused_too():
-    from explorer.web import files
-    from explorer.web.state import StateError
+    from explorer.web.session import files
+    from explorer.web.session.state import StateError
 
     text = b"[mesh]\nname = 'sphere'\nresolution = 2048\n"
     with pytest.raises(StateError, match=r"sphere resolution .*\[1, 512\], got 2048"):
@@ -112,7 +112,7 @@ def test_the_example_scenes_fit_in_the_limits():
 
 
 def test_the_page_uses_the_same_numbers():
-    from explorer.web import state
+    from explorer.web.session import state
 
     assert state.LIGHT_SLOTS == limits.MAX_LIGHTS
     assert state.MAX_DISTANCE == limits.MAX_LIGHT_DISTANCE

@@ -22,7 +22,7 @@ import pytest
 from notebook_kernel import ROOT, Kernel, html_outputs, notebook_client
 from PIL import Image
 
-from explorer.web.notebook import HEIGHT_RANGE, frame_url, show
+from explorer.web.server.notebook import HEIGHT_RANGE, frame_url, show
 
 pytestmark = pytest.mark.browser
 
@@ -201,7 +201,7 @@ def test_on_jupyterhub_the_frame_goes_through_the_server_proxy(monkeypatch):
     assert frame_url(8123, "tok-en-value") == "/user/ada/proxy/8123/?token=tok-en-value"
 
 
-@pytest.mark.parametrize("name", ["explorer.web.notebook", "explorer.web.access"])
+@pytest.mark.parametrize("name", ["explorer.web.server.notebook", "explorer.web.server.access"])
 def test_the_docstring_examples_hold(name):
     import doctest
     import importlib

@@ -1,6 +1,6 @@
 """Who may change the classroom server: the token, view-only followers and hostile raw clients.
 
-The policy (:mod:`explorer.web.access`) is tested alone; the rest talks to a real ``explorer serve``
+The policy (:mod:`explorer.web.server.access`) is tested alone; the rest talks to a real ``explorer serve``
 through :class:`explorer.benchmarks.wsclient.Client`, sending the bytes a script would.
 """
 
@@ -17,8 +17,8 @@ import pytest
 from conftest import run_async
 
 from explorer.benchmarks.wsclient import DEFAULT_SECRET, Client, RemoteError
-from explorer.web.access import FOLLOWER, MAX_MESSAGE_BYTES, TEACHER, Access, changed_keys, check_token
-from explorer.web.guard import VIEW_ONLY
+from explorer.web.server.access import FOLLOWER, MAX_MESSAGE_BYTES, TEACHER, Access, changed_keys, check_token
+from explorer.web.server.guard import VIEW_ONLY
 
 TOKEN = "a-token-for-the-tests"
 
@@ -238,7 +238,7 @@ def chunk(data: bytes) -> bytes:
     {"method": "trame.error.client", "args": ["x" * 5000]},
 ])
 def test_calls_a_page_never_makes_are_malformed(rpc):
-    from explorer.web.access import malformed
+    from explorer.web.server.access import malformed
 
     assert malformed(rpc)
 
@@ -253,7 +253,7 @@ def test_malformed_calls_and_wrong_arguments_are_refused_without_a_traceback(exp
                     await teacher.call(method, args)
                 assert refused.value.code == -32602
             assert "state" in await teacher.call("trame.state.get")     # still serving, same connection
-    from explorer.web.admission import NOTES_PER_INTERVAL
+    from explorer.web.server.admission import NOTES_PER_INTERVAL
 
     lines = len(explorer_server.lines)
     run(go())

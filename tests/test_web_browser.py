@@ -37,7 +37,7 @@ SETTLED = """() => {
   const role = document.documentElement.dataset.role, fit = document.documentElement.dataset.viewFit;
   if (!role || (role === 'teacher' && (!fit || s.get('view_fit_shown') !== fit))
       || document.documentElement.dataset.layoutPending) return false;
-  // a colour change composed in the page (explorer.web.tint): painted, unless a newer image came
+  // a colour change composed in the page (explorer.web.session.tint): painted, unless a newer image came
   const tint = s.get('tint'), mine = window.explorerTint && window.explorerTint.last;
   const painted = !tint || tint.seq <= s.get('img_seq') || (mine && mine.seq === tint.seq);
   return s.get('shown_param') && s.get('shown_param') === s.get('share_param') && !s.get('busy')
@@ -115,7 +115,7 @@ def pixels(page, key: str = "img_a") -> np.ndarray:
 
 def on_screen(page, view: str = "a") -> np.ndarray:
     """What the screen shows of view ``view`` (an element screenshot of its box): the server's
-    image, or the page's own composition of a colour change over it (explorer.web.tint)."""
+    image, or the page's own composition of a colour change over it (explorer.web.session.tint)."""
     box = page.locator(f"#view-{view} .view-box")
     in_middle(box)
     return np.asarray(Image.open(io.BytesIO(box.screenshot())).convert("RGB")).astype(int)

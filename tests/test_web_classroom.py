@@ -10,8 +10,8 @@ import stat
 import pytest
 
 import explorer as ex
-from explorer.web.access import Access
-from explorer.web.classroom import (
+from explorer.web.server.access import Access
+from explorer.web.server.classroom import (
     STUDENT_APP,
     ClassDir,
     free_port_range,
@@ -19,7 +19,7 @@ from explorer.web.classroom import (
     scene_message,
     shareable,
 )
-from explorer.web.student import closed_grace, student_access, take_ticket
+from explorer.web.server.student import closed_grace, student_access, take_ticket
 
 
 @pytest.fixture
@@ -100,7 +100,7 @@ def test_ports_and_grace():
 
 
 def test_the_launchers_command_holds_nothing_a_browser_sends():
-    from explorer.web.classroom import Classroom
+    from explorer.web.server.classroom import Classroom
 
     config = Classroom._config(type("C", (), {"idle_timeout": 60, "_extra": [], "dir": ClassDir("/x"),
                                               "ports": (20000, 20001)})(), "127.0.0.1")

@@ -1,5 +1,5 @@
 """Colour changes composed in the page, in Chromium: the server sends the views' weights once per
-geometry and then only colours; the page's canvas must show the core's pixels (explorer.web.tint,
+geometry and then only colours; the page's canvas must show the core's pixels (explorer.web.session.tint,
 static/tint.js).  Messages are counted on the page's own websocket; pixels are read back from
 the canvas and from an element screenshot of what the screen shows."""
 
@@ -18,7 +18,7 @@ import explorer as ex
 from explorer.export.compose import difference, heatmap, nice_scale
 from explorer.io.scenelink import scene_to_url_param
 from explorer.renderer.render import render_models
-from explorer.web.present import view_pixels
+from explorer.web.session.present import view_pixels
 
 pytestmark = pytest.mark.browser
 
@@ -143,7 +143,7 @@ def test_a_colour_slider_repaints_both_views_in_the_page_and_no_image_comes(teac
 def test_the_page_maps_like_the_core_with_clipped_pixels_and_the_difference_view(browser, explorer_server,
                                                                               display, shading):
     """A light bright enough to clip; the displays, the magenta of clipped pixels and |Δ| as the core
-    makes them (explorer.web.present.view_pixels, explorer.export.compose.heatmap), in every
+    makes them (explorer.web.session.present.view_pixels, explorer.export.compose.heatmap), in every
     shading (the weights reach the pixels as the colours do)."""
     bright = BASE.with_(lights=(ex.PointLight(position=(2.0, 2.0, 4.0), intensity=2.5),),
                         view=dataclasses.replace(BASE.view, display=display, shading=shading))

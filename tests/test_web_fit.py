@@ -9,8 +9,8 @@ import pytest
 
 import explorer as ex
 from explorer.core.limits import VIEW_SIDE_RANGE
-from explorer.web import files
-from explorer.web.fit import (
+from explorer.web.session import files
+from explorer.web.session.fit import (
     INTERACTIVE_SIDE,
     MAX_SIDES,
     check_fit,
@@ -18,8 +18,8 @@ from explorer.web.fit import (
     fitted_size,
     interactive_size,
 )
-from explorer.web.session import Session
-from explorer.web.state import StateError
+from explorer.web.session.session import Session
+from explorer.web.session.state import StateError
 
 
 class Recorder:
@@ -133,7 +133,7 @@ def test_the_screenshot_embeds_the_size_of_its_pixels(rec, tmp_path):
 def test_warm_up_renders_every_shading_without_publishing_frames(rec):
     rec.session.worker.call(rec.session.warm_up).result(timeout=120)
     assert not any("img_a" in u for u in rec.log)
-    counters = rec.session._renderer.counters
+    counters = rec.session.rendering._renderer.counters
     assert counters["shade"] >= 6                       # 3 shadings × 2 models
     rec.session.request_render()
     assert rec.settle()["img_a"].startswith("data:image/jpeg;base64,")

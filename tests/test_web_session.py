@@ -1,4 +1,5 @@
-"""What the page does, without a browser: explorer.web.session and explorer.web.files on real renders."""
+"""What the page does, without a browser: explorer.web.session (session, files) on real
+renders."""
 
 from __future__ import annotations
 
@@ -13,9 +14,9 @@ from PIL import Image
 
 import explorer as ex
 from explorer.core import limits
-from explorer.web import files
-from explorer.web.session import OPTION_KEYS, Session
-from explorer.web.state import LOCKS, SCENE_KEYS, StateError, scene_from_state, state_from_scene
+from explorer.web.session import files
+from explorer.web.session.session import OPTION_KEYS, Session
+from explorer.web.session.state import LOCKS, SCENE_KEYS, StateError, scene_from_state, state_from_scene
 
 SIZE = (64, 64)
 

@@ -33,7 +33,7 @@ READY = """() => { const s = window.trame && window.trame.state;
   const fit = document.documentElement.dataset.viewFit;     // rendered at the size this page measured
   if (!fit || s.get('view_fit_shown') !== fit || document.documentElement.dataset.layoutPending) return false;
   const i = document.querySelector('#img-a');
-  // a colour change composed in the page (explorer.web.tint): painted, unless a newer image came
+  // a colour change composed in the page (explorer.web.session.tint): painted, unless a newer image came
   const tint = s.get('tint'), mine = window.explorerTint && window.explorerTint.last;
   const painted = !tint || tint.seq <= s.get('img_seq') || (mine && mine.seq === tint.seq);
   return i && i.complete && i.naturalWidth > 0 && i.getAttribute('src') === s.get('img_a') && painted

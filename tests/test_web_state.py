@@ -1,4 +1,4 @@
-"""Page state ⇄ Scene (explorer.web.state), camera orbit (explorer.web.orbit): plain Python, no browser."""
+"""Page state ⇄ Scene (explorer.web.session.state), camera orbit (.orbit): plain Python, no browser."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import pytest
 import explorer as ex
 from explorer.core import limits
 from explorer.core.validation import shown
-from explorer.web.orbit import drag, zoom
-from explorer.web.state import (
+from explorer.web.session.orbit import drag, zoom
+from explorer.web.session.state import (
     LIGHT_SLOTS,
     MAX_DISTANCE,
     SCENE_KEYS,
@@ -239,8 +239,8 @@ def test_zoom_dollies_or_scales_and_projection_keeps_the_size():
     assert not back.parallel_projection and np.allclose(back.position, cam.position)
 
 
-@pytest.mark.parametrize("name", ["explorer.web.state", "explorer.web.coupling", "explorer.web.orbit",
-                                  "explorer.web.worker", "explorer.web.present", "explorer.web.plots"])
+@pytest.mark.parametrize("name", [f"explorer.web.session.{m}"
+                                  for m in ("state", "coupling", "orbit", "worker", "present", "plots")])
 def test_docstring_examples_of_the_web_modules(name):
     import doctest
     import importlib

@@ -1,5 +1,5 @@
 """Colour changes composed in the page, without a browser: the weights the server sends, when it
-sends only colours, and what its own frames then publish (explorer.web.tint, explorer.web.session)."""
+sends only colours, and what its own frames then publish (explorer.web.session: tint, session)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from test_web_session import Page
 import explorer as ex
 from explorer.core.evaluate import term_colors
 from explorer.renderer.render import render_models
-from explorer.web.tint import FLOAT16_MAX, geometry, weights_message
+from explorer.web.session.tint import FLOAT16_MAX, geometry, weights_message
 
 SIZE = (48, 40)
 TWO_LIGHTS = (ex.PointLight(position=(2.0, 2.0, 4.0)),
@@ -155,12 +155,12 @@ def test_a_colour_change_sends_colours_only_once_the_page_holds_the_weights(comp
 def test_followers_still_get_images_and_a_geometry_change_round_trips(composing):
     c = composing
     c.session.composer.held(c.sent[-1]["wid"])
-    c.session.followers = 1
+    c.session.set_followers(1)
     tint = c.change(kd=0.4)["tint"]
     c.settle()
     shown = [u for u in c.published if "img_a" in u][-1]
     assert shown["img_seq"] == tint["seq"]                    # the same change: not newer than the tint
-    c.session.followers = 0
+    c.session.set_followers(0)
     updates = c.change(h=90.0)                                # geometry: no tint, a new image
     assert "tint" not in updates
     c.settle()

@@ -1,5 +1,5 @@
 """No connection can stall the class: raw sockets that stop reading, never say hello, send text
-frames or half a request, against a running ``explorer serve`` (explorer.web.outbox, .admission,
+frames or half a request, against a running ``explorer serve`` (explorer.web.server.outbox, .admission,
 .httpguard, .guard).  Each case runs a few seconds; every socket is on 127.0.0.1."""
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from conftest import run_async
 
 from explorer.benchmarks.rawsocket import TEXT, RawSocket
 from explorer.benchmarks.wsclient import Client
-from explorer.web.admission import HELLO_TIMEOUT, PENDING_PER_ADDRESS
-from explorer.web.httpguard import HALF_OPEN_PER_ADDRESS, HEADER_TIMEOUT
+from explorer.web.server.admission import HELLO_TIMEOUT, PENDING_PER_ADDRESS
+from explorer.web.server.httpguard import HALF_OPEN_PER_ADDRESS, HEADER_TIMEOUT
 
 HOST = "127.0.0.1"
 
@@ -177,7 +177,7 @@ def test_a_students_output_is_capped_in_its_log(tmp_path):
     import sys
 
     code = ("import os, sys\n"
-            "from explorer.web.student import cap_output\n"
+            "from explorer.web.server.student import cap_output\n"
             "cap_output(limit=5000)\n"
             "print('ready line', flush=True)\n"
             "for i in range(300):\n"
@@ -229,7 +229,7 @@ def test_in_sessions_mode_a_students_port_and_the_class_server_keep_their_bounds
 
 
 def test_log_lines_are_bounded_per_connection_and_in_all():
-    from explorer.web.admission import Notes
+    from explorer.web.server.admission import Notes
 
     notes, lines = Notes(per_interval=3, interval=10, total=5), []
     notes.emit = lines.append
@@ -251,7 +251,7 @@ def test_a_full_upload_folder_sends_the_oldest_out_and_the_page_is_told(tmp_path
     import pyvista as pv
     from conftest import start_server
 
-    from explorer.web.files import MAX_UPLOAD_BYTES
+    from explorer.web.session.files import MAX_UPLOAD_BYTES
 
     source = tmp_path / "big.stl"
     pv.Sphere(theta_resolution=420, phi_resolution=420).triangulate().save(source, binary=True)

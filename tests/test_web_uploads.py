@@ -1,5 +1,5 @@
 """Upload quotas: bytes on disk per explorer and across a class, oldest first out, the page told
-which files went; a bad upload costs no good one (explorer.web.files)."""
+which files went; a bad upload costs no good one (explorer.web.session.files)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import os
 import pytest
 import pyvista as pv
 
-from explorer.web import files
-from explorer.web.state import StateError
+from explorer.web.session import files
+from explorer.web.session.state import StateError
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""The render worker's "latest wins" coalescing (explorer.web.worker), with plain functions."""
+"""The render worker's "latest wins" coalescing (explorer.web.session.worker), with plain functions."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import threading
 
 import pytest
 
-from explorer.web.worker import Worker
+from explorer.web.session.worker import Worker
 
 
 def test_a_burst_of_requests_computes_only_the_first_and_the_last():

@@ -208,7 +208,7 @@ def test_serve_passes_its_raster_option_to_every_renderer_it_starts(monkeypatch,
     """``explorer serve --raster vtk`` names the rasteriser in $EXPLORER_RASTER, which the
     server's Renderers and its students' processes (started with its environment) read."""
     from explorer.cli import build_parser
-    from explorer.web import cli
+    from explorer.web.server import cli
 
     monkeypatch.setenv(zbuffer.RASTER_VARIABLE, "numba")
     args = build_parser().parse_args(["serve", "--raster", "vtk", "--scene", str(tmp_path / "none.toml")])

@@ -171,7 +171,7 @@ async def follower_noise(url: str, rng: random.Random, stop: asyncio.Event, coun
 
 
 async def soak(url: str, token: str, pid: int, args: argparse.Namespace) -> dict[str, Any]:
-    from ..web.state import SCENE_KEYS
+    from ..web.session.state import SCENE_KEYS
 
     rng = random.Random(args.seed)
     keys = [*SCENE_KEYS, "h_log", "lock", "show_clipped", "show_diff"]
@@ -211,7 +211,7 @@ async def soak(url: str, token: str, pid: int, args: argparse.Namespace) -> dict
 async def check_consistent(state: dict[str, Any]) -> None:
     """Every control reads back into one Scene, and that is the scene the views show."""
     from ..io.scenelink import scene_from_url_param
-    from ..web.state import scene_from_state
+    from ..web.session.state import scene_from_state
 
     shown = scene_from_url_param(state["shown_param"])
     scene = scene_from_state(state, shown)

@@ -8,7 +8,7 @@ Starts ``explorer serve --port 0`` (a subprocess), opens the page in headless Ch
 
 - **slider**: a key press on a slider (the slider's own keyboard handling, ArrowRight /
   ArrowLeft in turn) until *both* views are repainted — composed in the page from the weights
-  it holds (:mod:`explorer.web.tint`), or both ``<img>`` showing a new image, decoded — and
+  it holds (:mod:`explorer.web.session.tint`), or both ``<img>`` showing a new image, decoded — and
   painted (the next animation frame).  Per-pixel shading, both 512² views, a ~8k-triangle
   sphere, one light.  In turn: the k_s slider (a colour: composed in the page), h typed as 30
   or 60 (the lighting is evaluated again), the first light's azimuth slider (a light moves) and
@@ -17,7 +17,7 @@ Starts ``explorer serve --port 0`` (a subprocess), opens the page in headless Ch
   release until the views show the camera of the last pointer event (decoded and painted), and
   how many frames the page showed during it.
 
-The views are rendered at the size the page shows them (``explorer.web.fit``): the window is made
+The views are rendered at the size the page shows them (``explorer.web.session.fit``): the window is made
 large enough and the "largest view size" menu set to ``--size``.  Above 512² a change is first
 shown at 512² (scaled) and refined to the full size once changes pause; the "→ full size" lines
 time that refined frame.
@@ -42,7 +42,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..web.fit import INTERACTIVE_SIDE, MAX_SIDES
+from ..web.session.fit import INTERACTIVE_SIDE, MAX_SIDES
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",

@@ -3,8 +3,8 @@
 A scene reaches the explorer through a scene file, a link, an upload, a lesson, the command line
 or the page's controls.  Every route ends in the core's value types (:class:`~explorer.MeshSpec`,
 :class:`~explorer.ViewOptions`, :class:`~explorer.Camera`, the scene's lights), and those check
-the numbers below; the page's controls (:mod:`explorer.web.state`, the sliders of
-:mod:`explorer.web.panels`) use the same numbers, so a scene that loads never has a control out
+the numbers below; the page's controls (:mod:`explorer.web.session.state`, the sliders of
+:mod:`explorer.web.page.controls`) use the same numbers, so a scene that loads never has a control out
 of range.
 
 ========================= ============================ ============================================

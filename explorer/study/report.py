@@ -35,13 +35,13 @@ COLUMNS: tuple[str, ...] = (
 MEASURES = """\
 **What is timed.** *Frame* = one `Renderer.render` call after the camera moved (a new camera
 position each repeat, orbiting the object by a fraction of a degree): the visibility buffer drawn
-(the compiled z-buffer, `explorer/renderer/zbuffer.py`), reconstruction of points and normals, shading, image — what the explorer
-pays while the user drags the view.  *Shade* = the renderer's own `frame.timings["shade"]` in
-those frames.  *Re-shade* = a whole `render` call after only the exponent h changed (same
-camera: the renderer reuses its visibility buffer and per-pixel geometry and evaluates the
-lighting again) — what a move of the h slider or of a light costs; a colour slider (k_d, C_d, a
-light's intensity) costs less, because the renderer then re-uses the terms' weights and only
-re-colours.  Each figure is the median over the repeated frames, with (min–max).
+(the compiled z-buffer, `explorer/renderer/zbuffer.py`), reconstruction of points and normals,
+shading, image — what the explorer pays while the user drags the view. *Shade* = the renderer's own
+`frame.timings["shade"]` in those frames. *Re-shade* = a whole `render` call after only the exponent
+h changed (same camera: the renderer reuses its visibility buffer and per-pixel geometry and
+evaluates the lighting again) — what a move of the h slider or of a light costs; a colour slider
+(k_d, C_d, a light's intensity) costs less, because the renderer then re-uses the terms' weights and
+only re-colours. Each figure is the median over the repeated frames, with (min–max).
 
 **What the error is.** Per pixel |ΔE| = (|ΔR| + |ΔG| + |ΔB|)/3 between the frame and the
 reference, on the linear, unclamped values (`explorer.renderer.compare`), in 8-bit levels (1 level = 1/255

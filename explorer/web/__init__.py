@@ -1,14 +1,12 @@
 """The web explorer: a trame page with Phong | Blinn-Phong side by side and every control of the lecture.
 
-- :mod:`explorer.web.cli`      ``explorer serve`` (binds 127.0.0.1 unless ``--host`` says otherwise)
-- :mod:`explorer.web.app`      the trame app: layout, handlers that only delegate
-- :mod:`explorer.web.session`  what the page does, without trame (testable in plain Python)
-- :mod:`explorer.web.state`    page state ⇄ Scene, every value validated
-- :mod:`explorer.web.worker`   rendering off the event loop, "latest wins"
-- :mod:`explorer.web.orbit`    camera orbit / zoom / projection from mouse and keys
-- :mod:`explorer.web.present`  frames → JPEG data URLs, |Δ| heat-map, readouts
-- :mod:`explorer.web.files`    screenshot PNG, scene TOML, links, uploads (checked)
-- :mod:`explorer.web.panels`   one small function per drawer card; the plug-in registry
+Three rooms:
 
-Importing this package imports nothing heavy; trame loads with :mod:`explorer.web.app`.
+- :mod:`explorer.web.session`  what the page does, in plain Python (no trame, aiohttp or wslink):
+  the session's actions return page-state updates; frames are drawn on one render thread
+- :mod:`explorer.web.page`     the page's widgets, layout and static assets
+- :mod:`explorer.web.server`   the bridge (:mod:`explorer.web.server.app`, the only writer of page
+  state), access and the transport's guards, the classroom, the notebook, ``explorer serve``
+
+Importing this package imports nothing heavy; trame loads with :mod:`explorer.web.server.app`.
 """

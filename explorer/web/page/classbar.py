@@ -1,0 +1,33 @@
+"""The app bar in sessions mode (``explorer serve --sessions``): the teacher's "send my scene to the
+class" and the seats taken; a student's "follow the teacher" (what drives them:
+:mod:`explorer.web.server.classroom`, :mod:`explorer.web.server.student`)."""
+
+from __future__ import annotations
+
+from trame.widgets import html
+from trame.widgets import vuetify3 as v3
+
+from .controls import icon_button
+
+
+def teacher_bar() -> None:
+    """The class note, the seats taken and "send my scene to the class"."""
+    html.Span("{{ class_note }}", classes="class-note mx-2", id="class-note", role="status")
+    with v3.VChip(classes="mx-2", id="class-students", prepend_icon="mdi-account-group",
+                  variant="elevated", color="white"):
+        html.Span("{{ class_students }} students")
+    icon_button("mdi-cast-education", "send my scene to the class",
+                "Send my scene to the class: every student's explorer loads this scene (camera and "
+                "lesson step included) and they carry on from there", id="class-send", variant="text",
+                click="trigger('class_send')")
+
+
+def student_bar() -> None:
+    """The class note and "follow the teacher" (lit while following)."""
+    html.Span("{{ class_note }}", classes="class-note mx-2", id="class-note", role="status")
+    icon_button("mdi-human-male-board", "follow the teacher",
+                "Follow the teacher: load the teacher's current scene, and keep following it until "
+                "you change something", id="class-follow", variant="text",
+                click="trigger('follow_teacher')",
+                color=("following ? 'amber' : undefined",),
+                raw_attrs=[':aria-pressed="following ? \'true\' : \'false\'"'])

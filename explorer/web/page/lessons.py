@@ -1,0 +1,68 @@
+"""The lessons card beside the views and the app bar's lessons menu: pick a lesson, read the step,
+do the task, see it marked done (what drives them: :mod:`explorer.web.session.lessons`)."""
+
+from __future__ import annotations
+
+from trame.widgets import html
+from trame.widgets import vuetify3 as v3
+
+from .controls import attrs, icon_button, tip
+
+DONE_ICON, OPEN_ICON = "mdi-checkbox-marked-circle", "mdi-checkbox-blank-circle-outline"
+
+
+def lesson_menu() -> None:
+    """The app bar's "lessons" menu: the course's lessons; picking one opens it beside the views."""
+    with v3.VMenu(location="bottom end", id="lesson-menu"):
+        with v3.Template(v_slot_activator="{ props }"):
+            with v3.VBtn("lessons", prepend_icon="mdi-school", v_bind="props", variant="text",
+                         classes="text-none", id="lesson-picker",
+                         raw_attrs=attrs(aria_label="lessons: open a lesson")):
+                tip("Open a lesson: the scene and sliders jump to its starting state")
+        with v3.VList(density="compact", id="lesson-list", nav=True):
+            v3.VListItem(v_for="item in lessons_catalogue", key="item.value", title=("item.title",),
+                         active=("lesson.lesson_id === item.value",), click="lesson_pick = item.value")
+            v3.VListItem(v_for="e in lesson.errors", key="e", title=("e",), classes="text-error")
+
+
+def lessons_card() -> None:
+    """The open lesson: its text, step navigation and the live task list (shown only when a lesson
+    is open; the lessons menu is in the app bar)."""
+    html.Div("{{ e }}", v_for="e in lesson.errors", key="e", classes="note text-error")
+    with html.Div(v_if="lesson.lesson_id", classes="lesson", id="lesson"):
+        html.Div(v_html="lesson.intro_html", classes="lesson-text")
+        with html.Div(classes="d-flex flex-wrap align-center ga-1 my-1"):
+            icon_button("mdi-chevron-left", "previous step", "Previous step", size="small", variant="text",
+                        id="lesson-previous", disabled=("!lesson.has_previous",),
+                        click="trigger('lesson_previous')")
+            html.Span("step {{ lesson.step_index + 1 }} of {{ lesson.step_count }}",
+                      classes="note step-count")
+            icon_button("mdi-chevron-right", "next step", "Next step", size="small", variant="text",
+                        id="lesson-next", disabled=("!lesson.has_next",), click="trigger('lesson_next')")
+            v3.VSpacer()
+            with v3.VBtn("restart step", size="x-small", variant="text", click="trigger('lesson_restart')",
+                         id="lesson-restart"):
+                tip("Back to this step's starting scene")
+            with v3.VBtn("lesson start", size="x-small", variant="text", click="trigger('lesson_reset')",
+                         id="lesson-reset"):
+                tip("Back to the lesson's first step")
+        html.Div(v_html="lesson.step_html", classes="lesson-text")
+        with html.Div(v_for="task in lesson.tasks", key="task.id", classes="lesson-task",
+                      raw_attrs=[':data-state="task.state"', ':data-task="task.id"']):
+            v3.VIcon((f"task.state === 'done' ? '{DONE_ICON}' : '{OPEN_ICON}'",),
+                     color=("task.state === 'done' ? 'success' : 'grey'",), size="small")
+            html.Span(v_html="task.text_html")
+            html.Div("{{ task.detail }}", classes="note")
+            with v3.VBtn("show me", size="x-small", variant="text", v_if="task.state !== 'done'",
+                         click="trigger('lesson_solution', [task.id])"):
+                v3.VTooltip(activator="parent", text=("task.hint || 'apply the solution'",), location="end",
+                            raw_attrs=[":aria-label=\"task.hint || 'apply the solution'\""])
+        v3.VAlert(v_if="lesson.all_done", text="Every task of this step is done.", type="success",
+                  density="compact", variant="tonal", id="lesson-done")
+        v3.VBtn("close lesson", size="x-small", variant="text", click="trigger('lesson_close')",
+                id="lesson-close")
+
+
+def lessons_unavailable(message: str) -> None:
+    """Instead of the lessons: why the course could not be loaded."""
+    html.Div(message, classes="note text-error")

@@ -1,0 +1,62 @@
+"""Material card: C_d, k_a, k_d, k_s, C_s, the exponent h (log slider), Fresnel W(α), the lock."""
+
+from __future__ import annotations
+
+import math
+
+from trame.widgets import html
+from trame.widgets import vuetify3 as v3
+
+from .controls import colour, describe, note, slider, switch, tip, toggle
+
+#: Marks on the log slider of h (position log10 h → label); the lecture's range is 5 … 500.
+#: One key step of the h slider in log10 h: h changes by 2.3 % (0.001 left most steps invisible).
+H_STEP = 0.01
+H_TICKS = {0: "1", round(math.log10(5), 3): "5", 1: "10", 2: "100", round(math.log10(500), 3): "500"}
+
+
+def material_card() -> None:
+    """E = E_a + E_d + E_s with E_a = C_d·k_a, E_d = I·C_d·k_d·cos α, E_s = I·C_s·k_s·(cos β)^h."""
+    colour("color", "C_d", "C_d — diffuse (material) colour, RGB; used by E_a and E_d")
+    slider("ka", "k_a", "k_a — ambient coefficient, 0…1: E_a = I_a·C_d·k_a", 0.0, 1.0, 0.01)
+    slider("kd", "k_d", "k_d — diffuse coefficient, 0…1: E_d = I·C_d·k_d·cos α", 0.0, 1.0, 0.01)
+    slider("ks", "k_s", "k_s — specular coefficient, 0…1: E_s = I·C_s·k_s·(cos β)^h", 0.0, 1.0, 0.01)
+    colour("spec_color", "C_s", "C_s — highlight colour, RGB (white: the highlight takes the light's colour)")
+    exponent_control()
+    switch("fresnel", "Fresnel W(α)",
+           "W(α) — Phong's original weight instead of the constant C_s·k_s: reflection grows at "
+           "grazing angles (Schlick: W = k_s + (1 − k_s)(1 − cos α)^5)")
+    switch("normalized", "normalised lobe N(h)",
+           "N(h) — the lobe times its normalisation, (h+2)/2 for Phong, ≈ (h+8)/8 for Blinn-Phong: the "
+           "highlight then reflects k_s of the light whatever h, so a sharper highlight is brighter")
+    switch("brdf_cos", "BRDF·cos form",
+           "E_s × cos α like E_d (no step at the terminator); with W(α) also E_d × (1 − W(α)): light "
+           "reflected at the surface is not scattered below it")
+    consistency_lock()
+
+
+def exponent_control() -> None:
+    """h on a log slider 1 … 1000 with the lecture's 5 … 500 marked, and the exact value."""
+    text = "h — highlight/specularity exponent: (cos β)^h; lecture: 5 … 500 (larger h, smaller highlight)"
+    with html.Div(classes="control", id="ctl-h", raw_attrs=describe("h", text, "'h = ' + h")):
+        with v3.VSlider(v_model=("h_log",), label="h", min=0, max=3, step=H_STEP, ticks=(H_TICKS,),
+                        show_ticks="always", tick_size=3, density="compact", hide_details=True,
+                        color="primary", classes="h-slider lecture-range", name="h, highlight exponent"):
+            with v3.Template(v_slot_append=True):
+                v3.VTextField(v_model_number=("h",), type="number", min=0, density="compact",
+                              hide_details=True, variant="outlined", classes="h-field ctl-h-exact",
+                              raw_attrs=['aria-label="h, exact value"'])
+        html.Span(text + "; the slider is logarithmic: one step multiplies h by 1.023",
+                  id="desc-h", classes="sr-only")
+        tip(text)
+    note("log scale 1 … 1000; the lecture's range 5 … 500 is shaded")
+
+
+def consistency_lock() -> None:
+    """The lecture's consistency rule as a lock on the three sliders (via explorer.core.balance)."""
+    toggle("lock", [("off", "off"), ("sum-to-one", "k_a+k_d+k_s = 1"), ("kd+ks-constant", "k_d+k_s const")],
+           "Consistency: “k_a + k_d + k_s = 1” avoids overflow; for HDR it is enough to keep "
+           "k_d + k_s constant. Moving one slider adjusts the others.",
+           label="consistency lock")
+    note("k_a + k_d + k_s = {{ (Number(ka) + Number(kd) + Number(ks)).toFixed(2) }}"
+         "{{ lock === 'kd+ks-constant' ? ' · k_d + k_s held at ' + lock_total : '' }}", id="lock-sum")

@@ -1,0 +1,193 @@
+"""``explorer serve``: start the web explorer.
+
+    explorer serve                      # prints http://127.0.0.1:8080/?token=…  (open that)
+    explorer serve --port 0             # a free port, named in the printed URL
+    explorer serve --host 0.0.0.0       # reachable from the classroom network (an explicit choice)
+    explorer serve --token my-class-token --scene explorer/scenes/sphere.toml
+    explorer serve --lessons my-lessons/   # add a teacher's lessons to the picker
+    explorer serve --sessions 25        # a class: every student their own explorer
+
+The first line printed on stdout is the teacher's URL, ``http://HOST:PORT/?token=TOKEN``: the
+page opened with it can change the scene.  Pages opened without the token follow it, view only
+(see :mod:`explorer.web.server.access`).  The server runs until it is stopped (Ctrl-C or SIGTERM); it
+never opens a browser by itself and has no idle timeout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from ...export.cli import add_raster_argument
+
+
+def _port(text: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"port must be a whole number in [0, 65535], got {text!r}") from None
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"port must be a whole number in [0, 65535], got {text!r}")
+    return port
+
+
+def _token(text: str) -> str:
+    from .access import check_token
+
+    try:
+        return check_token(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _origin(text: str) -> str:
+    from .access import normalize_origin
+
+    try:
+        return normalize_origin(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _followers(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = -1
+    if not 0 <= n <= 10_000:
+        raise argparse.ArgumentTypeError(f"max followers must be a whole number in [0, 10000], got {text!r}")
+    return n
+
+
+def _sessions(text: str) -> int:
+    from .classroom import MAX_SESSIONS
+
+    n = int(text) if text.isdigit() else -1
+    if not 1 <= n <= MAX_SESSIONS:
+        raise argparse.ArgumentTypeError(f"sessions must be a whole number in [1, {MAX_SESSIONS}], "
+                                         f"got {text!r}")
+    return n
+
+
+def _seconds(text: str) -> int:
+    n = int(text) if text.isdigit() else -1
+    if not 1 <= n <= 86_400:
+        raise argparse.ArgumentTypeError(f"idle timeout must be whole seconds in [1, 86400], got {text!r}")
+    return n
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``explorer serve``."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = ("The first line printed is the teacher's URL (with the token). Pages opened without\n"
+                     "the token follow the teacher's page, view only. The server runs until Ctrl-C or\n"
+                     "SIGTERM. There is no TLS: beyond a classroom network use an SSH tunnel or a proxy.")
+    parser.add_argument("--host", default="127.0.0.1",
+                        help="address to bind (default 127.0.0.1: this machine only; 0.0.0.0 opens it "
+                             "to the network)")
+    parser.add_argument("--port", type=_port, default=8080,
+                        help="port to listen on (default 8080; 0 picks a free one and prints it)")
+    parser.add_argument("--scene", metavar="SCENE",
+                        help="open with this scene (a .toml scene file or a PNG with an embedded scene)")
+    parser.add_argument("--lessons", action="append", default=[], metavar="DIR",
+                        help="a folder of extra lesson files for the lesson picker (repeatable)")
+    parser.add_argument("--token", type=_token, metavar="TOKEN",
+                        help="the teacher's token (default: a new random one each start; 8-256 URL-safe "
+                             "characters)")
+    parser.add_argument("--allow-origin", type=_origin, action="append", default=[], metavar="ORIGIN",
+                        help="also accept pages from this origin, e.g. https://proxy.example (a reverse "
+                             "proxy; repeatable)")
+    parser.add_argument("--max-followers", type=_followers, default=None, metavar="N",
+                        help="followers at once (default 100); one more is refused")
+    parser.add_argument("--sessions", type=_sessions, default=0, metavar="N",
+                        help="a class of students: every page without the token gets its own explorer "
+                             "(a process each, started by wslink's launcher), at most N at once")
+    parser.add_argument("--idle-timeout", type=_seconds, default=600, metavar="SECONDS",
+                        help="with --sessions: a student's explorer ends after this long without use "
+                             "(default 600), or soon after its page is closed")
+    for hidden in ("--student-of", "--ticket"):       # how the launcher starts a student's explorer
+        parser.add_argument(hidden, help=argparse.SUPPRESS)
+    parser.add_argument("--class-port", type=_port, default=0, help=argparse.SUPPRESS)
+    add_raster_argument(parser)
+    parser.add_argument("--no-browser", action="store_true",
+                        help="accepted for compatibility: the explorer never opens a browser itself")
+
+
+def _load(path: str):  # noqa: ANN202 - explorer.Scene, imported lazily
+    from ...export.cli import load_source
+
+    return load_source(path)[0]
+
+
+def _log_to_stderr() -> None:
+    """The server's own notes (a refused connection, a bad message): one line each on stderr."""
+    import logging
+
+    logger = logging.getLogger("explorer")
+    if not logger.handlers:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("explorer serve: %(message)s"))
+        logger.addHandler(handler)
+        logger.setLevel(logging.INFO)
+        logger.propagate = False
+
+
+def run(args: argparse.Namespace) -> int:
+    """Start the server (blocks until it is stopped). Returns 0, or 2 for a bad --scene."""
+    if args.raster:                          # every Renderer of this server and its students' processes
+        from ...renderer.zbuffer import RASTER_VARIABLE
+
+        os.environ[RASTER_VARIABLE] = args.raster
+    scene = None
+    if args.scene:
+        try:
+            scene = _load(args.scene)
+        except ValueError as exc:
+            print(f"explorer serve: {exc}", file=sys.stderr)
+            return 2
+    for folder in args.lessons:
+        if not os.path.isdir(folder):
+            print(f"explorer serve: --lessons {folder!r} is not a folder", file=sys.stderr)
+            return 2
+    # trame parses sys.argv itself unless TRAME_ARGS is set: keep our options to ourselves
+    os.environ.setdefault("TRAME_ARGS", "")
+    from trame.app import get_server
+
+    from ..session.state import StateError
+    from .access import DEFAULT_MAX_FOLLOWERS, Access, new_token
+    from .app import App
+    from .httpguard import raise_open_files_limit
+
+    _log_to_stderr()
+    raise_open_files_limit()       # a thousand half-open connections must not lock the class out
+    os.environ["WSLINK_READY_MSG"] = ""      # wslink's own start-up note would follow our first line
+    if args.student_of:
+        from .student import run_student
+
+        return run_student(args)
+    followers = DEFAULT_MAX_FOLLOWERS if args.max_followers is None else args.max_followers
+    access = Access(args.token or new_token(), allowed_origins=tuple(args.allow_origin),
+                    max_followers=0 if args.sessions else followers)
+    server = get_server("lighting-explorer", client_type="vue3")
+    classroom = None
+    try:
+        if args.sessions:
+            from .classroom import Classroom, teacher_panels
+
+            app = App(server, scene=scene, lessons_dirs=args.lessons, access=access, panels=teacher_panels())
+            classroom = app.classroom = Classroom(app, access, sessions=args.sessions, host=args.host,
+                                                  idle_timeout=args.idle_timeout, lessons_dirs=args.lessons)
+        else:
+            app = App(server, scene=scene, lessons_dirs=args.lessons, access=access)
+    except StateError as exc:
+        print(f"explorer serve: {args.scene}: {exc}", file=sys.stderr)
+        return 2
+    try:
+        server.start(host=args.host, port=args.port, open_browser=False, show_connection_info=False,
+                     timeout=0, disable_logging=True)
+    finally:
+        if classroom is not None:
+            classroom.close()        # every student's explorer ends with the class's server
+        app.session.close()
+    return 0

@@ -1,0 +1,1 @@
+"""What the page does, in plain Python: no trame, aiohttp or wslink (tested without a browser)."""
