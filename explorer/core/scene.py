@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from typing import Any, Literal
 
 import numpy as np
@@ -304,9 +305,20 @@ class Scene:
 
         >>> print(Scene(lights=()).plan().summary()[0])
         model: phong; terms: E_a
+        >>> s = Scene()
+        >>> s.plan("blinn-phong") is s.with_(mesh="cube").plan("blinn-phong")   # the same inputs
+        True
         """
-        return plan(self.material_for(model), self.lights, ambient=self.ambient, model=model,
-                    **self.view_kwargs())
+        return _plan(self.material_for(model), self.lights, self.ambient, model,
+                     tuple(self.view_kwargs().items()))
+
+
+@lru_cache(maxsize=64)
+def _plan(material: Material, lights: tuple[Any, ...], ambient: AmbientLight, model: str,
+          viewer: tuple[tuple[str, Any], ...]) -> ShadingPlan:
+    """:func:`explorer.plan` of these inputs, kept for the next caller: the renderer, the page's
+    tint, the probe and the cards of one change all ask for the same plan (value types, hashable)."""
+    return plan(material, lights, ambient=ambient, model=model, **dict(viewer))
 
 
 def _check_mesh(mesh: Any) -> Any:
