@@ -39,9 +39,13 @@ def _plumbing(filename: str) -> bool:
 
 
 def writer() -> str:
-    """The file of the first caller outside trame, wslink, the transport's guard and this module."""
+    """The file of the first caller outside trame, wslink, the transport's guard and this module —
+    "" when the write came through the transport (wslink or the guard): the page's own change."""
     frame = sys._getframe(1)
     while frame is not None and _plumbing(frame.f_code.co_filename):
+        name = frame.f_code.co_filename
+        if name == str(TRANSPORT) or "wslink" in Path(name).parts:
+            return ""
         frame = frame.f_back
     return "" if frame is None else frame.f_code.co_filename
 
