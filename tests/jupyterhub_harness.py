@@ -28,7 +28,7 @@ import time
 import urllib.error
 import urllib.request
 import uuid
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -53,7 +53,7 @@ c.JupyterHub.spawner_class = "simple"
 c.SimpleLocalProcessSpawner.home_dir_template = {homes!r} + "/{{username}}"
 c.Spawner.cmd = [{python!r}, "-m", "jupyterhub.singleuser"]
 c.Spawner.args = {args!r}
-c.Spawner.environment = {{"PYTHONPATH": {root!r}}}
+c.Spawner.environment = {environment!r}
 c.Spawner.start_timeout = 60
 c.Spawner.http_timeout = 60
 c.JupyterHub.services = [{{"name": {service!r}, "api_token": {token!r}}}]
@@ -73,6 +73,12 @@ def configurable_http_proxy() -> str:
     return found
 
 
+def single_user_environment(extra: Mapping[str, str]) -> dict[str, str]:
+    """``extra`` with this checkout first on ``PYTHONPATH`` (the kernel imports this explorer)."""
+    path = os.pathsep.join(p for p in (str(ROOT), extra.get("PYTHONPATH", "")) if p)
+    return {**extra, "PYTHONPATH": path}
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -89,9 +95,11 @@ def alive(pid: int) -> bool:
 
 
 class Hub:
-    """A running JupyterHub for ``users`` (all with :data:`PASSWORD`) in ``folder``."""
+    """A running JupyterHub for ``users`` (all with :data:`PASSWORD`) in ``folder``; ``environment``
+    is added to the single-user servers' (whose ``PYTHONPATH`` starts with this checkout)."""
 
-    def __init__(self, folder: Path, users: Sequence[str], timeout: float = 60.0) -> None:
+    def __init__(self, folder: Path, users: Sequence[str], timeout: float = 60.0,
+                 environment: Mapping[str, str] | None = None) -> None:
         self.folder, self.users = folder, tuple(users)
         self.token = secrets.token_hex(24)
         port = free_port()
@@ -101,7 +109,8 @@ class Hub:
         (folder / "jupyterhub_config.py").write_text(CONFIG.format(
             port=port, hub_port=free_port(), api_port=free_port(), chp=configurable_http_proxy(),
             password=PASSWORD, users=sorted(self.users), homes=str(folder / "homes"),
-            python=sys.executable, args=args, root=str(ROOT), service=SERVICE, token=self.token))
+            python=sys.executable, args=args, environment=single_user_environment(environment or {}),
+            service=SERVICE, token=self.token))
         self.log = folder / "jupyterhub.log"
         with open(self.log, "wb") as log:
             self.proc = subprocess.Popen([sys.executable, "-m", "jupyterhub", "-f", "jupyterhub_config.py"],
