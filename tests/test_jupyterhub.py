@@ -104,7 +104,7 @@ def open_notebook(browser, hub: Hub, user: str, shown: Shown) -> Browser:
     page.on("websocket", lambda ws: websockets.append(ws.url))
     page.goto(notebook)
     frame = page.wait_for_selector("iframe").content_frame()
-    frame.wait_for_function(PAINTED, timeout=120_000)
+    frame.wait_for_function(PAINTED, timeout=240_000)    # a cold numba cache compiles first
     return Browser(context, page, frame, websockets)
 
 
