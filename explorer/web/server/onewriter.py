@@ -2,12 +2,12 @@
 
 With ``EXPLORER_ONE_WRITER=1`` in the environment (the test suite sets it for every server it
 starts) :class:`~explorer.web.server.app.App` guards its trame state: each write — ``state.x = v``,
-``state["x"] = v``, ``state.update(…)``, ``state.setdefault(…)`` — looks at who made it.  The first caller outside trame
-and wslink must be the bridge (``explorer/web/server/app.py``) or code outside the explorer (the
-page's own changes arrive through trame's protocol and the transport's guard, from the event
-loop); any other module of
-the explorer writing page state is refused with :class:`StateWriteError` and logged as
-``page state written outside the bridge``, which the tests look for in the server's output.
+``state["x"] = v``, ``state.update(…)``, ``state.setdefault(…)`` — looks at who made it. The first
+caller outside trame and wslink must be the bridge (``explorer/web/server/app.py``) or code outside
+the explorer (the page's own changes arrive through trame's protocol and the transport's guard, from
+the event loop); any other module of the explorer writing page state is refused with
+:class:`StateWriteError` and logged as ``page state written outside the bridge``, which the tests
+look for in the server's output.
 """
 
 from __future__ import annotations
