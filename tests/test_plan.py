@@ -11,6 +11,7 @@ import pytest
 
 import explorer as ex
 import explorer.core.evaluate as evaluate
+import explorer.core.pointwise as pointwise
 from explorer.core.integrated import shade_columns
 from explorer.core.models import COSINE_SIGNATURE, REFLECTION_MODELS
 
@@ -247,8 +248,8 @@ def test_no_specular_work_when_the_plan_skips_it(monkeypatch):
     lights = [ex.PointLight(position=(2, 2, 2)), ex.DirectionalLight()]
     p = ex.plan(MAT.with_(ks=0.0), lights, eye=(0, 0, 5))
     table = evaluate.light_table(p)
-    assert table[:, evaluate.SPECULAR].tolist() == [0.0, 0.0]
-    assert table[:, evaluate.DIFFUSE].tolist() == [1.0, 1.0]
+    assert table[:, pointwise.SPECULAR].tolist() == [0.0, 0.0]
+    assert table[:, pointwise.DIFFUSE].tolist() == [1.0, 1.0]
     full = ex.shade(points, normals, MAT.with_(ks=0.0), lights, eye=(0, 0, 5))
     with_ks = ex.shade(points, normals, MAT, lights, eye=(0, 0, 5))
     _with_cosine(monkeypatch, "phong", _everywhere_one)
@@ -261,14 +262,14 @@ def test_no_attenuation_work_for_identity_or_constant():
     lights = [ex.PointLight(position=(2, 2, 2)), ex.PointLight(position=(-2, 1, 2), attenuation=(2, 0, 0)),
               ex.DirectionalLight(), ex.PointLight(position=(0, 1, 2), attenuation=(1, 0.1, 0.02))]
     table = evaluate.light_table(ex.plan(MAT, lights, eye=(0, 0, 5)))
-    assert table[:, evaluate.DISTANCE].tolist() == [0.0, 0.0, 0.0, 1.0]   # f_att per point: only the last
+    assert table[:, pointwise.DISTANCE].tolist() == [0.0, 0.0, 0.0, 1.0]   # f_att per point: only the last
 
 
 def test_no_per_point_halfway_when_it_is_constant(monkeypatch):
     points, normals = _scene()
     lights = [ex.DirectionalLight(), ex.DirectionalLight(direction=(1, -1, 0))]
     p = ex.plan(MAT, lights, view_direction=(0, 0, -1), model="blinn-phong")
-    assert evaluate.light_table(p)[:, evaluate.HALFWAY_CONSTANT].tolist() == [1.0, 1.0]
+    assert evaluate.light_table(p)[:, pointwise.HALFWAY_CONSTANT].tolist() == [1.0, 1.0]
     full = ex.shade(points, normals, MAT, lights, view_direction=(0, 0, -1), model="blinn-phong")
     local = ex.shade(points, normals, MAT, lights, eye=(0, 0, 5), model="blinn-phong")
     _with_cosine(monkeypatch, "blinn-phong", _everywhere_one)
@@ -282,7 +283,7 @@ def test_skipped_lights_do_no_work():
     lights = [ex.PointLight(position=(1, 1, 1)), ex.PointLight(position=(2, 2, 2), enabled=False),
               ex.PointLight(position=(3, 3, 3), intensity=0.0)]
     table = evaluate.light_table(ex.plan(MAT, lights, eye=(0, 0, 5)))
-    assert table[:, evaluate.WHERE:evaluate.WHERE + 3].tolist() == [[1.0, 1.0, 1.0]]
+    assert table[:, pointwise.WHERE:pointwise.WHERE + 3].tolist() == [[1.0, 1.0, 1.0]]
 
 
 def test_plan_consistency_skipped_terms_contribute_exactly_zero():

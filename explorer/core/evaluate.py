@@ -38,25 +38,14 @@ renderer keeps a frame's weights, and when only colours change it forms just the
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
-from typing import Any
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from .lights import DirectionalLight
-from .plan import ShadingPlan
-from .pointwise import (
-    COEFFICIENTS,
-    DIFFUSE,
-    DISTANCE,
-    HALFWAY,
-    HALFWAY_CONSTANT,
-    LIGHT_COLUMNS,
-    POINT,
-    SPECULAR,
-    WHERE,
-    light_weights,
-)
+from .plan import LightPlan, ShadingPlan
+from .pointwise import LIGHT_COLUMNS, LIGHT_LAYOUT, SPEC_LAYOUT, Cosine, light_weights
 from .shading import ambient, halfway
 from .vectors import CHUNK, Block, Columns
 
@@ -126,35 +115,24 @@ def compose(weights: np.ndarray, colors: np.ndarray, out: np.ndarray | None = No
 
 
 def weight_key(plans: Sequence[ShadingPlan]) -> tuple[Any, ...]:
-    """Everything the :func:`term_weights` of ``plans`` depend on, and nothing else.
+    """Everything the :func:`term_weights` of ``plans`` depend on, and nothing else: per plan,
+    whether it has E_a (its row of 1s) and what the compiled loop is given of it
+    (:func:`loop_inputs`: the viewer, the light table, the spec and the cosine), arrays as
+    their bytes — built by the function the loop's call uses, so the loop reads nothing the key
+    leaves out.
 
     Two scenes with the same key (and the same points) have identical weights: changing k_a,
     k_d, C_d, C_s, the ambient light, a light's colour or intensity — or k_s without Fresnel, or
-    c1 of a constant attenuation — changes only the :func:`term_colors`, so the renderer re-uses
-    the weights and re-colours (a matrix product per pixel) instead of shading again.  In the key:
-    the model, the viewer, which terms exist, h, Fresnel (with k_s, which W(α) uses, and whether
-    W(α) is per channel — C_s tinted or white, which decides the rows; not C_s itself) and each
-    active light's position or direction and distance compensation.
+    c1 of a constant attenuation — changes only the :func:`term_colors` (the loop is given none
+    of them), so the renderer re-uses the weights and re-colours (a matrix product per pixel)
+    instead of shading again.
     """
-    return tuple(_plan_key(q) for q in plans)
+    return tuple((q.ambient, *map(_bits, loop_inputs(q))) for q in plans)
 
 
-def _plan_key(q: ShadingPlan) -> tuple[Any, ...]:
-    mat = q.material
-    lights = []
-    for lp in q.active_lights:
-        light = q.light_sources[lp.index]
-        if isinstance(light, DirectionalLight):
-            where: Any = light.to_light
-            compensation = None
-        else:
-            where = light.position
-            compensation = light.attenuation if lp.attenuation == "distance" else None
-        lights.append((lp.index, lp.kind, lp.diffuse, lp.specular, lp.attenuation, lp.light_vector,
-                       lp.halfway, where, compensation))
-    return (q.model, q.viewer, q.eye, q.view_vector, q.ambient, q.specular, q.fresnel,
-            q.halfway_constant, mat.shininess, mat.fresnel, mat.ks if mat.fresnel else None,
-            q.brdf_cos, q.fresnel_per_channel, tuple(lights))
+def _bits(x: Any) -> Any:
+    """An input as a key: an array as its dtype, shape and bytes; a flag or a cosine as itself."""
+    return (x.dtype.str, x.shape, x.tobytes()) if isinstance(x, np.ndarray) else x
 
 
 def term_colors(p: ShadingPlan) -> np.ndarray:
@@ -190,44 +168,88 @@ def term_labels(p: ShadingPlan) -> list[tuple[str, int | None]]:
     return labels
 
 
+class LoopInputs(NamedTuple):
+    """What the compiled loop :func:`light_weights` is given of one plan — all but the points and
+    the rows it writes — in the order of its parameters; the first :data:`SHARED` (the viewer)
+    are the same for the two plans of one pass and given once."""
+
+    viewer: np.ndarray    #: the eye E of a local viewer, or the unit v towards one at infinity
+    local: bool           #: whether the viewer is local
+    lights: np.ndarray    #: the light table (:func:`light_table`)
+    spec: np.ndarray      #: h, W(α), k_s, BRDF·cos, W(α) per channel (:func:`spec_row`)
+    cosine: Cosine        #: the model's cos β per point (its registry entry's)
+
+
+#: How many of the :class:`LoopInputs` the plans of one pass share.
+SHARED = 2
+
+
+def loop_inputs(q: ShadingPlan) -> LoopInputs:
+    """Everything :func:`light_weights` reads of plan ``q``: what :func:`_pair_weights` passes
+    and :func:`weight_key` hashes."""
+    viewer = np.array(q.eye if q.viewer == "local" else q.view_vector, dtype=np.float64)
+    return LoopInputs(viewer, q.viewer == "local", light_table(q), spec_row(q), q.reflection.cosine)
+
+
 def _pair_weights(plans: Sequence[ShadingPlan], position: Columns, normal: Columns,
                   out: Sequence[np.ndarray]) -> None:
     """The light rows of one or two plans into ``out`` by one call of the compiled loop
     :func:`light_weights` (the geometry once; a single plan is passed as both, written once)."""
-    p = plans[0]
-    viewer = np.array(p.eye if p.viewer == "local" else p.view_vector, dtype=np.float64)
-    a = _plan_arguments(plans[0], out[0])
-    b = _plan_arguments(plans[-1], out[-1])
+    a, b = loop_inputs(plans[0]), loop_inputs(plans[-1])
     columns = [np.ascontiguousarray(c, dtype=np.float64) for c in (*position, *normal)]
-    light_weights(*columns, viewer, p.viewer == "local", float(p.material.ks), *a, *b,
-                  len(plans) == 2)
+    light_weights(*columns, *a, out[0], *b[SHARED:], out[-1], len(plans) == 2)
 
 
-def _plan_arguments(q: ShadingPlan, out: np.ndarray) -> tuple[Any, ...]:
-    """What :func:`light_weights` needs of one plan: its light table, (h, Fresnel, BRDF·cos),
-    its model's scalar cosine and its rows."""
-    spec = np.array([q.material.shininess, q.material.fresnel, q.brdf_cos, q.fresnel_per_channel],
-                    dtype=np.float64)
-    return light_table(q), spec, q.reflection.cosine, out
+def layout_row(layout: Sequence[tuple[str, int]], values: Mapping[str, Any]) -> np.ndarray:
+    """One row laid out as ``layout`` ((name, width), in order): each column's value from
+    ``values`` by its name (a number, or a vector as wide as the column), 0 where none is given.
+
+    >>> layout_row((("POINT", 1), ("WHERE", 3)), {"WHERE": (1.0, 2.0, 3.0)}).tolist()
+    [0.0, 1.0, 2.0, 3.0]
+    """
+    names = [name for name, _ in layout]
+    if not set(values) <= set(names):
+        raise ValueError(f"no column {sorted(set(values) - set(names))} in the layout {names}")
+    row, start = np.zeros(sum(width for _, width in layout)), 0
+    for name, width in layout:
+        if name in values:
+            value = np.asarray(values[name], dtype=np.float64).reshape(-1)
+            if value.size != width:
+                raise ValueError(f"column {name} is {width} wide, got {value.size} values")
+            row[start:start + width] = value
+        start += width
+    return row
+
+
+def spec_row(q: ShadingPlan) -> np.ndarray:
+    """The ``spec`` of plan ``q`` (:data:`~explorer.core.pointwise.SPEC_LAYOUT`): h where it has
+    an E_s, W(α), k_s where W(α) uses it, the BRDF·cos form, W(α) per channel.  A value the loop
+    does not read stays 0, so it changes neither the row nor :func:`weight_key`."""
+    mat = q.material
+    return layout_row(SPEC_LAYOUT, {"SHININESS": mat.shininess if q.specular else 0.0,
+                                    "FRESNEL": mat.fresnel, "KS": mat.ks if mat.fresnel else 0.0,
+                                    "BRDF_COS": q.brdf_cos, "PER_CHANNEL": q.fresnel_per_channel})
 
 
 def light_table(p: ShadingPlan) -> np.ndarray:
     """The active lights of plan ``p`` as the compiled loop reads them: (lights, LIGHT_COLUMNS)
-    float64, in the plan's order (the order of the rows of :func:`term_colors`).  A light the
-    plan skips is not in it; attenuation the plan folds or omits is not computed (DISTANCE = 0);
-    h⃗ = (l + v)/|l + v| is computed here once when l and v are constant (Blinn 1977)."""
-    table = np.zeros((len(p.active_lights), LIGHT_COLUMNS))
-    for row, lp in zip(table, p.active_lights, strict=False):
-        light = p.light_sources[lp.index]
-        if isinstance(light, DirectionalLight):
-            row[WHERE:WHERE + 3] = light.to_light
-        else:
-            row[POINT] = 1.0
-            row[WHERE:WHERE + 3] = light.position
-            row[COEFFICIENTS:COEFFICIENTS + 3] = light.attenuation
-        row[DISTANCE], row[DIFFUSE], row[SPECULAR] = (lp.attenuation == "distance", lp.diffuse,
-                                                      lp.specular)
-        if lp.halfway == "constant":
-            row[HALFWAY_CONSTANT] = 1.0
-            row[HALFWAY:HALFWAY + 3] = halfway(np.asarray(light.to_light), np.asarray(p.view_vector))
-    return table
+    float64 (:data:`~explorer.core.pointwise.LIGHT_LAYOUT`), in the plan's order (the order of
+    the rows of :func:`term_colors`).  A light the plan skips is not in it; attenuation the plan
+    folds or omits is not computed (DISTANCE = 0, and c1, c2, c3 left 0); h⃗ = (l + v)/|l + v|
+    is computed here once when l and v are constant (Blinn 1977)."""
+    rows = [_light_row(p, lp) for lp in p.active_lights]
+    return np.array(rows, dtype=np.float64).reshape(-1, LIGHT_COLUMNS)
+
+
+def _light_row(p: ShadingPlan, lp: LightPlan) -> np.ndarray:
+    """Light ``lp``'s row: only what the loop reads for it is written (the rest stays 0)."""
+    light = p.light_sources[lp.index]
+    point = not isinstance(light, DirectionalLight)
+    row = {"POINT": point, "WHERE": light.position if point else light.to_light,
+           "DISTANCE": lp.attenuation == "distance", "DIFFUSE": lp.diffuse, "SPECULAR": lp.specular,
+           "HALFWAY_CONSTANT": lp.halfway == "constant"}
+    if row["DISTANCE"]:
+        row["COEFFICIENTS"] = light.attenuation
+    if row["HALFWAY_CONSTANT"]:
+        row["HALFWAY"] = halfway(np.asarray(light.to_light), np.asarray(p.view_vector))
+    return layout_row(LIGHT_LAYOUT, row)

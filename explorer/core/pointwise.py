@@ -23,6 +23,7 @@ The models' cos β (r·v, n·h⃗) are the registry's scalar functions in :mod:`
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Any
 
@@ -199,19 +200,41 @@ def attenuation_ufunc(d: float, c1: float, c2: float, c3: float) -> float:
 
 # --- the loop over points -------------------------------------------------------------------
 
-#: The columns of a light table (:func:`explorer.core.evaluate.light_table`): a point light (1)
-#: or a directional one (0); its position L or its constant unit l; c1, c2, c3; whether f_att is
-#: computed per point (1/0); whether the light has a diffuse and a specular term (1/0); whether h⃗
-#: is constant (1/0), and that h⃗.
-POINT, WHERE, COEFFICIENTS, DISTANCE, DIFFUSE, SPECULAR, HALFWAY_CONSTANT, HALFWAY = (
-    0, 1, 4, 7, 8, 9, 10, 11)
-LIGHT_COLUMNS = 14
+def offsets(layout: tuple[tuple[str, int], ...]) -> dict[str, int]:
+    """Where each column of a row laid out as ``layout`` ((name, width), in order) starts.
+
+    >>> offsets((("POINT", 1), ("WHERE", 3), ("DISTANCE", 1)))
+    {'POINT': 0, 'WHERE': 1, 'DISTANCE': 4}
+    """
+    starts = itertools.accumulate((width for _, width in layout), initial=0)
+    return {name: start for (name, _), start in zip(layout, starts, strict=False)}
 
 
-#: The columns of a plan's ``spec`` for :func:`light_weights`: h, Fresnel's W(α) (1/0), the
-#: BRDF·cos form (1/0), W(α) per channel (1/0: a second E_s row per light, the grazing part).
-SHININESS, FRESNEL, BRDF_COS, PER_CHANNEL = 0, 1, 2, 3
+#: A row of a light table (:func:`explorer.core.evaluate.light_table`), one per active light: the
+#: one list its columns are named from (offsets computed, not typed; numba freezes them into the
+#: compiled loop as constants, and its cache follows this file).
+LIGHT_LAYOUT = (("POINT", 1),             # a point light (1) or a directional one (0)
+                ("WHERE", 3),             # its position L, or its constant unit l
+                ("COEFFICIENTS", 3),      # c1, c2, c3 (0 unless DISTANCE)
+                ("DISTANCE", 1),          # f_att computed per point (1/0)
+                ("DIFFUSE", 1),           # the light has an E_d term (1/0)
+                ("SPECULAR", 1),          # ... and an E_s term (1/0)
+                ("HALFWAY_CONSTANT", 1),  # h⃗ constant (1/0, Blinn 1977) ...
+                ("HALFWAY", 3))           # ... and that h⃗ (0 unless HALFWAY_CONSTANT)
+_LIGHT = offsets(LIGHT_LAYOUT)
+POINT, WHERE, COEFFICIENTS, DISTANCE = (_LIGHT[c] for c in ("POINT", "WHERE", "COEFFICIENTS", "DISTANCE"))
+DIFFUSE, SPECULAR, HALFWAY_CONSTANT = (_LIGHT[c] for c in ("DIFFUSE", "SPECULAR", "HALFWAY_CONSTANT"))
+HALFWAY, LIGHT_COLUMNS = _LIGHT["HALFWAY"], sum(width for _, width in LIGHT_LAYOUT)
 
+#: A plan's ``spec`` for :func:`light_weights` (:func:`explorer.core.evaluate.spec_row`), the same way.
+SPEC_LAYOUT = (("SHININESS", 1),          # h
+               ("FRESNEL", 1),            # Fresnel's W(α) in place of k_s (1/0)
+               ("KS", 1),                 # k_s, which W(α) starts from (0 unless FRESNEL)
+               ("BRDF_COS", 1),           # the BRDF·cos form (1/0)
+               ("PER_CHANNEL", 1))        # W(α) per channel (1/0: a second E_s row per light)
+_SPEC = offsets(SPEC_LAYOUT)
+SHININESS, FRESNEL, KS, BRDF_COS = (_SPEC[c] for c in ("SHININESS", "FRESNEL", "KS", "BRDF_COS"))
+PER_CHANNEL, SPEC_COLUMNS = _SPEC["PER_CHANNEL"], sum(width for _, width in SPEC_LAYOUT)
 
 # Each pass below is a simple loop over the points, so LLVM vectorises the common case (AVX2: four
 # points per instruction); the rare points — lengths outside (SHORT, LONG): zero, tiny or huge —
@@ -274,11 +297,10 @@ def _directional_light(lights: np.ndarray, k: int, n: tuple, v: tuple, n_dot_l: 
 
 
 @njit(**_PASS)
-def _diffuse_row(n_dot_l: np.ndarray, f_att: np.ndarray, spec: np.ndarray, ks: float,
-                 out: np.ndarray) -> None:
+def _diffuse_row(n_dot_l: np.ndarray, f_att: np.ndarray, spec: np.ndarray, out: np.ndarray) -> None:
     """E_d's weight cos α·f_att per point; with Fresnel and the BRDF·cos form × (1 − W(α)): the
     light W(α) reflects at the surface is not scattered below it."""
-    reflected = spec[FRESNEL] != 0.0 and spec[BRDF_COS] != 0.0
+    reflected, ks = spec[FRESNEL] != 0.0 and spec[BRDF_COS] != 0.0, spec[KS]
     for i in range(n_dot_l.size):
         e_d = cos_alpha(n_dot_l[i])
         if reflected:
@@ -289,7 +311,7 @@ def _diffuse_row(n_dot_l: np.ndarray, f_att: np.ndarray, spec: np.ndarray, ks: f
 @njit(**_PASS)
 def _specular_row(lights: np.ndarray, k: int, n: tuple, n_dot_l: np.ndarray, n_dot_v: np.ndarray,
                   l_dot_v: np.ndarray, f_att: np.ndarray, v_len: np.ndarray, spec: np.ndarray,
-                  ks: float, cosine: Cosine, grazing: bool, out: np.ndarray) -> None:
+                  cosine: Cosine, grazing: bool, out: np.ndarray) -> None:
     """E_s's weight lobe·(W(α))·(cos α)·f_att per point; with ``grazing`` the second row of W(α)
     per channel instead, lobe·(1 − cos α)^5·(cos α)·f_att (Schlick's W of k_s = 0).  cos β by the
     model's ``cosine`` from n·l, n·v and l·v (r·v = 2(n·l)(n·v) − l·v,
@@ -297,7 +319,7 @@ def _specular_row(lights: np.ndarray, k: int, n: tuple, n_dot_l: np.ndarray, n_d
     h⃗ (Blinn 1977).  No E_s where cos β is undefined (h⃗ for l = −v) or v is (the eye at the
     point, |E − p| = 0); :func:`lobe` gives none behind the surface (n·l <= 0)."""
     nx, ny, nz = n
-    shininess, fresnel, brdf_cos = spec[SHININESS], spec[FRESNEL] != 0.0, spec[BRDF_COS] != 0.0
+    shininess, ks, fresnel, brdf_cos = spec[SHININESS], spec[KS], spec[FRESNEL] != 0.0, spec[BRDF_COS] != 0.0
     cutoff = lobe_cutoff(shininess)
     constant = lights[k, HALFWAY_CONSTANT] != 0.0
     hx, hy, hz = lights[k, HALFWAY], lights[k, HALFWAY + 1], lights[k, HALFWAY + 2]
@@ -323,18 +345,18 @@ _COLUMN, _TABLE = types.float64[::1], types.float64[:, :]
 _PLAN = (_TABLE, _COLUMN, COSINE_TYPE, _TABLE)               # lights, spec, cosine, out
 
 
-@njit(types.void(*[_COLUMN] * 6, _COLUMN, types.boolean, types.float64, *_PLAN, *_PLAN,
-                 types.boolean), **_PASS)
+@njit(types.void(*[_COLUMN] * 6, _COLUMN, types.boolean, *_PLAN, *_PLAN, types.boolean), **_PASS)
 def light_weights(px: np.ndarray, py: np.ndarray, pz: np.ndarray, nx: np.ndarray, ny: np.ndarray,
-                  nz: np.ndarray, viewer: np.ndarray, local: bool, ks: float,
+                  nz: np.ndarray, viewer: np.ndarray, local: bool,
                   lights_a: np.ndarray, spec_a: np.ndarray, cosine_a: Cosine, out_a: np.ndarray,
                   lights_b: np.ndarray, spec_b: np.ndarray, cosine_b: Cosine, out_b: np.ndarray,
                   two: bool) -> None:
     """The weights of every light's terms at every point for plan a (and plan b if ``two``),
     compiled, the GIL released: per light of a light table, a row of ``out`` with cos α·f_att for
     its E_d and one with lobe·(W(α))·(cos α)·f_att for its E_s (and, with W(α) per channel, one
-    with lobe·(1 − cos α)^5·(cos α)·f_att).  The points are contiguous
-    columns p and (not unit) n; the plans share all but their ``spec``, cosine and h⃗.
+    with lobe·(1 − cos α)^5·(cos α)·f_att).  The points are contiguous columns p and (not unit)
+    n; the plans share all but their ``spec``, cosine and h⃗.  Nothing else is read: every input
+    but the points (:func:`explorer.core.evaluate.loop_inputs`) is what ``weight_key`` hashes.
 
     n is normalised (a zero normal stays zero: ambient only) and v = (E − p)/|E − p| found (a
     local viewer at ``viewer``) or taken (``viewer`` is the unit v of one at infinity); per light,
@@ -361,18 +383,18 @@ def light_weights(px: np.ndarray, py: np.ndarray, pz: np.ndarray, nx: np.ndarray
         else:
             _directional_light(lights_a, k, n, v, n_dot_l, l_dot_v, f_att)
         if lights_a[k, DIFFUSE] != 0.0:
-            _diffuse_row(n_dot_l, f_att, spec_a, ks, out_a[r])
+            _diffuse_row(n_dot_l, f_att, spec_a, out_a[r])
             if two:
-                _diffuse_row(n_dot_l, f_att, spec_b, ks, out_b[r])
+                _diffuse_row(n_dot_l, f_att, spec_b, out_b[r])
             r += 1
         if lights_a[k, SPECULAR] != 0.0:
             for part in range(2 if spec_a[PER_CHANNEL] != 0.0 else 1):
                 grazing = part == 1
-                _specular_row(lights_a, k, n, n_dot_l, n_dot_v, l_dot_v, f_att, v_len, spec_a, ks,
+                _specular_row(lights_a, k, n, n_dot_l, n_dot_v, l_dot_v, f_att, v_len, spec_a,
                               cosine_a, grazing, row)
                 out_a[r] = row
                 if two:
                     _specular_row(lights_b, k, n, n_dot_l, n_dot_v, l_dot_v, f_att, v_len, spec_b,
-                                  ks, cosine_b, grazing, row)
+                                  cosine_b, grazing, row)
                     out_b[r] = row
                 r += 1
