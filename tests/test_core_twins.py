@@ -1,18 +1,33 @@
-"""No hand-kept twins in the core: the weight key is what the compiled loop is given, and the
-tables' columns come from one ordered list each."""
+"""No hand-kept twins in the core: the weight key is what the compiled loop is given, the tables'
+columns come from one ordered list each, and the registry of models is read where it is checked."""
 
 from __future__ import annotations
 
 import inspect
 
+import numba
 import numpy as np
 import pytest
 
 import explorer as ex
 import explorer.core.evaluate as evaluate
 import explorer.core.pointwise as pointwise
-from explorer.core.models import MODELS, REFLECTION_MODELS
-from explorer.renderer.render import Renderer
+from explorer.core.models import (
+    BUILTIN_MODELS,
+    COSINE_SIGNATURE,
+    MODELS,
+    REFLECTION_MODELS,
+    ReflectionModel,
+    register,
+    unregister,
+)
+from explorer.export.cli import _models
+from explorer.insight.lobe import scene_lobe_curves
+from explorer.io.scenefile import SceneFileError, scene_from_string, scene_to_string
+from explorer.io.scenelink import scene_from_url_param, scene_to_url_param
+from explorer.lessons.taskspec import parse_task
+from explorer.renderer.reference import reference
+from explorer.renderer.render import Renderer, render_models
 
 LIGHTS = (ex.PointLight((2.0, 3.0, 4.0), attenuation=(1.0, 0.1, 0.02)),
           ex.DirectionalLight((-1.0, -1.0, -1.0), intensity=0.5))
@@ -154,3 +169,115 @@ def test_a_constant_attenuation_is_a_colour_but_one_per_point_is_geometry():
         light = ex.PointLight((1, 2, 3), attenuation=attenuation)
         return evaluate.weight_key([ex.plan(ex.Material(), [light], eye=(0, 0, 5))])
     assert key((2.0, 0.0, 0.0)) == key((4.0, 0.0, 0.0)) != key((2.0, 0.1, 0.0)) != key((2.0, 0.2, 0.0))
+
+
+# --- the registry, read where it is checked ---------------------------------------------------------
+
+@numba.njit(COSINE_SIGNATURE)
+def _phong_squared(n_dot_l, n_dot_v, l_dot_v):
+    c = 2.0 * n_dot_l * n_dot_v - l_dot_v
+    return c * abs(c), True
+
+
+@numba.njit(COSINE_SIGNATURE)
+def _phong_cubed(n_dot_l, n_dot_v, l_dot_v):
+    c = 2.0 * n_dot_l * n_dot_v - l_dot_v
+    return c * c * c, True
+
+
+def _entry(name, cosine):
+    return ReflectionModel(name, "Phong squared", cosine, "(r{i}·v)²", r"(r_{i}\cdot v)^2", halfway=False,
+                           fresnel=False, definition="r = 2n(n·l) − l", source="a test of the registry")
+
+
+@pytest.fixture
+def outside_model():
+    """A model registered from outside the package, unregistered afterwards."""
+    name = "twin-test-squared"
+    register(_entry(name, _phong_squared))
+    try:
+        yield name
+    finally:
+        if name in REFLECTION_MODELS:
+            unregister(name)
+    assert name not in MODELS
+
+
+def test_a_model_registered_from_outside_is_rendered(outside_model):
+    name = outside_model
+    assert name in MODELS and MODELS[-1] == name and len(MODELS) == len(BUILTIN_MODELS) + 1
+    scene = SCENE.with_(view=ex.ViewOptions(size=(48, 48), models=(name, "phong")))
+    frames = render_models(scene)
+    assert set(frames) == {name, "phong"}
+    mask = frames[name].mask
+    assert mask.sum() > 500 and not np.array_equal(frames[name].rgb[mask], frames["phong"].rgb[mask])
+    # its lobe is Phong's squared: E_s alone, per point, is the square of Phong's (c > 0)
+    points, normals = np.array([[0.0, 0.0, 0.0]] * 2), np.array([[0.0, 0.0, 1.0], [0.3, 0.0, 1.0]])
+    specular = ex.Material(ka=0.0, kd=0.0, ks=1.0, shininess=3.0)
+    light = [ex.DirectionalLight(direction=(0, -0.2, -1))]
+    got = ex.shade(points, normals, specular, light, eye=(0.0, 1.0, 5.0), model=name)
+    phong = ex.shade(points, normals, specular, light, eye=(0.0, 1.0, 5.0), model="phong")
+    np.testing.assert_allclose(got, phong ** 2, rtol=1e-12)
+
+
+def test_a_model_registered_from_outside_passes_every_check(outside_model):
+    """Every check of a model's name accepts it, in modules imported before it was registered."""
+    name = outside_model
+    scene = SCENE.with_(view=ex.ViewOptions(size=(32, 32), models=(name,)))
+    text = scene_to_string(scene)
+    assert scene_from_string(text).view.models == (name,)
+    with pytest.raises(SceneFileError, match=f"did you mean {name!r}"):
+        scene_from_string(text.replace(name, name[:-2] + name[-1] + name[-2]))     # a typo
+    assert scene_from_url_param(scene_to_url_param(scene)).view.models == (name,)
+    assert _models([f"phong,{name.upper()}"]) == ("phong", name)
+    assert scene_lobe_curves(scene.with_(view=ex.ViewOptions(models=("phong", name))))[name].model == name
+    assert reference(scene).model == name
+    task = parse_task({"kind": "plan", "text": "E_s", "field": "specular", "value": True, "model": name,
+                       "solution": {"material": {"ks": 0.5}}},
+                      "t", "phong")
+    assert task.model == name
+    assert parse_task({"kind": "plan", "text": "this model", "field": "model", "value": name,
+                       "solution": {"view": {"models": [name]}}}, "u", "phong").value == name
+
+
+def test_a_model_unregistered_is_refused_again_everywhere(outside_model):
+    text = scene_to_string(SCENE.with_(view=ex.ViewOptions(models=(outside_model,))))
+    unregister(outside_model)
+    assert outside_model not in MODELS
+    with pytest.raises(ValueError, match="phong-fresnel"):
+        ex.ViewOptions(models=(outside_model,))
+    with pytest.raises(SceneFileError, match=outside_model):
+        scene_from_string(text)
+
+
+def test_a_renamed_cosine_never_reuses_stale_weights(outside_model):
+    """Registered again under the same name with another cosine, a model's weights are new: the
+    key holds the cosine the loop calls, not the model's name."""
+    scene = SCENE.with_(view=ex.ViewOptions(size=(48, 48), models=(outside_model,)))
+    renderer, fresh = Renderer(), Renderer()
+    try:
+        before = renderer.render(scene).rgb
+        unregister(outside_model)
+        register(_entry(outside_model, _phong_cubed))
+        after, expected = renderer.render(scene).rgb, fresh.render(scene).rgb
+        assert np.array_equal(after, expected) and not np.array_equal(after, before)
+    finally:
+        renderer.close()
+        fresh.close()
+
+
+def test_register_and_unregister_refuse_what_cannot_work():
+    with pytest.raises(ValueError, match="already registered"):
+        register(REFLECTION_MODELS["phong"])
+    with pytest.raises(ValueError, match="lower-case letters"):
+        register(_entry("Phong Squared", _phong_squared))
+    with pytest.raises(ValueError, match=r"njit\(COSINE_SIGNATURE\)"):
+        register(_entry("plain-python", _phong_squared.py_func))
+    with pytest.raises(ValueError, match="ReflectionModel"):
+        register("phong")
+    for name in BUILTIN_MODELS:
+        with pytest.raises(ValueError, match="built-in"):
+            unregister(name)
+    with pytest.raises(ValueError, match="must be one of"):
+        unregister("cook-torrance")
+    assert tuple(MODELS) == BUILTIN_MODELS == ("phong", "blinn-phong", "phong-fresnel")

@@ -7,7 +7,7 @@ import pytest
 
 CORE_MODULES = ["explorer", "explorer.core.validation", "explorer.core.vectors", "explorer.core.material",
                 "explorer.core.lights", "explorer.core.scene", "explorer.core.plan", "explorer.core.shading",
-                "explorer.core.balance", "explorer.core.pointwise",
+                "explorer.core.balance", "explorer.core.models", "explorer.core.pointwise",
                 "explorer.core.evaluate", "explorer.renderer.bands",
                 # the transport's bounds (explorer serve)
                 "explorer.web.outbox", "explorer.web.admission", "explorer.web.access"]

@@ -3,7 +3,9 @@
 The models differ only in what cos β is and whether k_s is the constant of the lecture or
 Phong's original W(α).  Each is one :class:`ReflectionModel` entry in :data:`REFLECTION_MODELS`;
 the plan, the evaluator, the renderer, the probe, the lobe plot, the page and the tests iterate
-the registry, so a new model is one cosine function and one :func:`register` call.  A cosine is a
+the registry, so a new model is one cosine function and one :func:`register` call — from outside
+the package too: every check of a model's name reads the registry when it runs (:data:`MODELS`
+is a live view of its names, never a copy).  A cosine is a
 scalar function of n·l, n·v and l·v compiled with numba for :data:`COSINE_SIGNATURE`: the
 evaluator's compiled loop over points calls it at every point (it is its one definition).
 
@@ -25,7 +27,8 @@ The scalar forms need only n·l, n·v and l·v per point: r and h⃗ are never b
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import re
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -161,22 +164,76 @@ class ReflectionModel:
         return replace(material, fresnel=True) if self.fresnel and not material.fresnel else material
 
 
-#: name → model, in the order the page and the reports list them.  The entries are registered
-#: below, in this module, so that :data:`MODELS` and every check that uses it know them.
+#: name → model, in the order the page and the reports list them (the built-in ones below first).
 REFLECTION_MODELS: dict[str, ReflectionModel] = {}
+#: A model's name: it is typed in scene files, links and on the command line (which lower-cases it).
+MODEL_NAME = re.compile(r"[a-z][a-z0-9_-]{0,39}")
+
+
+class RegisteredNames(Sequence[str]):
+    """The names in :data:`REFLECTION_MODELS` in its order, read from it at each use — a live view,
+    so a check written ``check_choice("model", name, MODELS)`` knows a model registered after the
+    check's module was imported.
+
+    >>> "phong" in MODELS, "cook-torrance" in MODELS, MODELS[:2]
+    (True, False, ('phong', 'blinn-phong'))
+    """
+
+    def __getitem__(self, index: int | slice) -> str | tuple[str, ...]:  # type: ignore[override]
+        return tuple(REFLECTION_MODELS)[index]
+
+    def __len__(self) -> int:
+        return len(REFLECTION_MODELS)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(tuple(REFLECTION_MODELS))
+
+    def __contains__(self, name: object) -> bool:
+        return isinstance(name, str) and name in REFLECTION_MODELS
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, (tuple, list, RegisteredNames)) and tuple(self) == tuple(other)
+
+    __hash__ = None  # type: ignore[assignment]   # it changes: not a key
+
+    def __repr__(self) -> str:
+        return repr(tuple(REFLECTION_MODELS))
+
+
+#: The registered names, live (scene files, links, lessons, the CLI and the page accept these).
+MODELS: Sequence[str] = RegisteredNames()
 
 
 def register(model: ReflectionModel) -> ReflectionModel:
-    """Add ``model`` to :data:`REFLECTION_MODELS` (its name must be new)."""
+    """Add ``model`` to :data:`REFLECTION_MODELS`: its name new (and a :data:`MODEL_NAME`), its
+    cosine compiled with numba for :data:`COSINE_SIGNATURE` (the evaluator's loop calls it)."""
+    if not isinstance(model, ReflectionModel):
+        raise ValueError(f"register takes an explorer.core.models.ReflectionModel, got {model!r}")
+    if not isinstance(model.name, str) or not MODEL_NAME.fullmatch(model.name):
+        raise ValueError("a reflection model's name is 1 to 40 lower-case letters, digits, '-' and '_', "
+                         f"starting with a letter, got {model.name!r}")
     if model.name in REFLECTION_MODELS:
         raise ValueError(f"reflection model {model.name!r} is already registered")
+    if tuple(COSINE_SIGNATURE.args) not in [tuple(s) for s in getattr(model.cosine, "signatures", ())]:
+        raise ValueError(f"reflection model {model.name!r}: the cosine must be compiled as "
+                         f"numba.njit(COSINE_SIGNATURE), got {model.cosine!r}")
     REFLECTION_MODELS[model.name] = model
     return model
 
 
+def unregister(name: str) -> ReflectionModel:
+    """Remove the model ``name`` that :func:`register` added, and return it (the built-in ones,
+    :data:`BUILTIN_MODELS`, stay: scenes default to them)."""
+    check_choice("model", name, MODELS)
+    if name in BUILTIN_MODELS:
+        raise ValueError(f"{name!r} is a built-in reflection model ({', '.join(BUILTIN_MODELS)}): "
+                         "it cannot be unregistered")
+    return REFLECTION_MODELS.pop(name)
+
+
 def reflection_model(name: str) -> ReflectionModel:
     """The registered model called ``name``; a clear error naming the registered ones otherwise."""
-    check_choice("model", name, tuple(REFLECTION_MODELS))
+    check_choice("model", name, MODELS)
     return REFLECTION_MODELS[name]
 
 
@@ -193,5 +250,5 @@ register(ReflectionModel("phong-fresnel", "Phong with W(α)", r_dot_v, "r{i}·v"
                          source="Phong 1975 with Schlick's W(α), 1994",
                          normalization=phong_normalization, normalization_text="(h+2)/2"))
 
-#: The registered names (the entries above; scene files, links and the page accept these).
-MODELS: tuple[str, ...] = tuple(REFLECTION_MODELS)
+#: The models the package defines (the entries above): always registered.
+BUILTIN_MODELS: tuple[str, ...] = tuple(REFLECTION_MODELS)

@@ -25,9 +25,8 @@ from ..core.scene import DISPLAYS, SHADINGS
 
 EXIT_BAD_INPUT = 2
 
-#: Every registered model by its name, and the spellings people type for Blinn-Phong.
-_MODEL_ALIASES = {**{m: m for m in MODELS}, "blinn": "blinn-phong", "blinnphong": "blinn-phong",
-                  "blinn_phong": "blinn-phong"}
+#: The spellings people type for Blinn-Phong (every registered model is also its own name).
+_MODEL_ALIASES = {"blinn": "blinn-phong", "blinnphong": "blinn-phong", "blinn_phong": "blinn-phong"}
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -49,11 +48,12 @@ def _models(values: list[str] | None) -> tuple[str, ...] | None:
     out: list[str] = []
     for value in values:
         for name in filter(None, (v.strip().lower() for v in value.split(","))):
-            if name not in _MODEL_ALIASES:
+            model = name if name in MODELS else _MODEL_ALIASES.get(name)
+            if model is None:
                 raise ValueError(f"--model must be one of {', '.join(MODELS)}, got {name!r}")
-            if _MODEL_ALIASES[name] in out:
+            if model in out:
                 raise ValueError(f"--model {name!r} given twice")
-            out.append(_MODEL_ALIASES[name])
+            out.append(model)
     if not out:
         raise ValueError(f"--model needs a model name ({', '.join(MODELS)})")
     return tuple(out)

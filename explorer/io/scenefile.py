@@ -79,6 +79,7 @@ import difflib
 import os
 import re
 import tomllib
+from collections.abc import Sequence
 from dataclasses import fields
 from pathlib import Path
 from typing import Any
@@ -110,7 +111,7 @@ SCENES_DIR = Path(__file__).resolve().parents[1] / "scenes"
 _TABLES = TABLES
 _LIGHT_KINDS: dict[str, type] = {"point": PointLight, "directional": DirectionalLight}
 _TOP_KEYS = ("version", "viewer", "mesh", "material", "ambient", "camera", "view", "lights")
-_CHOICES: dict[str, tuple[str, ...]] = {
+_CHOICES: dict[str, Sequence[str]] = {   # MODELS: read live, at each check
     "mesh.name": BUILTIN_MESHES, "view.shading": SHADINGS, "view.display": DISPLAYS,
     "view.models": MODELS, "view.blinn_exponent": ("same", "matched"), "viewer": VIEWERS,
     "kind": tuple(_LIGHT_KINDS)}
@@ -300,7 +301,7 @@ def _short(text: str, limit: int = 300) -> str:
     return text if len(text) <= limit else text[:limit] + " ..."
 
 
-def _suggestion(value: Any, allowed: tuple[str, ...]) -> str:
+def _suggestion(value: Any, allowed: Sequence[str]) -> str:
     values = value if isinstance(value, list) else [value]
     for v in values:
         if isinstance(v, str) and v not in allowed:
