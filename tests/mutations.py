@@ -1,4 +1,4 @@
-"""Break the core on purpose and see which tests notice: ``python tests/mutations.py [--page]``.
+"""Break the core on purpose and see which tests notice: ``python tests/mutations.py [--page] [--only TEXT]``.
 
 Each mutation is one plausible mistake in the lecture's formulas or their guards (a sign, a
 clamp, a threshold, a skipped term) applied to a scratch copy of the project; the fast test
@@ -27,9 +27,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-FAST = ("tests/test_hard_cases.py", "tests/test_shading.py", "tests/test_plan.py", "tests/test_properties.py")
+FAST = ("tests/test_hard_cases.py", "tests/test_shading.py", "tests/test_plan.py", "tests/test_properties.py",
+        "tests/test_core_twins.py")
 PAGE = ("tests/test_web_screen.py", "tests/test_web_browser.py")
 EVAL, SHADE, PLAN = "explorer/core/evaluate.py", "explorer/core/shading.py", "explorer/core/plan.py"
+POINT, MODELS = "explorer/core/pointwise.py", "explorer/core/models.py"
 CSS = "explorer/web/static/explorer.css"
 
 
@@ -45,30 +47,45 @@ class Mutation:
 
 
 CORE = (
-    Mutation("n·l > 0 gate removed", EVAL, "inside = n_dot_l > 0 ", "inside = n_dot_l == n_dot_l ", 2),
-    Mutation("n·l > 0 gate changed to >= 0", EVAL, "inside = n_dot_l > 0 ", "inside = n_dot_l >= 0 ", 2),
-    Mutation("clamp of cos β to <= 1 dropped", SHADE, "np.clip(c, cutoff, 1.0, out=c)",
-             "np.maximum(c, cutoff, out=c)"),
+    Mutation("n·l > 0 gate removed", POINT, "if not (n_dot_l > 0.0 and cos_beta > cutoff):",
+             "if not (cos_beta > cutoff):"),
+    Mutation("n·l > 0 gate changed to >= 0", POINT, "if not (n_dot_l > 0.0 and cos_beta > cutoff):",
+             "if not (n_dot_l >= 0.0 and cos_beta > cutoff):"),
+    Mutation("clamp of cos β to <= 1 dropped", POINT, "return min(cos_beta, 1.0) ** shininess",
+             "return cos_beta ** shininess"),
     Mutation("l + v threshold set to 0", SHADE, "MIN_HALFWAY_LENGTH2 = 1.0e-12", "MIN_HALFWAY_LENGTH2 = 0.0"),
-    Mutation("eye-at-point guard removed", EVAL, "inside &= view.defined ", "inside &= True "),
-    Mutation("Lambert max(0, n·l) dropped", EVAL, "np.maximum(n_dot_l, 0.0, out=w)", "w[...] = n_dot_l"),
-    Mutation("attenuation floor removed", SHADE, "np.maximum(den, MIN_ATTENUATION_DENOMINATOR, out=den)",
-             "den += 0.0"),
-    Mutation("attenuation c3·d instead of c3·d²", SHADE, "den *= d" + " " * 42 + "#",
-             "den *= 1.0" + " " * 40 + "#"),
+    Mutation("eye-at-point guard removed", POINT, "if not (defined and v_len[i] > 0.0):", "if not defined:"),
+    Mutation("Lambert max(0, n·l) dropped", POINT, "return max(n_dot_l, 0.0)", "return n_dot_l"),
+    Mutation("attenuation floor removed", POINT,
+             "return 1.0 / max((d * c3 + c2) * d + c1, MIN_ATTENUATION_DENOMINATOR)",
+             "return 1.0 / ((d * c3 + c2) * d + c1)"),
+    Mutation("attenuation c3·d instead of c3·d²", POINT, "max((d * c3 + c2) * d + c1,",
+             "max((c3 + c2) * d + c1,"),
     Mutation("r = 2n(n·l) + l", SHADE, "return 2.0 * n * n_dot_l - l", "return 2.0 * n * n_dot_l + l"),
-    Mutation("Schlick's (1 − cos α)^4", SHADE, "(t2 * t2 * t)", "(t2 * t2)"),
-    Mutation("h = 0 lobe cut at 0 removed", SHADE, "inside &= c > cutoff", "inside &= c >= -1.0"),
-    Mutation("k_s = 0 still plans E_s", PLAN, "specular_on = (material.ks > 0 or material.fresnel)",
-             "specular_on = (material.ks >= 0 or material.fresnel)"),
+    Mutation("Schlick's (1 − cos α)^4", POINT, "(t2 * t2 * t)", "(t2 * t2)"),
+    Mutation("h = 0 lobe cut at 0 removed", POINT, "if shininess > 0.0 else 0.0",
+             "if shininess > 0.0 else -1.0"),
+    Mutation("k_s = 0 still plans E_s", PLAN, "material.fresnel or (material.ks > 0 and",
+             "material.fresnel or (material.ks >= 0 and"),
     Mutation("h⃗ constant with a local viewer", PLAN, 'directional and viewer == "infinite"', "directional"),
     Mutation("a dark light is not skipped", PLAN,
              "elif light.intensity == 0 or not any(c > 0 for c in light.color):", "elif False:"),
-    Mutation("subnormal distance not rescaled", EVAL, "if subnormal.any():", "if False:"),
+    Mutation("subnormal distance not rescaled", POINT, "if d < NORMAL_MIN:", "if False:"),
     Mutation("E_a with k_d instead of k_a", SHADE, "* material.ka", "* material.kd"),
     Mutation("specular weight k_s dropped", EVAL,
              "np.asarray(mat.specular_color) * (1.0 if mat.fresnel else mat.ks)",
              "np.asarray(mat.specular_color) * 1.0"),
+    # the twins the core no longer keeps by hand: the weight key, the tables' columns, the registry
+    Mutation("weight key without the light table", EVAL, "*map(_bits, loop_inputs(q))",
+             "*map(_bits, loop_inputs(q)._replace(lights=None))"),
+    Mutation("weight key without the model's cosine", EVAL, "if isinstance(x, np.ndarray) else x",
+             "if isinstance(x, np.ndarray) else (x if isinstance(x, bool) else None)"),
+    Mutation("k_s in the spec without Fresnel (re-shades on a colour change)", EVAL,
+             '"KS": mat.ks if mat.fresnel else 0.0', '"KS": mat.ks'),
+    Mutation("a light column's offset off by one", POINT, 'HALFWAY, LIGHT_COLUMNS = _LIGHT["HALFWAY"],',
+             'HALFWAY, LIGHT_COLUMNS = _LIGHT["HALFWAY"] - 1,'),
+    Mutation("the registry's names a snapshot", MODELS, "MODELS: Sequence[str] = RegisteredNames()",
+             'MODELS: Sequence[str] = ("phong", "blinn-phong", "phong-fresnel")'),
 )
 HIDDEN = (
     Mutation("views hidden: opacity 0", CSS, "/* roles", ".view-img { opacity: 0 !important; }\n/* roles"),
@@ -114,12 +131,18 @@ def run(copy: Path, files: tuple[str, ...], timeout: float, extra: tuple[str, ..
     return done.returncode == 0, last + (f" — first: {failed[0]}" if failed else "")
 
 
+def stale(root: Path, mutations: tuple[Mutation, ...]) -> list[str]:
+    """The mutations whose text no longer occurs ``count`` times in ``root``'s files (the code
+    moved on): each would stop the run, so they are all named before it starts."""
+    return [f"{m.name}: {m.old!r} occurs {(root / m.path).read_text().count(m.old)} times in {m.path}, "
+            f"expected {m.count}" for m in mutations if (root / m.path).read_text().count(m.old) != m.count]
+
+
 def apply(copy: Path, m: Mutation) -> str:
     path = copy / m.path
     text = path.read_text()
-    found = text.count(m.old)
-    if found != m.count:
-        raise SystemExit(f"{m.name}: {m.old!r} occurs {found} times in {m.path}, expected {m.count}")
+    if stale(copy, (m,)):
+        raise SystemExit(stale(copy, (m,))[0])
     path.write_text(text.replace(m.old, m.new))
     return text
 
@@ -128,7 +151,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--page", action="store_true", help="also hide the views and run the browser tests")
     parser.add_argument("--timeout", type=float, default=900.0, help="seconds per test run (default 900)")
+    parser.add_argument("--only", default="", help="run only the mutations whose name contains this text")
     args = parser.parse_args(argv)
+    outdated = stale(ROOT, CORE + HIDDEN)
+    if outdated:
+        print("mutations that no longer apply:\n  " + "\n  ".join(outdated), file=sys.stderr)
+        return 1
     copy = scratch_copy()
     rows = []
     try:
@@ -147,6 +175,7 @@ def main(argv: list[str] | None = None) -> int:
                 return 1
             page_extra += tuple(f"--deselect={name}" for name in broken)
         plan = [(m, FAST, ("-x",)) for m in CORE] + [(m, PAGE, page_extra) for m in HIDDEN if args.page]
+        plan = [(m, files, extra) for m, files, extra in plan if args.only in m.name]
         for m, files, extra in plan:
             original = apply(copy, m)
             start = time.monotonic()

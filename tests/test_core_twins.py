@@ -281,3 +281,13 @@ def test_register_and_unregister_refuse_what_cannot_work():
     with pytest.raises(ValueError, match="must be one of"):
         unregister("cook-torrance")
     assert tuple(MODELS) == BUILTIN_MODELS == ("phong", "blinn-phong", "phong-fresnel")
+
+
+# --- the mutation check keeps up with the code ----------------------------------------------------
+
+def test_every_mutation_of_the_mutation_check_still_applies():
+    """tests/mutations.py names code by its text: when the code moves on, a mutation no longer
+    applies and the check stops — found here, not after its 10-minute baseline."""
+    import mutations
+
+    assert mutations.stale(mutations.ROOT, mutations.CORE + mutations.HIDDEN) == []
