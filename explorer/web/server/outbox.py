@@ -24,7 +24,9 @@ reason wslink took the lock), and
 ...     box.put("publish:trame.state.topic:0", {"ks": 0.1, "img": "a"})
 ...     box.put("publish:trame.state.topic:0", {"ks": 0.2})     # merged into the unsent one
 ...     return [entry.content for entry in box.queue]
->>> asyncio.run(demo())
+>>> from concurrent.futures import ThreadPoolExecutor
+>>> with ThreadPoolExecutor(1) as pool:     # a loop of its own, whatever loop this thread runs
+...     pool.submit(asyncio.run, demo()).result()
 [{'ks': 0.2, 'img': 'a'}]
 """
 
