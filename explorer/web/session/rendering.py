@@ -120,7 +120,6 @@ class Rendering:
                                   slots=VIEW_SLOTS, images=images)
         if images:
             updates["img_seq"] = job.seq
-        updates.update(self._plots.updates(scene))
         updates["shown_param"] = files.link_param(scene)   # which scene the views show (= share_param)
         updates["refining"] = not job.final                # a smaller frame: the full one follows
         updates.update(self._frame_keys())                 # the size the views are drawn at
@@ -132,6 +131,7 @@ class Rendering:
         _, frames, updates = result
         with self._lock:
             self.frames = frames
+        updates.update(self._plots.updates(job.scene))     # published frames only (not the warm-up's)
         updates["busy"] = self.worker.frame_pending
         updates["frame_count"] = self.worker.completed
         self._publish(updates)
