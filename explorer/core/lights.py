@@ -18,6 +18,8 @@ from .vectors import unit_vector
 
 #: Largest light intensity accepted (keeps every sum finite in float64).
 MAX_INTENSITY = 1.0e6
+#: Largest coefficient c1, c2, c3 of the distance compensation 1/(c1 + c2·d + c3·d²).
+MAX_ATTENUATION = 1.0e6
 
 #: The attenuation denominator c1 + c2·d + c3·d² is floored here, so 1/att stays finite (at most
 #: 10¹²) when a light without constant term (c1 = 0) sits almost on the surface, or c1 is tiny.
@@ -60,7 +62,7 @@ class PointLight:
         att = self.attenuation
         if isinstance(att, (str, bytes)) or not hasattr(att, "__len__") or len(att) != 3:
             raise ValueError(f"attenuation must be three numbers (c1, c2, c3) >= 0, got {shown(att)}")
-        att = tuple(check_real(f"attenuation c{i + 1}", v, low=0.0, high=1.0e6)
+        att = tuple(check_real(f"attenuation c{i + 1}", v, low=0.0, high=MAX_ATTENUATION)
                     for i, v in enumerate(att))
         if sum(att) == 0.0:
             raise ValueError("attenuation (c1, c2, c3) must not be all zero "

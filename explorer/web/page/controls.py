@@ -14,6 +14,8 @@ from typing import Any
 from trame.widgets import html
 from trame.widgets import vuetify3 as v3
 
+from ..session.controls import CONTROLS
+
 # --- control helpers ------------------------------------------------------------------------------
 
 def attrs(**values: str) -> list[str]:
@@ -83,6 +85,30 @@ def slider(key: str, label: str, tooltip: str, low: float, high: float, step: fl
         tip(tooltip)
 
 
+def slider_for(key: str) -> None:
+    """The slider of control ``key`` as the control table has it
+    (:data:`explorer.web.session.controls.CONTROLS`): its symbol, tooltip, range and step; a slider
+    that covers only part of what the core accepts gets a typed-in field for the rest."""
+    c = CONTROLS[key]
+    if c.slider is None:
+        raise ValueError(f"control {key!r} has no slider in the control table")
+    low, high, step = c.slider
+    if not c.typed:
+        slider(key, c.symbol, c.tooltip, low, high, step, digits=c.digits, name=c.name or None)
+        return
+    name = c.name or short_name(c.symbol, c.tooltip)
+    with html.Div(classes="control", id=f"ctl-{key}",
+                  raw_attrs=describe(key, c.tooltip, f"'{c.symbol} = ' + {key}")):
+        with v3.VSlider(v_model=(key,), label=c.symbol, min=low, max=high, step=step, density="compact",
+                        hide_details=True, color="primary", name=name):
+            with v3.Template(v_slot_append=True):
+                v3.VTextField(v_model_number=(key,), type="number", min=c.limit[0], max=c.limit[1],
+                              density="compact", hide_details=True, variant="outlined", classes="h-field",
+                              raw_attrs=attrs(aria_label=f"{name}, exact"))
+        html.Span(c.tooltip, id=f"desc-{key}", classes="sr-only")
+        tip(c.tooltip)
+
+
 def toggle(key: str, items: Sequence[tuple[str, str]], tooltip: str, *, label: str | None = None) -> None:
     """Exclusive buttons (value, text) bound to ``key``."""
     with html.Div(classes="control", id=f"ctl-{key}", raw_attrs=attrs(data_tip=tooltip)):
@@ -110,6 +136,12 @@ def colour(key: str, label: str, tooltip: str) -> None:
                    raw_attrs=attrs(aria_label=short_name(label, tooltip), aria_describedby=f"desc-{key}"))
         html.Span(tooltip, id=f"desc-{key}", classes="sr-only")
         tip(tooltip)
+
+
+def colour_for(key: str) -> None:
+    """The colour picker of control ``key`` as the control table has it (symbol, tooltip)."""
+    c = CONTROLS[key]
+    colour(key, c.symbol, c.tooltip)
 
 
 def select(key: str, label: str, tooltip: str, items: Any, **kwargs: Any) -> None:

@@ -7,7 +7,8 @@ import math
 from trame.widgets import html
 from trame.widgets import vuetify3 as v3
 
-from .controls import colour, describe, note, slider, switch, tip, toggle
+from ..session.controls import CONTROLS
+from .controls import colour_for, describe, note, slider_for, switch, tip, toggle
 
 #: Marks on the log slider of h (position log10 h → label); the lecture's range is 5 … 500.
 #: One key step of the h slider in log10 h: h changes by 2.3 % (0.001 left most steps invisible).
@@ -17,11 +18,10 @@ H_TICKS = {0: "1", round(math.log10(5), 3): "5", 1: "10", 2: "100", round(math.l
 
 def material_card() -> None:
     """E = E_a + E_d + E_s with E_a = C_d·k_a, E_d = I·C_d·k_d·cos α, E_s = I·C_s·k_s·(cos β)^h."""
-    colour("color", "C_d", "C_d — diffuse (material) colour, RGB; used by E_a and E_d")
-    slider("ka", "k_a", "k_a — ambient coefficient, 0…1: E_a = I_a·C_d·k_a", 0.0, 1.0, 0.01)
-    slider("kd", "k_d", "k_d — diffuse coefficient, 0…1: E_d = I·C_d·k_d·cos α", 0.0, 1.0, 0.01)
-    slider("ks", "k_s", "k_s — specular coefficient, 0…1: E_s = I·C_s·k_s·(cos β)^h", 0.0, 1.0, 0.01)
-    colour("spec_color", "C_s", "C_s — highlight colour, RGB (white: the highlight takes the light's colour)")
+    colour_for("color")
+    for key in ("ka", "kd", "ks"):
+        slider_for(key)
+    colour_for("spec_color")
     exponent_control()
     switch("fresnel", "Fresnel W(α)",
            "W(α) — Phong's original weight instead of the constant C_s·k_s: reflection grows at "
@@ -37,7 +37,7 @@ def material_card() -> None:
 
 def exponent_control() -> None:
     """h on a log slider 1 … 1000 with the lecture's 5 … 500 marked, and the exact value."""
-    text = "h — highlight/specularity exponent: (cos β)^h; lecture: 5 … 500 (larger h, smaller highlight)"
+    text = CONTROLS["h"].tooltip
     with html.Div(classes="control", id="ctl-h", raw_attrs=describe("h", text, "'h = ' + h")):
         with v3.VSlider(v_model=("h_log",), label="h", min=0, max=3, step=H_STEP, ticks=(H_TICKS,),
                         show_ticks="always", tick_size=3, density="compact", hide_details=True,

@@ -70,7 +70,7 @@ def couple(values: Mapping[str, Any], modified: Collection[str], lock: str, lock
 def _couple_h(values: dict[str, Any], modified: Collection[str], updates: dict[str, Any]) -> None:
     """The log slider moved (and the exact field did not): h follows it, to 3 significant digits."""
     if "h_log" in modified and "h" not in modified:
-        t = _number(values, "h_log", 0.0, 3.0)
+        t = _number(values, "h_log", (0.0, 3.0))
         h = values.get("h")
         if not _is_number(h) or abs(h_to_slider(h) - t) > 1e-3:
             values["h"] = updates["h"] = round_sig(10.0 ** t)
@@ -91,10 +91,10 @@ def _couple_lock(values: dict[str, Any], modified: Collection[str], updates: dic
     changed = [k for k in ("ka", "kd", "ks") if k in modified]
     if lock != old:
         if lock == "kd+ks-constant":
-            total = _number(values, "kd", 0.0, 1.0) + _number(values, "ks", 0.0, 1.0)
+            total = _number(values, "kd") + _number(values, "ks")
         changed = changed or (["ka"] if lock == "sum-to-one" else [])
     if lock != "off" and len(changed) == 1:
-        ka, kd, ks = (_number(values, k, 0.0, 1.0) for k in ("ka", "kd", "ks"))
+        ka, kd, ks = (_number(values, k) for k in ("ka", "kd", "ks"))
         try:
             balanced = balance(ka, kd, ks, rule=lock, changed=changed[0],
                                total=total if lock == "kd+ks-constant" else None)

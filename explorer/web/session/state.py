@@ -23,7 +23,7 @@ import re
 from collections.abc import Collection, Mapping
 from typing import Any
 
-from ...core.lights import MAX_INTENSITY, AmbientLight, DirectionalLight, PointLight
+from ...core.lights import AmbientLight, DirectionalLight, PointLight
 from ...core.limits import (
     MAX_LIGHT_DISTANCE,
     MAX_LIGHTS,
@@ -31,11 +31,12 @@ from ...core.limits import (
     check_view_size,
     resolution_range,
 )
-from ...core.material import MAX_SHININESS, Material
+from ...core.material import Material
 from ...core.models import MODELS
 from ...core.scene import BUILTIN_MESHES, DISPLAYS, SHADINGS, VIEWERS, MeshSpec, Scene, ViewOptions
 from ...core.validation import shown
 from ...renderer.meshes import DEFAULT_RESOLUTION
+from .controls import CONTROLS
 
 #: Lights the page offers: as many as a scene may hold (:data:`explorer.core.limits.MAX_LIGHTS`).
 LIGHT_SLOTS = MAX_LIGHTS
@@ -50,25 +51,8 @@ BLINN_EXPONENTS = ("same", "matched")
 #: Largest distance of a point light from the origin (the core's limit).
 MAX_DISTANCE = MAX_LIGHT_DISTANCE
 
-#: What each key means, in the lecture's symbols (used in messages and tooltips).
-LABELS: dict[str, str] = {
-    "mesh_name": "mesh", "mesh_resolution": "mesh resolution", "shading": "shading",
-    "color": "C_d (diffuse colour)", "ka": "k_a (ambient coefficient)",
-    "kd": "k_d (diffuse coefficient)", "ks": "k_s (specular coefficient)",
-    "h": "h (highlight exponent)", "spec_color": "C_s (highlight colour)",
-    "fresnel": "Fresnel W(α)", "normalized": "normalised lobe N(h)", "brdf_cos": "BRDF·cos form",
-    "display": "display", "blinn_exponent": "Blinn exponent",
-    "viewer": "viewer", "ambient_color": "ambient colour", "ambient_intensity": "I_a (ambient intensity)",
-    "n_lights": "number of lights", "size": "view size", "model_a": "first view's reflection model",
-    "model_b": "second view's reflection model",
-}
-for _i in range(LIGHT_SLOTS):
-    LABELS.update({
-        f"l{_i}_kind": f"light {_i + 1} kind", f"l{_i}_on": f"light {_i + 1} on/off",
-        f"l{_i}_color": f"light {_i + 1} colour", f"l{_i}_intensity": f"light {_i + 1} intensity I",
-        f"l{_i}_azimuth": f"light {_i + 1} azimuth", f"l{_i}_elevation": f"light {_i + 1} elevation",
-        f"l{_i}_distance": f"light {_i + 1} distance d", f"l{_i}_c1": f"light {_i + 1} c1",
-        f"l{_i}_c2": f"light {_i + 1} c2", f"l{_i}_c3": f"light {_i + 1} c3"})
+#: What each key means, in the lecture's symbols (used in messages and tooltips): the control table's.
+LABELS: dict[str, str] = {key: control.label for key, control in CONTROLS.items()}
 
 
 #: Every key that changes the scene (one change handler listens to all of them).
@@ -95,7 +79,10 @@ def _is_number(value: Any) -> bool:
                                             (isinstance(value, float) and math.isfinite(value)))
 
 
-def _number(values: Mapping[str, Any], key: str, low: float, high: float) -> float:
+def _number(values: Mapping[str, Any], key: str, limit: tuple[float, float] | None = None) -> float:
+    """The number at ``key``, in its control's limit (:data:`explorer.web.session.controls.CONTROLS`)
+    or, for a key no control of the scene has (``h_log``), in ``limit``."""
+    low, high = limit or CONTROLS[key].limit or (-math.inf, math.inf)
     value = values.get(key)
     if not _is_number(value) or not low <= value <= high:
         raise StateError(f"{_label(key)} must be a number in [{low:g}, {high:g}], got {shown(value)}")
@@ -272,8 +259,8 @@ def _same(values: Mapping[str, Any], ref: Mapping[str, Any], *keys: str) -> bool
 def _material(values: Mapping[str, Any], ref: Mapping[str, Any], base: Material) -> Material:
     color = base.color if _same(values, ref, "color") else _color(values, "color")
     spec = base.specular_color if _same(values, ref, "spec_color") else _color(values, "spec_color")
-    return Material(color=color, ka=_number(values, "ka", 0.0, 1.0), kd=_number(values, "kd", 0.0, 1.0),
-                    ks=_number(values, "ks", 0.0, 1.0), shininess=_number(values, "h", 0.0, MAX_SHININESS),
+    return Material(color=color, ka=_number(values, "ka"), kd=_number(values, "kd"),
+                    ks=_number(values, "ks"), shininess=_number(values, "h"),
                     specular_color=spec, fresnel=_flag(values, "fresnel"),
                     normalized=_flag(values, "normalized"), brdf_cos=_flag(values, "brdf_cos"))
 
@@ -284,17 +271,17 @@ def _light(i: int, values: Mapping[str, Any], ref: Mapping[str, Any],
     kind = _choice(values, p + "kind", LIGHT_KINDS)
     same_kind = base is not None and base.kind == kind and _same(values, ref, p + "kind")
     color = base.color if same_kind and _same(values, ref, p + "color") else _color(values, p + "color")
-    intensity = _number(values, p + "intensity", 0.0, MAX_INTENSITY)
+    intensity = _number(values, p + "intensity")
     enabled = _flag(values, p + "on")
-    az = _number(values, p + "azimuth", -360.0, 360.0)
-    el = _number(values, p + "elevation", -90.0, 90.0)
+    az = _number(values, p + "azimuth")
+    el = _number(values, p + "elevation")
     keep_place = same_kind and _same(values, ref, p + "azimuth", p + "elevation", p + "distance")
     u = unit_from_angles(az, el)
     if kind == "directional":
         direction = base.direction if keep_place else tuple(-x for x in u)  # type: ignore[union-attr]
         return DirectionalLight(direction=direction, color=color, intensity=intensity, enabled=enabled)
-    d = _number(values, p + "distance", 0.0, MAX_DISTANCE)
-    c = tuple(_number(values, p + f"c{j}", 0.0, 1.0e6) for j in (1, 2, 3))
+    d = _number(values, p + "distance")
+    c = tuple(_number(values, p + f"c{j}") for j in (1, 2, 3))
     if sum(c) == 0.0:
         raise StateError(f"light {i + 1}: c1, c2, c3 must not all be zero "
                          "(1/(c1 + c2·d + c3·d²) is undefined)")
@@ -341,7 +328,7 @@ def scene_from_state(values: Mapping[str, Any], base: Scene) -> Scene:
         ambient = AmbientLight(
             color=base.ambient.color if _same(values, ref, "ambient_color")
             else _color(values, "ambient_color"),
-            intensity=_number(values, "ambient_intensity", 0.0, MAX_INTENSITY))
+            intensity=_number(values, "ambient_intensity"))
         models = base.view.models if _same(values, ref, "model_a", "model_b") else _models(values)
         view = ViewOptions(shading=_choice(values, "shading", SHADINGS), models=models,
                            size=_size(values, ref, base),
