@@ -65,9 +65,9 @@ def row(label: str, pids: list[int]) -> str:
 def use(seen, kernel) -> None:
     """A few changes on the page, then one from the kernel, each waited for until painted."""
     for ks in (0.1, 0.5, 0.8):
-        before = seen.frame.evaluate("window.trame.state.get('share_param')")
+        before = seen.frame.evaluate("window.trame.state.get('scene_seq')")
         seen.frame.evaluate("ks => window.trame.state.update({ks})", ks)
-        seen.frame.wait_for_function(f"b => window.trame.state.get('share_param') !== b && ({PAINTED})()",
+        seen.frame.wait_for_function(f"b => window.trame.state.get('scene_seq') !== b && ({PAINTED})()",
                                      arg=before, timeout=60_000)
     kernel.run(f"v.scene = ex.load_scene({TORUS!r})")
     seen.frame.wait_for_function(f"() => ({PAINTED})() && window.trame.state.get('mesh_name') === 'torus'",

@@ -32,7 +32,7 @@ SRC = re.compile(r'<iframe id="[\w-]+" src="(http://127\.0\.0\.1:(\d+)/\?token=[
 PAINTED = """() => { const s = window.trame && window.trame.state;
   const imgs = Array.from(document.querySelectorAll('img.view-img'));
   return !!s && document.documentElement.dataset.role === 'teacher' && imgs.length >= 2
-    && !s.get('busy') && !s.get('refining') && s.get('shown_param') === s.get('share_param')
+    && !s.get('busy') && !s.get('refining') && s.get('shown_seq') === s.get('scene_seq')
     && imgs.every(i => i.complete && i.naturalWidth > 0 && i.getBoundingClientRect().width > 50); }"""
 
 
@@ -85,9 +85,9 @@ def views(frame) -> list[np.ndarray]:
 
 def change_on_the_page(frame, **values) -> None:
     """Set page values as the page's controls do, and wait until the views show the new scene."""
-    before = frame.evaluate("window.trame.state.get('share_param')")
+    before = frame.evaluate("window.trame.state.get('scene_seq')")
     frame.evaluate("values => window.trame.state.update(values)", values)
-    frame.wait_for_function(f"before => window.trame.state.get('share_param') !== before && ({PAINTED})()",
+    frame.wait_for_function(f"before => window.trame.state.get('scene_seq') !== before && ({PAINTED})()",
                             arg=before, timeout=60_000)
 
 

@@ -185,7 +185,7 @@ def test_the_teacher_can_change_the_scene(explorer_server):
             await teacher.update({"ks": 0.55})
             for _ in range(100):
                 state = (await teacher.call("trame.state.get"))["state"]
-                if state["ks"] == 0.55 and state["shown_param"] == state["share_param"]:
+                if state["ks"] == 0.55 and state["shown_seq"] == state["scene_seq"]:
                     break
                 await asyncio.sleep(0.1)
             assert state["ks"] == 0.55 and state["follower_count"] == 0
@@ -280,9 +280,10 @@ def test_a_short_link_with_a_deep_key_is_refused_and_the_server_keeps_answering(
     async def go():
         async with await Client.open(explorer_server.url, token=explorer_server.token) as teacher, \
                 await Client.open(explorer_server.url) as follower:
-            before = (await teacher.call("trame.state.get"))["state"]["share_param"]
+            before = await teacher.trigger("scene_link")
             await teacher.trigger("open_link", "?scene=" + param)
             state = (await follower.call("trame.state.get"))["state"]
-            assert "scene link cannot be read" in state["error"] and state["share_param"] == before
+            assert "scene link cannot be read" in state["error"]
+            assert await teacher.trigger("scene_link") == before
             await teacher.update({"error": ""})
     run(go())

@@ -2,7 +2,7 @@
 
 One server is shared by the tests (one trame process = one state for all tabs), so every test
 opens the page with a scene link (``?scene=…``) that sets every control, and waits until the
-views show exactly that scene (``shown_param == share_param``) before looking at pixels.
+views show exactly that scene (``shown_seq == scene_seq``) before looking at pixels.
 """
 
 from __future__ import annotations
@@ -40,14 +40,14 @@ SETTLED = """() => {
   // a colour change composed in the page (explorer.web.session.tint): painted, unless a newer image came
   const tint = s.get('tint'), mine = window.explorerTint && window.explorerTint.last;
   const painted = !tint || tint.seq <= s.get('img_seq') || (mine && mine.seq === tint.seq);
-  return s.get('shown_param') && s.get('shown_param') === s.get('share_param') && !s.get('busy')
+  return s.get('shown_seq') > 0 && s.get('shown_seq') === s.get('scene_seq') && !s.get('busy')
          && !s.get('refining') && painted
          && ok('#img-a', 'img_a') && ok('#img-b', 'img_b');
 }"""
 
 
 FACTS = """() => { const s = window.trame.state, src = id => document.querySelector(id)?.getAttribute('src');
-  return {busy: s.get('busy'), error: s.get('error'), same: s.get('shown_param') === s.get('share_param'),
+  return {busy: s.get('busy'), error: s.get('error'), same: s.get('shown_seq') === s.get('scene_seq'),
           phong: src('#img-a') === s.get('img_a'), blinn: src('#img-b') === s.get('img_b'),
           models: [s.get('model_a'), s.get('model_b')]}; }"""
 
@@ -135,11 +135,12 @@ def settle_on_server_scene(page) -> ex.Scene:
     """Settle on the scene the server has now: a trigger's answer comes after every event the page
     sent before it (a drag's last move included), so the views show the end of what was done."""
     target = page.evaluate("window.trame.trigger('scene_link')")
-    return settle(page, lambda scene: state(page, "shown_param") == target)
+    return settle(page, lambda scene: page.evaluate("window.trame.trigger('shown_link')") == target)
 
 
 def shown_scene(page) -> ex.Scene:
-    return scene_from_url_param(state(page, "shown_param"))
+    """The scene the views show (the server says: the page only knows its sequence number)."""
+    return scene_from_url_param(page.evaluate("window.trame.trigger('shown_link')"))
 
 
 @pytest.fixture
@@ -147,7 +148,7 @@ def page(browser, explorer_server):
     context = browser.new_context(viewport={"width": 1500, "height": 1100}, accept_downloads=True)
     pg = context.new_page()
     pg.goto(explorer_server.teacher_url + "&scene=" + scene_to_url_param(BASE))
-    pg.wait_for_function("() => window.trame && window.trame.state && window.trame.state.get('share_param')")
+    pg.wait_for_function("() => window.trame && window.trame.state && window.trame.state.get('scene_seq')")
     # setup, not under test: the shared server's page state back to its defaults
     set_state(pg, lock="off", show_diff=False, show_clipped=False, open_panels=None, view_max=1024)
     pg.evaluate(f"window.trame.state.set('open_panels', {ALL_PANELS})")
@@ -607,10 +608,10 @@ def follower(browser, explorer_server, page):
 
 def same_frame(follower, page) -> None:
     """Wait until the follower's views show exactly the teacher's frames (same JPEG data URLs)."""
-    want = {key: state(page, key) for key in ("img_a", "img_b", "shown_param")}
+    want = {key: state(page, key) for key in ("img_a", "img_b", "shown_seq")}
     follower.wait_for_function(
         """want => { const s = window.trame.state, src = id => document.querySelector(id).getAttribute('src');
-          return s.get('shown_param') === want.shown_param && src('#img-a') === want.img_a
+          return s.get('shown_seq') === want.shown_seq && src('#img-a') === want.img_a
                  && src('#img-b') === want.img_b; }""", arg=want, timeout=30_000)
 
 

@@ -53,7 +53,7 @@ def open_page(browser, url: str, scene: ex.Scene | None = BASE):
     link = "" if scene is None else ("&" if "?" in url else "?") + "scene=" + scene_to_url_param(scene)
     page.goto(url + link)
     page.wait_for_function("() => window.trame && window.trame.state "
-                           "&& window.trame.state.get('share_param')")
+                           "&& window.trame.state.get('scene_seq')")
     return context, page, wire
 
 
@@ -202,7 +202,7 @@ def test_a_follower_gets_images_of_a_colour_change_and_never_weights(teacher, br
         before = follower.evaluate("document.querySelector('#img-a').getAttribute('src')")
         scene = compose_by_keys(page, "kd", "ArrowLeft")
         follower.wait_for_function("old => { const s = window.trame.state; "
-                                   "return s.get('shown_param') === s.get('share_param') "
+                                   "return s.get('shown_seq') === s.get('scene_seq') "
                                    "&& document.querySelector('#img-a').getAttribute('src') !== old; }",
                                    arg=before, timeout=30_000)
         assert wire.weights() == 0 and follower.locator("#cv-a").is_hidden()

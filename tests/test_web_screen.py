@@ -65,7 +65,7 @@ def open_page(browser, explorer_server):
         pg = context.new_page()
         pg.goto(explorer_server.teacher_url + "&scene=" + scene_to_url_param(scene))
         pg.wait_for_function("() => window.trame && window.trame.state "
-                             "&& window.trame.state.get('share_param')")
+                             "&& window.trame.state.get('scene_seq')")
         pg.evaluate("window.trame.trigger('lesson_close')")
         pg.evaluate("window.trame.trigger('clear_probe')")
         # setup, not under test: the shared server's page state back to its defaults

@@ -171,7 +171,7 @@ def test_scene_files_and_links_in_and_out(page):
     assert scene.viewer == "infinite"
     page.session.apply_scene(scene)
     assert page.session.scene == scene and page.session.state()["viewer"] == "infinite"
-    link = "?scene=" + page.session.state()["share_param"]
+    link = "?scene=" + page.session.share_param()
     assert files.scene_from_link(link) == scene
     assert files.scene_from_link("") is None
     for bad in ({"name": "s.toml", "content": b"[material]\nks = 7"},

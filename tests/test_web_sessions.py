@@ -37,7 +37,7 @@ READY = """() => { const s = window.trame && window.trame.state;
   const tint = s.get('tint'), mine = window.explorerTint && window.explorerTint.last;
   const painted = !tint || tint.seq <= s.get('img_seq') || (mine && mine.seq === tint.seq);
   return i && i.complete && i.naturalWidth > 0 && i.getAttribute('src') === s.get('img_a') && painted
-         && s.get('shown_param') === s.get('share_param'); }"""
+         && s.get('shown_seq') === s.get('scene_seq'); }"""
 
 
 def children(pid: int) -> list[int]:
@@ -74,6 +74,10 @@ def wait_until(condition, timeout: float, what: str) -> None:
 
 def state(page, key: str):
     return page.evaluate("key => window.trame.state.get(key)", key)
+
+
+#: The student's explorer has the scene ``p`` (a link parameter) now.
+SHOWS_SCENE = "async p => (await window.trame.trigger('scene_link')) === p"
 
 
 def ready(page) -> None:
@@ -195,7 +199,7 @@ def test_send_my_scene_reaches_an_open_student_page(browser, server):
     sent = teacher.evaluate("window.trame.trigger('scene_link')")
     teacher.click("#class-send")
     teacher.wait_for_function("() => window.trame.state.get('class_note').includes('sent to the class')")
-    student.wait_for_function("p => window.trame.state.get('share_param') === p", arg=sent, timeout=20_000)
+    student.wait_for_function(SHOWS_SCENE, arg=sent, timeout=20_000)
     ready(student)
     # the student carries on from there: their change stays theirs
     student.evaluate("window.trame.state.update({ks: 0.5})")
@@ -204,7 +208,7 @@ def test_send_my_scene_reaches_an_open_student_page(browser, server):
     assert state(teacher, "ks") == 0.05
     # "follow the teacher": the teacher's current scene, and the next change of it too
     student.click("#class-follow")
-    student.wait_for_function("p => window.trame.state.get('share_param') === p", arg=sent, timeout=20_000)
+    student.wait_for_function(SHOWS_SCENE, arg=sent, timeout=20_000)
     teacher.evaluate("window.trame.state.update({ks: 0.3})")
     student.wait_for_function("() => window.trame.state.get('ks') === 0.3", timeout=20_000)
     assert state(student, "following") is True

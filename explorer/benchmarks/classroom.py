@@ -8,7 +8,7 @@ students: each asks the class's server for its explorer as a page does (``POST /
 wslink's launcher starts that student's process), connects to it with the secret it got (raw
 wslink, :mod:`explorer.benchmarks.wsclient`, no browser) and, for ``--duration`` seconds, moves a
 control (k_s, k_d, h, a light's azimuth, or orbits the camera), waits until the views show the
-new scene (a pushed frame whose ``shown_param`` is new), then moves the next one.  Per student:
+new scene (a pushed frame whose ``shown_seq`` is new), then moves the next one.  Per student:
 frames per second (closed loop: one change at a time) and the median / p95 of change → frame.
 
 Resident memory (``VmRSS`` from ``/proc``) of every student's process: idle (its first frames
@@ -110,17 +110,17 @@ class Student:
         self.client = Client(session, ws)
         await self.client.hello(answer["secret"])
         state = (await self.client.call("trame.state.get")).get("state", {})
-        self.last_shown = state.get("shown_param") or None     # the first frame may be there already
+        self.last_shown = state.get("shown_seq") or None     # the first frame may be there already
         self.pid = next(iter(set(children(server_pid)) - before), 0)
 
     async def settle(self, timeout: float = 300.0) -> None:
         """Until the first frame is shown."""
         deadline = time.monotonic() + timeout
-        while not self.last_shown and not self.client.pushed("shown_param"):
+        while not self.last_shown and not self.client.pushed("shown_seq"):
             if time.monotonic() > deadline:
                 raise RuntimeError(f"student {self.index}: no frame in {timeout} s")
             await asyncio.sleep(0.05)
-        self.last_shown = ([self.last_shown] + self.client.pushed("shown_param"))[-1]
+        self.last_shown = ([self.last_shown] + self.client.pushed("shown_seq"))[-1]
 
     async def change(self, step: int) -> None:
         """One change, and the wait for the frame of it."""
@@ -134,11 +134,11 @@ class Student:
             await client.trigger("orbit", value, 0)
         else:
             await client.update({move: value})
-        while not any(s != self.last_shown for s in client.pushed("shown_param")):
+        while not any(s != self.last_shown for s in client.pushed("shown_seq")):
             if time.perf_counter() - t0 > FRAME_TIMEOUT:
                 raise RuntimeError(f"student {self.index}: no frame of {move} = {value} in {FRAME_TIMEOUT} s")
             await asyncio.sleep(0.002)
-        self.last_shown = next(s for s in client.pushed("shown_param") if s != self.last_shown)
+        self.last_shown = next(s for s in client.pushed("shown_seq") if s != self.last_shown)
         self.latencies.append((time.perf_counter() - t0) * 1000)
         self.frames += 1
 

@@ -25,7 +25,7 @@ from .ui_latency import CHROMIUM, CHROMIUM_ARGS, start_server, stop_server
 
 #: The views show the page's current scene at their full size, and nothing waits.
 SETTLED_JS = """() => { const s = window.trame && window.trame.state;
-  if (!s || !s.get('shown_param') || s.get('shown_param') !== s.get('share_param') || s.get('busy')
+  if (!s || !(s.get('shown_seq') > 0) || s.get('shown_seq') !== s.get('scene_seq') || s.get('busy')
       || s.get('refining')) return false;
   const role = document.documentElement.dataset.role, fit = document.documentElement.dataset.viewFit;
   if (!role || (role === 'teacher' && (!fit || s.get('view_fit_shown') !== fit))
@@ -139,7 +139,7 @@ def _open(context: Any, url: str) -> Any:
     page = context.new_page()
     page.goto(url)
     page.wait_for_function("() => window.trame && window.trame.state "
-                           "&& window.trame.state.get('share_param')")
+                           "&& window.trame.state.get('scene_seq')")
     return page
 
 

@@ -130,7 +130,7 @@ async def settle(teacher: Client, timeout: float = 120.0) -> dict[str, Any]:
     deadline = time.monotonic() + timeout
     while True:
         state = (await teacher.call("trame.state.get"))["state"]
-        if state.get("shown_param") == state.get("share_param") and not state.get("busy"):
+        if state.get("shown_seq") == state.get("scene_seq") and not state.get("busy"):
             return state
         if time.monotonic() > deadline:
             raise AssertionError("the views never showed the current scene")
@@ -201,19 +201,19 @@ async def soak(url: str, token: str, pid: int, args: argparse.Namespace) -> dict
         await asyncio.gather(*noise, return_exceptions=True)
         after = await settle(teacher)
         samples.append(("settled", rss_mb(pid)))
-        await check_consistent(after)
+        await check_consistent(teacher, after)
         await teacher.update({"ks": 0.5, "error": ""})
         final = await settle(teacher)
         assert final["ks"] == 0.5, "a valid change after the soak was not applied"
     return {"counts": counts, "rss_mb": samples, "alive": True}
 
 
-async def check_consistent(state: dict[str, Any]) -> None:
+async def check_consistent(client: Any, state: dict[str, Any]) -> None:
     """Every control reads back into one Scene, and that is the scene the views show."""
     from ..io.scenelink import scene_from_url_param
     from ..web.session.state import scene_from_state
 
-    shown = scene_from_url_param(state["shown_param"])
+    shown = scene_from_url_param(await client.trigger("shown_link"))
     scene = scene_from_state(state, shown)
     assert scene == shown, "the controls and the views disagree about the scene"
 

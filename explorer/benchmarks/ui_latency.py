@@ -140,7 +140,7 @@ DRAG_JS = """async (moves) => {
 PICK_UP = 500
 
 SETTLED_JS = """() => { const s = window.trame && window.trame.state;
-  return s && s.get('shown_param') && s.get('shown_param') === s.get('share_param') && !s.get('busy')
+  return s && s.get('shown_seq') > 0 && s.get('shown_seq') === s.get('scene_seq') && !s.get('busy')
          && !s.get('refining'); }"""
 
 

@@ -102,9 +102,10 @@ class App(TrameApp):
     # --- the one writer of page state --------------------------------------------------------------
 
     def update(self, updates: dict[str, Any]) -> None:
-        """On the event loop: write ``updates`` into the page state (and send them)."""
+        """On the event loop: write ``updates`` into the page state (and send them), with the
+        sequence number of the scene now (``scene_seq``: the views show it once ``shown_seq`` is it)."""
         with self.state:
-            self.state.update(updates)
+            self.state.update({**updates, "scene_seq": self.session.rendering.seq})
 
     def publish(self, updates: dict[str, Any]) -> None:
         """From any thread: :meth:`update` on the event loop."""
@@ -189,6 +190,10 @@ class App(TrameApp):
         if view_fit is not None:              # None: no page has measured its views yet
             self.update(self.session.set_fit(view_fit, view_max))
 
+    @change("open_panels")
+    def _on_open_panels(self, open_panels: Any = None, **_: Any) -> None:
+        self.update(self.session.show_link(open_panels))
+
     @change("projector")
     def _on_projector(self, projector: Any, **_: Any) -> None:
         self.update({"drawer": not bool(projector)})
@@ -265,6 +270,11 @@ class App(TrameApp):
     def _scene_link(self) -> str:
         """The current scene as a link parameter (what the views will show once they settle)."""
         return self.session.share_param()
+
+    @trigger("shown_link")
+    def _shown_link(self) -> str:
+        """The link parameter of the scene the views show (tests and benchmarks compare it)."""
+        return self.session.shown_param()
 
     @trigger("scene_toml")
     def _scene_toml(self) -> str:

@@ -31,7 +31,7 @@ def initial_state() -> dict[str, Any]:
         "img_a": "", "img_b": "", "img_diff": "", "img_seq": 0, "tint": None, "diff_bar": "",
         "diff_scale": 0, "diff_max": 0,
         "time_a": "", "time_b": "", "plan_a": [], "plan_b": [],
-        "clipped_a": "", "clipped_b": "", "frame_count": 0, "shown_param": "",
+        "clipped_a": "", "clipped_b": "", "frame_count": 0, "scene_seq": 0, "shown_seq": 0, "share_param": "",
         "view_w": 512, "view_h": 512, "view_full": 512, "view_fit": None, "view_fit_shown": None,
         "refining": False, "max_side_items": MAX_SIDE_ITEMS, "trame__title": TITLE,
         "probe": None, "lobe_plot": "", "lobe_text": "", "albedo_plot": "", "albedo_text": "",

@@ -8,7 +8,9 @@ render thread (a refined frame asking for itself) never race on them.
 gets the next number; a frame's images carry the number of the scene they show (``img_seq``), a
 colour change composed in the page carries its own (``tint.seq``), and the page shows whichever is
 newer (``static/tint.js``).  A composed change's own server frame (for the probe, saving, followers)
-carries the tint's number, so it never covers a newer tint.
+carries the tint's number, so it never covers a newer tint.  The bridge sends the number of the
+scene now with every update (``scene_seq``), each frame the number of the scene it shows
+(``shown_seq``): the views are up to date when the two are equal.
 """
 
 from __future__ import annotations
@@ -67,6 +69,7 @@ class Rendering:
         self.followers = 0                                #: pages following (they need images)
         self.seq = 0                                      #: scene changes so far
         self.frames: dict[str, Any] | None = None         #: the last frames shown
+        self._shown: Scene | None = None                  #: the scene they show
         self.worker: Worker[FrameJob, tuple[FrameJob, dict[str, Any], dict[str, Any]]] = Worker(
             self._render, self._rendered, self._failed)
 
@@ -79,7 +82,7 @@ class Rendering:
                 self.seq += 1
             job = FrameJob(scene, options["show_clipped"], options["show_diff"], probe_at, size=size,
                            final=size == self._full_size(), seq=self.seq, composed=composed)
-        self._publish({"busy": True})
+        self._publish({"busy": True, "scene_seq": job.seq})
         self.worker.submit(job, delay=COMPOSED_DELAY if composed else 0.0)
 
     def tint(self, scene: Scene, options: Mapping[str, bool]) -> dict[str, Any] | None:
@@ -95,6 +98,11 @@ class Rendering:
         """The last frames (read on the event loop while the render thread may replace them)."""
         with self._lock:
             return self.frames
+
+    def shown_scene(self) -> Scene | None:
+        """The scene the last frames show (None before the first)."""
+        with self._lock:
+            return self._shown
 
     def warm_up(self, scene: Scene) -> None:
         """Compile and warm the renderer (numba's loops, VTK's context) with small frames of every
@@ -120,7 +128,7 @@ class Rendering:
                                   slots=VIEW_SLOTS, images=images)
         if images:
             updates["img_seq"] = job.seq
-        updates["shown_param"] = files.link_param(scene)   # which scene the views show (= share_param)
+        updates["shown_seq"] = job.seq                     # which change the views show (= scene_seq)
         updates["refining"] = not job.final                # a smaller frame: the full one follows
         updates.update(self._frame_keys())                 # the size the views are drawn at
         if job.probe_at is not None:
@@ -130,7 +138,7 @@ class Rendering:
     def _rendered(self, job: FrameJob, result: tuple[FrameJob, dict[str, Any], dict[str, Any]]) -> None:
         _, frames, updates = result
         with self._lock:
-            self.frames = frames
+            self.frames, self._shown = frames, job.scene
         updates.update(self._plots.updates(job.scene))     # published frames only (not the warm-up's)
         updates["busy"] = self.worker.frame_pending
         updates["frame_count"] = self.worker.completed

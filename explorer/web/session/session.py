@@ -60,6 +60,7 @@ class Session:
         self.lock = "off"
         self.lock_total = 1.0
         self.probe_at: tuple[str, float, float] | None = None   # (model, row, column) in [0, 1)
+        self.link_shown = False                          #: the page shows the share link
         self.fit: tuple[int, int] | None = None          #: the teacher's view box (device px)
         self.max_side = MAX_SIDES[-1]                    #: the "largest view size" menu
         self.rendering = Rendering(publish=publish, frame_shown=frame_shown, send_weights=send_weights,
@@ -97,7 +98,17 @@ class Session:
                 "res_min": low, "res_max": high, "res_used": name in RESOLUTION_RANGES,
                 "mesh_file_name": file_name, "mesh_items": mesh_items(file_name),
                 "size_items": size_items(scene.view.size),
-                "share_param": files.link_param(scene), "lock_total": round(self.lock_total, 4)}
+                "lock_total": round(self.lock_total, 4), **self._link(scene)}
+
+    def _link(self, scene: Scene) -> dict[str, Any]:
+        """The share link's parameter, while the page shows the link (the files card is open):
+        TOML, zlib and base64 of the whole scene is work no slider step should pay for otherwise."""
+        return {"share_param": files.link_param(scene)} if self.link_shown else {}
+
+    def show_link(self, open_panels: Any) -> dict[str, Any]:
+        """The page's open cards changed: the link is kept up to date while the files card is open."""
+        self.link_shown = isinstance(open_panels, list) and "files" in open_panels
+        return self._link(self.scene)
 
     # --- changes from the page ----------------------------------------------------------------
 
@@ -211,7 +222,7 @@ class Session:
         except ValueError as exc:       # e.g. past the scene's coordinate limit
             raise StateError(f"the camera cannot go there: {exc}") from exc
         self.request_render(interactive=True)
-        return {"share_param": self.derived(self.scene)["share_param"]}
+        return self._link(self.scene)
 
     # --- lights ---------------------------------------------------------------------------------
 
@@ -307,6 +318,11 @@ class Session:
     def share_param(self) -> str:
         """The current scene as a link parameter (what the views show once they settle)."""
         return files.link_param(self.scene)
+
+    def shown_param(self) -> str:
+        """The link parameter of the scene the views show now ("" before the first frame)."""
+        scene = self.rendering.shown_scene()
+        return "" if scene is None else files.link_param(scene)
 
     def scene_toml(self) -> str:
         """The current scene as a scene file."""
