@@ -134,13 +134,24 @@ def drag(page, selector: str, dx: float = 80, dy: float = 20) -> None:
 def settle_on_server_scene(page) -> ex.Scene:
     """Settle on the scene the server has now: a trigger's answer comes after every event the page
     sent before it (a drag's last move included), so the views show the end of what was done."""
-    target = page.evaluate("window.trame.trigger('scene_link')")
-    return settle(page, lambda scene: page.evaluate("window.trame.trigger('shown_link')") == target)
+    target = scene_from_url_param(page.evaluate("window.trame.trigger('scene_link')"))
+    return settle(page, lambda scene: scene == target)
 
 
 def shown_scene(page) -> ex.Scene:
-    """The scene the views show (the server says: the page only knows its sequence number)."""
-    return scene_from_url_param(page.evaluate("window.trame.trigger('shown_link')"))
+    """The scene the views show: the server's last frames, once the page shows them (the page knows
+    their sequence number only)."""
+    for _ in range(200):
+        shown, seq = page.evaluate(SHOWN)
+        if shown["seq"] == seq:
+            return scene_from_url_param(shown["link"])
+        page.wait_for_timeout(50)
+    raise AssertionError(f"the page never showed the server's last frames ({shown['seq']}, page {seq})")
+
+
+#: The server's last frames (number, link) and the number of those the page shows.
+SHOWN = """async () => { const shown = await window.trame.trigger('shown_link');
+  return [shown, window.trame.state.get('shown_seq')]; }"""
 
 
 @pytest.fixture
@@ -771,7 +782,8 @@ def test_the_lock_buttons_hold_the_rule_while_a_slider_moves(page):
     scene = settle(page, lambda s: s.material.ks > BASE.material.ks)
     m = scene.material
     assert m.ka + m.kd + m.ks == pytest.approx(1.0, abs=1e-12)
-    assert "k_a + k_d + k_s = 1.00" in page.inner_text("#ctl-lock").replace("\n", " ") or \
-        "1.00" in page.inner_text("#lock-sum")
+    # the page's k_a and k_d are the server's answers to the last step: they may still be on their way
+    page.wait_for_function("() => document.querySelector('#lock-sum').innerText.includes('= 1.00')",
+                           timeout=10_000)
     page.locator("#ctl-lock button", has_text="off").click()
     page.wait_for_function("() => window.trame.state.get('lock') === 'off'")

@@ -105,7 +105,8 @@ def test_moving_renders_at_most_512_then_refines_to_the_full_size(rec):
     rec.settle()
     assert rec.frames() == [(512, True), (900, False)]
     assert rec.values["shown_seq"] == rec.session.rendering.seq
-    assert rec.session.shown_param() == files.link_param(rec.session.scene)
+    assert rec.session.shown_param() == {"seq": rec.session.rendering.seq,
+                                         "link": files.link_param(rec.session.scene)}
 
 
 def test_a_probe_stays_on_its_spot_when_the_frame_size_changes(rec):

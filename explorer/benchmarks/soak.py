@@ -213,7 +213,7 @@ async def check_consistent(client: Any, state: dict[str, Any]) -> None:
     from ..io.scenelink import scene_from_url_param
     from ..web.session.state import scene_from_state
 
-    shown = scene_from_url_param(await client.trigger("shown_link"))
+    shown = scene_from_url_param((await client.trigger("shown_link"))["link"])
     scene = scene_from_state(state, shown)
     assert scene == shown, "the controls and the views disagree about the scene"
 

@@ -272,8 +272,8 @@ class App(TrameApp):
         return self.session.share_param()
 
     @trigger("shown_link")
-    def _shown_link(self) -> str:
-        """The link parameter of the scene the views show (tests and benchmarks compare it)."""
+    def _shown_link(self) -> dict[str, Any]:
+        """The last frames' number and scene (link parameter): tests and benchmarks compare them."""
         return self.session.shown_param()
 
     @trigger("scene_toml")

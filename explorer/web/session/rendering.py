@@ -69,7 +69,7 @@ class Rendering:
         self.followers = 0                                #: pages following (they need images)
         self.seq = 0                                      #: scene changes so far
         self.frames: dict[str, Any] | None = None         #: the last frames shown
-        self._shown: Scene | None = None                  #: the scene they show
+        self._shown: tuple[int, Scene] | None = None      #: the number and scene they show
         self.worker: Worker[FrameJob, tuple[FrameJob, dict[str, Any], dict[str, Any]]] = Worker(
             self._render, self._rendered, self._failed)
 
@@ -99,8 +99,8 @@ class Rendering:
         with self._lock:
             return self.frames
 
-    def shown_scene(self) -> Scene | None:
-        """The scene the last frames show (None before the first)."""
+    def shown_scene(self) -> tuple[int, Scene] | None:
+        """The sequence number and the scene of the last frames (None before the first)."""
         with self._lock:
             return self._shown
 
@@ -138,7 +138,7 @@ class Rendering:
     def _rendered(self, job: FrameJob, result: tuple[FrameJob, dict[str, Any], dict[str, Any]]) -> None:
         _, frames, updates = result
         with self._lock:
-            self.frames, self._shown = frames, job.scene
+            self.frames, self._shown = frames, (job.seq, job.scene)
         updates.update(self._plots.updates(job.scene))     # published frames only (not the warm-up's)
         updates["busy"] = self.worker.frame_pending
         updates["frame_count"] = self.worker.completed

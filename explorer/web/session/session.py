@@ -319,10 +319,13 @@ class Session:
         """The current scene as a link parameter (what the views show once they settle)."""
         return files.link_param(self.scene)
 
-    def shown_param(self) -> str:
-        """The link parameter of the scene the views show now ("" before the first frame)."""
-        scene = self.rendering.shown_scene()
-        return "" if scene is None else files.link_param(scene)
+    def shown_param(self) -> dict[str, Any]:
+        """The last frames' sequence number and their scene's link parameter (``shown_seq`` on the
+        page says whether the page has those frames yet); seq 0 and "" before the first frame."""
+        shown = self.rendering.shown_scene()
+        if shown is None:
+            return {"seq": 0, "link": ""}
+        return {"seq": shown[0], "link": files.link_param(shown[1])}
 
     def scene_toml(self) -> str:
         """The current scene as a scene file."""
