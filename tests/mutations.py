@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 FAST = ("tests/test_hard_cases.py", "tests/test_shading.py", "tests/test_plan.py", "tests/test_properties.py")
 PAGE = ("tests/test_web_screen.py", "tests/test_web_browser.py")
 EVAL, SHADE, PLAN = "explorer/core/evaluate.py", "explorer/core/shading.py", "explorer/core/plan.py"
-CSS = "explorer/web/static/explorer.css"
+CSS = "explorer/web/page/static/explorer.css"
 
 
 @dataclass(frozen=True)

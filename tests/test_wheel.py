@@ -33,7 +33,7 @@ pytestmark = pytest.mark.slow
 PROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
 LESSONS = sorted(p.name for p in (ROOT / "lessons").glob("*.md") if p.name != "README.md")
 SCENES = sorted(p.name for p in (ROOT / "explorer" / "scenes").glob("*.toml"))
-STATIC = sorted(p.name for p in (ROOT / "explorer" / "web" / "static").iterdir())
+STATIC = sorted(p.name for p in (ROOT / "explorer" / "web" / "page" / "static").iterdir())
 #: What a source release carries (see pyproject.toml); explorer/course links to lessons/.
 SOURCES = ("pyproject.toml", "README.md", "LICENSE", "explorer", "lessons")
 
@@ -102,7 +102,7 @@ def test_the_wheel_carries_the_course_scenes_assets_and_license(installed):
         metadata = whl.read(meta).decode()
     assert {f"explorer/course/{name}" for name in LESSONS} <= names
     assert {f"explorer/scenes/{name}" for name in SCENES} <= names
-    assert {f"explorer/web/static/{name}" for name in STATIC} <= names
+    assert {f"explorer/web/page/static/{name}" for name in STATIC} <= names
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
     assert "License-Expression: MIT" in metadata
     assert f"Version: {PROJECT['version']}" in metadata
