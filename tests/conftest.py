@@ -1,102 +1,26 @@
-"""Shared fixtures: an ``explorer serve`` subprocess and headless Chromium (Debian's, via Playwright).
+"""Fixtures every test folder shares: the ``explorer serve`` subprocess, headless Chromium
+(Debian's, via Playwright) and a page of the shared server.
 
-``explorer_server`` starts ``python -m explorer serve --host 127.0.0.1 --port 0`` once per test
-session, reads the teacher's URL from the first line it prints (``http://HOST:PORT/?token=…``),
-waits until the page is served and stops the server with SIGTERM (killing only that process if it
-does not stop).  ``browser`` is one
-Chromium for the session; tests open their own pages.  :func:`start_server` starts a server
-with extra options (e.g. for the lessons).
+``explorer_server`` is one :class:`helpers.server.Server` for the whole test session (start one
+with other options with :func:`helpers.server.start_server`); ``browser`` is one Chromium for
+the session; ``page`` opens the shared server's teacher page on :data:`helpers.browser.BASE`'s
+scene, with the page state back to its defaults, and waits until the views show it.  Every test
+fails if a server it talked to wrote page state outside the bridge (``one_writer``).
 """
 
 from __future__ import annotations
 
-import asyncio
-import concurrent.futures
-import os
-import re
-import signal
-import subprocess
-import sys
-import threading
-import time
-import urllib.request
-from collections.abc import Iterator, Sequence
-from pathlib import Path
+from collections.abc import Iterator
 
 import pytest
+from helpers.browser import ALL_PANELS, BASE, set_state, settle
+from helpers.server import CHROMIUM, CHROMIUM_ARGS, Server
 from hypothesis import Phase, settings
+
+from explorer.io.scenelink import scene_to_url_param
 
 #: For tests/mutations.py: a failing example is enough there, and shrinking one can take minutes.
 settings.register_profile("mutation", phases=[Phase.explicit, Phase.reuse, Phase.generate], deadline=None)
-
-#: The browser: $EXPLORER_CHROMIUM, else Debian's chromium, else Playwright's own (``playwright install
-#: chromium``, e.g. on macOS or Ubuntu, whose chromium is a snap).
-CHROMIUM = os.environ.get("EXPLORER_CHROMIUM") or (
-    "/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",
-                 "--no-first-run", "--disable-background-networking", "--disable-component-update",
-                 "--disable-sync"]
-#: The first line ``explorer serve`` prints: the teacher's URL.
-TEACHER_URL = re.compile(r"(http://[\w.\-]+:(\d+)/)\?token=([A-Za-z0-9._~-]+)")
-ROOT = Path(__file__).resolve().parents[1]
-
-
-class Server:
-    """A running ``explorer serve`` process: its ``url`` (a follower's), ``teacher_url``, ``token``
-    and its output so far.  It runs with ``EXPLORER_ONE_WRITER=1`` (:mod:`explorer.web.server.onewriter`):
-    a test whose server logged page state written outside the bridge fails (:func:`one_writer`)."""
-
-    running: list[Server] = []
-
-    def __init__(self, extra: Sequence[str] = (), timeout: float = 90.0,
-                 explorer: Sequence[str] = (sys.executable, "-m", "explorer"), cwd: Path = ROOT) -> None:
-        cmd = [*explorer, "serve", "--host", "127.0.0.1", "--port", "0", *extra]
-        self.proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                     text=True, bufsize=1,
-                                     env={**os.environ, "PYTHONUNBUFFERED": "1", "EXPLORER_ONE_WRITER": "1"})
-        Server.running.append(self)
-        self.lines: list[str] = []
-        found = threading.Event()
-        self.url = self.token = self.teacher_url = self.first_line = ""
-
-        def read() -> None:
-            assert self.proc.stdout is not None
-            for line in self.proc.stdout:
-                self.lines.append(line)
-                if len(self.lines) == 1:
-                    self.first_line = line.rstrip("\n")
-                match = TEACHER_URL.fullmatch(line.strip())
-                if match and not found.is_set():
-                    self.url, self.token = match[1], match[3]
-                    self.teacher_url = f"{self.url}?token={self.token}"
-                    found.set()
-
-        threading.Thread(target=read, daemon=True).start()
-        if not found.wait(timeout):
-            self.stop()
-            raise RuntimeError("explorer serve did not print its address:\n" + "".join(self.lines))
-        deadline = time.monotonic() + timeout
-        while True:
-            try:
-                with urllib.request.urlopen(self.url, timeout=5) as response:
-                    if response.status == 200:
-                        break
-            except OSError:
-                if time.monotonic() > deadline:
-                    self.stop()
-                    raise
-                time.sleep(0.2)
-
-    def stop(self) -> int | None:
-        """SIGTERM, then (only if needed) kill this process; returns its exit code."""
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(15)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait(5)
-        return self.proc.returncode
 
 
 @pytest.fixture(autouse=True)
@@ -109,17 +33,6 @@ def one_writer() -> Iterator[None]:
     wrong = [line for server in Server.running for line in server.lines[seen.get(id(server), 0):]
              if MARK in line]
     assert wrong == [], "".join(wrong)
-
-
-def run_async(coro):  # noqa: ANN001, ANN201 - a coroutine and its result
-    """Run ``coro`` on its own event loop, in a thread (Playwright's sync API may own this one's)."""
-    with concurrent.futures.ThreadPoolExecutor(1) as pool:
-        return pool.submit(asyncio.run, coro).result()
-
-
-def start_server(*extra: str) -> Server:
-    """Start ``explorer serve`` with extra command-line options (stop it with ``.stop()``)."""
-    return Server(extra)
 
 
 @pytest.fixture(scope="session")
@@ -137,3 +50,19 @@ def browser() -> Iterator[object]:
         chromium = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         yield chromium
         chromium.close()
+
+
+@pytest.fixture
+def page(browser, explorer_server):
+    """A new browser context on the shared server's teacher page, showing :data:`BASE`."""
+    context = browser.new_context(viewport={"width": 1500, "height": 1100}, accept_downloads=True)
+    pg = context.new_page()
+    pg.goto(explorer_server.teacher_url + "&scene=" + scene_to_url_param(BASE))
+    pg.wait_for_function("() => window.trame && window.trame.state && window.trame.state.get('share_param')")
+    # setup, not under test: the shared server's page state back to its defaults
+    set_state(pg, lock="off", show_diff=False, show_clipped=False, open_panels=None, view_max=1024)
+    pg.evaluate(f"window.trame.state.set('open_panels', {ALL_PANELS})")
+    pg.evaluate("window.trame.trigger('clear_probe')")
+    settle(pg, lambda scene: scene == BASE)
+    yield pg
+    context.close()

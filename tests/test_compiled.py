@@ -18,10 +18,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from helpers.numerics import Reference, strict
+from helpers.strategies import HARD, hard_scenes
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from numerics import Reference, strict
-from test_properties import HARD, hard_scenes
 
 import explorer as ex
 from explorer.core.evaluate import compose, term_colors, term_weights

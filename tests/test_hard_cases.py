@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 import pytest
-from numerics import MODEL_MEANINGS, Reference, strict
+from helpers.numerics import MODEL_MEANINGS, Reference, strict
 
 import explorer as ex
 from explorer.core.models import MODELS  # every registered reflection model

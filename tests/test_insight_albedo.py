@@ -9,8 +9,8 @@ import re
 
 import numpy as np
 import pytest
-from test_lessons_corrections import _phong_albedo
-from test_web_browser import page, settle  # noqa: F401  (page: a fixture)
+from helpers.browser import settle
+from helpers.numerics import phong_albedo
 
 import explorer as ex
 from explorer.insight.albedo import albedo_plot_svg, albedo_text, directional_albedo
@@ -27,7 +27,7 @@ def test_lambert_reflects_k_d_at_every_angle():
 @pytest.mark.parametrize("brdf_cos", [False, True])
 def test_the_normalised_lobe_as_an_independent_quadrature_gives_it(brdf_cos):
     curve = directional_albedo(LOBE.with_(brdf_cos=brdf_cos), angles_deg=np.array([0.0, 45.0, 75.0, 85.0]))
-    expected = [_phong_albedo(a, 10.0, brdf_cos, n=600) for a in (0.0, 45.0, 75.0, 85.0)]
+    expected = [phong_albedo(a, 10.0, brdf_cos, n=600) for a in (0.0, 45.0, 75.0, 85.0)]
     np.testing.assert_allclose(curve.albedo, expected, rtol=0.02)
     if not brdf_cos:
         assert curve.albedo[2] == pytest.approx(1.13, abs=0.02) and curve.albedo[3] > 1.9
@@ -46,7 +46,7 @@ def test_the_plot_and_the_text_say_where_the_rule_is_broken():
 
 
 @pytest.mark.browser
-def test_the_page_shows_the_albedo_card_and_n_h_moves_its_numbers(page):  # noqa: F811
+def test_the_page_shows_the_albedo_card_and_n_h_moves_its_numbers(page):
     card = page.locator("#albedo-card")
     card.scroll_into_view_if_needed()
     scene = settle(page)

@@ -9,7 +9,7 @@ import re
 
 import numpy as np
 import pytest
-from test_web_browser import page, settle, state  # noqa: F401  (page: a fixture)
+from helpers.browser import settle, state
 
 from explorer.lessons import apply_changes, load_lessons
 from explorer.lessons.checker import render_check_frames
@@ -60,7 +60,7 @@ def test_with_the_same_h_the_streak_is_a_smear_1_8_times_phongs_area():
 
 
 @pytest.mark.browser
-def test_the_lesson_opens_in_the_page_and_the_same_h_completes_its_last_task(page):  # noqa: F811
+def test_the_lesson_opens_in_the_page_and_the_same_h_completes_its_last_task(page):
     page.evaluate("window.trame.trigger('lesson_close')")
     page.click("#lesson-picker")
     page.locator("#lesson-list .v-list-item", has_text="grazing light").click()

@@ -8,6 +8,7 @@ import re
 
 import numpy as np
 import pytest
+from helpers.numerics import phong_albedo
 
 from explorer.lessons import apply_changes, load_lessons
 from explorer.lessons.checker import render_check_frames
@@ -52,28 +53,13 @@ def test_h_plus_8_over_8_always_overestimates_blinns_normalisation():
     assert "within a few per cent" not in text
 
 
-def _phong_albedo(alpha_deg, h, brdf_cos, n=2400):
-    """The fraction of the light arriving at incidence α that the normalised lobe
-    N(h)·(r·v)^h (× cos α in the BRDF·cos form) sends into the hemisphere: the outgoing
-    ∫ E_s cos θ_v dω over the arriving I·cos α, against π for k_d = 1 (the explorer's units)."""
-    a = np.radians(alpha_deg)
-    theta = (np.arange(n) + 0.5) / n * np.pi / 2
-    phi = (np.arange(2 * n) + 0.5) / (2 * n) * 2 * np.pi
-    t, p = np.meshgrid(theta, phi, indexing="ij")
-    v = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1)
-    r = np.array([-np.sin(a), 0.0, np.cos(a)])                     # the mirror of l = (sin α, 0, cos α)
-    lobe = (h + 2) / 2 * np.clip(v @ r, 0.0, None) ** h * (np.cos(a) if brdf_cos else 1.0)
-    d_omega = np.sin(t) * (np.pi / 2 / n) * (2 * np.pi / (2 * n))
-    return float((lobe * np.cos(t) * d_omega).sum() / (np.pi * np.cos(a)))
-
-
 def test_the_lectures_normalised_lobe_reflects_more_than_k_s_at_grazing_light():
-    lecture = {a: _phong_albedo(a, 10.0, False) for a in (0, 45, 75, 85, 89)}
+    lecture = {a: phong_albedo(a, 10.0, False) for a in (0, 45, 75, 85, 89)}
     assert lecture[0] == pytest.approx(1.0, abs=1e-3) and lecture[45] == pytest.approx(1.0, abs=2e-3)
     assert lecture[75] == pytest.approx(1.13, abs=0.01)
     assert lecture[85] == pytest.approx(1.97, abs=0.02)
     assert lecture[89] == pytest.approx(7.6, abs=0.1)
-    brdf_cos = {a: _phong_albedo(a, 10.0, True) for a in (45, 75)}
+    brdf_cos = {a: phong_albedo(a, 10.0, True) for a in (45, 75)}
     assert brdf_cos[45] == pytest.approx(np.cos(np.radians(45)), abs=0.01)
     assert np.cos(np.radians(75)) < brdf_cos[75] < 1.2 * np.cos(np.radians(75))
     text = _flat(_text("13-energy-and-normalisation"))

@@ -8,7 +8,7 @@ import xml.etree.ElementTree as ET
 import numba
 import numpy as np
 import pytest
-from numerics import MODEL_MEANINGS, Reference
+from helpers.numerics import MODEL_MEANINGS, Reference
 
 import explorer as ex
 from explorer.core.models import (

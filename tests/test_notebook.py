@@ -19,7 +19,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-from notebook_kernel import ROOT, Kernel, html_outputs, notebook_client
+from helpers.notebook_kernel import ROOT, Kernel, html_outputs, notebook_client
 from PIL import Image
 
 from explorer.web.server.notebook import HEIGHT_RANGE, frame_url, show

@@ -299,16 +299,3 @@ def test_plan_consistency_skipped_terms_contribute_exactly_zero():
         assert (no_ks == black_cs).all() and (no_ks <= rgb).all() and (no_ks < rgb).any()
 
 
-def test_without_specular_the_result_is_the_ambient_plus_diffuse_reference():
-    # the plan skips E_s for k_s = 0: what is left must be exactly E_a + Σ E_d,i·f_att,i, as the
-    # explicit-vector reference computes it
-    from test_shading import random_scene, reference_shade
-
-    rng = np.random.default_rng(21)
-    for _ in range(100):
-        points, normals, mat, lights, viewer, amb = random_scene(rng, 100)
-        mat = mat.with_(ks=0.0, fresnel=False)
-        for model in ["phong", "blinn-phong"]:
-            got = ex.shade(points, normals, mat, lights, **viewer, model=model, ambient=amb)
-            want = reference_shade(points, normals, mat, lights, **viewer, model=model, ambient=amb)
-            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-14)

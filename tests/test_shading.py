@@ -513,3 +513,16 @@ def test_the_weight_key_names_exactly_what_the_weights_depend_on():
             w = term_weights(changed, cols_p, cols_n)
             equal = all(a.shape == b.shape and np.array_equal(a, b) for a, b in zip(w, ref_w, strict=True))
             assert equal == colour_only, f"{cls.__name__}.{name}"
+
+
+def test_without_specular_the_result_is_the_ambient_plus_diffuse_reference():
+    # the plan skips E_s for k_s = 0: what is left must be exactly E_a + Σ E_d,i·f_att,i, as the
+    # explicit-vector reference computes it
+    rng = np.random.default_rng(21)
+    for _ in range(100):
+        points, normals, mat, lights, viewer, amb = random_scene(rng, 100)
+        mat = mat.with_(ks=0.0, fresnel=False)
+        for model in ["phong", "blinn-phong"]:
+            got = ex.shade(points, normals, mat, lights, **viewer, model=model, ambient=amb)
+            want = reference_shade(points, normals, mat, lights, **viewer, model=model, ambient=amb)
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-14)

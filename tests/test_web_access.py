@@ -14,7 +14,7 @@ import urllib.error
 import urllib.request
 
 import pytest
-from conftest import run_async
+from helpers.server import run_async
 
 from explorer.benchmarks.wsclient import DEFAULT_SECRET, Client, RemoteError
 from explorer.web.server.access import FOLLOWER, MAX_MESSAGE_BYTES, TEACHER, Access, changed_keys, check_token

@@ -11,8 +11,8 @@ import io
 
 import numpy as np
 import pytest
+from helpers.browser import BASE, in_middle, set_state, settle, shown_scene, state
 from PIL import Image
-from test_web_browser import BASE, in_middle, set_state, settle, shown_scene, state
 
 import explorer as ex
 from explorer.export.compose import difference, heatmap, nice_scale
@@ -186,7 +186,7 @@ def test_a_geometry_change_still_comes_as_an_image(teacher):
     assert page.locator("#cv-a").is_hidden() and page.locator("#cv-b").is_hidden()
     side = state(page, "view_full")
     frames = render_models(scene, window_size=(side, side))
-    from test_web_browser import assert_screen_shows
+    from helpers.browser import assert_screen_shows
 
     for view, model in (("a", "phong"), ("b", "blinn-phong")):
         assert_screen_shows(page, view, frames[model])

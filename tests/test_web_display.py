@@ -8,7 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from test_web_browser import assert_screen_shows, page, settle, state  # noqa: F401  (page: a fixture)
+from helpers.browser import assert_screen_shows, settle, state
 
 pytestmark = pytest.mark.browser
 
@@ -18,7 +18,7 @@ def _shown_as(frame, display: str):
     return SimpleNamespace(rgb=frame.rgb, to_uint8=lambda *_, **__: frame.to_uint8(display))
 
 
-def test_clicking_srgb_shows_the_srgb_encoded_core_frame_and_clamp_brings_the_raw_one_back(page):  # noqa: F811
+def test_clicking_srgb_shows_the_srgb_encoded_core_frame_and_clamp_brings_the_raw_one_back(page):
     from explorer.renderer.render import render_models
 
     for value, words in (("clamp", "no sRGB"), ("tonemap", "nothing clips"), ("srgb", "sRGB-encoded")):
@@ -45,7 +45,7 @@ def test_clicking_srgb_shows_the_srgb_encoded_core_frame_and_clamp_brings_the_ra
     assert np.array_equal(frame.to_uint8(), frame.to_uint8("clamp"))
 
 
-def test_exposure_and_tonemap_srgb_are_buttons_that_show_the_core_frame_and_fit_the_card(page):  # noqa: F811
+def test_exposure_and_tonemap_srgb_are_buttons_that_show_the_core_frame_and_fit_the_card(page):
     from explorer.renderer.render import render_models
 
     card = page.locator("#ctl-display").bounding_box()

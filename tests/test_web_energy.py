@@ -8,12 +8,12 @@ import re
 
 import numpy as np
 import pytest
-from test_web_browser import assert_screen_shows, on_screen, page, settle, state  # noqa: F401  (page: a fixture)
+from helpers.browser import assert_screen_shows, on_screen, settle, state
 
 pytestmark = pytest.mark.browser
 
 
-def _click(page, selector: str, on: bool) -> None:  # noqa: F811
+def _click(page, selector: str, on: bool) -> None:
     """Check or uncheck a switch with the mouse, then move away so its tooltip leaves the views."""
     box = page.locator(selector).bounding_box()
     page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
@@ -24,7 +24,7 @@ def _click(page, selector: str, on: bool) -> None:  # noqa: F811
     assert page.locator(selector).is_checked() == on
 
 
-def test_the_normalised_lobe_switch_brightens_the_highlight_and_says_so(page):  # noqa: F811
+def test_the_normalised_lobe_switch_brightens_the_highlight_and_says_so(page):
     from explorer.renderer.render import render_models
 
     switch = page.locator("#ctl-normalized")
@@ -46,7 +46,7 @@ def test_the_normalised_lobe_switch_brightens_the_highlight_and_says_so(page):  
     assert "lobe normalised" not in page.inner_text("#plan-a")
 
 
-def test_the_brdf_cos_switch_weights_the_highlight_by_cos_alpha(page):  # noqa: F811
+def test_the_brdf_cos_switch_weights_the_highlight_by_cos_alpha(page):
     from explorer.renderer.render import render_models
 
     _click(page, "#ctl-brdf_cos input", True)

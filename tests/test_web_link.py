@@ -4,12 +4,11 @@ server as http://HOST:PORT is not a secure context, so the page copies by select
 from __future__ import annotations
 
 import pytest
-from test_web_browser import page  # noqa: F401  (a fixture)
 
 pytestmark = pytest.mark.browser
 
 
-def test_copy_link_falls_back_to_select_and_copy_without_the_clipboard_api(page, explorer_server):  # noqa: F811
+def test_copy_link_falls_back_to_select_and_copy_without_the_clipboard_api(page, explorer_server):
     page.context.grant_permissions(["clipboard-read", "clipboard-write"],
                                    origin=explorer_server.url.rstrip("/"))
     page.evaluate("navigator.clipboard.writeText('')")

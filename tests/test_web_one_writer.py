@@ -11,7 +11,7 @@ from __future__ import annotations
 import asyncio
 
 import pytest
-from conftest import run_async
+from helpers.server import run_async
 
 from explorer.web.server.onewriter import MARK, PACKAGE, StateWriteError
 

@@ -15,8 +15,7 @@ import sys
 
 import numpy as np
 import pytest
-from PIL import Image
-from test_web_browser import (
+from helpers.browser import (
     ALL_PANELS,
     BASE,
     non_blank,
@@ -27,6 +26,7 @@ from test_web_browser import (
     shown_scene,
     state,
 )
+from PIL import Image
 
 import explorer as ex
 from explorer.core.limits import VIEW_SIDE_RANGE
@@ -324,7 +324,7 @@ def test_axe_finds_no_wcag_21_a_or_aa_violation(open_page, browser, explorer_ser
 # --- the warm start --------------------------------------------------------------------------------
 
 def test_the_first_visitor_does_not_wait_for_the_compiler(browser, monkeypatch, tmp_path):
-    from conftest import start_server
+    from helpers.server import start_server
 
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))      # nothing compiled yet: a fresh install
     server = start_server()

@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import start_server
-from test_web_browser import on_screen
+from helpers.browser import on_screen
+from helpers.server import start_server
 
 pytestmark = pytest.mark.browser
 

@@ -7,7 +7,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from test_web_session import Page
+from helpers.session import Page
 
 import explorer as ex
 from explorer.core.evaluate import term_colors

@@ -10,7 +10,7 @@ import time
 import urllib.request
 
 import pytest
-from conftest import run_async
+from helpers.server import run_async
 
 from explorer.benchmarks.rawsocket import TEXT, RawSocket
 from explorer.benchmarks.wsclient import Client
@@ -197,7 +197,7 @@ def test_in_sessions_mode_a_students_port_and_the_class_server_keep_their_bounds
     """Sockets that never say hello, or call before it, against one student's own port and the
     class's server: the student's explorer and the teacher's keep answering, and the seats stay
     free for students (sockets before hello take none)."""
-    from conftest import start_server
+    from helpers.server import start_server
 
     from explorer.benchmarks.hostile_transport import join_as_student
 
@@ -249,7 +249,7 @@ def test_a_full_upload_folder_sends_the_oldest_out_and_the_page_is_told(tmp_path
     import tempfile
 
     import pyvista as pv
-    from conftest import start_server
+    from helpers.server import start_server
 
     from explorer.web.session.files import MAX_UPLOAD_BYTES
 

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, Server
+from helpers.server import ROOT, Server
 from PIL import Image
 
 pytestmark = pytest.mark.slow

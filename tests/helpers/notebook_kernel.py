@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 KERNEL_NAME = "lighting-explorer-test"
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def write_kernel_spec(folder: Path) -> Path:

@@ -1,4 +1,6 @@
-"""Helpers shared by the numerical tests (imported as ``numerics``: pytest puts tests/ on the path)."""
+"""Helpers shared by the numerical tests (``from helpers.numerics import …``): :func:`strict`, an
+independent evaluation of the lecture's model (:class:`Reference`, :data:`MODEL_MEANINGS`) and a
+quadrature of the normalised lobe's directional albedo (:func:`phong_albedo`)."""
 
 from __future__ import annotations
 
@@ -183,3 +185,20 @@ def type_ambient():
     """The default ambient light: white, intensity 1 (the lecture's I_a)."""
     from explorer import AmbientLight
     return AmbientLight()
+
+
+# --- the directional albedo of the normalised lobe, by quadrature over the hemisphere ------------
+
+def phong_albedo(alpha_deg: float, h: float, brdf_cos: bool, n: int = 2400) -> float:
+    """The fraction of the light arriving at incidence α that the normalised lobe
+    N(h)·(r·v)^h (× cos α in the BRDF·cos form) sends into the hemisphere: the outgoing
+    ∫ E_s cos θ_v dω over the arriving I·cos α, against π for k_d = 1 (the explorer's units)."""
+    a = np.radians(alpha_deg)
+    theta = (np.arange(n) + 0.5) / n * np.pi / 2
+    phi = (np.arange(2 * n) + 0.5) / (2 * n) * 2 * np.pi
+    t, p = np.meshgrid(theta, phi, indexing="ij")
+    v = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1)
+    r = np.array([-np.sin(a), 0.0, np.cos(a)])                     # the mirror of l = (sin α, 0, cos α)
+    lobe = (h + 2) / 2 * np.clip(v @ r, 0.0, None) ** h * (np.cos(a) if brdf_cos else 1.0)
+    d_omega = np.sin(t) * (np.pi / 2 / n) * (2 * np.pi / (2 * n))
+    return float((lobe * np.cos(t) * d_omega).sum() / (np.pi * np.cos(a)))

@@ -1,0 +1,105 @@
+"""``explorer serve`` in a subprocess, for the tests that talk to a server (raw clients or Chromium).
+
+:class:`Server` starts ``python -m explorer serve --host 127.0.0.1 --port 0``, reads the teacher's
+URL from the first line it prints (``http://HOST:PORT/?token=…``), waits until the page is served
+and stops the server with SIGTERM (killing only that process if it does not stop).
+:func:`start_server` starts one with extra options (e.g. ``--sessions``); the shared one is the
+``explorer_server`` fixture of tests/conftest.py.  :func:`run_async` runs a coroutine on an event
+loop of its own (Playwright's sync API may own the test thread's).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import concurrent.futures
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+import urllib.request
+from collections.abc import Sequence
+from pathlib import Path
+
+#: The browser: $EXPLORER_CHROMIUM, else Debian's chromium, else Playwright's own (``playwright install
+#: chromium``, e.g. on macOS or Ubuntu, whose chromium is a snap).
+CHROMIUM = os.environ.get("EXPLORER_CHROMIUM") or (
+    "/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",
+                 "--no-first-run", "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync"]
+#: The first line ``explorer serve`` prints: the teacher's URL.
+TEACHER_URL = re.compile(r"(http://[\w.\-]+:(\d+)/)\?token=([A-Za-z0-9._~-]+)")
+ROOT = Path(__file__).resolve().parents[2]
+
+
+class Server:
+    """A running ``explorer serve`` process: its ``url`` (a follower's), ``teacher_url``, ``token``
+    and its output so far.  It runs with ``EXPLORER_ONE_WRITER=1`` (:mod:`explorer.web.server.onewriter`):
+    a test whose server logged page state written outside the bridge fails (tests/conftest.py's
+    ``one_writer``)."""
+
+    running: list[Server] = []
+
+    def __init__(self, extra: Sequence[str] = (), timeout: float = 90.0,
+                 explorer: Sequence[str] = (sys.executable, "-m", "explorer"), cwd: Path = ROOT) -> None:
+        cmd = [*explorer, "serve", "--host", "127.0.0.1", "--port", "0", *extra]
+        self.proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                     text=True, bufsize=1,
+                                     env={**os.environ, "PYTHONUNBUFFERED": "1", "EXPLORER_ONE_WRITER": "1"})
+        Server.running.append(self)
+        self.lines: list[str] = []
+        found = threading.Event()
+        self.url = self.token = self.teacher_url = self.first_line = ""
+
+        def read() -> None:
+            assert self.proc.stdout is not None
+            for line in self.proc.stdout:
+                self.lines.append(line)
+                if len(self.lines) == 1:
+                    self.first_line = line.rstrip("\n")
+                match = TEACHER_URL.fullmatch(line.strip())
+                if match and not found.is_set():
+                    self.url, self.token = match[1], match[3]
+                    self.teacher_url = f"{self.url}?token={self.token}"
+                    found.set()
+
+        threading.Thread(target=read, daemon=True).start()
+        if not found.wait(timeout):
+            self.stop()
+            raise RuntimeError("explorer serve did not print its address:\n" + "".join(self.lines))
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                with urllib.request.urlopen(self.url, timeout=5) as response:
+                    if response.status == 200:
+                        break
+            except OSError:
+                if time.monotonic() > deadline:
+                    self.stop()
+                    raise
+                time.sleep(0.2)
+
+    def stop(self) -> int | None:
+        """SIGTERM, then (only if needed) kill this process; returns its exit code."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(15)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(5)
+        return self.proc.returncode
+
+
+def run_async(coro):  # noqa: ANN001, ANN201 - a coroutine and its result
+    """Run ``coro`` on its own event loop, in a thread (Playwright's sync API may own this one's)."""
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        return pool.submit(asyncio.run, coro).result()
+
+
+def start_server(*extra: str) -> Server:
+    """Start ``explorer serve`` with extra command-line options (stop it with ``.stop()``)."""
+    return Server(extra)
