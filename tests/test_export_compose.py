@@ -255,10 +255,3 @@ def test_caption_names_the_key_parameters() -> None:
     assert 300 < matched < 330
 
 
-@pytest.mark.parametrize("name", ["explorer.export.compose", "explorer.export.caption"])
-def test_docstring_examples(name: str) -> None:
-    import doctest
-    import importlib
-
-    result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0

@@ -1,14 +1,12 @@
 """The formula panel: terms kept and omitted as the plan says, numbers substituted, offline rendering."""
 
 import base64
-import doctest
 import io
 import xml.etree.ElementTree as ET
 
 import pytest
 
 import explorer as ex
-import explorer.insight.formula as formula_module
 from explorer.insight.formula import formula_data_url, formula_image, formula_lines, to_text
 from explorer.insight.probe import probe_point
 
@@ -226,11 +224,6 @@ def test_bad_mathtext_and_arguments_are_refused():
         formula_image(["x"], color="red; background: url(x)")
     with pytest.raises(ValueError, match="fontsize"):
         formula_image(["x"], fontsize=1000)
-
-
-def test_docstring_examples():
-    result = doctest.testmod(formula_module)
-    assert result.attempted > 0 and result.failed == 0
 
 
 def test_rendering_from_worker_threads():

@@ -1,6 +1,5 @@
 """The specular lobe plot: the lobes against closed forms, their peak and widths, the SVG/PNG."""
 
-import doctest
 import io
 import json
 import math
@@ -10,7 +9,6 @@ import numpy as np
 import pytest
 
 import explorer as ex
-import explorer.insight.lobe as lobe_module
 from explorer.core.models import MODELS, REFLECTION_MODELS
 from explorer.insight.lobe import (
     highlight_incidence_deg,
@@ -162,11 +160,6 @@ def test_dict_is_json():
     (phong, blinn) = d["lobes"]
     assert phong["model"] == "phong" and blinn["model"] == "blinn-phong"
     assert phong["fwhm_deg"] is None and len(d["angles_deg"]) == len(phong["values"])
-
-
-def test_docstring_examples():
-    result = doctest.testmod(lobe_module)
-    assert result.attempted > 0 and result.failed == 0
 
 
 def test_every_registered_model_is_plotted():

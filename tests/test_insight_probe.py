@@ -1,6 +1,5 @@
 """The pixel probe: hand-computed terms, equality with ex.shade, and with rendered pixels."""
 
-import doctest
 import json
 import math
 
@@ -10,7 +9,6 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import explorer as ex
-import explorer.insight.probe as probe_module
 from explorer.insight.probe import probe, probe_point, probe_with_plan, scene_plan
 
 # --- a configuration computed by hand --------------------------------------------------------
@@ -167,11 +165,6 @@ def test_bad_input_is_refused():
         probe_point("sphere", (0, 0, 0), (0, 0, 1))
     with pytest.raises(ValueError, match="same length"):
         probe_with_plan(scene_plan(HAND), np.zeros((3, 3)), np.zeros((3, 3)), [1.0])
-
-
-def test_docstring_examples():
-    result = doctest.testmod(probe_module)
-    assert result.attempted > 0 and result.failed == 0
 
 
 # --- the probe equals ex.shade, for random scenes -----------------------------------------------

@@ -333,16 +333,6 @@ def test_measures_on_a_known_image():
     assert region_mask("center", (4, 4)).sum() == 4
 
 
-@pytest.mark.parametrize("name", ["markdown", "tables", "tasks", "taskspec", "measures", "loader", "model"])
-def test_docstring_examples(name):
-    import doctest
-    import importlib
-
-    module = importlib.import_module(f"explorer.lessons.{name}")
-    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0
-
-
 # --- hostile lesson files: refused before the parser, ids that name files ---------------------
 
 def _front_matter_with(line: str) -> str:

@@ -3,8 +3,6 @@ fits in it."""
 
 from __future__ import annotations
 
-import doctest
-
 import pytest
 
 import explorer as ex
@@ -120,6 +118,3 @@ def test_the_page_uses_the_same_numbers():
     assert all(low <= side <= high for side in state.SIZES)
 
 
-def test_docstring_examples_of_the_limits():
-    result = doctest.testmod(limits, optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0

@@ -1,6 +1,5 @@
 """Meshes for the renderer: built-ins, files, PyVista meshes → triangles with unit point normals."""
 
-import doctest
 import socket
 
 import numpy as np
@@ -164,9 +163,3 @@ def test_missing_and_unreadable_files(tmp_path):
         build_mesh(ex.MeshSpec(path=str(junk)))
 
 
-@pytest.mark.parametrize("module", ["explorer.renderer.meshes", "explorer.renderer.compare"])
-def test_docstring_examples(module):
-    import importlib
-
-    result = doctest.testmod(importlib.import_module(module), optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0

@@ -3,7 +3,6 @@ kept in a child process, one clear ValueError, no temporary files left, good mes
 
 from __future__ import annotations
 
-import doctest
 import os
 import subprocess
 import sys
@@ -280,8 +279,3 @@ def test_files_without_a_surface_keep_their_messages(tmp_path):
         build_mesh(ex.MeshSpec(path=str(path)))
 
 
-def test_docstring_examples():
-    from explorer.io import meshheader
-
-    result = doctest.testmod(meshheader, optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0

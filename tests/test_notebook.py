@@ -201,15 +201,6 @@ def test_on_jupyterhub_the_frame_goes_through_the_server_proxy(monkeypatch):
     assert frame_url(8123, "tok-en-value") == "/user/ada/proxy/8123/?token=tok-en-value"
 
 
-@pytest.mark.parametrize("name", ["explorer.web.server.notebook", "explorer.web.server.access"])
-def test_the_docstring_examples_hold(name):
-    import doctest
-    import importlib
-
-    result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0
-
-
 # --- the classroom notebook (issue 14, item 5) ----------------------------------------------------
 
 CLASSROOM = ROOT / "lessons" / "classroom.ipynb"

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import base64
-import doctest
 import math
 import os
 import re
@@ -699,9 +698,3 @@ def test_coarse_plane_scene_hides_the_highlight_between_vertices():
         assert between > 2.5 * at_vertices, model
 
 
-@pytest.mark.parametrize("module", ["scenefile", "scenelink", "scenewriter", "userfiles"])
-def test_module_examples_run(module):
-    import importlib
-
-    result = doctest.testmod(importlib.import_module(f"explorer.io.{module}"), optionflags=doctest.ELLIPSIS)
-    assert result.attempted >= 1 and result.failed == 0

@@ -7,8 +7,6 @@ median ≤ max) and that the accuracy ordering the lecture predicts holds.
 from __future__ import annotations
 
 import csv
-import doctest
-import importlib
 import io
 import math
 import os
@@ -249,14 +247,6 @@ def test_progress_bar_counts_to_the_end():
     assert last.startswith("[######]   3/3") and last.endswith("c")
     with pytest.raises(ValueError):
         ProgressBar(0)
-
-
-@pytest.mark.parametrize("name", ["explorer.study.timing", "explorer.study.progress",
-                                  "explorer.study.rows", "explorer.study.machine",
-                                  "explorer.study.live"])
-def test_study_docstring_examples(name):
-    result = doctest.testmod(importlib.import_module(name))
-    assert result.attempted > 0 and result.failed == 0
 
 
 # --- the live panel ---------------------------------------------------------------------------

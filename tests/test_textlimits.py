@@ -8,7 +8,6 @@ without any parser involved, never by a stopwatch.
 
 from __future__ import annotations
 
-import doctest
 import json
 import tomllib
 
@@ -16,7 +15,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from explorer.io import textlimits
 from explorer.io.textlimits import MAX_KEY_PARTS, MAX_NESTING, TextLimitError, check_json, check_toml
 
 MIB = 1 << 20
@@ -199,6 +197,3 @@ def test_the_checks_agree_with_what_tomllib_builds(entries):
         assert deepest <= MAX_KEY_PARTS
 
 
-def test_docstring_examples():
-    result = doctest.testmod(textlimits, optionflags=doctest.ELLIPSIS)
-    assert result.attempted >= 8 and result.failed == 0

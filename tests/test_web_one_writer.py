@@ -36,7 +36,8 @@ def rogue(app, module: str, code: str) -> None:
 
 @pytest.mark.parametrize("code", ["state.error = 'x'", "state['error'] = 'x'", "state.update({'error': 'x'})",
                                   "state.setdefault('new_key', 1)"])
-@pytest.mark.parametrize("module", ["web/session/lessons.py", "web/server/classroom.py", "web/page/layout.py"])
+@pytest.mark.parametrize("module", ["web/session/lessons.py", "web/server/classroom.py",
+                                    "web/page/layout.py"])
 def test_a_write_from_another_module_is_refused(app, module, code, caplog):
     with pytest.raises(StateWriteError, match="written outside the bridge"):
         rogue(app, module, code)

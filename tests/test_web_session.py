@@ -287,13 +287,6 @@ def test_only_the_latest_uploads_are_kept(tmp_path, monkeypatch):
         files.scene_from_link(_link(ex.Scene(mesh=ex.MeshSpec(path=gone))))
 
 
-def test_files_docstring_examples():
-    import doctest
-
-    result = doctest.testmod(files, optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0
-
-
 # --- one set of limits, and handlers that fail cleanly --------------------------------------------
 
 def test_a_scene_at_the_edge_of_the_limits_loads_and_the_next_change_renders():

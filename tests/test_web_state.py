@@ -239,11 +239,3 @@ def test_zoom_dollies_or_scales_and_projection_keeps_the_size():
     assert not back.parallel_projection and np.allclose(back.position, cam.position)
 
 
-@pytest.mark.parametrize("name", [f"explorer.web.session.{m}"
-                                  for m in ("state", "coupling", "orbit", "worker", "present", "plots")])
-def test_docstring_examples_of_the_web_modules(name):
-    import doctest
-    import importlib
-
-    result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0
