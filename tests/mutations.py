@@ -27,8 +27,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-FAST = ("tests/test_hard_cases.py", "tests/test_shading.py", "tests/test_plan.py", "tests/test_properties.py")
-PAGE = ("tests/test_web_screen.py", "tests/test_web_browser.py")
+FAST = ("tests/core/test_hard_cases.py", "tests/core/test_shading.py", "tests/core/test_plan.py",
+        "tests/core/test_properties.py")
+PAGE = ("tests/web/page/test_web_screen.py", "tests/web/page/test_web_browser.py")
 EVAL, SHADE, PLAN = "explorer/core/evaluate.py", "explorer/core/shading.py", "explorer/core/plan.py"
 CSS = "explorer/web/page/static/explorer.css"
 

@@ -23,7 +23,7 @@ by the latency of sqrt, division and libm's pow, which numpy's passes run vector
 :func:`main` times the renderer's per-pixel frame (``Renderer.render_models``, one model, a new
 camera each time so nothing is cached) and this pipeline alternately, after a warm-up that
 compiles the loops, and prints medians and their ratio (issue 15's goal: renderer ≤ 1.5×
-reference).  ``tests/test_bench_compiled.py`` checks that both give the same image.
+reference).  ``tests/study/test_bench_compiled.py`` checks that both give the same image.
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ are this format's documentation for the teacher who edits a scene file; and it s
 number per line, so the default scene becomes 65 lines without a single comment instead of the 36
 commented lines here (measured on ``Scene()``).  What is written by hand is only TOML's values
 (bool, int, float through ``repr``, basic strings with their escapes, arrays); ``tomllib`` reads them
-back and tests/test_scenefile.py checks that every scene round-trips exactly.
+back and tests/io/test_scenefile.py checks that every scene round-trips exactly.
 """
 
 from __future__ import annotations

@@ -30,7 +30,7 @@ VTK's formulas, the clipping range reset from the mesh's bounds before every dra
    near** (OpenGL's ``GL_LEQUAL``, VTK's choice), so of two triangles at exactly the same depth
    the later one in the mesh wins.
 
-Compared with VTK's ids (``tests/test_zbuffer.py``) the two agree on ≥ 99.9 % of the pixels
+Compared with VTK's ids (``tests/renderer/test_zbuffer.py``) the two agree on ≥ 99.9 % of the pixels
 and differ only on edges (a pixel whose neighbour shows another id): Mesa keeps depth in 24 bits
 and its edge functions in fixed point, this module computes both in float64.
 

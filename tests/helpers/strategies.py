@@ -4,7 +4,7 @@
 eye, zero normals, grazing light); :func:`hard_scenes` gives scenes in which every example holds
 every edge of the model on purpose and exactly (:data:`EDGES`), with :class:`HardScene` shading
 them through ``ex.shade`` (strictly: any floating-point event raises) and through the
-independent :class:`numerics.Reference`.  :data:`MANY`, :data:`SOME` and :data:`HARD` are the
+independent :class:`helpers.numerics.Reference`.  :data:`MANY`, :data:`SOME` and :data:`HARD` are the
 example counts.
 """
 

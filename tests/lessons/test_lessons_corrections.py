@@ -1,6 +1,6 @@
 """The numbers behind the corrections of lessons 7, 10, 13, 14 and 15, computed independently
 (numpy quadrature over the hemisphere, not the core's code) or measured on the explorer's renders,
-and each checked to be what the lesson now says (tests/test_lessons_numbers.py's style)."""
+and each checked to be what the lesson now says (tests/lessons/test_lessons_numbers.py's style)."""
 
 from __future__ import annotations
 

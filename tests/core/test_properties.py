@@ -67,7 +67,7 @@ def test_any_scene_gives_finite_non_negative_numbers_without_warnings(scene):
     # never below the ambient term, which every point receives
     e_a = amb.intensity * np.asarray(amb.color) * np.asarray(mat.color) * mat.ka
     assert (rgb >= e_a * (1 - 1e-15)).all()
-    # and the value of the lecture's formulas (an independent evaluation: tests/numerics.py)
+    # and the value of the lecture's formulas (an independent evaluation: tests/helpers/numerics.py)
     Reference(points, normals, mat, lights, **viewer, model=model, ambient=amb).check(rgb)
 
 

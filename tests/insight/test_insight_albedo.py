@@ -1,6 +1,6 @@
 """The directional-albedo card: ρ(α), the fraction of the light arriving at incidence α that the
 (white) material reflects, by quadrature of the core's own E — checked against an independent
-quadrature of the lecture's formulas (tests/test_lessons_corrections.py's) and Lambert's k_d, and
+quadrature of the lecture's formulas (tests/helpers/numerics.py: phong_albedo) and Lambert's k_d, and
 in a real browser: the card shows the curve and its numbers, and N(h) moves them."""
 
 from __future__ import annotations

@@ -57,8 +57,8 @@ def test_pixel_sample_reproduces_the_pixel(shading, viewer, model):
     """A pixel's sample (its points, normals and weights) shaded again by ``ex.shade`` gives the
     pixel's colour.  The expected colour comes from the same core ``shade`` the renderer uses, so
     this tests the geometry — which points, normals and weights a pixel is made of, and that the
-    probe and the image agree — not the lighting (that is tests/test_shading.py,
-    tests/test_hard_cases.py and tests/test_properties.py, against values computed apart)."""
+    probe and the image agree — not the lighting (that is tests/core/test_shading.py,
+    tests/core/test_hard_cases.py and tests/core/test_properties.py, against values computed apart)."""
     scene = sphere_scene(24, viewer=viewer, view=ex.ViewOptions(blinn_exponent="matched"))
     frame = ex.render(scene, shading=shading, model=model, window_size=(80, 80))
     rng = np.random.default_rng(3)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parents[1] / "explorer"
+PACKAGE = Path(__file__).resolve().parents[2] / "explorer"
 #: What each layer may import besides itself (explorer's own top level may import anything).
 ALLOWED = {
     "core": set(),

@@ -96,7 +96,7 @@ def test_steps_accumulate_their_changes(course):
 
 
 def test_default_folder_is_the_repositorys_lessons_folder():
-    assert default_lessons_dir() == Path(__file__).resolve().parents[1] / "lessons"
+    assert default_lessons_dir() == Path(__file__).resolve().parents[2] / "lessons"
     assert course_dirs(["/x"])[1] == Path("/x")
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).resolve().parents[1] / "explorer"
+PACKAGE = Path(__file__).resolve().parents[2] / "explorer"
 
 
 def _docstrings(node: ast.AST) -> list[str]:

@@ -31,7 +31,7 @@ SCENE = ex.Scene(mesh=ex.MeshSpec("sphere", resolution=24),
 
 
 def test_every_registered_model_has_the_tests_own_meaning():
-    # tests/numerics.py says, independently of the core, what each model computes
+    # tests/helpers/numerics.py says, independently of the core, what each model computes
     assert set(MODEL_MEANINGS) == set(MODELS) == set(REFLECTION_MODELS)
     for name, (cosine, w_alpha) in MODEL_MEANINGS.items():
         entry = reflection_model(name)

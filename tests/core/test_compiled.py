@@ -6,8 +6,8 @@ The hard-case and property tests reach it through ``ex.shade``; here it is calle
 ``Renderer._shade`` calls it — the plans of two models side by side (sharing the geometry), the
 samples in bands, the weights written into views of one larger array — and each term's weight ×
 colour is compared, term by term and light by light, with the independent evaluation of
-tests/numerics.py (:class:`numerics.Reference`: explicit vectors, r and h⃗ built, written from the
-lecture and not from the package).  The scenes are the hard scenes of tests/test_properties.py,
+tests/helpers/numerics.py (:class:`Reference`: explicit vectors, r and h⃗ built, written from the
+lecture and not from the package).  The scenes are the hard scenes of tests/helpers/strategies.py,
 every one holding every edge: n·l = 0 exactly, l = −v, d = 0, the eye at the point, zero normals,
 h from 0 to 10⁶ (here also exactly 0, 1 and 10⁴).  Then real frames: every covered pixel of the
 renderer against the same evaluation at the point and normal it was shaded from.

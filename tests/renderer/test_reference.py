@@ -3,7 +3,8 @@
 The reference shades its exact points and normals with the same core ``shade`` as the renderer,
 so every comparison here measures geometry — the mesh, rasterization, interpolation per vertex or
 per pixel, reconstruction — never the lighting formulas themselves; those are tested against
-values computed apart in tests/test_shading.py, tests/test_hard_cases.py and tests/test_properties.py.
+values computed apart in tests/core/test_shading.py, tests/core/test_hard_cases.py and
+tests/core/test_properties.py.
 """
 
 import numpy as np

@@ -3,7 +3,7 @@
 The battery (explorer/lessons/battery.py) is tried here the way a student's state is checked —
 ``TaskChecker(step).evaluate(apply_changes(step.scene, move))`` — on every task of the course:
 no move completes a task unless the task allows it with a reason.  ``explorer lessons check``
-runs the same (tests/test_lessons_render.py runs the command).
+runs the same (tests/lessons/test_lessons_render.py runs the command).
 """
 
 from __future__ import annotations
