@@ -5,7 +5,8 @@
 with other options with :func:`helpers.server.start_server`); ``browser`` is one Chromium for
 the session; ``page`` opens the shared server's teacher page on :data:`helpers.browser.BASE`'s
 scene, with the page state back to its defaults, and waits until the views show it.  Every test
-fails if a server it talked to wrote page state outside the bridge (``one_writer``).
+fails if a server it talked to wrote page state outside the bridge (``one_writer``), and every
+test that takes Chromium is marked ``browser``.
 """
 
 from __future__ import annotations
@@ -21,6 +22,14 @@ from explorer.io.scenelink import scene_to_url_param
 
 #: For tests/mutations.py: a failing example is enough there, and shrinking one can take minutes.
 settings.register_profile("mutation", phases=[Phase.explicit, Phase.reuse, Phase.generate], deadline=None)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """A test that takes Chromium (the ``browser`` fixture, directly or through ``page``) is a
+    ``browser`` test, whether or not its file says so: ``-m "not browser"`` leaves out all of them."""
+    for item in items:
+        if "browser" in getattr(item, "fixturenames", ()) and item.get_closest_marker("browser") is None:
+            item.add_marker(pytest.mark.browser)
 
 
 @pytest.fixture(autouse=True)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from helpers.numerics import Reference, strict
 from helpers.strategies import HARD, hard_scenes
 from hypothesis import given, settings
@@ -27,6 +28,8 @@ import explorer as ex
 from explorer.core.evaluate import compose, term_colors, term_weights
 from explorer.core.models import MODELS
 from explorer.renderer.render import render_models
+
+pytestmark = pytest.mark.slow          # hypothesis on the hard scenes, every pixel of real frames
 
 #: the exponents the issue names, besides hard_scenes' own (0 to 10⁶)
 EXPONENTS = st.sampled_from([0.0, 1.0, 1e4])

@@ -29,6 +29,7 @@ import math
 from dataclasses import replace
 
 import numpy as np
+import pytest
 from helpers.numerics import MODEL_MEANINGS, Reference, strict
 from helpers.strategies import (
     HARD,
@@ -53,6 +54,9 @@ from hypothesis.extra import numpy as hnp
 import explorer as ex
 from explorer.core.integrated import shade_columns
 from explorer.core.models import MODELS  # every registered reflection model
+
+pytestmark = pytest.mark.slow          # hypothesis properties with many examples
+
 
 # --- finite, non-negative, quiet, and the lecture's values ------------------------------------
 

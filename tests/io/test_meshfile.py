@@ -150,6 +150,7 @@ def test_vtk_xml_piece_counts_are_checked(tmp_path, no_child):
 
 # --- the child's limits -------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_the_memory_limit_stops_the_child(tmp_path, private_tmp):
     # 700 MiB holds the child's imports (numba, PyVista: ~0.55 GiB of address space) and a small
     # mesh, not 3M points (the cap) whose surface has 4M triangles (~0.8 GB more to build)
@@ -165,6 +166,7 @@ def test_the_memory_limit_stops_the_child(tmp_path, private_tmp):
     assert os.listdir(private_tmp) == []
 
 
+@pytest.mark.slow
 def test_a_limit_below_what_the_readers_need_is_said_as_memory(tmp_path, private_tmp):
     """Below the imports' own need the loader fails to map a library or a lazy import gets
     ENOMEM: that is the memory limit too, not an unreadable file."""

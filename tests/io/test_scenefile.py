@@ -83,6 +83,7 @@ def scenes(meshes=builtin_meshes | file_meshes):
 
 # ----------------------------------------------------------------------------------- round trips
 
+@pytest.mark.slow
 @settings(max_examples=400, deadline=None)
 @given(scenes())
 def test_text_round_trip_is_exact(scene):

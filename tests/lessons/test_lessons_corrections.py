@@ -53,6 +53,7 @@ def test_h_plus_8_over_8_always_overestimates_blinns_normalisation():
     assert "within a few per cent" not in text
 
 
+@pytest.mark.slow
 def test_the_lectures_normalised_lobe_reflects_more_than_k_s_at_grazing_light():
     lecture = {a: phong_albedo(a, 10.0, False) for a in (0, 45, 75, 85, 89)}
     assert lecture[0] == pytest.approx(1.0, abs=1e-3) and lecture[45] == pytest.approx(1.0, abs=2e-3)

@@ -105,6 +105,7 @@ def open_frame(browser, html: str, host: str = "127.0.0.1"):
     return context, page, frame
 
 
+@pytest.mark.slow
 def test_show_in_a_kernel_paints_both_views_and_follows_the_kernel(kernel, browser, tmp_path):
     outputs = kernel.run("import explorer as ex\n"
                          "v = ex.show(ex.load_scene('explorer/scenes/sphere.toml'), height=720)")
@@ -207,6 +208,7 @@ CLASSROOM = ROOT / "lessons" / "classroom.ipynb"
 ROW = re.compile(r"\| per (face|vertex|pixel) \([^)]*\) \| ([\d.]+) \| (\d+) \| ([\d.]+) \|")
 
 
+@pytest.mark.slow
 def test_the_classroom_notebook_runs_in_a_kernel(tmp_path):
     import nbformat
 

@@ -25,7 +25,7 @@ import pytest
 from helpers.browser import on_screen
 from helpers.server import start_server
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.slow]       # servers of their own, a process per student
 
 IDLE = 30             # --idle-timeout: long enough for a loaded machine; a closed page ends in 15 s
 READY = """() => { const s = window.trame && window.trame.state;

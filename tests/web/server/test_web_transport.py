@@ -17,6 +17,8 @@ from explorer.benchmarks.wsclient import Client
 from explorer.web.server.admission import HELLO_TIMEOUT, PENDING_PER_ADDRESS
 from explorer.web.server.httpguard import HALF_OPEN_PER_ADDRESS, HEADER_TIMEOUT
 
+pytestmark = pytest.mark.slow          # each case runs a few seconds against a server
+
 HOST = "127.0.0.1"
 
 

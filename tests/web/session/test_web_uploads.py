@@ -34,6 +34,7 @@ def upload(name: str, content: bytes) -> tuple[str, list[str]]:
     return path, evicted
 
 
+@pytest.mark.slow
 def test_the_oldest_uploads_go_when_an_explorer_passes_its_quota(uploads, monkeypatch):
     content = mesh_bytes(uploads, 2)
     monkeypatch.setattr(files, "MAX_UPLOAD_BYTES", int(2.5 * len(content)))
@@ -58,6 +59,7 @@ def test_a_bad_upload_evicts_nothing(uploads, monkeypatch):
     assert os.listdir(files.upload_dir()) == [os.path.basename(good)]
 
 
+@pytest.mark.slow
 def test_a_class_keeps_its_uploads_within_its_quota_across_students(uploads, monkeypatch):
     content = mesh_bytes(uploads, 2)
     shared = uploads / "class-uploads"
