@@ -331,6 +331,7 @@ def test_every_column_of_the_accuracy_table_is_inside_its_card(page):
     assert outside == [], f"cut off by the card: {outside}"
 
 
+@pytest.mark.slow
 def test_stopping_a_measurement_ends_it_and_a_new_one_can_start(page, explorer_server):
     """"stop" ends the measurement: the progress bar and the stop button go, the card says
     "stopped", the table the page showed before stays as it was (a stopped run publishes no
@@ -419,6 +420,7 @@ def test_the_share_link_opens_the_same_scene(page, browser, explorer_server):
         other.close()
 
 
+@pytest.mark.slow
 def test_copy_link_copies_the_link_that_opens_the_same_scene(page, browser, explorer_server):
     """The copy button puts the share link on the clipboard; that link, opened in the teacher's
     other browser, shows the same scene on the screen."""

@@ -159,6 +159,7 @@ def test_a_hidpi_screen_gets_its_device_pixels_up_to_the_limit(open_page):
     assert all(b["natural"] == 1024 for b in boxes)
 
 
+@pytest.mark.slow
 def test_the_views_follow_the_window_and_the_layout(open_page):
     page = open_page(1366, 768)
     small = state(page, "view_full")
@@ -220,6 +221,7 @@ SLIDERS_JS = """() => Array.from(document.querySelectorAll('.control[data-desc]'
   .filter(Boolean)"""
 
 
+@pytest.mark.slow
 def test_every_slider_is_named_by_its_symbol_and_one_arrow_key_changes_its_view(open_page):
     scene = BASE.with_(material=ex.Material(color=(0.8, 0.4, 0.2), ka=0.2, kd=0.6, ks=0.3, shininess=50.0))
     page = open_page(1366, 768, scene)
@@ -323,6 +325,7 @@ def test_axe_finds_no_wcag_21_a_or_aa_violation(open_page, browser, explorer_ser
 
 # --- the warm start --------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_the_first_visitor_does_not_wait_for_the_compiler(browser, monkeypatch, tmp_path):
     from helpers.server import start_server
 
@@ -348,6 +351,7 @@ def test_the_first_visitor_does_not_wait_for_the_compiler(browser, monkeypatch, 
 
 # --- the screenshots script ------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_the_screenshots_script_saves_every_state(tmp_path):
     from explorer.benchmarks.screens import SHOTS
 
