@@ -169,3 +169,27 @@ def non_blank(page, selector: str, least: tuple[float, float] = (100, 40)) -> np
     shot = np.asarray(Image.open(io.BytesIO(locator.screenshot())).convert("L")).astype(float)
     assert shot.std() > 10, f"{selector} shows (almost) one colour"
     return shot
+
+
+# --- the page in a frame of its own (the notebook's iframe) ---------------------------------------
+
+#: Every view shows a complete image that is the page's latest frame (the views' own class).
+PAINTED = """() => { const s = window.trame && window.trame.state;
+  const imgs = Array.from(document.querySelectorAll('img.view-img'));
+  return !!s && document.documentElement.dataset.role === 'teacher' && imgs.length >= 2
+    && !s.get('busy') && !s.get('refining') && s.get('shown_param') === s.get('share_param')
+    && imgs.every(i => i.complete && i.naturalWidth > 0 && i.getBoundingClientRect().width > 50); }"""
+
+
+def views(frame) -> list[np.ndarray]:
+    """Each view as it is on the screen (an element screenshot), checked to be a real picture."""
+    shots = []
+    for i in range(frame.locator("img.view-img").count()):
+        view = frame.locator("img.view-img").nth(i)
+        box = view.bounding_box()
+        assert view.is_visible() and box["width"] > 50 and box["height"] > 50, box
+        shot = np.asarray(Image.open(io.BytesIO(view.screenshot())).convert("RGB")).astype(float)
+        lit = shot.sum(axis=2) > 30
+        assert shot.std() > 10 and 0.02 < lit.mean() < 0.98, "a view is blank or one colour"
+        shots.append(shot)
+    return shots

@@ -11,7 +11,6 @@ must read what the page changed; ``v.close()`` must stop the server.
 from __future__ import annotations
 
 import http.server
-import io
 import re
 import socket
 import threading
@@ -19,21 +18,14 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from helpers.browser import PAINTED, views
 from helpers.notebook_kernel import ROOT, Kernel, html_outputs, notebook_client
-from PIL import Image
 
 from explorer.web.server.notebook import HEIGHT_RANGE, frame_url, show
 
 pytestmark = pytest.mark.browser
 
 SRC = re.compile(r'<iframe id="[\w-]+" src="(http://127\.0\.0\.1:(\d+)/\?token=[\w.~-]+)"')
-
-#: Every view shows a complete image that is the page's latest frame (the views' own class).
-PAINTED = """() => { const s = window.trame && window.trame.state;
-  const imgs = Array.from(document.querySelectorAll('img.view-img'));
-  return !!s && document.documentElement.dataset.role === 'teacher' && imgs.length >= 2
-    && !s.get('busy') && !s.get('refining') && s.get('shown_param') === s.get('share_param')
-    && imgs.every(i => i.complete && i.naturalWidth > 0 && i.getBoundingClientRect().width > 50); }"""
 
 
 class HostPage:
@@ -67,20 +59,6 @@ def kernel(tmp_path_factory) -> Iterator[Kernel]:
     k = Kernel(tmp_path_factory.mktemp("kernelspec"))
     yield k
     k.close()
-
-
-def views(frame) -> list[np.ndarray]:
-    """Each view as it is on the screen (an element screenshot), checked to be a real picture."""
-    shots = []
-    for i in range(frame.locator("img.view-img").count()):
-        view = frame.locator("img.view-img").nth(i)
-        box = view.bounding_box()
-        assert view.is_visible() and box["width"] > 50 and box["height"] > 50, box
-        shot = np.asarray(Image.open(io.BytesIO(view.screenshot())).convert("RGB")).astype(float)
-        lit = shot.sum(axis=2) > 30
-        assert shot.std() > 10 and 0.02 < lit.mean() < 0.98, "a view is blank or one colour"
-        shots.append(shot)
-    return shots
 
 
 def change_on_the_page(frame, **values) -> None:
