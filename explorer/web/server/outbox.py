@@ -23,7 +23,9 @@ reason wslink took the lock), and
 ...     box = Outbox(None, None, max_bytes=10_000)
 ...     box.put("publish:trame.state.topic:0", {"ks": 0.1, "img": "a"})
 ...     box.put("publish:trame.state.topic:0", {"ks": 0.2})     # merged into the unsent one
-...     return [entry.content for entry in box.queue]
+...     queued = [entry.content for entry in box.queue]
+...     box.close()                 # the writer stops before it would send to no socket
+...     return queued
 >>> from concurrent.futures import ThreadPoolExecutor
 >>> with ThreadPoolExecutor(1) as pool:     # a loop of its own, whatever loop this thread runs
 ...     pool.submit(asyncio.run, demo()).result()
