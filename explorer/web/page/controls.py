@@ -138,6 +138,12 @@ def colour(key: str, label: str, tooltip: str) -> None:
         tip(tooltip)
 
 
+def switch_for(key: str) -> None:
+    """The on/off switch of control ``key`` as the control table has it (symbol, tooltip)."""
+    c = CONTROLS[key]
+    switch(key, c.symbol, c.tooltip)
+
+
 def colour_for(key: str) -> None:
     """The colour picker of control ``key`` as the control table has it (symbol, tooltip)."""
     c = CONTROLS[key]

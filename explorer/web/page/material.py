@@ -8,7 +8,7 @@ from trame.widgets import html
 from trame.widgets import vuetify3 as v3
 
 from ..session.controls import CONTROLS
-from .controls import colour_for, describe, note, slider_for, switch, tip, toggle
+from .controls import colour_for, describe, note, slider_for, switch_for, tip, toggle
 
 #: Marks on the log slider of h (position log10 h → label); the lecture's range is 5 … 500.
 #: One key step of the h slider in log10 h: h changes by 2.3 % (0.001 left most steps invisible).
@@ -23,15 +23,8 @@ def material_card() -> None:
         slider_for(key)
     colour_for("spec_color")
     exponent_control()
-    switch("fresnel", "Fresnel W(α)",
-           "W(α) — Phong's original weight instead of the constant C_s·k_s: reflection grows at "
-           "grazing angles (Schlick: W = k_s + (1 − k_s)(1 − cos α)^5)")
-    switch("normalized", "normalised lobe N(h)",
-           "N(h) — the lobe times its normalisation, (h+2)/2 for Phong, ≈ (h+8)/8 for Blinn-Phong: the "
-           "highlight then reflects k_s of the light whatever h, so a sharper highlight is brighter")
-    switch("brdf_cos", "BRDF·cos form",
-           "E_s × cos α like E_d (no step at the terminator); with W(α) also E_d × (1 − W(α)): light "
-           "reflected at the surface is not scattered below it")
+    for key in ("fresnel", "normalized", "brdf_cos"):
+        switch_for(key)
     consistency_lock()
 
 

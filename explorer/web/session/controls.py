@@ -87,8 +87,16 @@ _SCENE = [
             "500 (larger h, smaller highlight)", (0.0, MAX_SHININESS)),
     Control("spec_color", "C_s (highlight colour)", "C_s",
             "C_s — highlight colour, RGB (white: the highlight takes the light's colour)"),
-    Control("fresnel", "Fresnel W(α)"), Control("normalized", "normalised lobe N(h)"),
-    Control("brdf_cos", "BRDF·cos form"), Control("display", "display"),
+    Control("fresnel", "Fresnel W(α)", "Fresnel W(α)",
+            "W(α) — Phong's original weight instead of the constant C_s·k_s: reflection grows at "
+            "grazing angles (Schlick: W = k_s + (1 − k_s)(1 − cos α)^5)"),
+    Control("normalized", "normalised lobe N(h)", "normalised lobe N(h)",
+            "N(h) — the lobe times its normalisation, (h+2)/2 for Phong, ≈ (h+8)/8 for Blinn-Phong: the "
+            "highlight then reflects k_s of the light whatever h, so a sharper highlight is brighter"),
+    Control("brdf_cos", "BRDF·cos form", "BRDF·cos form",
+            "E_s × cos α like E_d (no step at the terminator); with W(α) also E_d × (1 − W(α)): light "
+            "reflected at the surface is not scattered below it"),
+    Control("display", "display"),
     Control("blinn_exponent", "Blinn exponent"), Control("viewer", "viewer"),
     Control("ambient_color", "ambient colour", "ambient colour",
             "colour of the ambient light (omnidirectional, constant)"),

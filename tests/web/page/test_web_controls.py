@@ -77,3 +77,21 @@ def test_a_new_servers_first_page_has_the_attenuation_plot(browser):
         assert plot.bounding_box()["height"] > 50
     finally:
         server.stop()
+
+
+def test_every_control_of_the_table_on_the_page_says_the_tables_words(page):
+    """Each control the table gives a tooltip has its element, with the table's tooltip as its
+    description and its symbol as its label (light 1 of the four slots; h has its own log slider)."""
+    keys = [k for k, c in CONTROLS.items() if c.tooltip and not k[1:2].isdigit() or k.startswith("l0_")]
+    checked = 0
+    for key in keys:
+        c = CONTROLS[key]
+        if not c.tooltip:
+            continue
+        control = page.locator(f"#ctl-{key}")
+        assert control.count() == 1, key
+        assert control.get_attribute("data-tip").startswith(c.tooltip), key
+        if key != "h":
+            assert c.symbol in control.inner_text(), key
+        checked += 1
+    assert checked >= 18
