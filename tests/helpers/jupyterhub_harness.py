@@ -207,7 +207,7 @@ class HubKernel:
     def run(self, code: str, timeout: float = 120.0) -> list[dict[str, Any]]:
         """Execute ``code`` as a cell; its outputs (``output_type`` and content, as in a notebook).
         A failing cell raises ``RuntimeError`` with the kernel's traceback."""
-        from conftest import run_async
+        from helpers.server import run_async
 
         return run_async(self._execute(code, timeout))
 
