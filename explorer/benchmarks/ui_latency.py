@@ -1,31 +1,34 @@
-"""Latency of the web explorer as a user feels it: slider change → both views repainted in Chromium.
+"""Latency of the web explorer as a person sees it: an input event → both views painted, in Chromium.
 
-    python -m explorer.benchmarks.ui_latency [--repeat N] [--size 512] [--drags N]
+    python -m explorer.benchmarks.ui_latency [--repeat N] [--size 512] [--drags N] [--quick]
     python -m explorer.benchmarks.ui_latency --size 1024     # large views: 512² while moving, then refined
 
 Starts ``explorer serve --port 0`` (a subprocess), opens the page in headless Chromium (Debian's
-``/usr/bin/chromium`` through Playwright) on this machine, and measures, in the page's own clock:
+``/usr/bin/chromium`` through Playwright) and drives it with real input: Playwright's keyboard and
+mouse, which Chromium takes through its input pipeline as it takes a person's (no event made up
+inside the page).  A probe installed before the page's own scripts (``ui_latency.js``) stamps each
+change at the input event's ``timeStamp`` and watches the views themselves: the ``<canvas>`` the
+page composes a colour into (its 2D context's drawing calls) and, while that is hidden, the
+``<img>`` (a new ``src``, decoded).  A change ends at the second animation frame after *both* views
+show pixels made after the input — by then the frame holding them has been shown.  Afterwards the
+probe reads each view's pixels and checks that both changed.
 
-- **slider**: a key press on a slider (the slider's own keyboard handling, ArrowRight /
-  ArrowLeft in turn) until *both* views are repainted — composed in the page from the weights
-  it holds (:mod:`explorer.web.session.tint`), or both ``<img>`` showing a new image, decoded — and
-  painted (the next animation frame).  Per-pixel shading, both 512² views, a ~8k-triangle
-  sphere, one light.  In turn: the k_s slider (a colour: composed in the page), h typed as 30
-  or 60 (the lighting is evaluated again), the first light's azimuth slider (a light moves) and
-  one step of a camera drag (a single pointer move on a view).
-- **drag**: a 1-second drag on a view at 60 Hz (pointer events every 16.7 ms, orbiting), from the
-  release until the views show the camera of the last pointer event (decoded and painted), and
-  how many frames the page showed during it.
+Each round, on a per-pixel Phong | Blinn-Phong pair of a ~8k-triangle sphere, one light:
+
+- **h typed**: one key in the h field (Backspace on "30", or "0" after "3"): the lighting again;
+- **light azimuth**: an arrow key on the first light's azimuth slider: a light moves;
+- **camera drag step**: one pointer move (12 px) of a drag on the first view;
+- **k_s slider**: ArrowRight / ArrowLeft on the focused slider — a colour, composed in the page
+  from the weights it holds (:mod:`explorer.web.session.tint`),
+
+each half a second after the views settled from the step before (a user moving to another
+control).  Then **drags**: 1 second at 60 Hz (a pointer move every 16.7 ms), from the release
+until both views show the camera of the last move, and how many frames the first view showed.
 
 The views are rendered at the size the page shows them (``explorer.web.session.fit``): the window is made
-large enough and the "largest view size" menu set to ``--size``.  Above 512² a change is first
-shown at 512² (scaled) and refined to the full size once changes pause; the "→ full size" lines
-time that refined frame.
-
-Goals: a colour slider median ≤ 50 ms and p95 ≤ 80 ms; an h step, a light step and a camera
-step median ≤ 80 ms; a 60 Hz drag shows ≥ 20 frames per second.  Prints medians, p95, min/max
-and the machine.  Never run as a test (timings on a shared machine are noisy); the test suite
-checks behaviour, this script measures speed.
+large enough and the "largest view size" menu set to ``--size``.  Above 512² a geometry change is
+first shown at 512² (scaled) and rendered again at full size once changes pause: "first paint" and
+"full size" are timed separately.  Never run as a test (timings on a shared machine are noisy).
 """
 
 from __future__ import annotations
@@ -33,12 +36,15 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import shlex
 import signal
 import subprocess
 import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -48,100 +54,30 @@ CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",
                  "--no-first-run", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync"]
-GOAL = ("colour slider: median <= 50 ms, p95 <= 80 ms; h, light and camera steps: median <= 80 ms; "
-        "60 Hz drag: >= 20 frames/s")
-
-# both images decoded; img.decode() rejects when a newer src replaces the one being decoded (a
-# newer frame arrived meanwhile, as when frames come quickly): then wait for that one instead
-DECODED_JS = """const decoded = async (a, b) => {
-    for (let tries = 0; ; tries++) {
-      try { await Promise.all([a.decode(), b.decode()]); return; }
-      catch (e) { if (tries > 100) throw e; }
-    }
-  };"""
-
-# one change → [ms until both views are repainted, ms until full size, composed in the page?]:
-# [control id, key] is a key press on that slider; [null, null, name, value] sets the page state
-# ``name`` (as typing a value); [null, "drag"] is one pointer move of a camera drag on a view
-SLIDER_JS = """async ([control, key, name, value]) => {
-  """ + DECODED_JS + """
-  const a = document.querySelector('#img-a'), b = document.querySelector('#img-b');
-  const thumb = control && document.querySelector('#' + control + ' [role=slider]');
-  const old = [a.getAttribute('src'), b.getAttribute('src')];
-  const changed = () => a.getAttribute('src') !== old[0] && b.getAttribute('src') !== old[1];
-  let composed = false;
-  const done = new Promise(resolve => {
-    const obs = new MutationObserver(() => { if (changed()) { obs.disconnect(); resolve(); } });
-    obs.observe(a, {attributes: true}); obs.observe(b, {attributes: true});
-    document.addEventListener('explorer-composed', () => { composed = true; obs.disconnect(); resolve(); },
-                              {once: true});
-  });
-  const box = a.getBoundingClientRect();
-  const at = (dx) => ({clientX: box.left + box.width / 2 + dx, clientY: box.top + box.height / 2,
-                       pointerId: 1, bubbles: true, isPrimary: true, button: 0, buttons: 1});
-  if (key === 'drag') a.dispatchEvent(new PointerEvent('pointerdown', at(0)));
-  const t0 = performance.now();
-  if (thumb) {
-    thumb.dispatchEvent(new KeyboardEvent('keydown', {key, code: key, bubbles: true, cancelable: true}));
-  } else if (key === 'drag') {
-    a.dispatchEvent(new PointerEvent('pointermove', at(value)));
-  } else {
-    window.trame.state.set(name, value);
-  }
-  await done;
-  if (key === 'drag') a.dispatchEvent(new PointerEvent('pointerup', at(value)));
-  if (!composed) await decoded(a, b);
-  await new Promise(r => requestAnimationFrame(() => r()));
-  const first = performance.now() - t0;
-  if (composed) return [first, first, true];
-  const full = window.trame.state.get('view_full');
-  while (a.naturalWidth !== full || b.naturalWidth !== full || window.trame.state.get('refining')) {
-    await new Promise(r => setTimeout(r, 2));
-  }
-  await decoded(a, b);
-  await new Promise(r => requestAnimationFrame(() => r()));
-  return [first, performance.now() - t0, false];
-}"""
-
-# a 60 Hz drag of `moves` pointer events; → ms from release until the last camera is painted
-DRAG_JS = """async (moves) => {
-  """ + DECODED_JS + """
-  const a = document.querySelector('#img-a'), b = document.querySelector('#img-b');
-  const s = window.trame.state, box = a.getBoundingClientRect();
-  const at = (i) => ({clientX: box.left + box.width / 2 + 3 * i, clientY: box.top + box.height / 2 + i,
-                      pointerId: 1, bubbles: true, isPrimary: true, button: 0, buttons: 1});
-  a.dispatchEvent(new PointerEvent('pointerdown', at(0)));
-  for (let i = 1; i <= moves; i++) {
-    await new Promise(r => setTimeout(r, 1000 / 60));
-    a.dispatchEvent(new PointerEvent('pointermove', at(i)));
-  }
-  a.dispatchEvent(new PointerEvent('pointerup', at(moves)));
-  const released = performance.now();
-  // the camera of the last pointer event: ask until the answer no longer changes (page events
-  // sent just before may reach the server after the question); time the first paint of it
-  let target = await window.trame.trigger('scene_link');
-  for (let k = 1; ; k++) {
-    if (s.get('shown_param') === target && a.getAttribute('src') === s.get('img_a')
-        && b.getAttribute('src') === s.get('img_b')) {
-      await decoded(a, b);
-      await new Promise(r => requestAnimationFrame(() => r()));
-      const painted = performance.now();
-      const again = await window.trame.trigger('scene_link');
-      if (again === target) return painted - released;
-      target = again;
-    } else {
-      await new Promise(r => setTimeout(r, 2));
-      if (k % 20 === 0) target = await window.trame.trigger('scene_link');
-    }
-  }
-}"""
-
-#: ms between a geometry change settling and the next colour change (moving to another slider).
+#: Issue 28's goals (medians on this machine; p95 for the colour step).
+GOAL = ("colour step: median <= 33 ms, p95 <= 50 ms, every step composed; h, light and camera steps: "
+        "first paint <= 50 ms at 512², <= 80 ms at 1024², full size <= 150 ms at 1024²; 60 Hz drag: "
+        ">= 20 frames/s")
+#: The probe the page gets before its own scripts.
+PROBE = Path(__file__).with_name("ui_latency.js")
+#: ms a measurement waits for both views at full size before it counts the step as not shown.
+TIMEOUT_MS = 10_000
+#: ms between the views settling and the next step (a user moving to another control): the
+#: server's work after a frame (the page's weights, the insight cards 0.3 s later) is done.
 PICK_UP = 500
+#: What is measured, and how the table names it.
+LABELS = {"k_s": "k_s slider (colour)", "h": "h typed (lighting again)", "light": "light azimuth key",
+          "camera": "camera drag step", "drag": "60 Hz drag: release → last camera"}
 
 SETTLED_JS = """() => { const s = window.trame && window.trame.state;
-  return s && s.get('shown_seq') > 0 && s.get('shown_seq') === s.get('scene_seq') && !s.get('busy')
+  return s && s.get('shown_param') && s.get('shown_param') === s.get('share_param') && !s.get('busy')
          && !s.get('refining'); }"""
+#: The page has measured its views and the server renders at that size.
+LAID_OUT_JS = """() => { const d = document.documentElement.dataset, s = window.trame && window.trame.state;
+  return s && d.viewFit && !d.layoutPending && s.get('view_fit_shown') === d.viewFit; }"""
+MEASURE_JS = "(args) => window.explorerLatency.measure(...args)"
+#: The server's scene now, as a link parameter (what the views show once they settle).
+SCENE_JS = "() => window.trame.trigger('scene_link')"
 
 
 def start_server(extra: Sequence[str] = ()) -> tuple[subprocess.Popen[str], str]:
@@ -176,137 +112,210 @@ def stop_server(proc: subprocess.Popen[str]) -> None:
             proc.kill()
 
 
-def summary(name: str, ms: Sequence[float]) -> str:
-    a = np.asarray(ms)
-    return (f"{name:<34} median {np.median(a):6.1f} ms   p95 {np.percentile(a, 95):6.1f} ms   "
-            f"min {a.min():6.1f}   max {a.max():6.1f}   (n = {a.size})")
+def summary(name: str, ms: Sequence[float | None]) -> str:
+    """One table line: median, p95, min, max and n of the times seen (and how many were not)."""
+    seen = np.asarray([m for m in ms if m is not None], dtype=float)
+    lost = len(ms) - seen.size
+    missing = f", {lost} not shown within {TIMEOUT_MS / 1000:g} s" if lost else ""
+    if seen.size == 0:
+        return f"{name:<44} no measurement{missing}"
+    return (f"{name:<44} median {np.median(seen):6.1f} ms   p95 {np.percentile(seen, 95):6.1f} ms   "
+            f"min {seen.min():6.1f}   max {seen.max():6.1f}   (n = {seen.size}{missing})")
 
 
-def machine_line(browser_version: str) -> str:
+def machine_line(browser_version: str, load_before: str) -> str:
+    """The machine, its load average now (after the run) and ``load_before``, the browser, trame."""
     from importlib import metadata
 
     from .shade import machine
 
-    return f"{machine()}, Chromium {browser_version}, trame {metadata.version('trame')}"
+    return (f"{machine()} (before the run {load_before}), Chromium {browser_version}, "
+            f"trame {metadata.version('trame')}")
 
 
-#: What is measured, and how the table names it.
-LABELS = {"slider": "k_s slider → both views painted", "slider images": "k_s slider, as images (A/B)",
-          "h slider": "h typed → both views painted", "light": "light azimuth key → painted",
-          "camera": "camera drag step → painted"}
-#: The page's A/B switch (static/tint.js): hold no weights, so that colours come as images.
-COMPOSE_JS = "on => { window.explorerTint.enabled = on; window.trame.trigger('weights_missing'); }"
+def load_average() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
 
 
-def run(repeat: int, size: int, drags: int, warmup: int = 5) -> dict[str, list[float]]:
-    """Measure; returns {"slider": [ms…] (k_s), "slider images", "h slider", "light", "camera",
-    "drag": [ms…], …} and prints the table."""
-    from playwright.sync_api import sync_playwright
+Page = Any      # playwright.sync_api.Page (imported only when the benchmark runs)
 
+
+def measure(page: Page, act: Callable[[], None], event: str, full: int) -> dict[str, Any]:
+    """Arm the probe, ``act`` (real input), and time it from the first ``event`` input to both views
+    painted with the scene it made: {"first", "full" (ms or None), "sources", "widths" (what each
+    view showed first), "changed" (both views' pixels differ from before)}."""
+    before = page.evaluate("window.explorerLatency.look()")
+    page.evaluate("window.explorerLatency.arm()")
+    act()
+    result = page.evaluate(MEASURE_JS, [event, full, TIMEOUT_MS, None, False])   # anything new
+    if result["first"] is not None:        # the times of the scene the input made (the server's now)
+        scene = page.evaluate(SCENE_JS)
+        result = page.evaluate(MEASURE_JS, [event, full, TIMEOUT_MS, scene, False])
+    after = page.evaluate("window.explorerLatency.look()")
+    result["changed"] = all(a != b for a, b in zip(before, after, strict=True))
+    return result
+
+
+def settle(page: Page, pause: int = 60) -> None:
+    """Wait until the views show the current scene at full size, then ``pause`` ms more."""
+    page.wait_for_function(SETTLED_JS, timeout=60_000)
+    page.wait_for_timeout(pause)
+
+
+def key_step(page: Page, control: str, key: str, full: int) -> dict[str, Any]:
+    """A key press on the focused thumb of slider ``control`` (the slider's own key handling)."""
+    page.focus(f"#{control} [role=slider]")
+    return measure(page, lambda: page.keyboard.press(key), "keydown", full)
+
+
+def h_step(page: Page, i: int, full: int) -> dict[str, Any]:
+    """One key typed at the end of the h field: Backspace (30 → 3) or "0" (3 → 30)."""
+    page.focus("#ctl-h .h-field input")
+    page.keyboard.press("End")
+    return measure(page, lambda: page.keyboard.press("Backspace" if i % 2 == 0 else "0"), "keydown", full)
+
+
+def camera_step(page: Page, i: int, full: int) -> dict[str, Any]:
+    """One pointer move of 12 px (left or right in turn) of a drag on the first view."""
+    box = page.locator("#img-a").bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    result = measure(page, lambda: page.mouse.move(x + (12 if i % 2 == 0 else -12), y), "pointermove", full)
+    page.mouse.up()
+    return result
+
+
+def round_of_steps(page: Page, i: int, full: int) -> dict[str, dict[str, Any]]:
+    """One round: h typed, a light key, a camera step, k_s; each after the pick-up pause."""
+    arrow = "ArrowRight" if i % 2 == 0 else "ArrowLeft"
+    steps: dict[str, Callable[[], dict[str, Any]]] = {
+        "h": lambda: h_step(page, i, full),
+        "light": lambda: key_step(page, "ctl-l0_azimuth", arrow, full),
+        "camera": lambda: camera_step(page, i, full),
+        "k_s": lambda: key_step(page, "ctl-ks", arrow, full)}
+    out = {}
+    for name, step in steps.items():
+        settle(page, PICK_UP)
+        out[name] = step()
+    return out
+
+
+def drag(page: Page, d: int, full: int, moves: int = 60) -> dict[str, Any]:
+    """A drag of ``moves`` pointer moves at 60 Hz on the first view (right and down, or back);
+    from the release to both views painted with the camera of the last move."""
+    box = page.locator("#img-a").bounding_box()
+    x, y, sign = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2, 1 if d % 2 == 0 else -1
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.evaluate("window.explorerLatency.arm()")
+    t0 = time.perf_counter()
+    for i in range(1, moves + 1):
+        time.sleep(max(0.0, t0 + i / 60 - time.perf_counter()))
+        page.mouse.move(x + sign * 3 * i, y + sign * i)
+    page.mouse.up()
+    # the camera of the last move: ask until the answer no longer changes (moves sent just before
+    # may reach the server after the question)
+    target = page.evaluate(SCENE_JS)
+    while True:
+        result = page.evaluate(MEASURE_JS, ["pointerup", full, TIMEOUT_MS, target, True])
+        again = page.evaluate(SCENE_JS)
+        if again == target:
+            break
+        target = again
+    result["frames"] = page.evaluate(
+        "() => { const p = window.explorerLatency; return p.frames(p.since, p.stamp('pointerup')); }")
+    return result
+
+
+def open_page(browser: Any, url: str, size: int) -> Page:
+    """The teacher's page (``url``) with the probe, views of ``size``² settled, h = 30."""
     import explorer as ex
     from explorer.io.scenelink import scene_to_url_param
 
     scene = ex.Scene(lights=(ex.PointLight(position=(3.0, 3.0, 3.0)),),
+                     material=ex.Material(shininess=30.0),
                      view=ex.ViewOptions(shading="pixel", size=(size, size)))
+    page = browser.new_page(viewport={"width": 2 * size + 520, "height": size + 500})
+    page.add_init_script(path=str(PROBE))
+    page.goto(url + "&scene=" + scene_to_url_param(scene))
+    page.wait_for_function(LAID_OUT_JS, timeout=120_000)      # (else the page's size comes later)
+    page.evaluate("size => window.trame.state.set('view_max', size)", size)
+    page.wait_for_function(f"() => window.trame.state.get('view_full') === {size}", timeout=60_000)
+    settle(page, 1000)                       # the weights follow the full-size frame
+    page.wait_for_selector("#ctl-ks [role=slider]")
+    return page
+
+
+def run(repeat: int, size: int, drags: int, warmup: int = 5) -> dict[str, list[dict[str, Any]]]:
+    """Measure; returns {"k_s": [{"first", "full", "sources", "changed"}, …], "h", "light",
+    "camera", "drag": […]} and prints the table."""
+    from playwright.sync_api import sync_playwright
+
+    results: dict[str, list[dict[str, Any]]] = {name: [] for name in LABELS}
+    load_before = load_average()
     proc, url = start_server()
-    results: dict[str, list[float]] = {"drag": [], "drag frames": [], "composed": [],
-                                       **{n: [] for n in LABELS}, **{n + " full": [] for n in LABELS}}
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-            page = browser.new_page(viewport={"width": 2 * size + 520, "height": size + 500})
-            page.goto(url + "&scene=" + scene_to_url_param(scene))
-            page.wait_for_function(SETTLED_JS, timeout=120_000)
-            page.evaluate("size => window.trame.state.set('view_max', size)", size)
-            page.wait_for_function(f"() => window.trame.state.get('view_full') === {size}", timeout=60_000)
-            page.wait_for_function(SETTLED_JS, timeout=120_000)
-            page.wait_for_selector("#ctl-ks [role=slider]")
+            page = open_page(browser, url, size)
             for i in range(warmup + repeat):
-                for name, measured in _steps(page, i):
+                for name, measured in round_of_steps(page, i, size).items():
                     if i >= warmup:
-                        first, full, composed = measured
-                        results[name].append(first)
-                        results[name + " full"].append(full)
-                        if name == "slider":
-                            results["composed"].append(float(composed))
-            for _ in range(drags):
-                frames0 = page.evaluate("window.trame.state.get('frame_count')")
-                results["drag"].append(page.evaluate(DRAG_JS, 60))
-                frames = page.evaluate("window.trame.state.get('frame_count')") - frames0
-                results["drag frames"].append(frames)
-                page.wait_for_function(SETTLED_JS, timeout=60_000)
-                page.wait_for_timeout(200)
+                        results[name].append(measured)
+            for d in range(drags):
+                results["drag"].append(drag(page, d, size))
+                settle(page, 200)
             version = browser.version
             browser.close()
     finally:
         stop_server(proc)
-    _report(results, size, scene.mesh.name, version)
+    report(results, size, machine_line(version, load_before))
     return results
 
 
-def _steps(page: object, i: int) -> list[tuple[str, list[float]]]:
-    """One round: h typed, a light key, a camera step, then k_s composed in the page and k_s as
-    images (the page's switch off, paired with the composed step before it)."""
-    step = "ArrowRight" if i % 2 == 0 else "ArrowLeft"
-    back = "ArrowLeft" if i % 2 == 0 else "ArrowRight"
-    # h typed: a key step of the log slider can leave the 8-bit image unchanged (no new image).
-    # The colours last: a user who moved the light or the camera reaches for the k_s slider
-    # more than PICK_UP later, when the page holds the new geometry's weights.
-    changes = (("h slider", [None, None, "h", 30.0 if i % 2 == 0 else 60.0]),
-               ("light", ["ctl-l0_azimuth", step, None, None]),
-               ("camera", [None, "drag", None, 12 if i % 2 == 0 else -12]),
-               ("slider", ["ctl-ks", step, None, None]),
-               ("slider images", ["ctl-ks", back, None, None]))
-    out = []
-    for name, change in changes:
-        if name == "slider":
-            page.wait_for_timeout(PICK_UP)  # type: ignore[attr-defined]
-        if name == "slider images":
-            page.evaluate(COMPOSE_JS, False)  # type: ignore[attr-defined]
-            page.wait_for_function(SETTLED_JS, timeout=60_000)  # type: ignore[attr-defined]
-        out.append((name, page.evaluate(SLIDER_JS, change)))  # type: ignore[attr-defined]
-        page.wait_for_function(SETTLED_JS, timeout=60_000)  # type: ignore[attr-defined]
-        page.wait_for_timeout(60)  # type: ignore[attr-defined]
-    page.evaluate(COMPOSE_JS, True)  # type: ignore[attr-defined]
-    # the page asks for the weights again: a frame and their message, which the next round's
-    # first step must not wait behind
-    page.wait_for_function(SETTLED_JS, timeout=60_000)  # type: ignore[attr-defined]
-    page.wait_for_timeout(PICK_UP)  # type: ignore[attr-defined]
-    return out
-
-
-def _report(results: dict[str, list[float]], size: int, mesh: str, version: str) -> None:
-    print(f"Lighting Explorer UI latency — {size}² per-pixel views, Phong | Blinn-Phong, "
-          f"{mesh} (default resolution), 1 point light")
+def report(results: dict[str, list[dict[str, Any]]], size: int, machine: str) -> None:
+    print(f"Lighting Explorer UI latency — {size}² per-pixel views, Phong | Blinn-Phong, sphere "
+          "(default resolution), 1 point light")
+    print("from the input event's timeStamp (Playwright's keyboard / mouse) to the 2nd animation frame "
+          "after both views show new pixels")
     for name, label in LABELS.items():
-        print(summary(label, results[name]))
-    share = 100 * float(np.mean(results["composed"])) if results["composed"] else 0.0
-    print(f"{'k_s steps composed in the page':<34} {share:.0f} % (the rest came as images)")
-    pairs = np.asarray(results["slider"]) / np.asarray(results["slider images"])
-    print(f"{'k_s composed / as images, paired':<34} median {np.median(pairs):.2f}×")
-    if size > INTERACTIVE_SIDE:
-        for name in ("h slider", "light", "camera"):
-            print(summary(LABELS[name].replace("painted", "full size"), results[name + " full"]))
-    print(summary("60 Hz drag: release → settled", results["drag"]))
-    print(f"{'frames shown per 1 s drag (of 60 moves)':<34} median {np.median(results['drag frames']):.0f} "
-          "(latest wins: moves that arrive while a frame computes replace each other)")
+        first = [m["first"] for m in results[name]]
+        print(summary(label + (" first paint" if size > INTERACTIVE_SIDE else ""), first))
+        if size > INTERACTIVE_SIDE:
+            print(summary(f"  … full size {size}²", [m["full"] for m in results[name]]))
+    composed = [m["sources"] == ["canvas", "canvas"] for m in results["k_s"]]
+    print(f"{'k_s steps composed in the page':<44} {sum(composed)} of {len(composed)} "
+          "(the rest came as images)")
+    steps = [m for name in ("k_s", "h", "light", "camera") for m in results[name]]
+    print(f"{'steps that changed both views pixels':<44} {sum(m['changed'] for m in steps)} of {len(steps)}")
+    frames = [m["frames"] for m in results["drag"]]
+    if frames:
+        print(f"{'frames shown per 1 s drag (of 60 moves)':<44} median {np.median(frames):.0f} "
+              "(latest wins: moves that arrive while a frame computes replace each other)")
     print(f"goal: {GOAL}")
-    print(f"machine: {machine_line(version)}")
+    print(f"machine: {machine}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m explorer.benchmarks.ui_latency", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--repeat", type=int, default=40,
-                        help="changes measured per slider (default 40)")
+    parser.add_argument("--repeat", type=int, help="changes measured per step (default 40; --quick 8)")
     parser.add_argument("--size", type=int, default=512, help="pixels per side of each view (default 512)")
-    parser.add_argument("--drags", type=int, default=5, help="60 Hz drags measured (default 5)")
+    parser.add_argument("--drags", type=int, help="60 Hz drags measured (default 5; --quick 2)")
+    parser.add_argument("--quick", action="store_true",
+                        help="a short run: 2 warm-up rounds, 8 measured, 2 drags")
     args = parser.parse_args(argv)
-    if not 1 <= args.repeat <= 1000 or args.size not in MAX_SIDES or not 1 <= args.drags <= 50:
-        parser.error(f"--repeat in 1…1000, --size one of {' '.join(map(str, MAX_SIDES))}, --drags in 1…50")
+    repeat = args.repeat if args.repeat is not None else 8 if args.quick else 40
+    drags = args.drags if args.drags is not None else 2 if args.quick else 5
+    if not 1 <= repeat <= 1000 or args.size not in MAX_SIDES or not 1 <= drags <= 50:
+        parser.error(f"--repeat in 1…1000, --size one of {' '.join(map(str, MAX_SIDES))}, --drags in 1…50; "
+                     f"got --repeat {repeat} --size {args.size} --drags {drags}")
     t0 = time.perf_counter()
-    run(args.repeat, args.size, args.drags)
-    print(f"({time.perf_counter() - t0:.0f} s)")
+    run(repeat, args.size, drags, warmup=2 if args.quick else 5)
+    words = sys.argv[1:] if argv is None else list(argv)
+    print(f"command: python -m explorer.benchmarks.ui_latency {shlex.join(words)} "
+          f"({time.perf_counter() - t0:.0f} s)")
     return 0
 
 
