@@ -42,6 +42,7 @@ PAGE = """<!doctype html><html><body>
       img.src = picture(side, n * 10 % 256);
     }
   };
+  window.changeNow = () => { for (const v of ["a", "b"]) change(v, 16); };
   document.addEventListener("keydown", () => setTimeout(() => {
     for (const v of ["a", "b"]) change(v, plan.later ? 8 : 16);
     if (plan.later) setTimeout(() => { for (const v of ["a", "b"]) change(v, 16); }, plan.later);
@@ -88,9 +89,12 @@ def test_one_view_alone_or_a_hidden_canvas_is_not_a_change_of_both(page):
 
 def test_content_made_before_the_key_does_not_count(page):
     page.evaluate("p => Object.assign(window.plan, p)", {"a": "canvas", "b": "canvas", "delay": 0})
-    page.keyboard.press("x")                        # drawn now, before the measured key
-    page.wait_for_timeout(200)
-    assert measure(page, {"a": "", "b": ""})["first"] is None
+    page.evaluate("window.explorerLatency.arm()")
+    page.evaluate("window.changeNow()")             # drawn after arm(), before the key
+    page.wait_for_timeout(100)
+    page.evaluate("p => Object.assign(window.plan, p)", {"a": "", "b": ""})
+    page.keyboard.press("x")
+    assert page.evaluate(MEASURE_JS, ["keydown", 16, 1500, None, False])["first"] is None
 
 
 def test_an_event_made_inside_the_page_is_not_an_input(page):

@@ -22,8 +22,7 @@
   window.explorerLatency = probe;
   const views = {};
   for (const v of VIEWS) {
-    views[v] = { drawn: { madeAt: -1, param: null }, img: { madeAt: -1, src: null, width: 0, param: null },
-                 last: null };
+    views[v] = { drawn: { madeAt: -1, param: null }, img: { madeAt: -1, width: 0, param: null }, last: null };
   }
 
   // --- the input --------------------------------------------------------------------------------
@@ -41,7 +40,7 @@
     const canvas = document.getElementById("cv-" + v), s = views[v];
     if (!canvas) return;
     const now = canvas.hidden ? { source: "img", ...s.img }
-      : { source: "canvas", ...s.drawn, width: canvas.width, src: null };
+      : { source: "canvas", ...s.drawn, width: canvas.width };
     if (now.madeAt < 0 || (s.last && s.last.source === now.source && s.last.madeAt === now.madeAt)) return;
     const event = { ...now, t: performance.now(), painted: null };
     s.last = event;
@@ -68,7 +67,7 @@
     if (!src) return;
     img.decode().then(() => {
       if (img.getAttribute("src") !== src) return;        // replaced meanwhile: the newer one counts
-      views[v].img = { madeAt, src, width: img.naturalWidth, param: shows };
+      views[v].img = { madeAt, width: img.naturalWidth, param: shows };
       update(v);
     }, () => {});                                         // (rejected when replaced while decoding)
   }
@@ -82,7 +81,11 @@
   }).observe(document, { subtree: true, attributes: true, attributeFilter: ["src", "hidden"] });
 
   // --- measuring --------------------------------------------------------------------------------
-  probe.arm = () => { probe.since = performance.now(); };
+  probe.arm = () => {                       // (the logs start again: a long run keeps no old ones)
+    probe.since = performance.now();
+    probe.input = [];
+    for (const v of VIEWS) probe.shown[v] = [];
+  };
   probe.stamp = (type) => {                 // the first input of `type` since arm()
     const e = probe.input.find((x) => x.type === type && x.t >= probe.since);
     return e ? e.t : null;

@@ -281,7 +281,11 @@ def report(results: dict[str, list[dict[str, Any]]], size: int, machine: str) ->
           "after both views show new pixels")
     for name, label in LABELS.items():
         first = [m["first"] for m in results[name]]
-        print(summary(label + (" first paint" if size > INTERACTIVE_SIDE else ""), first))
+        if size > INTERACTIVE_SIDE:
+            sides = [m["widths"][0] for m in results[name] if m["widths"]]
+            side = max(set(sides), key=sides.count) if sides else 0
+            label += f", first paint ({side}²)"
+        print(summary(label, first))
         if size > INTERACTIVE_SIDE:
             print(summary(f"  … full size {size}²", [m["full"] for m in results[name]]))
     composed = [m["sources"] == ["canvas", "canvas"] for m in results["k_s"]]
