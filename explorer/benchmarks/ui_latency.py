@@ -118,8 +118,8 @@ def summary(name: str, ms: Sequence[float | None]) -> str:
     lost = len(ms) - seen.size
     missing = f", {lost} not shown within {TIMEOUT_MS / 1000:g} s" if lost else ""
     if seen.size == 0:
-        return f"{name:<52} no measurement{missing}"
-    return (f"{name:<52} median {np.median(seen):6.1f} ms   p95 {np.percentile(seen, 95):6.1f} ms   "
+        return f"{name:<54} no measurement{missing}"
+    return (f"{name:<54} median {np.median(seen):6.1f} ms   p95 {np.percentile(seen, 95):6.1f} ms   "
             f"min {seen.min():6.1f}   max {seen.max():6.1f}   (n = {seen.size}{missing})")
 
 
@@ -289,13 +289,13 @@ def report(results: dict[str, list[dict[str, Any]]], size: int, machine: str) ->
         if size > INTERACTIVE_SIDE:
             print(summary(f"  … full size {size}²", [m["full"] for m in results[name]]))
     composed = [m["sources"] == ["canvas", "canvas"] for m in results["k_s"]]
-    print(f"{'k_s steps composed in the page':<52} {sum(composed)} of {len(composed)} "
+    print(f"{'k_s steps composed in the page':<54} {sum(composed)} of {len(composed)} "
           "(the rest came as images)")
     steps = [m for name in ("k_s", "h", "light", "camera") for m in results[name]]
-    print(f"{'steps that changed both views pixels':<52} {sum(m['changed'] for m in steps)} of {len(steps)}")
+    print(f"{'steps that changed both views pixels':<54} {sum(m['changed'] for m in steps)} of {len(steps)}")
     frames = [m["frames"] for m in results["drag"]]
     if frames:
-        print(f"{'frames shown per 1 s drag (of 60 moves)':<52} median {np.median(frames):.0f} "
+        print(f"{'frames shown per 1 s drag (of 60 moves)':<54} median {np.median(frames):.0f} "
               "(latest wins: moves that arrive while a frame computes replace each other)")
     print(f"goal: {GOAL}")
     print(f"machine: {machine}")
