@@ -34,7 +34,9 @@ PAGE = """<!doctype html><html><body>
     if (what === "canvas" || what === "hidden-canvas") {
       cv.width = cv.height = 16;
       const pixels = new ImageData(16, 16);          // as tint.js paints: putImageData
-      for (let i = 0; i < pixels.data.length; i += 4) { pixels.data[i + 1] = n * 10 % 256; pixels.data[i + 3] = 255; }
+      for (let i = 0; i < pixels.data.length; i += 4) {
+        pixels.data[i + 1] = n * 10 % 256; pixels.data[i + 3] = 255;
+      }
       cv.getContext("2d").putImageData(pixels, 0, 0);
       cv.hidden = what === "hidden-canvas";
     } else if (what === "img") {
