@@ -11,6 +11,7 @@ both change.
 from __future__ import annotations
 
 import pytest
+from conftest import CHROMIUM, CHROMIUM_ARGS
 
 from explorer.benchmarks.ui_latency import MEASURE_JS, PROBE
 
@@ -52,9 +53,22 @@ PAGE = """<!doctype html><html><body>
 </script></body></html>"""
 
 
+@pytest.fixture(scope="module")
+def own_browser():
+    """A Chromium of this module's own, closed after it: the session's ``browser`` would keep
+    Playwright's event loop on the main thread, and this module runs before asyncio tests
+    (the doctests) that need it."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        chromium = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield chromium
+        chromium.close()
+
+
 @pytest.fixture
-def page(browser):
-    context = browser.new_context()
+def page(own_browser):
+    context = own_browser.new_context()
     page = context.new_page()
     page.route(URL, lambda route: route.fulfill(status=200, content_type="text/html", body=PAGE))
     page.add_init_script(path=str(PROBE))
