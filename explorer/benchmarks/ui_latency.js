@@ -7,13 +7,13 @@
 // - What each view shows: the composed <canvas> (its 2D context's putImageData and drawImage
 //   wrapped, for the canvases cv-a and cv-b) or, while that canvas is hidden, the <img> (a new
 //   src, once decoded).  Each change is logged with the time its content was made (`madeAt`: the
-//   draw, or the src being set), the scene it shows (`param`: the page state's link parameter
-//   then, shown_param for an image, share_param for a composed colour) and is stamped `painted`
-//   at the second animation frame after it: by then the frame holding it has been shown.
+//   draw, or the src being set), the scene it shows (`seq`: the page state's sequence number
+//   then, shown_seq for an image, scene_seq for a composed colour) and is stamped `painted` at
+//   the second animation frame after it: by then the frame holding it has been shown.
 // - measure(type, full, timeout, scene, sinceArm): from the first input of `type` after arm()
 //   until both views are painted with content made after that input (since arm() if `sinceArm`:
-//   a drag's last camera may be shown before the release) showing `scene` (a link parameter; any,
-//   if null), and until both are painted so at `full` pixels wide.
+//   a drag's last camera may be shown before the release) showing `scene` (a sequence number;
+//   any, if null), and until both are painted so at `full` pixels wide.
 // Nothing here listens to the page's own signals about its frames (explorer-composed, img_seq).
 (function () {
   "use strict";
@@ -22,7 +22,7 @@
   window.explorerLatency = probe;
   const views = {};
   for (const v of VIEWS) {
-    views[v] = { drawn: { madeAt: -1, param: null }, img: { madeAt: -1, width: 0, param: null }, last: null };
+    views[v] = { drawn: { madeAt: -1, seq: null }, img: { madeAt: -1, width: 0, seq: null }, last: null };
   }
 
   // --- the input --------------------------------------------------------------------------------
@@ -33,7 +33,7 @@
 
   // --- what the views show ----------------------------------------------------------------------
   const slot = (el, prefix) => (el && el.id && el.id.startsWith(prefix) ? el.id.slice(prefix.length) : "");
-  const param = (key) => (window.trame && window.trame.state ? window.trame.state.get(key) : null);
+  const state = (key) => (window.trame && window.trame.state ? window.trame.state.get(key) : null);
   const wake = () => { for (const check of probe.waiting.slice()) check(); };
 
   function update(v) {                      // view v shows something new? log it, stamp its paint
@@ -55,7 +55,7 @@
       const out = original.apply(this, args);
       const v = slot(this.canvas, "cv-");
       if (views[v]) {
-        views[v].drawn = { madeAt: performance.now(), param: param("share_param") };
+        views[v].drawn = { madeAt: performance.now(), seq: state("scene_seq") };
         queueMicrotask(() => update(v));    // after the page's task: it unhides the canvas after drawing
       }
       return out;
@@ -63,11 +63,11 @@
   }
 
   function newSource(img, v) {
-    const src = img.getAttribute("src"), madeAt = performance.now(), shows = param("shown_param");
+    const src = img.getAttribute("src"), madeAt = performance.now(), seq = state("shown_seq");
     if (!src) return;
     img.decode().then(() => {
       if (img.getAttribute("src") !== src) return;        // replaced meanwhile: the newer one counts
-      views[v].img = { madeAt, width: img.naturalWidth, param: shows };
+      views[v].img = { madeAt, width: img.naturalWidth, seq };
       update(v);
     }, () => {});                                         // (rejected when replaced while decoding)
   }
@@ -93,7 +93,7 @@
 
   // the time both views are painted with content made after `stamp` (and at least `width` wide)
   function bothPainted(after, width, scene) {
-    const fresh = (x) => x.madeAt > after && (!scene || x.param === scene);
+    const fresh = (x) => x.madeAt > after && (scene === null || x.seq === scene);
     let last = 0;
     const sources = [], widths = [];
     for (const v of VIEWS) {

@@ -22,8 +22,10 @@ Each round, on a per-pixel Phong | Blinn-Phong pair of a ~8k-triangle sphere, on
   from the weights it holds (:mod:`explorer.web.session.tint`),
 
 each half a second after the views settled from the step before (a user moving to another
-control).  Then **drags**: 1 second at 60 Hz (a pointer move every 16.7 ms), from the release
-until both views show the camera of the last move, and how many frames the first view showed.
+control).  Then **drags**: 60 pointer moves sent at 60 Hz (one every 16.7 ms; Chromium takes each
+in before the next is sent, so on a busy machine they come slower, and the rate reached is
+printed), from the release until both views show the camera of the last move, and how many
+frames per second the first view showed.
 
 The views are rendered at the size the page shows them (``explorer.web.session.fit``): the window is made
 large enough and the "largest view size" menu set to ``--size``.  Above 512² a geometry change is
@@ -67,17 +69,15 @@ TIMEOUT_MS = 10_000
 PICK_UP = 500
 #: What is measured, and how the table names it.
 LABELS = {"k_s": "k_s slider (colour)", "h": "h typed (lighting again)", "light": "light azimuth key",
-          "camera": "camera drag step", "drag": "60 Hz drag: release → last camera"}
+          "camera": "camera drag step", "drag": "drag: release → last camera"}
 
 SETTLED_JS = """() => { const s = window.trame && window.trame.state;
-  return s && s.get('shown_param') && s.get('shown_param') === s.get('share_param') && !s.get('busy')
+  return s && s.get('shown_seq') > 0 && s.get('shown_seq') === s.get('scene_seq') && !s.get('busy')
          && !s.get('refining'); }"""
 #: The page has measured its views and the server renders at that size.
 LAID_OUT_JS = """() => { const d = document.documentElement.dataset, s = window.trame && window.trame.state;
   return s && d.viewFit && !d.layoutPending && s.get('view_fit_shown') === d.viewFit; }"""
 MEASURE_JS = "(args) => window.explorerLatency.measure(...args)"
-#: The server's scene now, as a link parameter (what the views show once they settle).
-SCENE_JS = "() => window.trame.trigger('scene_link')"
 
 
 def start_server(extra: Sequence[str] = ()) -> tuple[subprocess.Popen[str], str]:
@@ -149,11 +149,18 @@ def measure(page: Page, act: Callable[[], None], event: str, full: int) -> dict[
     act()
     result = page.evaluate(MEASURE_JS, [event, full, TIMEOUT_MS, None, False])   # anything new
     if result["first"] is not None:        # the times of the scene the input made (the server's now)
-        scene = page.evaluate(SCENE_JS)
-        result = page.evaluate(MEASURE_JS, [event, full, TIMEOUT_MS, scene, False])
+        result = page.evaluate(MEASURE_JS, [event, full, TIMEOUT_MS, scene_now(page), False])
     after = page.evaluate("window.explorerLatency.look()")
     result["changed"] = all(a != b for a, b in zip(before, after, strict=True))
     return result
+
+
+def scene_now(page: Page) -> int:
+    """The sequence number of the server's scene now, once the views show it: a round trip first
+    (the server has then handled every message the page sent before), then the page's scene_seq."""
+    page.evaluate("() => window.trame.trigger('scene_link')")
+    settle(page, 0)
+    return int(page.evaluate("() => window.trame.state.get('scene_seq')"))
 
 
 def settle(page: Page, pause: int = 60) -> None:
@@ -214,17 +221,15 @@ def drag(page: Page, d: int, full: int, moves: int = 60) -> dict[str, Any]:
         time.sleep(max(0.0, t0 + i / 60 - time.perf_counter()))
         page.mouse.move(x + sign * 3 * i, y + sign * i)
     page.mouse.up()
-    # the camera of the last move: ask until the answer no longer changes (moves sent just before
-    # may reach the server after the question)
-    target = page.evaluate(SCENE_JS)
-    while True:
-        result = page.evaluate(MEASURE_JS, ["pointerup", full, TIMEOUT_MS, target, True])
-        again = page.evaluate(SCENE_JS)
-        if again == target:
-            break
-        target = again
-    result["frames"] = page.evaluate(
-        "() => { const p = window.explorerLatency; return p.frames(p.since, p.stamp('pointerup')); }")
+    # the camera of the last move: the scene once the server has handled every move
+    result = page.evaluate(MEASURE_JS, ["pointerup", full, TIMEOUT_MS, scene_now(page), True])
+    # Chromium takes each move in before Playwright sends the next: on a busy machine the moves
+    # come slower than 60 Hz (a person's mouse does not wait), so the rate reached is measured
+    seconds, frames = page.evaluate("""() => { const p = window.explorerLatency;
+      const first = p.stamp('pointermove'), up = p.stamp('pointerup');
+      return [(up - first) / 1000, p.frames(first, up)]; }""")
+    result["moves/s"] = (moves - 1) / seconds
+    result["frames/s"] = frames / seconds
     return result
 
 
@@ -293,9 +298,11 @@ def report(results: dict[str, list[dict[str, Any]]], size: int, machine: str) ->
           "(the rest came as images)")
     steps = [m for name in ("k_s", "h", "light", "camera") for m in results[name]]
     print(f"{'steps that changed both views pixels':<54} {sum(m['changed'] for m in steps)} of {len(steps)}")
-    frames = [m["frames"] for m in results["drag"]]
-    if frames:
-        print(f"{'frames shown per 1 s drag (of 60 moves)':<54} median {np.median(frames):.0f} "
+    if results["drag"]:
+        rate = np.median([m["moves/s"] for m in results["drag"]])
+        shown = np.median([m["frames/s"] for m in results["drag"]])
+        print(f"{'drag: pointer moves taken in per second':<54} median {rate:.0f} (sent at 60 Hz)")
+        print(f"{'drag: frames shown per second':<54} median {shown:.0f} "
               "(latest wins: moves that arrive while a frame computes replace each other)")
     print(f"goal: {GOAL}")
     print(f"machine: {machine}")
