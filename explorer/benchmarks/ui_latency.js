@@ -10,10 +10,11 @@
 //   draw, or the src being set), the scene it shows (`seq`: the page state's sequence number
 //   then, shown_seq for an image, scene_seq for a composed colour) and is stamped `painted` at
 //   the second animation frame after it: by then the frame holding it has been shown.
-// - measure(type, full, timeout, scene, sinceArm): from the first input of `type` after arm()
+// - measure(type, full, timeout, seq, sinceArm): from the first input of `type` after arm()
 //   until both views are painted with content made after that input (since arm() if `sinceArm`:
-//   a drag's last camera may be shown before the release) showing `scene` (a sequence number;
-//   any, if null), and until both are painted so at `full` pixels wide.
+//   a drag's last camera may be shown before the release) of a scene numbered `seq` or later
+//   (any, if null: a frame of an older scene arriving late is not the input's), and until both
+//   are painted so at `full` pixels wide.
 // Nothing here listens to the page's own signals about its frames (explorer-composed, img_seq).
 (function () {
   "use strict";
@@ -92,8 +93,8 @@
   };
 
   // the time both views are painted with content made after `stamp` (and at least `width` wide)
-  function bothPainted(after, width, scene) {
-    const fresh = (x) => x.madeAt > after && (scene === null || x.seq === scene);
+  function bothPainted(after, width, seq) {
+    const fresh = (x) => x.madeAt > after && (seq === null || x.seq >= seq);
     let last = 0;
     const sources = [], widths = [];
     for (const v of VIEWS) {
@@ -108,12 +109,12 @@
 
   // → {stamp, first, full: ms after the stamp (null: not seen within `timeout` ms); sources, widths:
   //    what each view showed first ("canvas" or "img", pixels wide)}
-  probe.measure = (type, full, timeout, scene, sinceArm) => new Promise((resolve) => {
+  probe.measure = (type, full, timeout, seq, sinceArm) => new Promise((resolve) => {
     const began = performance.now();
     const check = () => {
       const stamp = probe.stamp(type), after = sinceArm ? probe.since : stamp;
-      const first = stamp === null ? null : bothPainted(after, 0, scene);
-      const whole = stamp === null ? null : bothPainted(after, full, scene);
+      const first = stamp === null ? null : bothPainted(after, 0, seq);
+      const whole = stamp === null ? null : bothPainted(after, full, seq);
       if (!whole && performance.now() - began < timeout) return;
       probe.waiting.splice(probe.waiting.indexOf(check), 1);
       clearInterval(timer);

@@ -78,6 +78,8 @@ SETTLED_JS = """() => { const s = window.trame && window.trame.state;
 LAID_OUT_JS = """() => { const d = document.documentElement.dataset, s = window.trame && window.trame.state;
   return s && d.viewFit && !d.layoutPending && s.get('view_fit_shown') === d.viewFit; }"""
 MEASURE_JS = "(args) => window.explorerLatency.measure(...args)"
+#: The number of the scene now, as the server last told the page (each change numbers a new one).
+SEQ_JS = "() => window.trame.state.get('scene_seq')"
 
 
 def start_server(extra: Sequence[str] = ()) -> tuple[subprocess.Popen[str], str]:
@@ -142,25 +144,16 @@ Page = Any      # playwright.sync_api.Page (imported only when the benchmark run
 
 def measure(page: Page, act: Callable[[], None], event: str, full: int) -> dict[str, Any]:
     """Arm the probe, ``act`` (real input), and time it from the first ``event`` input to both views
-    painted with the scene it made: {"first", "full" (ms or None), "sources", "widths" (what each
-    view showed first), "changed" (both views' pixels differ from before)}."""
+    painted with a scene newer than the one shown before: {"first", "full" (ms or None), "sources",
+    "widths" (what each view showed first), "changed" (both views' pixels differ from before)}."""
     before = page.evaluate("window.explorerLatency.look()")
+    newer = page.evaluate(SEQ_JS) + 1
     page.evaluate("window.explorerLatency.arm()")
     act()
-    result = page.evaluate(MEASURE_JS, [event, full, TIMEOUT_MS, None, False])   # anything new
-    if result["first"] is not None:        # the times of the scene the input made (the server's now)
-        result = page.evaluate(MEASURE_JS, [event, full, TIMEOUT_MS, scene_now(page), False])
+    result = page.evaluate(MEASURE_JS, [event, full, TIMEOUT_MS, newer, False])
     after = page.evaluate("window.explorerLatency.look()")
     result["changed"] = all(a != b for a, b in zip(before, after, strict=True))
     return result
-
-
-def scene_now(page: Page) -> int:
-    """The sequence number of the server's scene now, once the views show it: a round trip first
-    (the server has then handled every message the page sent before), then the page's scene_seq."""
-    page.evaluate("() => window.trame.trigger('scene_link')")
-    settle(page, 0)
-    return int(page.evaluate("() => window.trame.state.get('scene_seq')"))
 
 
 def settle(page: Page, pause: int = 60) -> None:
@@ -221,8 +214,9 @@ def drag(page: Page, d: int, full: int, moves: int = 60) -> dict[str, Any]:
         time.sleep(max(0.0, t0 + i / 60 - time.perf_counter()))
         page.mouse.move(x + sign * 3 * i, y + sign * i)
     page.mouse.up()
-    # the camera of the last move: the scene once the server has handled every move
-    result = page.evaluate(MEASURE_JS, ["pointerup", full, TIMEOUT_MS, scene_now(page), True])
+    # the last move's scene: its number once the server has handled every move (a round trip)
+    page.evaluate("() => window.trame.trigger('scene_link')")
+    result = page.evaluate(MEASURE_JS, ["pointerup", full, TIMEOUT_MS, page.evaluate(SEQ_JS), True])
     # Chromium takes each move in before Playwright sends the next: on a busy machine the moves
     # come slower than 60 Hz (a person's mouse does not wait), so the rate reached is measured
     seconds, frames = page.evaluate("""() => { const p = window.explorerLatency;
