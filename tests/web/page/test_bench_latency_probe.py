@@ -11,7 +11,7 @@ both change.
 from __future__ import annotations
 
 import pytest
-from conftest import CHROMIUM, CHROMIUM_ARGS
+from helpers.server import CHROMIUM, CHROMIUM_ARGS
 
 from explorer.benchmarks.ui_latency import MEASURE_JS, PROBE
 
