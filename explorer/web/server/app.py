@@ -276,6 +276,11 @@ class App(TrameApp):
         """The last frames' number and scene (link parameter): tests and benchmarks compare them."""
         return self.session.shown_param()
 
+    @trigger("still_here")
+    def _still_here(self) -> None:
+        """A visible student's page (sessions mode): the message itself counts for the idle timeout
+        (the transport's guard notes every message's time); nothing to do."""
+
     @trigger("scene_toml")
     def _scene_toml(self) -> str:
         return self.session.scene_toml()

@@ -170,6 +170,16 @@ def initial(class_dir: ClassDir) -> tuple[Scene | None, str, int, int]:
     return scene, lesson, step, version
 
 
+def heartbeat_ms(idle_timeout: float) -> int:
+    """How often a visible student's page says it is still there: a third of the idle timeout (at
+    most 20 s, at least 1 s), so two beats may be lost before the seat is.
+
+    >>> heartbeat_ms(600), heartbeat_ms(30), heartbeat_ms(2)
+    (20000, 10000, 1000)
+    """
+    return int(1000 * max(1.0, min(20.0, idle_timeout / 3)))
+
+
 class StudentLink:
     """Binds a student's :class:`~explorer.web.server.app.App` to the class: the teacher's scenes, follow,
     the idle timeout and the parent's end."""
@@ -182,7 +192,8 @@ class StudentLink:
         self.live_version = 0
         self.applied: Scene | None = None          # the teacher's scene as this page got it
         self._frames, self._quiet, self._trimmed = -1, 0, False
-        app.update({"classroom": "student", "following": False, "class_note": ""})
+        app.update({"classroom": "student", "following": False, "class_note": "",
+                    "heartbeat_ms": heartbeat_ms(idle_timeout)})
         app.server.trigger("follow_teacher")(self.follow)
         app.ctrl.on_server_ready.add(self._ready)
 

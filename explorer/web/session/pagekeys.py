@@ -37,7 +37,7 @@ def initial_state() -> dict[str, Any]:
         "probe": None, "lobe_plot": "", "lobe_text": "", "albedo_plot": "", "albedo_text": "",
         "formula_img": "", "formula_text": "", "formula_note": "", "mesh_upload": None,
         "scene_upload": None, "upload_note": "", "mesh_items": mesh_items(), "model_items": model_items(),
-        "model_b_items": model_items(second=True), "open_panels": [], "follower_count": 0,
+        "model_b_items": model_items(second=True), "open_panels": [], "follower_count": 0, "heartbeat_ms": 0,
         **{f"l{i}_att_plot": "" for i in range(LIGHT_SLOTS)},
         **{f"l{i}_att_text": "" for i in range(LIGHT_SLOTS)},
     }

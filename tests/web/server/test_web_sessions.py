@@ -178,11 +178,32 @@ def test_closed_pages_give_their_seats_back(browser, server, students):
     context.close()
 
 
+def test_a_visible_page_keeps_its_seat_while_the_student_reads(browser, server):
+    """An open, visible page sends nothing the student does for longer than the idle timeout (they
+    read): its "still here" keeps the seat, and the explorer still answers."""
+    before = set(children(server.proc.pid))                # a page closed just before may still end
+    context, page = open_student(browser, server)
+    try:
+        pids = set(children(server.proc.pid)) - before
+        assert len(pids) == 1 and state(page, "heartbeat_ms") == 10_000      # a third of IDLE
+        page.wait_for_timeout((IDLE + 10) * 1000)
+        assert all(alive(p) for p in pids)
+        page.evaluate("window.trame.state.update({ks: 0.15})")
+        page.wait_for_function("() => window.trame.state.get('ks') === 0.15")
+        ready(page)
+    finally:
+        context.close()
+    wait_until(lambda: not any(alive(p) for p in pids), IDLE + 15, "the closed page's process ends")
+
+
 def test_an_idle_students_process_ends(browser, server):
     context, page = open_student(browser, server)
     pids = children(server.proc.pid)
     assert len(pids) >= 1
-    # the page stays open and sends nothing: the idle timeout ends its explorer
+    # the page stays open but hidden (another tab in front): it sends nothing, and the idle timeout
+    # ends its explorer
+    page.evaluate("""() => { Object.defineProperty(document, 'visibilityState', {value: 'hidden'});
+                            document.dispatchEvent(new Event('visibilitychange')); }""")
     wait_until(lambda: not any(alive(p) for p in pids), IDLE + 15, "an idle student's process ends")
     context.close()
 

@@ -9,7 +9,9 @@
 // - gives each slider's thumb (which Vuetify renders) its description and the value it sets
 //   (aria-describedby, aria-valuetext "h = 50"); PageUp / PageDown move a slider ten steps;
 // - Enter or Space on a focused view probes a pixel (the middle, or the last probed one), and
-//   Shift + arrows move the probe.
+//   Shift + arrows move the probe;
+// - a student's page (sessions mode) says "still here" while it is visible, so that reading keeps
+//   the seat: the idle timeout ends only explorers whose page is closed or hidden.
 (function () {
   "use strict";
   const FIT_DELAY = 150;       // ms of quiet before the new size is sent (a window drag sends once)
@@ -160,6 +162,16 @@
     }
     t.trigger("probe", [view, row, col]);
   }, true);
+
+  // --- still here (sessions mode) ---------------------------------------------------------------
+  // every heartbeat_ms (the student's explorer sets it well inside its idle timeout) while the page
+  // is visible; a hidden tab sends nothing, so its seat goes back after the timeout
+  let beat = 0;
+  setInterval(() => {
+    const t = trame(), every = t && t.state.get("heartbeat_ms");
+    if (role !== "student" || !every || document.visibilityState !== "visible") return;
+    if (Date.now() - beat >= every) { beat = Date.now(); t.trigger("still_here"); }
+  }, 1000);
 
   // --- copy the share link ----------------------------------------------------------------------
   // The Clipboard API exists only in a secure context (https, or http on localhost); a class that
