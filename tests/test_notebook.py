@@ -224,7 +224,18 @@ def test_the_classroom_notebook_runs_in_a_kernel(tmp_path):
     code = [c for c in nb.cells if c.cell_type == "code"]
     assert all(not c.outputs and c.execution_count is None for c in code)   # shipped clean: no old token
     assert any("ex.show(" in c.source for c in code) and any("ex.render(" in c.source for c in code)
+    # Run All leaves a live explorer: closing is its own cell, commented out, run on purpose only
+    (closing,) = [c for c in code if "v.close()" in c.source]
+    assert closing is code[-1] and all(line.lstrip().startswith("#") for line in closing.source.splitlines())
+    live = nbformat.v4.new_code_cell("import socket\nsocket.create_connection(('127.0.0.1', v.port), "
+                                     "timeout=5).close()\nprint('live', v.closed, v._thread.is_alive())")
+    closed = nbformat.v4.new_code_cell(closing.source.replace("# v.close()", "v.close()")
+                                       + "\nprint('closed', v.closed, v._thread.is_alive())")
+    nb.cells += [live, closed]
     notebook_client(nb, tmp_path).execute()                   # raises on the first failing cell
+    assert live.outputs[0].text.strip() == "live False True"
+    assert closed.outputs[0].text.strip() == "closed True False"    # the optional cell, once uncommented
+    nb.cells = nb.cells[:-2]
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
     frames = [h for h in html_outputs(outputs) if "<iframe" in h]
     assert len(frames) == 1 and SRC.search(frames[0])
