@@ -38,6 +38,16 @@ def formula_image(lines: Sequence[str], *, fontsize: float = 14, dpi: int = 100,
     """
     if fmt not in FORMATS:
         raise ValueError(f"fmt must be one of {FORMATS!r}, got {fmt!r}")
+    lines = _checked(lines, fontsize, dpi, color)
+    if fmt == "svg":
+        return _stack_svg([_line_svg(line, float(fontsize), color) for line in lines], float(fontsize))
+    return _stack_png([_line_png(line, float(fontsize), dpi, color) for line in lines],
+                      round(LINE_GAP * fontsize * dpi / 72.0))
+
+
+def _checked(lines: Sequence[str], fontsize: float, dpi: int, color: str) -> list[str]:
+    """The arguments of :func:`formula_image` checked (ValueError naming the wrong one); the lines
+    with blank ones as one space (mathtext refuses an empty string)."""
     if isinstance(lines, str) or not all(isinstance(line, str) for line in lines):
         raise ValueError("lines must be a list of strings")
     if isinstance(fontsize, bool) or not isinstance(fontsize, (int, float)) or not 4 <= fontsize <= 96:
@@ -46,11 +56,7 @@ def formula_image(lines: Sequence[str], *, fontsize: float = 14, dpi: int = 100,
         raise ValueError(f"dpi must be a whole number in [20, 600], got {dpi!r}")
     if not isinstance(color, str) or not re.fullmatch(r"#[0-9a-fA-F]{6}|[a-z]{3,20}", color):
         raise ValueError(f"color must be '#rrggbb' or a colour name, got {color!r}")
-    lines = [line if line.strip() else " " for line in lines] or [" "]
-    if fmt == "svg":
-        return _stack_svg([_line_svg(line, float(fontsize), color) for line in lines], float(fontsize))
-    return _stack_png([_line_png(line, float(fontsize), dpi, color) for line in lines],
-                      round(LINE_GAP * fontsize * dpi / 72.0))
+    return [line if line.strip() else " " for line in lines] or [" "]
 
 
 def _math_to_image(line: str, fontsize: float, dpi: int, fmt: str, color: str) -> bytes:
@@ -127,6 +133,20 @@ def _stack_png(parts: list[np.ndarray], gap: int) -> bytes:
     buf = io.BytesIO()
     Image.fromarray(canvas, "RGBA").save(buf, format="png")
     return buf.getvalue()
+
+
+def image_width(lines: Sequence[str], *, fontsize: float = 14, dpi: int = 72,
+                color: str = "#222222") -> int:
+    """The width in pixels of :func:`formula_image` (PNG) of ``lines`` (the widest line; each line
+    is rendered once and cached, so the image itself then costs nothing more).  Line widths grow
+    in proportion to ``fontsize``·``dpi``: at 72 dpi a ``fontsize`` of F gives F-pixel text.
+
+    >>> a, b = image_width(["E = E_a"], fontsize=12), image_width(["E = E_a"], fontsize=24)
+    >>> 1.8 < b / a < 2.2
+    True
+    """
+    lines = _checked(lines, fontsize, dpi, color)
+    return max(_line_png(line, float(fontsize), dpi, color).shape[1] for line in lines)
 
 
 def formula_data_url(lines: Sequence[str], *, fmt: str = "svg", fontsize: float = 14,

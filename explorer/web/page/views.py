@@ -127,7 +127,10 @@ def probe_card() -> None:
                      "per light, computed by the core for that pixel", v_if="!probe", classes="note")
             html.Div("background pixel: nothing is shaded here", v_if="probe && probe.background",
                      classes="note")
-            with html.Table(v_if="probe && !probe.background", classes="probe-table", id="probe-table"):
+            # a vector is one line (its symbol may wrap); a card narrower than that scrolls sideways
+            with html.Div(v_if="probe && !probe.background", classes="table-scroll", tabindex="0",
+                          raw_attrs=['role="region"', 'aria-label="pixel probe: every term at the pixel"']), \
+                    html.Table(classes="probe-table", id="probe-table"):
                 with html.Tr(v_for="row in probe.rows"):
                     html.Th("{{ row[0] }}")
                     html.Td("{{ row[1] }}")
@@ -155,12 +158,16 @@ def albedo_card() -> None:
 
 
 def formula_card() -> None:
-    """The integrated formula of the configuration, the live numbers substituted (rendered offline)."""
+    """The integrated formula of the configuration, the live numbers substituted (rendered offline
+    at the card's width × the screen's pixel ratio, ``card_fit``: static/explorer.js); wider than
+    the card at the smallest text size, it scrolls in the card."""
     with v3.VCard(variant="outlined", classes="insight", id="formula-card"):
         v3.VCardTitle("formula", classes="text-subtitle-1 py-1")
-        with v3.VCardText():
-            html.Img(src=("formula_img",), v_if="formula_img", classes="insight-img formula",
-                     id="formula-img", alt=("formula_text",))
+        with v3.VCardText(id="formula-box"):
+            with html.Div(v_if="formula_img", classes="table-scroll", tabindex="0",
+                          raw_attrs=['role="region"', 'aria-label="formula"']):
+                html.Img(src=("formula_img",), classes="insight-img formula-img", id="formula-img",
+                         alt=("formula_text",), style=("{width: formula_width + 'px'}",))
             html.Div("{{ formula_note }}", classes="note")
 
 

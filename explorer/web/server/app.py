@@ -189,6 +189,11 @@ class App(TrameApp):
         if view_fit is not None:              # None: no page has measured its views yet
             self.update(self.session.set_fit(view_fit, view_max))
 
+    @change("card_fit")
+    def _on_card_fit(self, card_fit: Any = None, **_: Any) -> None:
+        if card_fit is not None:              # None: no page has measured its formula card yet
+            self.update(self.session.set_card_fit(card_fit))
+
     @change("projector")
     def _on_projector(self, projector: Any, **_: Any) -> None:
         self.update({"drawer": not bool(projector)})

@@ -67,6 +67,7 @@ class Rendering:
         self.followers = 0                                #: pages following (they need images)
         self.seq = 0                                      #: scene changes so far
         self.frames: dict[str, Any] | None = None         #: the last frames shown
+        self.card_fit: tuple[int, float] | None = None    #: the formula card's width and pixel ratio
         self.worker: Worker[FrameJob, tuple[FrameJob, dict[str, Any], dict[str, Any]]] = Worker(
             self._render, self._rendered, self._failed)
 
@@ -151,13 +152,14 @@ class Rendering:
 
     def insight(self, scene: Scene, frames: Mapping[str, Any], probe_at: Any) -> None:
         """The insight cards for ``scene`` (on the render thread; again only when they change)."""
-        from .cards import insight_updates
+        from .cards import DEFAULT_CARD_FIT, insight_updates
 
-        key = (scene, probe_at)
+        fit = self.card_fit or DEFAULT_CARD_FIT
+        key = (scene, probe_at, fit)
         if key != self._insight_key:
             self._insight_key = key
             try:
-                self._publish(insight_updates(scene, frames, probe_at))
+                self._publish(insight_updates(scene, frames, probe_at, fit))
             except Exception as exc:  # noqa: BLE001 - an insight card must never stop the views
                 self._publish({"formula_note": f"insight unavailable: {exc}"})
 

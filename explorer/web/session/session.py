@@ -267,6 +267,20 @@ class Session:
             return {}
         return {"view_fit_shown": "x".join(map(str, fit))}    # the views already have that size
 
+    def set_card_fit(self, fit: Any) -> dict[str, Any]:
+        """The teacher's page measured the formula card: [width in CSS px, devicePixelRatio]; the
+        formula is drawn again for it (:func:`explorer.web.session.cards.formula_picture`)."""
+        from .cards import check_card_fit
+
+        try:
+            self.rendering.card_fit = check_card_fit(fit)
+        except StateError as exc:
+            return {"error": str(exc)}
+        if self.frames is not None:
+            frames, scene, at = self.frames, self.scene, self.probe_at
+            self.worker.call(lambda: self.rendering.insight(scene, frames, at and pixel_at(frames, at)))
+        return {}
+
     def warm_up(self) -> None:
         """Compile and warm the renderer before the first visitor's frame (worker thread)."""
         self.rendering.warm_up(self.scene)
