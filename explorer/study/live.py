@@ -1,8 +1,10 @@
 """The live "what accuracy costs" panel: time and error of each shading mode for the current scene.
 
 :func:`accuracy_panel` renders the scene flat, per vertex and per pixel at the scene's own mesh
-resolution, times each (median over a few frames, camera nudged between frames exactly as in
-``explorer bench``), and measures its error against a reference:
+resolution, times them — after two untimed rounds of every mode, round-robin, one frame of each
+mode per round, the median of seven with the fastest and slowest, the camera nudged between
+frames exactly as in ``explorer bench``, the machine's load noted — and measures each one's
+error against a reference:
 
 - **analytic** where :mod:`explorer.renderer.reference` has one (sphere, icosphere, torus): exact
   ray–surface intersection and exact normals per pixel centre, the same shading code;
@@ -25,6 +27,7 @@ True
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -40,6 +43,15 @@ REFERENCE_RESOLUTION = {"sphere": 384, "icosphere": 7, "torus": 548, "plane": 25
 #: Largest side of the supersampled reference render (the renderer accepts up to 4096).
 MAX_REFERENCE_SIDE = 4096
 
+#: Frames timed per case (rounds of one frame each) unless the caller asks for another number.
+REPEATS = 7
+#: Untimed rounds of every case before the timed ones: the first frames of a fresh server pay for
+#: compiled loops, new caches and a CPU clock still rising, and would rank the modes wrongly.
+WARM_UP_ROUNDS = 2
+#: One mode is ranked faster than another when its frame was faster in at least this share of the
+#: rounds (6 of 7): two modes that cost the same do that by chance in 1 measurement of 16.
+SURE_SHARE = 0.85
+
 
 
 class PanelCancelled(Exception):
@@ -47,9 +59,15 @@ class PanelCancelled(Exception):
 
 
 def accuracy_panel(scene: Scene, *, window_size: Sequence[int] | None = None,
-                   models: Sequence[str] | None = None, repeats: int = 3,
+                   models: Sequence[str] | None = None, repeats: int = REPEATS,
                    progress: Progress | None = None, renderer: Any = None) -> list[dict[str, Any]]:
     """One row per shading mode (flat, per-vertex, per-pixel) × model: time per frame and error.
+
+    Every case's error first (one frame each, against its model's reference), then
+    :data:`WARM_UP_ROUNDS` untimed rounds of every case, then the timing: one frame of each case
+    per round, ``repeats`` rounds (:func:`~explorer.study.timing.time_cases`), so that a burst of
+    load or a cold start slows every mode alike and the ranking by median holds from the first
+    measurement on.
 
     Parameters
     ----------
@@ -57,8 +75,8 @@ def accuracy_panel(scene: Scene, *, window_size: Sequence[int] | None = None,
         The current scene (mesh at its current resolution, material, lights, camera, viewer).
     window_size : (W, H), default: ``scene.view.size``
     models : default: ``scene.view.models``
-    repeats : frames timed per row (median, min, max), 1…20; default: 3
-    progress : ``progress(fraction, message)``, called after every frame; returning ``False``
+    repeats : frames timed per row (median, min, max), 1…20; default: :data:`REPEATS`
+    progress : ``progress(fraction, message)``, called after every step; returning ``False``
         stops the work and raises :class:`PanelCancelled`.
     renderer : a :class:`~explorer.renderer.render.Renderer`; default: the panel's own, kept between calls
 
@@ -69,38 +87,92 @@ def accuracy_panel(scene: Scene, *, window_size: Sequence[int] | None = None,
     move), ``shade_ms`` (… its shading stage), ``reshade_ms`` (… a frame after a slider move),
     ``err_mean`` / ``err_p99`` / ``err_max`` (8-bit levels), ``reference`` ("analytic" or
     "supersampled"), ``reference_note`` (one line for people), ``triangles``, ``covered_pixels``,
-    ``width``, ``height``, ``repeats``.
+    ``width``, ``height``, ``repeats``, ``warm_up_rounds``, ``faster_than`` (the model's shading
+    modes this one beat, see :func:`faster_than`), ``load_before`` / ``load_after`` (the machine's
+    load: runnable processes per core, 1-minute average) and ``cores``.
     """
-    from .timing import time_cases
-
     size, models = _checked(scene, window_size, models, repeats)
     if renderer is None:
         from ..renderer.render import default_renderer
         renderer = default_renderer("study")        # its own caches, apart from the UI's
 
     cases = [(s, m) for s in SHADINGS for m in models]
-    steps = _Steps(len(models) + len(cases) * (2 * repeats + 1), progress)
+    steps = _Steps(len(models) + len(cases) + WARM_UP_ROUNDS + 2 * repeats, progress)
+    load_before = machine_load()
     references = {}
     for m in models:
         steps.check(f"reference for {m}")
         references[m] = reference_frame(scene, m, size, renderer)
         steps.done(f"reference for {m}: {references[m][1]}")
-    rows = []
     triangles = _triangles(scene.mesh)
+    rows = []
     for shading, model in cases:
-        label = f"{SHADING_NAMES[shading]} {model}"
-        steps.check(label)
         frame = renderer.render(scene, shading=shading, model=model, window_size=size)
-        ref, kind, note = references[model]
-        errors = error_levels(frame, ref)
-        steps.done(f"{label}: error")
-        timing = time_cases(renderer, {"case": (scene, shading, model)}, size, repeats,
-                            tick=lambda label=label: steps.done(f"{label}: timing"))["case"].columns()
         rows.append({"shading": shading, "shading_name": SHADING_NAMES[shading], "model": model,
-                     **timing, **errors, "reference": kind, "reference_note": note,
-                     "triangles": triangles, "covered_pixels": int(frame.mask.sum()),
-                     "width": size[0], "height": size[1], "repeats": repeats})
-    return rows
+                     **error_row(frame, references[model]), "triangles": triangles, "width": size[0],
+                     "height": size[1], "repeats": repeats, "warm_up_rounds": WARM_UP_ROUNDS})
+        steps.done(f"{SHADING_NAMES[shading]} {model}: error")
+    times = timed_round_robin(renderer, scene, models, size, repeats, steps)
+    load = {"load_before": load_before, "load_after": machine_load(), "cores": _cores()}
+    return [{**row, **times[case].columns(), "faster_than": faster_than(times, case), **load}
+            for row, case in zip(rows, cases, strict=True)]
+
+
+def timed_round_robin(renderer: Any, scene: Scene, models: Sequence[str], size: tuple[int, int],
+                      repeats: int, steps: _Steps) -> dict[tuple[str, str], Any]:
+    """(shading, model) → its :class:`~explorer.study.timing.CaseTimes`: :data:`WARM_UP_ROUNDS`
+    untimed rounds of every case (compiled loops, caches, the CPU's clock), then ``repeats`` timed
+    rounds, one frame of each case per round — a model's three modes always in the same rounds."""
+    from .timing import MAX_CASES, frame_sample, time_cases
+
+    for k in range(WARM_UP_ROUNDS):
+        for shading in SHADINGS:
+            for model in models:
+                frame_sample(renderer, scene, shading, model, size)
+        steps.done(f"warming up, round {k + 1} of {WARM_UP_ROUNDS}")
+    out: dict[tuple[str, str], Any] = {}
+    per_group = MAX_CASES // len(SHADINGS)
+    for first in range(0, len(models), per_group):
+        group = {(s, m): (scene, s, m) for s in SHADINGS for m in models[first:first + per_group]}
+        out.update(time_cases(renderer, group, size, repeats,
+                              tick=lambda: steps.done("timing: one frame of every mode a round")))
+    return out
+
+
+def faster_than(times: dict[tuple[str, str], Any], case: tuple[str, str]) -> list[str]:
+    """The shading modes of ``case``'s model that ``case`` beat: a whole frame faster in at least
+    :data:`SURE_SHARE` of the rounds (both frames of a round timed one after the other, so a burst
+    of load slows both).  Modes closer than that are not ranked: on a loaded machine they swap.
+
+    >>> from explorer.study.timing import CaseTimes
+    >>> t = {("flat", "phong"): CaseTimes(frame=[1, 1, 1, 1, 1, 1, 1]),     # 6 rounds of 7 faster
+    ...      ("pixel", "phong"): CaseTimes(frame=[2, 2, 2, 2, 2, 2, 0.5])}
+    >>> faster_than(t, ("flat", "phong")), faster_than(t, ("pixel", "phong"))
+    (['pixel'], [])
+    """
+    shading, model = case
+    mine = times[case].frame
+    out = []
+    for other in SHADINGS:
+        theirs = times.get((other, model))
+        if other != shading and theirs is not None:
+            wins = sum(a < b for a, b in zip(mine, theirs.frame, strict=True))
+            if wins >= SURE_SHARE * len(mine):
+                out.append(other)
+    return out
+
+
+def machine_load() -> float | None:
+    """Runnable processes per core, averaged over the last minute (None where the system does not
+    say): above 1, the cores are shared and every time is slower and noisier."""
+    try:
+        return round(os.getloadavg()[0] / _cores(), 2)
+    except (AttributeError, OSError):
+        return None
+
+
+def _cores() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
 def _checked(scene: Any, window_size: Sequence[int] | None, models: Sequence[str] | str | None,
@@ -154,6 +226,13 @@ def supersampled_reference(scene: Scene, model: str, size: tuple[int, int],
     frame = Frame(rgb=rgb, mask=mask, timings=dict(big.timings), plan=big.plan, scene=scene,
                   shading="reference", model=model, window_size=size)
     return frame, "supersampled", f"supersampled: per-pixel, {how}, {factor}×{factor} samples per pixel"
+
+
+def error_row(frame: Any, reference: tuple[Any, str, str]) -> dict[str, Any]:
+    """A row's error columns against ``reference`` = :func:`reference_frame`'s (frame, kind, note)."""
+    ref, kind, note = reference
+    return {**error_levels(frame, ref), "reference": kind, "reference_note": note,
+            "covered_pixels": int(frame.mask.sum())}
 
 
 def error_levels(frame: Any, ref: Any) -> dict[str, float]:

@@ -35,4 +35,7 @@ def accuracy_card() -> None:
         with html.Tr(v_for="row in acc_rows"):
             for key, _ in COLUMNS:
                 html.Td(f"{{{{ row.{key} }}}}")
+    html.Div("{{ acc_ranking }}", v_if="acc_ranking", classes="note", id="accuracy-ranking",
+             raw_attrs=['title="< : faster in at least 6 of 7 rounds; ≈ : too close to tell apart here"'])
+    html.Div("{{ acc_load }}", v_if="acc_load", classes="note", id="accuracy-load")
     html.Div("{{ acc_note }}", classes="note")

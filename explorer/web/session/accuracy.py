@@ -17,12 +17,12 @@ from ...core.models import REFLECTION_MODELS
 from ...core.scene import Scene
 
 #: The table's columns: (key, heading).
-COLUMNS = (("shading", "shading"), ("model", "model"), ("ms", "ms / frame (min–max)"),
+COLUMNS = (("shading", "shading"), ("model", "model"), ("ms", "ms / frame: median (min–max)"),
            ("reshade", "ms after a slider move"), ("err", "error mean / p99 / max (8-bit levels)"),
            ("reference", "reference"))
 #: The card's page keys before a measurement.
 INITIAL_STATE = {"acc_running": False, "acc_progress": 0, "acc_message": "", "acc_rows": [],
-                 "acc_note": "", "acc_error": ""}
+                 "acc_note": "", "acc_error": "", "acc_ranking": "", "acc_load": ""}
 
 
 def table_row(r: dict[str, Any]) -> dict[str, str]:
@@ -32,6 +32,36 @@ def table_row(r: dict[str, Any]) -> dict[str, str]:
             "reshade": f"{r['reshade_ms']:.1f}",
             "err": f"{r['err_mean']:.2g} / {r['err_p99']:.2g} / {r['err_max']:.2g}",
             "reference": r["reference"]}
+
+
+def ranking(rows: list[dict[str, Any]]) -> str:
+    """Per model, its shading modes fastest first by median: "<" where the left one was faster
+    in most rounds (``faster_than``), "≈" where the two are too close to tell apart.
+
+    >>> rows = [{"model": "phong", "shading": s, "shading_name": n, "frame_ms": ms, "faster_than": f}
+    ...         for s, n, ms, f in [("flat", "flat", 5.1, ["pixel"]),
+    ...                             ("vertex", "per-vertex", 5.0, ["pixel"]),
+    ...                             ("pixel", "per-pixel", 9.0, [])]]
+    >>> ranking(rows)
+    'Phong: per-vertex ≈ flat < per-pixel'
+    """
+    out = []
+    for model in dict.fromkeys(r["model"] for r in rows):
+        mine = sorted((r for r in rows if r["model"] == model), key=lambda r: r["frame_ms"])
+        text = mine[0]["shading_name"]
+        for a, b in zip(mine, mine[1:], strict=False):
+            text += (" < " if b["shading"] in a["faster_than"] else " ≈ ") + b["shading_name"]
+        out.append(f"{REFLECTION_MODELS[model].title}: {text}")
+    return "; ".join(out)
+
+
+def load_text(r: dict[str, Any]) -> str:
+    """The machine's load while it measured, for the card (the times depend on it)."""
+    if r.get("load_before") is None:
+        return ""
+    busy = " — the cores are shared: times are slower and noisier" if r["load_after"] > 1 else ""
+    return (f"machine load while measuring: {r['load_before']:.2f} → {r['load_after']:.2f} runnable "
+            f"processes per core (1-minute average, {r['cores']} cores){busy}")
 
 
 class AccuracyRun:
@@ -64,10 +94,14 @@ class AccuracyRun:
         try:
             rows = accuracy_panel(scene, progress=self._progress)
             note = rows[0]["reference_note"] if rows else ""
+            first = rows[0] if rows else {}
             self._publish({"acc_rows": [table_row(r) for r in rows], "acc_note": note,
-                           "acc_message": f"{rows[0]['triangles']} triangles, "
-                                          f"{rows[0]['width']}×{rows[0]['height']} pixels"
-                           if rows else ""})
+                           "acc_message": f"{first['triangles']} triangles, {first['width']}×"
+                                          f"{first['height']} pixels; every mode timed in turn, "
+                                          f"{first['repeats']} frames each after "
+                                          f"{first['warm_up_rounds']} untimed rounds" if rows else "",
+                           "acc_ranking": f"fastest first — {ranking(rows)}" if rows else "",
+                           "acc_load": load_text(first) if rows else ""})
         except PanelCancelled:
             self._publish({"acc_message": "stopped"})
         except Exception as exc:  # noqa: BLE001 - shown in the card; the page keeps working
