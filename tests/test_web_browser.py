@@ -338,11 +338,14 @@ def test_screenshot_png_has_the_scene_and_renders_again_identically(page, tmp_pa
     download.value.save_as(shot)
     image = Image.open(shot)
     image.load()
+    from explorer.export.compose import layout
     from explorer.export.pngmeta import read_scene
 
-    side = state(page, "view_full")                 # the PNG carries the scene at its pixels' size
+    # rendered anew for a 1920-pixel slide (the default): the largest square panels that fit,
+    # whatever the window shows; the PNG carries the scene at its panels' size
+    side = read_scene(shot).view.size[0]
+    assert layout(2, (side, side)).width == image.size[0] <= 1920 < layout(2, (side + 1, side + 1)).width
     shown = BASE.with_(view=dataclasses.replace(BASE.view, size=(side, side)))
-    assert image.size[0] >= 2 * side
     assert read_scene(shot) == shown
     again = tmp_path / "again.png"
     subprocess.run([sys.executable, "-m", "explorer", "render", str(shot), "-o", str(again)], check=True,
@@ -354,10 +357,11 @@ def test_screenshot_png_has_the_scene_and_renders_again_identically(page, tmp_pa
     page.set_input_files("#scene-upload input[type=file]", str(shot))
     settle(page, lambda scene: scene == shown)
     assert state(page, "ks") == BASE.material.ks
-    # and the screen shows it
+    # and the screen shows it (at the size the views have on this screen)
     from explorer.renderer.render import render_models
 
-    frames = render_models(shown, window_size=(side, side))
+    full = state(page, "view_full")
+    frames = render_models(shown, window_size=(full, full))
     assert_screen_shows(page, "a", frames["phong"])
     assert_screen_shows(page, "b", frames["blinn-phong"])
 

@@ -111,15 +111,19 @@ def display_toggle() -> None:
 
 
 def files_card() -> None:
-    """Save / load the scene, the share link, the screenshot."""
+    """Save / load the scene, the share link, the screenshot (at a width of its own)."""
+    select("export_width", "screenshot width", "The screenshot is rendered anew at this width "
+           "(the views side by side), whatever the window shows", items=("export_items",))
     with html.Div(classes="d-flex flex-wrap ga-2"):
         with v3.VBtn("screenshot PNG", prepend_icon="mdi-camera", size="small", id="screenshot",
-                     click="utils.download('lighting-explorer.png', trigger('screenshot'), 'image/png')"):
-            tip("Download the views side by side with a caption; the scene is embedded, so "
-                "'explorer render shot.png' reproduces it")
+                     click="utils.download('lighting-explorer.png', trigger('screenshot', [export_width]), "
+                           "'image/png')"):
+            tip("Download the views side by side with a caption, rendered at the chosen width; the "
+                "scene is embedded, so 'explorer render shot.png' reproduces it")
         with v3.VBtn("save scene", prepend_icon="mdi-content-save", size="small", id="save-scene",
                      click="utils.download('scene.toml', trigger('scene_toml'), 'application/toml')"):
             tip("Download the scene as a TOML scene file")
+    note("{{ export_note }}", v_if="export_note", id="export-note")
     with html.Div(classes="control", id="scene-upload", raw_attrs=['data-tip="Load a scene file"']):
         v3.VFileInput(v_model=("scene_upload",), label="load scene (TOML or PNG)", density="compact",
                       accept=".toml,.png", prepend_icon="mdi-folder-open", hide_details=True,

@@ -259,12 +259,20 @@ class App(TrameApp):
         self.update(self.session.clear_probe())
 
     @trigger("screenshot")
-    async def _screenshot(self) -> bytes | None:
-        make = self.session.screenshot_job()
-        if make is None:
+    async def _screenshot(self, width: Any = None) -> bytes | None:
+        from ..session.screenshot import export_note
+
+        try:
+            job = self.session.screenshot_job(width)
+        except StateError as exc:
+            self.update({"error": str(exc)})
+            return None
+        if job is None:
             self.update({"error": "nothing rendered yet"})
             return None
-        return await self.run_in_worker(make, "composing PNG …")
+        png = await self.run_in_worker(job[0], "rendering the screenshot …")
+        self.update({"export_note": export_note(png, job[1])})
+        return png
 
     @trigger("scene_link")
     def _scene_link(self) -> str:

@@ -7,6 +7,7 @@ from typing import Any
 from ...core.models import REFLECTION_MODELS
 from ...core.scene import BUILTIN_MESHES
 from .fit import MAX_SIDE_ITEMS
+from .screenshot import DEFAULT_EXPORT_WIDTH, EXPORT_ITEMS
 from .state import LIGHT_SLOTS, NO_MODEL
 
 TITLE = "Lighting Explorer"
@@ -36,7 +37,9 @@ def initial_state() -> dict[str, Any]:
         "refining": False, "max_side_items": MAX_SIDE_ITEMS, "trame__title": TITLE,
         "probe": None, "lobe_plot": "", "lobe_text": "", "albedo_plot": "", "albedo_text": "",
         "formula_img": "", "formula_text": "", "formula_note": "",
-        "formula_width": 0, "formula_px": 0, "formula_fit": "", "card_fit": None, "mesh_upload": None,
+        "formula_width": 0, "formula_px": 0, "formula_fit": "", "card_fit": None,
+        "export_width": DEFAULT_EXPORT_WIDTH, "export_items": EXPORT_ITEMS, "export_note": "",
+        "mesh_upload": None,
         "scene_upload": None, "upload_note": "", "mesh_items": mesh_items(), "model_items": model_items(),
         "model_b_items": model_items(second=True), "open_panels": [], "follower_count": 0,
         **{f"l{i}_att_plot": "" for i in range(LIGHT_SLOTS)},

@@ -97,6 +97,18 @@ class Rendering:
         with self._lock:
             return self.frames
 
+    def export_frames(self, scene: Scene, size: tuple[int, int]) -> dict[str, Any]:
+        """Frames of ``scene`` drawn at ``size`` for a file, never shown (on the render thread)."""
+        drawn = scene.with_(view=replace(scene.view, size=size))
+        return self._ensure_renderer().render_models(drawn, models=scene.view.models,
+                                                     shading=scene.view.shading, window_size=size)
+
+    def _ensure_renderer(self) -> Any:
+        if self._renderer is None:
+            from ...renderer.render import Renderer
+            self._renderer = Renderer()
+        return self._renderer
+
     def warm_up(self, scene: Scene) -> None:
         """Compile and warm the renderer (numba's loops, VTK's context) with small frames of every
         shading, so that the first visitor's first frame is as fast as any other (worker thread)."""
@@ -107,13 +119,10 @@ class Rendering:
     # --- on the render thread -------------------------------------------------------------------
 
     def _render(self, job: FrameJob) -> tuple[FrameJob, dict[str, Any], dict[str, Any]]:
-        if self._renderer is None:
-            from ...renderer.render import Renderer
-            self._renderer = Renderer()
         scene = job.scene                 # drawn at the job's size: the frames carry that size
         drawn = scene if job.size in (None, scene.view.size) else scene.with_(
             view=replace(scene.view, size=job.size))
-        frames = self._renderer.render_models(drawn, models=scene.view.models,
+        frames = self._ensure_renderer().render_models(drawn, models=scene.view.models,
                                               shading=scene.view.shading, window_size=drawn.view.size)
         images = not job.composed or self.followers > 0
         updates = present.present(frames, display=scene.view.display, mark_clipped=job.show_clipped,

@@ -326,11 +326,15 @@ class Session:
         """The current scene as a scene file."""
         return files.scene_toml(self.scene)
 
-    def screenshot_job(self) -> Callable[[], bytes] | None:
-        """The screenshot of the views shown now, to be composed on the render thread (None: nothing
-        is rendered yet)."""
-        frames, options = self.frames, dict(self.options)
-        return None if not frames else (lambda: files.screenshot_png(frames, **options))
+    def screenshot_job(self, width: Any = None) -> tuple[Callable[[], bytes], int] | None:
+        """The screenshot of the current scene ``width`` pixels wide (default 1920), rendered anew
+        for it on the render thread, and its panels' side (None: nothing is rendered yet); see
+        :mod:`explorer.web.session.screenshot`.  A width not offered raises StateError."""
+        from .screenshot import screenshot_job
+
+        if not self.frames:
+            return None
+        return screenshot_job(self.scene, dict(self.options), width, self.rendering.export_frames)
 
     def set_followers(self, n: int) -> dict[str, Any]:
         """``n`` pages follow now: they need images of every change, so one who joins gets a frame
