@@ -10,7 +10,10 @@ CORE_MODULES = ["explorer", "explorer.core.validation", "explorer.core.vectors",
                 "explorer.core.balance", "explorer.core.models", "explorer.core.pointwise",
                 "explorer.core.evaluate", "explorer.renderer.bands",
                 # the transport's bounds (explorer serve)
-                "explorer.web.server.outbox", "explorer.web.server.admission", "explorer.web.server.access"]
+                "explorer.web.server.outbox", "explorer.web.server.admission", "explorer.web.server.access",
+                # the cards' sizes and the cost table's ranking (issue 24)
+                "explorer.insight.mathimage", "explorer.web.session.cards", "explorer.web.session.screenshot",
+                "explorer.web.session.accuracy"]
 
 
 @pytest.mark.parametrize("name", CORE_MODULES)

@@ -35,8 +35,8 @@ def table_row(r: dict[str, Any]) -> dict[str, str]:
 
 
 def ranking(rows: list[dict[str, Any]]) -> str:
-    """Per model, its shading modes fastest first by median: "<" where the left one was faster
-    in most rounds (``faster_than``), "≈" where the two are too close to tell apart.
+    """Per model, its shading modes fastest first by median, "<" where every mode left of it beat
+    every mode right of it in most rounds (``faster_than``), else "≈" (too close to tell apart).
 
     >>> rows = [{"model": "phong", "shading": s, "shading_name": n, "frame_ms": ms, "faster_than": f}
     ...         for s, n, ms, f in [("flat", "flat", 5.1, ["pixel"]),
@@ -44,13 +44,17 @@ def ranking(rows: list[dict[str, Any]]) -> str:
     ...                             ("pixel", "per-pixel", 9.0, [])]]
     >>> ranking(rows)
     'Phong: per-vertex ≈ flat < per-pixel'
+    >>> rows[0]["faster_than"] = []          # flat did not beat per-pixel: no "<" before it either
+    >>> ranking(rows)
+    'Phong: per-vertex ≈ flat ≈ per-pixel'
     """
     out = []
     for model in dict.fromkeys(r["model"] for r in rows):
         mine = sorted((r for r in rows if r["model"] == model), key=lambda r: r["frame_ms"])
         text = mine[0]["shading_name"]
-        for a, b in zip(mine, mine[1:], strict=False):
-            text += (" < " if b["shading"] in a["faster_than"] else " ≈ ") + b["shading_name"]
+        for k in range(1, len(mine)):
+            apart = all(b["shading"] in a["faster_than"] for a in mine[:k] for b in mine[k:])
+            text += (" < " if apart else " ≈ ") + mine[k]["shading_name"]
         out.append(f"{REFLECTION_MODELS[model].title}: {text}")
     return "; ".join(out)
 

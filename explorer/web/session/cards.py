@@ -54,7 +54,7 @@ def check_card_fit(value: Any) -> tuple[int, float]:
     >>> check_card_fit([412, "2x"])
     Traceback (most recent call last):
     ...
-    explorer.web.session.state.StateError: card_fit must be [width, pixel ratio] ... got [412, '2x']
+    explorer.web.session.state.StateError: card_fit must be [width, pixel ratio]... got [412, '2x']
     """
     ok = (isinstance(value, (list, tuple)) and len(value) == 2
           and all(not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v) for v in value)
