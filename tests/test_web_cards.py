@@ -18,8 +18,6 @@ from test_web_browser import BASE, settle, shown_scene, state
 
 from explorer.io.scenelink import scene_to_url_param
 
-pytestmark = pytest.mark.browser
-
 SCREENS = [(1366, 768, 1), (1366, 768, 2), (1920, 1080, 1)]
 
 
@@ -70,6 +68,7 @@ def mathtext_height(line: str, px: float) -> int:
     return bottom - top
 
 
+@pytest.mark.browser
 @pytest.mark.parametrize(("width", "height", "dpr"), SCREENS)
 def test_the_formula_is_drawn_at_its_size_with_text_the_back_row_reads(browser, explorer_server,
                                                                       width, height, dpr):
@@ -105,6 +104,7 @@ def test_the_formula_is_drawn_at_its_size_with_text_the_back_row_reads(browser, 
         context.close()
 
 
+@pytest.mark.browser
 @pytest.mark.parametrize(("width", "height"), [(1366, 768), (1920, 1080)])
 def test_the_probe_shows_each_vector_on_one_line(browser, explorer_server, width, height):
     context, page = open_page(browser, explorer_server, width, height, 1)
@@ -124,3 +124,56 @@ def test_the_probe_shows_each_vector_on_one_line(browser, explorer_server, width
         assert max(right for _, _, right in cells) <= card["x"] + card["width"] + 0.5   # nothing cut off
     finally:
         context.close()
+
+
+# --- the session alone (no browser) -----------------------------------------------------------
+
+@pytest.fixture
+def session_page():
+    from test_web_session import Page
+
+    p = Page()
+    p.session.request_render()
+    p.settle()
+    yield p
+    p.session.close()
+
+
+def png_size(url: str) -> tuple[int, int]:
+    assert url.startswith("data:image/png;base64,")
+    return Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).size
+
+
+def test_the_formula_is_drawn_again_for_the_cards_width_and_pixel_ratio(session_page):
+    page = session_page
+    assert page.session.set_card_fit([600, 2]) == {}
+    values = page.settle()
+    assert values["formula_fit"] == "600x2" and 12 <= values["formula_px"] <= 20
+    width, _ = png_size(values["formula_img"])
+    assert width == pytest.approx(2 * values["formula_width"], abs=1) and values["formula_width"] <= 600
+    page.session.set_card_fit([60, 1])                     # a card too narrow even for 12-px text
+    values = page.settle()
+    assert values["formula_px"] == 12 and values["formula_width"] > 60   # it scrolls; text stays 12 px
+    assert png_size(values["formula_img"])[0] == pytest.approx(values["formula_width"], abs=1)
+
+
+@pytest.mark.parametrize("bad", ["wide", [600], [600, 0], [600.5, 1], [-1, 1], [600, float("nan")], None])
+def test_a_bad_card_fit_is_refused_with_what_is_allowed(session_page, bad):
+    before = session_page.session.rendering.card_fit
+    updates = session_page.session.set_card_fit(bad)
+    assert "card_fit must be [width, pixel ratio]" in updates["error"]
+    assert "devicePixelRatio (a number > 0, at most 16)" in updates["error"]
+    assert session_page.session.rendering.card_fit == before
+
+
+def test_a_screenshot_width_the_card_does_not_offer_is_refused(session_page):
+    from explorer.web.session.state import StateError
+
+    for bad in (1000, "1920", True, 1920.5):
+        with pytest.raises(StateError, match="screenshot width must be one of 1280, 1920, 2560, 3840"):
+            session_page.session.screenshot_job(bad)
+    job, side = session_page.session.screenshot_job(1280)
+    png = session_page.session.worker.call(job).result(timeout=120)
+    from explorer.export.compose import layout
+
+    assert Image.open(io.BytesIO(png)).size[0] == layout(2, (side, side)).width <= 1280
