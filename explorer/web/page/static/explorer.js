@@ -161,28 +161,6 @@
     t.trigger("probe", [view, row, col]);
   }, true);
 
-  // --- the formula card: its width and the pixel ratio (card_fit), on the teacher's page -------------
-  // The server draws the formula for them (explorer/web/session/cards.py), one device pixel per image
-  // pixel at a text size the back row reads; a zoom or a window drag changes the card's width.
-  let cardSent = "", cardTimer = 0;
-  function cardFit() {
-    const box = document.getElementById("formula-box"), t = trame();
-    if (!box || !t || !controls()) return;
-    const style = getComputedStyle(box);
-    const width = box.clientWidth - parseFloat(style.paddingLeft) - parseFloat(style.paddingRight);
-    const fit = [Math.max(0, Math.floor(width)), window.devicePixelRatio || 1];
-    const key = fit.join("x");
-    if (key !== cardSent) { cardSent = key; t.state.set("card_fit", fit); }
-    document.documentElement.dataset.cardFit = key;   // what this page asked for (tests wait for it)
-  }
-  const cardWaiting = setInterval(() => {
-    const box = document.getElementById("formula-box");
-    if (!box || !trame() || role === null) return;
-    clearInterval(cardWaiting);
-    new ResizeObserver(() => { clearTimeout(cardTimer); cardTimer = setTimeout(cardFit, FIT_DELAY); }).observe(box);
-    cardFit();
-  }, 100);
-
   // --- copy the share link ----------------------------------------------------------------------
   // The Clipboard API exists only in a secure context (https, or http on localhost); a class that
   // reaches the server as http://HOST:PORT gets the old select-and-copy on the link field.  The
@@ -207,4 +185,26 @@
       selectAndCopy();
     }
   };
+
+  // --- the formula card: its width and the pixel ratio (card_fit), on the teacher's page -------------
+  // The server draws the formula for them (explorer/web/session/cards.py), one device pixel per image
+  // pixel at a text size the back row reads; a zoom or a window drag changes the card's width.
+  let cardSent = "", cardTimer = 0;
+  function cardFit() {
+    const box = document.getElementById("formula-box"), t = trame();
+    if (!box || !t || !controls()) return;
+    const style = getComputedStyle(box);
+    const width = box.clientWidth - parseFloat(style.paddingLeft) - parseFloat(style.paddingRight);
+    const fit = [Math.max(0, Math.floor(width)), window.devicePixelRatio || 1];
+    const key = fit.join("x");
+    if (key !== cardSent) { cardSent = key; t.state.set("card_fit", fit); }
+    document.documentElement.dataset.cardFit = key;   // what this page asked for (tests wait for it)
+  }
+  const cardWaiting = setInterval(() => {
+    const box = document.getElementById("formula-box");
+    if (!box || !trame() || role === null) return;
+    clearInterval(cardWaiting);
+    new ResizeObserver(() => { clearTimeout(cardTimer); cardTimer = setTimeout(cardFit, FIT_DELAY); }).observe(box);
+    cardFit();
+  }, 100);
 })();
