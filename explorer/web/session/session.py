@@ -60,6 +60,7 @@ class Session:
         self.lock = "off"
         self.lock_total = 1.0
         self.probe_at: tuple[str, float, float] | None = None   # (model, row, column) in [0, 1)
+        self.link_shown = False                          #: the page shows the share link
         self.fit: tuple[int, int] | None = None          #: the teacher's view box (device px)
         self.max_side = MAX_SIDES[-1]                    #: the "largest view size" menu
         self.rendering = Rendering(publish=publish, frame_shown=frame_shown, send_weights=send_weights,
@@ -97,7 +98,17 @@ class Session:
                 "res_min": low, "res_max": high, "res_used": name in RESOLUTION_RANGES,
                 "mesh_file_name": file_name, "mesh_items": mesh_items(file_name),
                 "size_items": size_items(scene.view.size),
-                "share_param": files.link_param(scene), "lock_total": round(self.lock_total, 4)}
+                "lock_total": round(self.lock_total, 4), **self._link(scene)}
+
+    def _link(self, scene: Scene) -> dict[str, Any]:
+        """The share link's parameter, while the page shows the link (the files card is open):
+        TOML, zlib and base64 of the whole scene is work no slider step should pay for otherwise."""
+        return {"share_param": files.link_param(scene)} if self.link_shown else {}
+
+    def show_link(self, open_panels: Any) -> dict[str, Any]:
+        """The page's open cards changed: the link is kept up to date while the files card is open."""
+        self.link_shown = isinstance(open_panels, list) and "files" in open_panels
+        return self._link(self.scene)
 
     # --- changes from the page ----------------------------------------------------------------
 
@@ -211,7 +222,7 @@ class Session:
         except ValueError as exc:       # e.g. past the scene's coordinate limit
             raise StateError(f"the camera cannot go there: {exc}") from exc
         self.request_render(interactive=True)
-        return {"share_param": self.derived(self.scene)["share_param"]}
+        return self._link(self.scene)
 
     # --- lights ---------------------------------------------------------------------------------
 
@@ -268,18 +279,8 @@ class Session:
         return {"view_fit_shown": "x".join(map(str, fit))}    # the views already have that size
 
     def set_card_fit(self, fit: Any) -> dict[str, Any]:
-        """The teacher's page measured the formula card: [width in CSS px, devicePixelRatio]; the
-        formula is drawn again for it (:func:`explorer.web.session.cards.formula_picture`)."""
-        from .cards import check_card_fit
-
-        try:
-            self.rendering.card_fit = check_card_fit(fit)
-        except StateError as exc:
-            return {"error": str(exc)}
-        if self.frames is not None:
-            frames, scene, at = self.frames, self.scene, self.probe_at
-            self.worker.call(lambda: self.rendering.insight(scene, frames, at and pixel_at(frames, at)))
-        return {}
+        """The teacher's page measured the formula card: draw the formula again for it."""
+        return self.rendering.set_card_fit(fit, self.scene, self.probe_at)
 
     def warm_up(self) -> None:
         """Compile and warm the renderer before the first visitor's frame (worker thread)."""
@@ -322,19 +323,25 @@ class Session:
         """The current scene as a link parameter (what the views show once they settle)."""
         return files.link_param(self.scene)
 
+    def shown_param(self) -> dict[str, Any]:
+        """The last frames' sequence number and their scene's link parameter (``shown_seq`` on the
+        page says whether the page has those frames yet); seq 0 and "" before the first frame."""
+        shown = self.rendering.shown_scene()
+        if shown is None:
+            return {"seq": 0, "link": ""}
+        return {"seq": shown[0], "link": files.link_param(shown[1])}
+
     def scene_toml(self) -> str:
         """The current scene as a scene file."""
         return files.scene_toml(self.scene)
 
     def screenshot_job(self, width: Any = None) -> tuple[Callable[[], bytes], int] | None:
-        """The screenshot of the current scene ``width`` pixels wide (default 1920), rendered anew
-        for it on the render thread, and its panels' side (None: nothing is rendered yet); see
-        :mod:`explorer.web.session.screenshot`.  A width not offered raises StateError."""
+        """(the job rendering the scene's screenshot ``width`` pixels wide, its panels' side): see
+        :mod:`explorer.web.session.screenshot` (None: nothing is rendered yet)."""
         from .screenshot import screenshot_job
 
-        if not self.frames:
-            return None
-        return screenshot_job(self.scene, dict(self.options), width, self.rendering.export_frames)
+        frames, render = self.frames, self.rendering.export_frames
+        return screenshot_job(self.scene, dict(self.options), width, render) if frames else None
 
     def set_followers(self, n: int) -> dict[str, Any]:
         """``n`` pages follow now: they need images of every change, so one who joins gets a frame
