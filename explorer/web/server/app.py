@@ -190,6 +190,11 @@ class App(TrameApp):
         if view_fit is not None:              # None: no page has measured its views yet
             self.update(self.session.set_fit(view_fit, view_max))
 
+    @change("card_fit")
+    def _on_card_fit(self, card_fit: Any = None, **_: Any) -> None:
+        if card_fit is not None:              # None: no page has measured its formula card yet
+            self.update(self.session.set_card_fit(card_fit))
+
     @change("open_panels")
     def _on_open_panels(self, open_panels: Any = None, **_: Any) -> None:
         self.update(self.session.show_link(open_panels))
@@ -259,12 +264,20 @@ class App(TrameApp):
         self.update(self.session.clear_probe())
 
     @trigger("screenshot")
-    async def _screenshot(self) -> bytes | None:
-        make = self.session.screenshot_job()
-        if make is None:
+    async def _screenshot(self, width: Any = None) -> bytes | None:
+        from ..session.screenshot import export_note
+
+        try:
+            job = self.session.screenshot_job(width)
+        except StateError as exc:
+            self.update({"error": str(exc)})
+            return None
+        if job is None:
             self.update({"error": "nothing rendered yet"})
             return None
-        return await self.run_in_worker(make, "composing PNG …")
+        png = await self.run_in_worker(job[0], "rendering the screenshot …")
+        self.update({"export_note": export_note(png, job[1])})
+        return png
 
     @trigger("scene_link")
     def _scene_link(self) -> str:

@@ -69,6 +69,7 @@ class Rendering:
         self.followers = 0                                #: pages following (they need images)
         self.seq = 0                                      #: scene changes so far
         self.frames: dict[str, Any] | None = None         #: the last frames shown
+        self.card_fit: tuple[int, float] | None = None    #: the formula card's width and pixel ratio
         self._shown: tuple[int, Scene] | None = None      #: the number and scene they show
         self.worker: Worker[FrameJob, tuple[FrameJob, dict[str, Any], dict[str, Any]]] = Worker(
             self._render, self._rendered, self._failed)
@@ -99,6 +100,34 @@ class Rendering:
         with self._lock:
             return self.frames
 
+    def export_frames(self, scene: Scene, size: tuple[int, int]) -> dict[str, Any]:
+        """Frames of ``scene`` drawn at ``size`` for a file, never shown (on the render thread)."""
+        drawn = scene.with_(view=replace(scene.view, size=size))
+        return self._ensure_renderer().render_models(drawn, models=scene.view.models,
+                                                     shading=scene.view.shading, window_size=size)
+
+    def _ensure_renderer(self) -> Any:
+        if self._renderer is None:
+            from ...renderer.render import Renderer
+            self._renderer = Renderer()
+        return self._renderer
+
+    def set_card_fit(self, fit: Any, scene: Scene, probe_at: Any) -> dict[str, Any]:
+        """The formula card's [width in CSS px, devicePixelRatio] from the page, checked: the
+        formula of ``scene`` drawn again for it (:func:`explorer.web.session.cards.formula_picture`)."""
+        from .cards import check_card_fit
+        from .state import StateError
+
+        try:
+            self.card_fit = check_card_fit(fit)
+        except StateError as exc:
+            return {"error": str(exc)}
+        frames = self.shown()
+        if frames is not None:
+            at = None if probe_at is None else pixel_at(frames, probe_at)
+            self.worker.call(lambda: self.insight(scene, frames, at))
+        return {}
+
     def shown_scene(self) -> tuple[int, Scene] | None:
         """The sequence number and the scene of the last frames (None before the first)."""
         with self._lock:
@@ -114,13 +143,10 @@ class Rendering:
     # --- on the render thread -------------------------------------------------------------------
 
     def _render(self, job: FrameJob) -> tuple[FrameJob, dict[str, Any], dict[str, Any]]:
-        if self._renderer is None:
-            from ...renderer.render import Renderer
-            self._renderer = Renderer()
         scene = job.scene                 # drawn at the job's size: the frames carry that size
         drawn = scene if job.size in (None, scene.view.size) else scene.with_(
             view=replace(scene.view, size=job.size))
-        frames = self._renderer.render_models(drawn, models=scene.view.models,
+        frames = self._ensure_renderer().render_models(drawn, models=scene.view.models,
                                               shading=scene.view.shading, window_size=drawn.view.size)
         images = not job.composed or self.followers > 0
         updates = present.present(frames, display=scene.view.display, mark_clipped=job.show_clipped,
@@ -159,13 +185,14 @@ class Rendering:
 
     def insight(self, scene: Scene, frames: Mapping[str, Any], probe_at: Any) -> None:
         """The insight cards for ``scene`` (on the render thread; again only when they change)."""
-        from .cards import insight_updates
+        from .cards import DEFAULT_CARD_FIT, insight_updates
 
-        key = (scene, probe_at)
+        fit = self.card_fit or DEFAULT_CARD_FIT
+        key = (scene, probe_at, fit)
         if key != self._insight_key:
             self._insight_key = key
             try:
-                self._publish(insight_updates(scene, frames, probe_at))
+                self._publish(insight_updates(scene, frames, probe_at, fit))
             except Exception as exc:  # noqa: BLE001 - an insight card must never stop the views
                 self._publish({"formula_note": f"insight unavailable: {exc}"})
 

@@ -278,6 +278,10 @@ class Session:
             return {}
         return {"view_fit_shown": "x".join(map(str, fit))}    # the views already have that size
 
+    def set_card_fit(self, fit: Any) -> dict[str, Any]:
+        """The teacher's page measured the formula card: draw the formula again for it."""
+        return self.rendering.set_card_fit(fit, self.scene, self.probe_at)
+
     def warm_up(self) -> None:
         """Compile and warm the renderer before the first visitor's frame (worker thread)."""
         self.rendering.warm_up(self.scene)
@@ -331,11 +335,13 @@ class Session:
         """The current scene as a scene file."""
         return files.scene_toml(self.scene)
 
-    def screenshot_job(self) -> Callable[[], bytes] | None:
-        """The screenshot of the views shown now, to be composed on the render thread (None: nothing
-        is rendered yet)."""
-        frames, options = self.frames, dict(self.options)
-        return None if not frames else (lambda: files.screenshot_png(frames, **options))
+    def screenshot_job(self, width: Any = None) -> tuple[Callable[[], bytes], int] | None:
+        """(the job rendering the scene's screenshot ``width`` pixels wide, its panels' side): see
+        :mod:`explorer.web.session.screenshot` (None: nothing is rendered yet)."""
+        from .screenshot import screenshot_job
+
+        frames, render = self.frames, self.rendering.export_frames
+        return screenshot_job(self.scene, dict(self.options), width, render) if frames else None
 
     def set_followers(self, n: int) -> dict[str, Any]:
         """``n`` pages follow now: they need images of every change, so one who joins gets a frame
