@@ -63,10 +63,12 @@ def kernel(tmp_path_factory) -> Iterator[Kernel]:
 
 def change_on_the_page(frame, **values) -> None:
     """Set page values as the page's controls do, and wait until the views show the new scene."""
-    before = frame.evaluate("window.trame.state.get('scene_seq')")
+    before = frame.evaluate("window.trame.trigger('scene_link')")
     frame.evaluate("values => window.trame.state.update(values)", values)
-    frame.wait_for_function(f"before => window.trame.state.get('scene_seq') !== before && ({PAINTED})()",
-                            arg=before, timeout=60_000)
+    # a trigger's answer comes after the update it follows: the server's scene link changes once it
+    # has the values (the first frames of a new explorer may still be arriving meanwhile)
+    frame.wait_for_function(f"async before => (await window.trame.trigger('scene_link')) !== before "
+                            f"&& ({PAINTED})()", arg=before, timeout=60_000)
 
 
 def open_frame(browser, html: str, host: str = "127.0.0.1"):
