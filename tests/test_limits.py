@@ -16,8 +16,8 @@ from explorer.io.scenefile import scene_from_string
 REFUSED = [
     ("[mesh]\nname = 'sphere'\nresolution = 2048\n[view]\nsize = [4096, 4096]",
      ["mesh.resolution", "sphere resolution", "[1, 512]", "got 2048"]),
-    ("[view]\nsize = [4096, 4096]", ["view.size", "[16, 1024]", "got [4096, 4096]"]),
-    ("[view]\nsize = [1025, 300]", ["view.size", "[16, 1024]"]),
+    ("[view]\nsize = [4096, 4096]", ["view.size", "[16, 2048]", "got [4096, 4096]"]),
+    ("[view]\nsize = [2049, 300]", ["view.size", "[16, 2048]"]),
     ("[mesh]\nname = 'icosphere'\nresolution = 8", ["mesh", "icosphere resolution", "[1, 7]", "got 8"]),
     ("[camera]\nposition = [0.0, 0.0, 1e308]", ["camera", "camera position[2]", "[-10000, 10000]", "1e+308"]),
     ("[camera]\nfocal_point = [-2e4, 0.0, 0.0]", ["camera", "focal_point[0]", "[-10000, 10000]"]),

@@ -117,9 +117,9 @@ def test_camera_from_a_pyvista_camera_copies_every_field():
     ({"models": ()}, "one or two"),
     ({"models": ("phong", "blinn-phong", "phong")}, "one or two"),
     ({"models": ("cook-torrance",)}, "models entry must be one of"),
-    ({"size": (15, 512)}, "[16, 1024]"),
-    ({"size": (4096, 4096)}, "size must be (width, height), whole numbers in [16, 1024], got (4096, 4096)"),
-    ({"size": (1025, 300)}, "[16, 1024]"),
+    ({"size": (15, 512)}, "[16, 2048]"),
+    ({"size": (4096, 4096)}, "size must be (width, height), whole numbers in [16, 2048], got (4096, 4096)"),
+    ({"size": (2049, 300)}, "[16, 2048]"),
     ({"size": (512,)}, "(width, height)"),
     ({"size": (512.0, 512)}, "whole numbers"),
 ])
@@ -132,7 +132,7 @@ def test_view_options_refuse_bad_fields(kwargs, words):
 def test_view_options_store_tuples():
     view = ex.ViewOptions(models=["blinn-phong"], size=[640, 480])
     assert view.models == ("blinn-phong",) and view.size == (640, 480)
-    assert ex.ViewOptions(size=(1024, 16)).size == (1024, 16)             # both ends, not square
+    assert ex.ViewOptions(size=(2048, 16)).size == (2048, 16)             # both ends, not square
 
 
 # ---------------------------------------------------------------------------------------- Scene

@@ -58,7 +58,8 @@ def rec():
 
 def test_the_fitted_size_is_square_within_the_core_limits_and_the_menu():
     assert fitted_size((900, 700), 1024) == (700, 700)
-    assert fitted_size((5000, 4000), 1024) == (VIEW_SIDE_RANGE[1],) * 2
+    assert fitted_size((5000, 4000), 4096) == (VIEW_SIDE_RANGE[1],) * 2 == (2048, 2048)   # 4K fills
+    assert fitted_size((5000, 4000), 1024) == (1024, 1024)
     assert fitted_size((900, 700), 512) == (512, 512)
     assert fitted_size((0, 0), 1024) == (VIEW_SIDE_RANGE[0],) * 2
     assert interactive_size((1024, 1024)) == (INTERACTIVE_SIDE, INTERACTIVE_SIDE)
@@ -72,7 +73,7 @@ def test_a_bad_fit_is_refused(bad):
         check_fit(bad)
 
 
-@pytest.mark.parametrize("bad", [None, 500, "512", True, 2048, 512.5])
+@pytest.mark.parametrize("bad", [None, 500, "512", True, 4096, 512.5])
 def test_a_bad_max_side_is_refused(bad):
     with pytest.raises(StateError, match="largest view size"):
         check_max_side(bad)

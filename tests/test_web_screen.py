@@ -153,10 +153,14 @@ def test_both_views_fill_the_first_screen_and_are_never_upscaled(open_page, widt
 def test_a_hidpi_screen_gets_its_device_pixels_up_to_the_limit(open_page):
     page = open_page(1366, 768, dpr=2)                      # 936 device pixels a side: crisp
     assert [b["natural"] for b in assert_views_on_screen(page, 420)] == [936, 936]
-    page.set_viewport_size({"width": 1920, "height": 1080})   # 1490 wanted: 1024, the core's limit,
-    settle(page, lambda _: state(page, "view_full") == VIEW_SIDE_RANGE[1])
+    set_state(page, view_max=VIEW_SIDE_RANGE[1])            # the menu's largest: the core's limit
+    page.set_viewport_size({"width": 1920, "height": 1080})   # 1490 wanted: under the core's 2048
+    settle(page, lambda _: state(page, "view_full") == 1490)
     boxes = assert_views_on_screen(page, 600)               # shown at the view's size, not at 512
-    assert all(b["natural"] == 1024 for b in boxes)
+    assert all(b["natural"] == 1490 for b in boxes)
+    set_state(page, view_max=1024)                          # a smaller cap: shown at 1 CSS px a pixel
+    settle(page, lambda _: state(page, "view_full") == 1024)
+    assert all(b["natural"] == 1024 for b in assert_views_on_screen(page, 600))
 
 
 def test_the_views_follow_the_window_and_the_layout(open_page):

@@ -99,7 +99,7 @@ GARBAGE = [
     ("viewer", "far", "viewer"), ("display", "hdr", "display"),
     ("model_a", "gouraud", "first view's reflection model"),
     ("model_b", "phong", "different reflection models"), ("model_a", "none", "first view's"),
-    ("blinn_exponent", 2, "Blinn exponent"), ("size", 2000, "view size"), ("size", 8, "view size"),
+    ("blinn_exponent", 2, "Blinn exponent"), ("size", 3000, "view size"), ("size", 8, "view size"),
     ("size", "1000x8", "view size"), ("size", [512, 512], "view size"), ("size", True, "view size"),
     ("ambient_intensity", [1], "I_a"), ("ambient_color", {"r": 1}, "ambient colour"),
     ("mesh_name", [1, 2], "mesh"), ("model_b", {"a": 1}, "second view's reflection model"),

@@ -12,7 +12,7 @@ from test_web_session import Page
 import explorer as ex
 from explorer.core.evaluate import term_colors
 from explorer.renderer.render import render_models
-from explorer.web.session.tint import FLOAT16_MAX, geometry, weights_message
+from explorer.web.session.tint import FLOAT16_MAX, MAX_WEIGHT_PIXELS, Composer, geometry, weights_message
 
 SIZE = (48, 40)
 TWO_LIGHTS = (ex.PointLight(position=(2.0, 2.0, 4.0)),
@@ -110,6 +110,18 @@ def test_weights_beyond_float16_go_as_float32():
     assert view["dtype"] == "float32"
     sent = np.frombuffer(view["w"], "<f4").reshape(view["terms"], -1)
     assert np.array_equal(sent, frames["phong"].term_weights()[0][:, frames["phong"].mask])
+
+
+def test_frames_larger_than_1024_squared_send_no_weights():
+    """At 2048² (a 4K screen) two views' weights would overflow a page's send queue: images only."""
+    sent: list[dict] = []
+    composer = Composer(sent.append)
+    small = scene(view=ex.ViewOptions(size=(1024, 1024)))
+    composer.push(small, render_models(small), {"phong": "a", "blinn-phong": "b"})
+    assert len(sent) == 1 and sent[0]["width"] * sent[0]["height"] == MAX_WEIGHT_PIXELS
+    large = scene(view=ex.ViewOptions(size=(1025, 1024)))
+    composer.push(large, render_models(large), {"phong": "a", "blinn-phong": "b"})
+    assert len(sent) == 1 and not composer.can_tint(large, (1025, 1024))
 
 
 class Composing(Page):

@@ -16,7 +16,7 @@ plane resolution          1 … 512   (524k)             the accuracy reference 
 cylinder resolution       3 … 1024  (4k)               the accuracy reference uses 1024
 icosphere subdivisions    1 … 7     (328k)             8 would be 1.3M triangles
 other meshes' resolution  1 … 1024                     ignored by them (cube, examples, files)
-view size (each side)     16 … 1024 (non-square ok)    the study's largest window; 4096² took GBs
+view size (each side)     16 … 2048 (non-square ok)    a 4K or HiDPI screen; 4096² took GBs
 lights                    at most 4                    the page's four slots; nothing uses more
 camera coordinates        |x| ≤ 10⁴                    scenes are a few units across
 point-light distance      |position| ≤ 10⁴             the page's distance d
@@ -57,7 +57,7 @@ RESOLUTION_MEANING: dict[str, str] = {"sphere": "θ = φ resolution", "icosphere
 #: The resolution of a mesh that ignores it (cube, PyVista's examples, mesh files).
 OTHER_RESOLUTION_RANGE: tuple[int, int] = (1, 1024)
 #: Pixels per side of each view (width and height alike; they may differ).
-VIEW_SIDE_RANGE: tuple[int, int] = (16, 1024)
+VIEW_SIDE_RANGE: tuple[int, int] = (16, 2048)
 #: Lights in a scene (and in one call of :func:`explorer.shade`).
 MAX_LIGHTS = 4
 #: Largest |coordinate| of the camera's position and focal point in a scene.
@@ -104,7 +104,7 @@ def check_view_size(value: Any) -> tuple[int, int]:
     >>> check_view_size((4096, 4096))
     Traceback (most recent call last):
     ...
-    ValueError: size must be (width, height), whole numbers in [16, 1024], got (4096, 4096)
+    ValueError: size must be (width, height), whole numbers in [16, 2048], got (4096, 4096)
     """
     low, high = VIEW_SIDE_RANGE
     if not isinstance(value, (list, tuple)) or len(value) != 2 or any(

@@ -5,8 +5,8 @@ the width of the views' row shared by the views, the height from the views' top 
 the window) in *device* pixels (CSS pixels × ``devicePixelRatio``) and sends it as ``view_fit``
 = [width, height].  The views are rendered square, as large as fits that box, at most
 ``view_max`` (the "largest view size" menu) and within the core's limits
-(:data:`explorer.core.limits.VIEW_SIDE_RANGE`, 16 … 1024) — so a view is never shown larger than
-it was rendered.
+(:data:`explorer.core.limits.VIEW_SIDE_RANGE`, 16 … 2048, so that a 4K projector or a HiDPI
+laptop fills its views) — so a view is never shown larger than it was rendered.
 
 This is a render option of the page, not part of the scene: scene files and links keep the
 scene's own ``view.size`` (what ``explorer render`` uses), a screenshot embeds the size its
@@ -33,7 +33,7 @@ INTERACTIVE_SIDE = 512
 #: Seconds without a change before a view rendered smaller is rendered at its full size.
 REFINE_DELAY = 0.2
 #: The "largest view size" menu: sides in pixels (the last is the core's limit).
-MAX_SIDES: tuple[int, ...] = (256, 384, 512, 768, VIEW_SIDE_RANGE[1])
+MAX_SIDES: tuple[int, ...] = (256, 384, 512, 768, 1024, VIEW_SIDE_RANGE[1])
 #: What the menu offers, as the page's items.
 MAX_SIDE_ITEMS = [{"title": f"{s} × {s}" + (" (as large as fits)" if s == MAX_SIDES[-1] else ""),
                    "value": s} for s in MAX_SIDES]
@@ -71,8 +71,8 @@ def fitted_size(fit: tuple[int, int], max_side: int) -> tuple[int, int]:
     """The square frame size for a box ``fit`` (device pixels), at most ``max_side`` a side and
     within :data:`VIEW_SIDE_RANGE`.
 
-    >>> fitted_size((1490, 1700), 1024), fitted_size((700, 640), 512), fitted_size((3, 2), 1024)
-    ((1024, 1024), (512, 512), (16, 16))
+    >>> fitted_size((1490, 1700), 2048), fitted_size((1490, 1700), 1024), fitted_size((3, 2), 1024)
+    ((1490, 1490), (1024, 1024), (16, 16))
     """
     low, high = VIEW_SIDE_RANGE
     side = max(low, min(fit[0], fit[1], max_side, high))

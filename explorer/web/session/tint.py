@@ -32,6 +32,9 @@ from ...core.scene import Scene
 WEIGHTS_TOPIC = "explorer.weights"
 #: The largest finite float16: weights above it go as float32.
 FLOAT16_MAX = 65504.0
+#: Frames with more pixels than this (1024²) are not composed in the page: at 2048² two views'
+#: weights for four lights are ~150 MB, more than a page's send queue holds; they come as images.
+MAX_WEIGHT_PIXELS = 1024 * 1024
 
 
 def geometry(scene: Scene, size: tuple[int, int]) -> tuple[Any, ...]:
@@ -101,6 +104,9 @@ class Composer:
         if self.send is None or not frames:
             return
         first = next(iter(frames.values()))
+        width, height = first.window_size
+        if width * height > MAX_WEIGHT_PIXELS:
+            return
         geo = geometry(scene, first.window_size)
         if self._sent is not None and self._sent[1] == geo:
             return

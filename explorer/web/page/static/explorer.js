@@ -65,7 +65,7 @@
 
   // never more than one CSS pixel per image pixel; on the teacher's page, when the frame has the
   // device pixels it asked for, one device pixel per image pixel (crisp on a HiDPI screen too).
-  // A frame capped below that (the core's 1024, the menu) and a follower's page (the teacher's
+  // A frame capped below that (the core's 2048, the menu) and a follower's page (the teacher's
   // frame) are shown at up to one CSS pixel per image pixel rather than at a fraction of the view.
   let asked = 0;
   function viewMax() {
