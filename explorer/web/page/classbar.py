@@ -15,7 +15,7 @@ def teacher_bar() -> None:
     html.Span("{{ class_note }}", classes="class-note mx-2", id="class-note", role="status")
     with v3.VChip(classes="mx-2", id="class-students", prepend_icon="mdi-account-group",
                   variant="elevated", color="white"):
-        html.Span("{{ class_students }} students")
+        html.Span("{{ class_students }} {{ class_students === 1 ? 'student' : 'students' }}")
     icon_button("mdi-cast-education", "send my scene to the class",
                 "Send my scene to the class: every student's explorer loads this scene (camera and "
                 "lesson step included) and they carry on from there", id="class-send", variant="text",
@@ -23,7 +23,11 @@ def teacher_bar() -> None:
 
 
 def student_bar() -> None:
-    """The class note and "follow the teacher" (lit while following)."""
+    """"your own explorer" (a student's page looks like the teacher's otherwise), the class note and
+    "follow the teacher" (lit while following)."""
+    with v3.VChip(classes="mx-2", id="own-explorer", prepend_icon="mdi-account", variant="elevated",
+                  color="white"):
+        html.Span("your own explorer")
     html.Span("{{ class_note }}", classes="class-note mx-2", id="class-note", role="status")
     icon_button("mdi-human-male-board", "follow the teacher",
                 "Follow the teacher: load the teacher's current scene, and keep following it until "

@@ -24,6 +24,9 @@ from .panel import Panel
 from .view import display_card, files_card, mesh_card, viewer_card
 
 STATIC = Path(__file__).with_name("static")
+#: The narrowest window (CSS px) whose controls drawer sits beside the views rather than over them:
+#: 390 px of drawer, a lesson column and two views of 300 px.
+DRAWER_BESIDE = 1200
 
 
 def builtin_panels() -> list[Panel]:
@@ -45,8 +48,13 @@ def build_page(server: Any, panels: Sequence[Panel]) -> Any:
                           "styles": ["__explorer/explorer.css"],
                           "scripts": ["__explorer/explorer.js", "__explorer/tint.js"]})
     with VAppLayout(server, full_height=True) as layout:
+        html.A("skip to the views", href="#views", classes="skip-link", id="skip-link",
+               click="window.explorerSkipToViews($event)")      # static/explorer.js
         toolbar(panels)
-        with v3.VNavigationDrawer(v_model=("drawer",), width=390, permanent=True, id="drawer"):
+        # beside the views on a wide screen; over them (a click outside closes it) in projector
+        # mode and below DRAWER_BESIDE px, so that opening the controls never squeezes the views
+        with v3.VNavigationDrawer(v_model=("drawer",), width=390, temporary=("projector",),
+                                  mobile_breakpoint=DRAWER_BESIDE, id="drawer"):
             panel_cards(panels, "drawer")
         with v3.VMain(classes=("{'explorer-projector': projector}",), id="main"):
             html.Div("Following the teacher's screen — view only: the controls here change nothing.",

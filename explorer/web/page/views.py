@@ -32,7 +32,13 @@ MODEL_FORMULA = {m.name: f"reflection model {m.weight}·{m.lobe}, {m.definition}
                  for m in REFLECTION_MODELS.values()}
 #: What a view does, for assistive technology (its name is short: "Phong view").
 VIEW_HELP = ("drag or arrow keys to orbit, wheel or + and − to zoom, 0 resets the camera; click a pixel, "
-             "or Enter, to probe it (Shift + arrows move the probe)")
+             "or Enter, to probe it; Shift + arrows move the probe one pixel, Shift + Alt + arrows "
+             "ten pixels")
+#: What the page says (to a screen reader) after each probe: the pixel, and the probe's own last
+#: row "E = …" (the pixel's result, as the core computed it).
+PROBE_SAID = ("{{ !probe ? '' : 'probe at row ' + probe.row + ', column ' + probe.col + ': ' + "
+              "(probe.background ? 'background' : probe.rows.filter(r => r[0].startsWith('E = '))"
+              ".slice(-1).map(r => r[0] + ' = ' + r[1]).join('')) }}")
 SHADING_TEXT = ("{{ {flat: 'flat shading (one normal per face)', vertex: 'per-vertex shading (Gouraud)', "
                 "pixel: 'per-pixel shading (Phong shading)'}[shading] }}")
 
@@ -61,12 +67,13 @@ def model_view(view: str) -> None:
     shading, the image with the probe marker, timings, plan.  The second is hidden for "none"."""
     title = _lookup(MODEL_TITLE, f"model_{view}")
     with html.Div(classes="view", id=f"view-{view}", v_if=f"model_{view} !== 'none'"):
-        html.Div(f"{{{{ {title} }}}}", classes="view-title")
+        model_menu(view, title)
         html.Div(f"{{{{ {_lookup(MODEL_FORMULA, f'model_{view}')} }}}}", classes="view-formula")
         html.Div(SHADING_TEXT, classes="view-shading")
         with html.Div(classes="view-box"):
+            placeholder(view)
             html.Img(src=(f"img_{view}",), id=f"img-{view}", classes="view-img", draggable="false",
-                     tabindex="0", raw_attrs=[f':alt="{title} + \' view\'"',
+                     tabindex="0", v_show=f"img_{view}", raw_attrs=[f':alt="{title} + \' view\'"',
                                               f':aria-label="{title} + \' view\'"',
                                               *attrs(aria_describedby="view-help"), *_events(view)])
             html.Canvas(id=f"cv-{view}", classes="view-canvas", hidden=True, aria_hidden="true")
@@ -79,6 +86,30 @@ def model_view(view: str) -> None:
             html.Div("{{ line }}", v_for=f"line in plan_{view}", key="line")
         html.Div(f"{{{{ clipped_{view} }}}}", classes="readout",
                  v_if="(display === 'clamp' || display === 'srgb') && show_clipped")
+
+
+def model_menu(view: str, title: str) -> None:
+    """The view's title, a button: its menu picks the view's reflection model (the drawer's
+    "Views & display" card has the same two menus)."""
+    items = "model_items" if view == "a" else "model_b_items"
+    with v3.VMenu(location="bottom start", id=f"model-menu-{view}"):
+        with v3.Template(v_slot_activator="{ props }"):
+            with html.Button(v_bind="props", classes="view-title view-title-menu", id=f"title-{view}",
+                             type="button",
+                             raw_attrs=[f':aria-label="{title} + \', the reflection model of this view: '
+                                        f'change it\'"']):
+                html.Span(f"{{{{ {title} }}}}")
+                v3.VIcon("mdi-menu-down", classes="view-title-icon", raw_attrs=['aria-hidden="true"'])
+        with v3.VList(density="compact", id=f"model-list-{view}"):
+            v3.VListItem(v_for=f"item in {items}", key="item.value", title=("item.title",),
+                         active=(f"model_{view} === item.value",), click=f"model_{view} = item.value")
+
+
+def placeholder(view: str) -> None:
+    """Where the view's image will be, until its first frame: the box at its size, "warming up"."""
+    with html.Div(v_if=f"!img_{view}", classes="view-placeholder", id=f"placeholder-{view}",
+                  raw_attrs=['aria-hidden="true"']):
+        html.Span("{{ busy_message || 'rendering …' }}")
 
 
 def diff_view() -> None:
@@ -102,6 +133,8 @@ def diff_view() -> None:
 def views_row() -> None:
     """The views side by side (wrap on narrow screens; fill the width in projector mode)."""
     html.Span(VIEW_HELP, id="view-help", classes="sr-only")
+    html.Div(PROBE_SAID, id="probe-said", classes="sr-only", role="status",
+             raw_attrs=attrs(aria_live="polite"))
     with html.Div(classes="views", id="views"):
         model_view("a")
         model_view("b")

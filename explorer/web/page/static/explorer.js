@@ -8,8 +8,11 @@
 //   size they are shown: a view is never shown larger than its frame (--view-max, see viewMax);
 // - gives each slider's thumb (which Vuetify renders) its description and the value it sets
 //   (aria-describedby, aria-valuetext "h = 50"); PageUp / PageDown move a slider ten steps;
-// - Enter or Space on a focused view probes a pixel (the middle, or the last probed one), and
-//   Shift + arrows move the probe.
+// - Enter or Space on a focused view probes a pixel (the middle, or the last probed one), Shift +
+//   arrows move the probe one pixel of the frame, Shift + Alt (or Ctrl) + arrows ten; the probe
+//   itself is the server's (the 'probe' trigger), the page only picks the pixel;
+// - the "skip to the views" link focuses the first view;
+// - a lesson's new step scrolls the lesson column to the step's text.
 (function () {
   "use strict";
   const FIT_DELAY = 150;       // ms of quiet before the new size is sent (a window drag sends once)
@@ -23,7 +26,7 @@
     .then((r) => (r.ok ? r.json() : { role: "follower" }))
     .then((j) => j.role === "teacher" || j.role === "student" ? j.role : "follower")
     .catch(() => "follower")
-    .then((r) => { role = r; document.documentElement.dataset.role = r; schedule(); });
+    .then((r) => { role = r; document.documentElement.dataset.role = r; narrowStart(); schedule(); });
 
   // --- zoom -------------------------------------------------------------------------------------
   const viewport = document.querySelector("meta[name=viewport]");
@@ -82,12 +85,24 @@
     timer = setTimeout(() => { layout(); delete document.documentElement.dataset.layoutPending; }, FIT_DELAY);
   }
 
+  // a page opened on a narrow window (a phone, a laptop zoomed to 200 %) starts with the controls
+  // closed: there they would lie over the views (layout.py: DRAWER_BESIDE)
+  const DRAWER_BESIDE = 1200;
+  let narrowDone = false;
+  function narrowStart() {
+    const t = trame();
+    if (narrowDone || !t || role === null) return;
+    narrowDone = true;
+    if (controls() && window.innerWidth < DRAWER_BESIDE && t.state.get("drawer")) t.state.set("drawer", false);
+  }
+
   let watching = false;
   function watch() {
     const t = trame(), main = document.getElementById("main"), drawer = document.getElementById("drawer");
     if (!t || !main || !drawer) return false;
     if (!watching) {
       watching = true;
+      narrowStart();
       watchSliders(drawer);
       new ResizeObserver(schedule).observe(main);
       // a view appears or goes (the |Δ| view once its image exists, the second view's menu)
@@ -139,12 +154,13 @@
 
   // --- the probe from the keyboard --------------------------------------------------------------
   const PROBE_MOVES = { ArrowLeft: [0, -1], ArrowRight: [0, 1], ArrowUp: [-1, 0], ArrowDown: [1, 0] };
+  const PROBE_BIG_STEP = 10;   // frame pixels a step with Alt or Ctrl held too
   document.addEventListener("keydown", (event) => {
     const img = event.target, t = trame();
     if (!t || !(img instanceof HTMLImageElement) || !img.classList.contains("view-img")) return;
     const view = img.id.replace("img-", "");
     if (view !== "a" && view !== "b") return;
-    const move = event.shiftKey ? PROBE_MOVES[event.key] : null;
+    const move = event.shiftKey ? PROBE_MOVES[event.key] : null;   // Shift + arrows: the probe
     if (!move && event.key !== "Enter" && event.key !== " ") return;
     event.preventDefault();
     event.stopImmediatePropagation();
@@ -154,12 +170,40 @@
     let row = Math.floor(h / 2), col = Math.floor(w / 2);
     if (probe && probe.view === view && probe.row < h && probe.col < w) { row = probe.row; col = probe.col; }
     if (move) {
-      const step = Math.max(1, Math.round(w / 32));
+      const step = event.altKey || event.ctrlKey || event.metaKey ? PROBE_BIG_STEP : 1;
       row = Math.min(h - 1, Math.max(0, row + move[0] * step));
       col = Math.min(w - 1, Math.max(0, col + move[1] * step));
     }
     t.trigger("probe", [view, row, col]);
   }, true);
+
+  // --- skip to the views -----------------------------------------------------------------------
+  window.explorerSkipToViews = (event) => {
+    const view = document.querySelector("#views .view-img");
+    if (!view) return;
+    if (event) event.preventDefault();
+    view.focus();
+  };
+
+  // --- a new lesson step: its text at the top of the lesson's column ---------------------------
+  let lessonAt = "";
+  function lessonStep() {
+    const t = trame(), lesson = t && t.state.get("lesson");
+    const at = lesson && lesson.lesson_id ? lesson.lesson_id + "/" + lesson.step_index : "";
+    if (at === lessonAt) return;
+    const opened = !lessonAt.startsWith((lesson && lesson.lesson_id) + "/");
+    lessonAt = at;
+    setTimeout(() => {          // after Vue has put the step's text in
+      const read = document.getElementById("lesson-read"), step = document.getElementById("lesson-step");
+      if (read && step) read.scrollTop = opened && lesson.step_index === 0 ? 0 : step.offsetTop;
+    }, 50);
+  }
+  const lessonWatch = setInterval(() => {
+    const t = trame();
+    if (!t) return;
+    clearInterval(lessonWatch);
+    t.state.watch(["lesson"], lessonStep);
+  }, 100);
 
   // --- copy the share link ----------------------------------------------------------------------
   // The Clipboard API exists only in a secure context (https, or http on localhost); a class that
