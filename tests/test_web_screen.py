@@ -283,6 +283,7 @@ def test_tab_reaches_every_control_with_a_visible_focus_ring_and_the_probe_works
         assert wanted in seen, f"Tab never reached #{wanted}"
     assert [r for r in rings if not r["ring"] and r["tag"] != "BODY"] == []
     # the probe from the keyboard: Enter on a focused view probes its middle, Shift + arrows move it
+    # (tests/test_web_layout.py: the larger step and what is announced)
     page.focus("#img-a")
     page.keyboard.press("Enter")
     page.wait_for_selector("#probe-table")
@@ -291,7 +292,7 @@ def test_tab_reaches_every_control_with_a_visible_focus_ring_and_the_probe_works
     assert (probe["row"], probe["col"]) == (side // 2, side // 2) and probe["view"] == "a"
     page.keyboard.press("Shift+ArrowRight")
     page.wait_for_function("c => window.trame.state.get('probe').col > c", arg=probe["col"])
-    assert state(page, "probe")["col"] == side // 2 + round(side / 32)
+    assert state(page, "probe")["col"] == side // 2 + 1                       # one pixel of the frame
     assert shown_scene(page).camera == BASE.camera                              # it did not orbit
 
 
@@ -362,7 +363,7 @@ def test_the_screenshots_script_saves_every_state(tmp_path):
         path = tmp_path / f"{shot.name}.png"
         assert path.name in done.stdout
         image = np.asarray(Image.open(path).convert("RGB")).astype(int)
-        assert image.shape == (shot.height, shot.width, 3)
+        assert image.shape == (round(shot.height * shot.dpr), round(shot.width * shot.dpr), 3)
         assert image.std() > 20 and len(np.unique(image.reshape(-1, 3)[::97], axis=0)) > 50, shot.name
         # the views are there: a dark square with a lit object, not a blank page
         assert (image.sum(axis=2) < 30).mean() > 0.05 and (image[..., 0] > 120).mean() > 0.01, shot.name

@@ -5,8 +5,10 @@
 Starts ``explorer serve --port 0`` (a subprocess), opens the teacher's page in headless Chromium
 (Debian's ``/usr/bin/chromium`` through Playwright) at each screen size, brings the page into a
 state and saves ``DIR/<name>.png``: the first view at 1366×768 and 1920×1080, projector mode at
-1280×720, 1920×1080 and 3840×2160, a lesson open (also in projector mode), the probe after a
-click, the difference view, four lights, an error message, and a student's laptop following.
+1280×720, 1920×1080 and 3840×2160, a lesson open at 1366×768, 1920×1080, at 200 % zoom of a
+1366×768 laptop (683×384 CSS px at 2 device pixels each), in projector mode at 1920×1080 and at
+1280×720 with the controls opened over it, the probe after a click, the difference view, four
+lights, an error message, and a student's laptop following.
 Every shot starts from the same scene link, so the images differ only in what each shows.
 Prints one line per image (its size and where the views are).
 """
@@ -49,6 +51,7 @@ class Shot:
     height: int
     action: Callable[[Any], None] | None = None
     follower: bool = False      #: a student's page (plain address) next to the teacher's at 1920×1080
+    dpr: float = 1.0            #: device pixels per CSS pixel (2: a laptop zoomed to 200 %)
 
 
 def settle(page: Any, timeout: float = 90.0) -> None:
@@ -65,9 +68,17 @@ def projector(page: Any) -> None:
 
 
 def lesson(page: Any) -> None:
+    """Lesson 7 (Blinn-Phong: the halfway vector), the one that shows both views."""
     page.click("#lesson-picker")
-    page.locator("#lesson-list .v-list-item", has_text="Specular").first.click()
+    page.locator("#lesson-list .v-list-item", has_text="the halfway vector").first.click()
     page.wait_for_selector("#lesson .lesson-task")
+
+
+def controls(page: Any) -> None:
+    """The controls opened from the menu button (in projector mode: over the views)."""
+    page.click("#toolbar-drawer")
+    page.wait_for_function("() => window.trame.state.get('drawer') === true")
+    page.wait_for_timeout(400)
 
 
 def probe(page: Any) -> None:
@@ -112,8 +123,11 @@ SHOTS: tuple[Shot, ...] = (
     Shot("main-1366x768", 1366, 768), Shot("main-1920x1080", 1920, 1080),
     Shot("projector-1280x720", 1280, 720, projector), Shot("projector-1920x1080", 1920, 1080, projector),
     Shot("projector-3840x2160", 3840, 2160, projector),
-    Shot("lesson-1366x768", 1366, 768, lesson), Shot("lesson-projector-1920x1080", 1920, 1080,
-                                                       lambda page: (lesson(page), projector(page))),
+    Shot("lesson-1366x768", 1366, 768, lesson), Shot("lesson-1920x1080", 1920, 1080, lesson),
+    Shot("lesson-zoom200-1366x768", 683, 384, lesson, dpr=2.0),
+    Shot("lesson-projector-1920x1080", 1920, 1080, lambda page: (lesson(page), projector(page))),
+    Shot("lesson-projector-controls-1280x720", 1280, 720,
+         lambda page: (lesson(page), projector(page), controls(page))),
     Shot("probe-1366x768", 1366, 768, probe), Shot("difference-1920x1080", 1920, 1080, difference),
     Shot("four-lights-1920x1080", 1920, 1080, four_lights),
     Shot("fresnel-model-1366x768", 1366, 768, fresnel_model),
@@ -153,16 +167,18 @@ def take(browser: Any, url: str, shot: Shot, out: Path) -> dict[str, Any]:
     """One screenshot into ``out``; returns its file and the views' boxes."""
     if shot.follower:
         return take_follower(browser, url, shot, out)
-    context = browser.new_context(viewport={"width": shot.width, "height": shot.height})
+    context = browser.new_context(viewport={"width": shot.width, "height": shot.height},
+                                  device_scale_factor=shot.dpr)
     try:
         page = _open(context, url)
         page.evaluate("window.trame.trigger('lesson_close')")
-        page.evaluate("window.trame.state.update({projector: false, show_diff: false})")
+        page.evaluate("window.trame.state.update({projector: false, show_diff: false, drawer: "
+                      f"{'true' if shot.width >= 1200 else 'false'}}})")
         settle(page)
         if shot.action is not None:
             shot.action(page)
-            title = page.locator(".view-title").first.bounding_box()      # no tooltip left open
-            page.mouse.move(title["x"] + title["width"] + 20, title["y"] + 4)
+            formula = page.locator(".view-formula").last.bounding_box()   # no tooltip left open
+            page.mouse.move(formula["x"] + 4, formula["y"] + 4)
             settle(page)
         return _save(page, out / f"{shot.name}.png")
     finally:

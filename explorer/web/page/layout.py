@@ -54,7 +54,7 @@ def build_page(server: Any, panels: Sequence[Panel]) -> Any:
         # beside the views on a wide screen; over them (a click outside closes it) in projector
         # mode and below DRAWER_BESIDE px, so that opening the controls never squeezes the views
         with v3.VNavigationDrawer(v_model=("drawer",), width=390, temporary=("projector",),
-                                  mobile_breakpoint=DRAWER_BESIDE, id="drawer"):
+                                  mobile_breakpoint=(str(DRAWER_BESIDE),), id="drawer"):
             panel_cards(panels, "drawer")
         with v3.VMain(classes=("{'explorer-projector': projector}",), id="main"):
             html.Div("Following the teacher's screen — view only: the controls here change nothing.",

@@ -48,9 +48,12 @@ def lesson_tasks() -> None:
     """The step's tasks, each marked open or done as the explorer checks them, with "show me"."""
     with html.Div(v_for="task in lesson.tasks", key="task.id", classes="lesson-task",
                   raw_attrs=[':data-state="task.state"', ':data-task="task.id"']):
-        v3.VIcon((f"task.state === 'done' ? '{DONE_ICON}' : '{OPEN_ICON}'",),
-                 color=("task.state === 'done' ? 'success' : 'grey'",), size="small")
-        html.Span(v_html="task.text_html")
+        with html.Div(classes="lesson-task-line"):
+            # icon= binds the expression (a positional tuple would be the literal class name)
+            v3.VIcon(icon=(f"task.state === 'done' ? '{DONE_ICON}' : '{OPEN_ICON}'",),
+                     color=("task.state === 'done' ? 'success' : 'grey'",), size="small",
+                     classes="lesson-task-icon")
+            html.Span(v_html="task.text_html")
         html.Div("{{ task.detail }}", classes="note")
         with v3.VBtn("show me", size="x-small", variant="text", v_if="task.state !== 'done'",
                      click="trigger('lesson_solution', [task.id])"):
