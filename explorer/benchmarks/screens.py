@@ -7,7 +7,7 @@ Starts ``explorer serve --port 0`` (a subprocess), opens the teacher's page in h
 state and saves ``DIR/<name>.png``: the first view at 1366×768 and 1920×1080, projector mode at
 1280×720, 1920×1080 and 3840×2160, a lesson open at 1366×768, 1920×1080, at 200 % zoom of a
 1366×768 laptop (683×384 CSS px at 2 device pixels each), in projector mode at 1920×1080 and at
-1280×720 with the controls opened over it, the probe after a click, the difference view, four
+1280×720 (also with the controls opened over it), the probe after a click, the difference view, four
 lights, an error message, and a student's laptop following.
 Every shot starts from the same scene link, so the images differ only in what each shows.
 Prints one line per image (its size and where the views are).
@@ -126,6 +126,7 @@ SHOTS: tuple[Shot, ...] = (
     Shot("lesson-1366x768", 1366, 768, lesson), Shot("lesson-1920x1080", 1920, 1080, lesson),
     Shot("lesson-zoom200-1366x768", 683, 384, lesson, dpr=2.0),
     Shot("lesson-projector-1920x1080", 1920, 1080, lambda page: (lesson(page), projector(page))),
+    Shot("lesson-projector-1280x720", 1280, 720, lambda page: (lesson(page), projector(page))),
     Shot("lesson-projector-controls-1280x720", 1280, 720,
          lambda page: (lesson(page), projector(page), controls(page))),
     Shot("probe-1366x768", 1366, 768, probe), Shot("difference-1920x1080", 1920, 1080, difference),
