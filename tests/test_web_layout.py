@@ -121,6 +121,22 @@ def test_a_lesson_leaves_both_views_large_and_its_task_in_sight(open_page, width
         "e => e.classList.contains('mdi-checkbox-blank-circle-outline')")      # open: not done yet
 
 
+def test_a_new_step_brings_its_text_to_the_top_of_the_lesson_column(open_page):
+    page = open_page(1366, 768)
+    open_lesson_7(page)
+    assert page.evaluate("() => document.querySelector('#lesson-read').scrollTop") == 0   # the intro first
+    page.click("#lesson-next")
+    page.wait_for_function("() => window.trame.state.get('lesson').step_index === 1")
+    page.wait_for_function("""() => { const read = document.querySelector('#lesson-read');
+        const step = document.querySelector('#lesson-step').getBoundingClientRect();
+        const box = read.getBoundingClientRect();
+        return read.scrollTop > 0 && Math.abs(step.top - box.top) < 2; }""")
+    assert "2." in page.inner_text("#lesson-step").split("\n")[0]              # the second step's title
+    assert_lesson_beside_the_views(page, 300)
+    page.click("#lesson-previous")
+    page.wait_for_function("() => window.trame.state.get('lesson').step_index === 0")
+
+
 def test_in_projector_mode_the_controls_open_over_the_views_not_beside(open_page):
     page = open_page(1280, 720)
     open_lesson_7(page)

@@ -158,9 +158,9 @@ def test_a_hidpi_screen_gets_its_device_pixels_up_to_the_limit(open_page):
     settle(page, lambda _: state(page, "view_full") == 1490)
     boxes = assert_views_on_screen(page, 600)               # shown at the view's size, not at 512
     assert all(b["natural"] == 1490 for b in boxes)
-    set_state(page, view_max=1024)                          # a smaller cap: shown at 1 CSS px a pixel
+    set_state(page, view_max=1024)                          # the menu's 1024: at most 1 CSS px a pixel
     settle(page, lambda _: state(page, "view_full") == 1024)
-    assert all(b["natural"] == 1024 for b in assert_views_on_screen(page, 600))
+    assert all(b["natural"] == 1024 and 600 <= b["width"] <= 1024 for b in page.evaluate(BOXES_JS))
 
 
 def test_the_views_follow_the_window_and_the_layout(open_page):
