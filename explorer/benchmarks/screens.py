@@ -27,7 +27,7 @@ from .ui_latency import CHROMIUM, CHROMIUM_ARGS, start_server, stop_server
 
 #: The views show the page's current scene at their full size, and nothing waits.
 SETTLED_JS = """() => { const s = window.trame && window.trame.state;
-  if (!s || !s.get('shown_param') || s.get('shown_param') !== s.get('share_param') || s.get('busy')
+  if (!s || !(s.get('shown_seq') > 0) || s.get('shown_seq') !== s.get('scene_seq') || s.get('busy')
       || s.get('refining')) return false;
   const role = document.documentElement.dataset.role, fit = document.documentElement.dataset.viewFit;
   if (!role || (role === 'teacher' && (!fit || s.get('view_fit_shown') !== fit))
@@ -154,7 +154,7 @@ def _open(context: Any, url: str) -> Any:
     page = context.new_page()
     page.goto(url)
     page.wait_for_function("() => window.trame && window.trame.state "
-                           "&& window.trame.state.get('share_param')")
+                           "&& window.trame.state.get('scene_seq')")
     return page
 
 
@@ -173,8 +173,10 @@ def take(browser: Any, url: str, shot: Shot, out: Path) -> dict[str, Any]:
     try:
         page = _open(context, url)
         page.evaluate("window.trame.trigger('lesson_close')")
-        page.evaluate("window.trame.state.update({projector: false, show_diff: false, drawer: "
-                      f"{'true' if shot.width >= 1200 else 'false'}}})")
+        page.evaluate("window.trame.state.update({projector: false, show_diff: false})")
+        page.evaluate("window.trame.trigger('scene_link')")   # after the server's answer to projector,
+        # which opens the drawer: closed on a narrow window, as a page opened there starts
+        page.evaluate(f"window.trame.state.set('drawer', {'true' if shot.width >= 1200 else 'false'})")
         settle(page)
         if shot.action is not None:
             shot.action(page)
