@@ -153,10 +153,14 @@ def test_both_views_fill_the_first_screen_and_are_never_upscaled(open_page, widt
 def test_a_hidpi_screen_gets_its_device_pixels_up_to_the_limit(open_page):
     page = open_page(1366, 768, dpr=2)                      # 936 device pixels a side: crisp
     assert [b["natural"] for b in assert_views_on_screen(page, 420)] == [936, 936]
-    page.set_viewport_size({"width": 1920, "height": 1080})   # 1490 wanted: 1024, the core's limit,
-    settle(page, lambda _: state(page, "view_full") == VIEW_SIDE_RANGE[1])
+    set_state(page, view_max=VIEW_SIDE_RANGE[1])            # the menu's largest: the core's limit
+    page.set_viewport_size({"width": 1920, "height": 1080})   # 1490 wanted: under the core's 2048
+    settle(page, lambda _: state(page, "view_full") == 1490)
     boxes = assert_views_on_screen(page, 600)               # shown at the view's size, not at 512
-    assert all(b["natural"] == 1024 for b in boxes)
+    assert all(b["natural"] == 1490 for b in boxes)
+    set_state(page, view_max=1024)                          # the menu's 1024: at most 1 CSS px a pixel
+    settle(page, lambda _: state(page, "view_full") == 1024)
+    assert all(b["natural"] == 1024 and 600 <= b["width"] <= 1024 for b in page.evaluate(BOXES_JS))
 
 
 @pytest.mark.slow
@@ -281,6 +285,7 @@ def test_tab_reaches_every_control_with_a_visible_focus_ring_and_the_probe_works
         assert wanted in seen, f"Tab never reached #{wanted}"
     assert [r for r in rings if not r["ring"] and r["tag"] != "BODY"] == []
     # the probe from the keyboard: Enter on a focused view probes its middle, Shift + arrows move it
+    # (tests/web/page/test_web_layout.py: the larger step and what is announced)
     page.focus("#img-a")
     page.keyboard.press("Enter")
     page.wait_for_selector("#probe-table")
@@ -289,7 +294,7 @@ def test_tab_reaches_every_control_with_a_visible_focus_ring_and_the_probe_works
     assert (probe["row"], probe["col"]) == (side // 2, side // 2) and probe["view"] == "a"
     page.keyboard.press("Shift+ArrowRight")
     page.wait_for_function("c => window.trame.state.get('probe').col > c", arg=probe["col"])
-    assert state(page, "probe")["col"] == side // 2 + round(side / 32)
+    assert state(page, "probe")["col"] == side // 2 + 1                       # one pixel of the frame
     assert shown_scene(page).camera == BASE.camera                              # it did not orbit
 
 
@@ -362,7 +367,7 @@ def test_the_screenshots_script_saves_every_state(tmp_path):
         path = tmp_path / f"{shot.name}.png"
         assert path.name in done.stdout
         image = np.asarray(Image.open(path).convert("RGB")).astype(int)
-        assert image.shape == (shot.height, shot.width, 3)
+        assert image.shape == (round(shot.height * shot.dpr), round(shot.width * shot.dpr), 3)
         assert image.std() > 20 and len(np.unique(image.reshape(-1, 3)[::97], axis=0)) > 50, shot.name
         # the views are there: a dark square with a lit object, not a blank page
         assert (image.sum(axis=2) < 30).mean() > 0.05 and (image[..., 0] > 120).mean() > 0.01, shot.name
