@@ -11,7 +11,6 @@ both change.
 from __future__ import annotations
 
 import pytest
-from helpers.server import CHROMIUM, CHROMIUM_ARGS
 
 from explorer.benchmarks.ui_latency import MEASURE_JS, PROBE
 
@@ -53,22 +52,10 @@ PAGE = """<!doctype html><html><body>
 </script></body></html>"""
 
 
-@pytest.fixture(scope="module")
-def own_browser():
-    """A Chromium of this module's own, closed after it: the session's ``browser`` would keep
-    Playwright's event loop on the main thread, and this module runs before asyncio tests
-    (the doctests) that need it."""
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        chromium = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        yield chromium
-        chromium.close()
-
-
 @pytest.fixture
-def page(own_browser):
-    context = own_browser.new_context()
+def page(browser):
+    """The stand-in page in the session's Chromium (tests/conftest.py)."""
+    context = browser.new_context()
     page = context.new_page()
     page.route(URL, lambda route: route.fulfill(status=200, content_type="text/html", body=PAGE))
     page.add_init_script(path=str(PROBE))
