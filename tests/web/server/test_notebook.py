@@ -14,6 +14,7 @@ import http.server
 import re
 import socket
 import threading
+import time
 from collections.abc import Iterator
 
 import numpy as np
@@ -71,6 +72,15 @@ def change_on_the_page(frame, **values) -> None:
                             f"&& ({PAINTED})()", arg=before, timeout=60_000)
 
 
+def kernel_reads(kernel, code: str, want: str, timeout: float = 30.0) -> str:
+    """What ``code`` prints in the kernel, once it is ``want`` (the page's change reaches the
+    kernel's explorer through the server: a moment after the views showed it, at worst)."""
+    deadline = time.monotonic() + timeout
+    while (got := kernel.text(code)) != want and time.monotonic() < deadline:
+        time.sleep(0.2)
+    return got
+
+
 def open_frame(browser, html: str, host: str = "127.0.0.1"):
     """Chromium opens the host page; returns (context, host page, the iframe's frame once painted)."""
     page_server = HostPage(html)
@@ -110,7 +120,7 @@ def test_show_in_a_kernel_paints_both_views_and_follows_the_kernel(kernel, brows
             "try:\n    v.scene = 'torus'\nexcept ValueError as e:\n    print(e)")
         # the page changes the scene: the kernel reads it
         change_on_the_page(frame, ks=0.05)
-        assert kernel.text("print(v.scene.material.ks)") == "0.05"
+        assert kernel_reads(kernel, "print(v.scene.material.ks)", "0.05") == "0.05"
     finally:
         context.close()
     assert kernel.text("v.close(); print(v.closed, v._thread.is_alive())") == "True False"
@@ -126,7 +136,7 @@ def test_a_notebook_on_localhost_gets_a_frame_on_localhost_that_can_change_the_s
     try:
         assert frame.url.startswith("http://localhost:")            # the same site as the notebook
         change_on_the_page(frame, ks=0.07)                          # a teacher's page, not a follower's
-        assert kernel.text("print(w.scene.material.ks)") == "0.07"
+        assert kernel_reads(kernel, "print(w.scene.material.ks)", "0.07") == "0.07"
     finally:
         context.close()
         kernel.run("w.close()")
