@@ -49,3 +49,11 @@ class Page:
         url = self.settle()[key]
         assert url.startswith("data:image/jpeg;base64,")
         return np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGB"))
+
+
+class Composing(Page):
+    """A session whose page composes: the weights it was sent (``sent``), besides what was published."""
+
+    def __init__(self, scene: ex.Scene | None = None) -> None:
+        self.sent: list[dict] = []
+        super().__init__(scene, send_weights=self.sent.append)

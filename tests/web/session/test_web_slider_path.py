@@ -4,18 +4,10 @@ one plan per model, plots only when their inputs change, and one sequence number
 from __future__ import annotations
 
 import pytest
-from helpers.session import Page, small_scene
+from helpers.session import Composing
 
 from explorer.core import scene as scene_module
 from explorer.web.session import files
-
-
-class Composing(Page):
-    """A session whose page composes: the weights it was sent, besides what was published."""
-
-    def __init__(self) -> None:
-        self.sent: list[dict] = []
-        super().__init__(small_scene(), send_weights=self.sent.append)
 
 
 @pytest.fixture

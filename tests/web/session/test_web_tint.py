@@ -7,7 +7,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from helpers.session import Page
+from helpers.session import Composing
 
 import explorer as ex
 from explorer.core.evaluate import term_colors
@@ -124,17 +124,9 @@ def test_frames_larger_than_1024_squared_send_no_weights():
     assert len(sent) == 1 and not composer.can_tint(large, (1025, 1024))
 
 
-class Composing(Page):
-    """A session whose page composes: the weights it was sent, besides what was published."""
-
-    def __init__(self) -> None:
-        self.sent: list[dict] = []
-        super().__init__(scene(), send_weights=self.sent.append)
-
-
 @pytest.fixture
 def composing():
-    c = Composing()
+    c = Composing(scene())
     c.session.request_render()
     c.settle()
     yield c
