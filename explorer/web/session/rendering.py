@@ -57,11 +57,12 @@ class Rendering:
                  frame_shown: Callable[[Scene, dict[str, Any]], None] | None = None,
                  send_weights: Callable[[dict[str, Any]], None] | None = None,
                  renderer: Any = None, full_size: Callable[[], tuple[int, int]],
-                 refine: Callable[[], None], frame_keys: Callable[[], dict[str, Any]]) -> None:
+                 current: Callable[[], tuple[Scene, Mapping[str, bool], Any]],
+                 frame_keys: Callable[[], dict[str, Any]]) -> None:
         self._publish, self._frame_shown = publish, frame_shown
         self._renderer = renderer
         self._owns_renderer = renderer is None            # made here: closed by close()
-        self._full_size, self._refine, self._frame_keys = full_size, refine, frame_keys
+        self._full_size, self._current, self._frame_keys = full_size, current, frame_keys
         self._lock = threading.Lock()
         self._plots = AttenuationPlots()
         self._insight_key: Any = None
@@ -75,16 +76,28 @@ class Rendering:
             self._render, self._rendered, self._failed)
 
     def request(self, scene: Scene, options: Mapping[str, bool], probe_at: Any, *,
-                size: tuple[int, int], composed: bool = False) -> None:
+                size: tuple[int, int], composed: bool = False, refine_of: int | None = None) -> None:
         """Frames of ``scene`` at ``size``; a newer request replaces a waiting one.  ``composed``:
-        the page shows this change from the weights it holds, so the frame keeps the tint's number."""
+        the page shows this change from the weights it holds, so the frame keeps the tint's number.
+        ``refine_of``: the full size of change number ``refine_of`` — nothing if a newer change came
+        (it asked for its own frames)."""
         with self._lock:
+            if refine_of is not None and refine_of != self.seq:
+                return
             if not composed:
                 self.seq += 1
             job = FrameJob(scene, options["show_clipped"], options["show_diff"], probe_at, size=size,
                            final=size == self._full_size(), seq=self.seq, composed=composed)
+            # submitted under the lock, so the waiting request is always the newest number: the
+            # render thread (a refine) and the event loop (a slider) never replace a newer one
+            self.worker.submit(job, delay=COMPOSED_DELAY if composed else 0.0)
         self._publish({"busy": True, "scene_seq": job.seq})
-        self.worker.submit(job, delay=COMPOSED_DELAY if composed else 0.0)
+
+    def refine(self, seq: int) -> None:
+        """Once the motion pauses after the smaller frame of change ``seq``: its full size (render
+        thread; the scene, options and probe are read as they are now)."""
+        scene, options, probe_at = self._current()
+        self.request(scene, options, probe_at, size=self._full_size(), refine_of=seq)
 
     def tint(self, scene: Scene, options: Mapping[str, bool]) -> dict[str, Any] | None:
         """A colour change the page can compose from the weights it holds: the tint message with
@@ -172,7 +185,7 @@ class Rendering:
         if self._frame_shown is not None:
             self._frame_shown(job.scene, frames)
         if not job.final:                 # the full size once the motion pauses
-            self.worker.when_idle(self._refine, REFINE_DELAY)
+            self.worker.when_idle(lambda: self.refine(job.seq), REFINE_DELAY)
             return
         # the insight cards (a mathtext formula: ~0.1 s) once the user pauses: never before a frame
         at = None if job.probe_at is None else pixel_at(frames, job.probe_at)

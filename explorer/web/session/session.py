@@ -64,8 +64,8 @@ class Session:
         self.fit: tuple[int, int] | None = None          #: the teacher's view box (device px)
         self.max_side = MAX_SIDES[-1]                    #: the "largest view size" menu
         self.rendering = Rendering(publish=publish, frame_shown=frame_shown, send_weights=send_weights,
-                                   renderer=renderer, full_size=self.render_size, refine=self.request_render,
-                                   frame_keys=self._frame_keys)
+                                   renderer=renderer, full_size=self.render_size, frame_keys=self._frame_keys,
+                                   current=lambda: (self.scene, self.options, self.probe_at))
         self.worker = self.rendering.worker               #: the render thread
         self.composer = self.rendering.composer           #: colour changes composed in the page
 

@@ -330,7 +330,10 @@ def test_while_warming_up_the_views_are_placeholders_not_broken_images(browser, 
             assert facts["broken"] == [] and facts["overflowing"] == [], facts
             assert facts["scroll_w"] <= facts["vw"], facts
             assert len(facts["placeholders"]) == 2, facts
-            assert all(p["w"] > 300 and abs(p["w"] - p["h"]) < 1 and "warming up" in p["text"]
+            # "warming up …" while the loops compile, then "rendering …" until the first frame
+            # (which one the page shows first depends on how quickly this machine compiles)
+            assert all(p["w"] > 300 and abs(p["w"] - p["h"]) < 1
+                       and p["text"].strip() in ("warming up …", "rendering …")
                        for p in facts["placeholders"]), facts
             seen += 1
             page.wait_for_timeout(250)

@@ -140,3 +140,49 @@ def test_warm_up_renders_every_shading_without_publishing_frames(rec):
     assert counters["shade"] >= 6                       # 3 shadings × 2 models
     rec.session.request_render()
     assert rec.settle()["img_a"].startswith("data:image/jpeg;base64,")
+
+
+def test_a_refine_of_a_replaced_change_asks_for_nothing(rec):
+    """The full size follows a smaller frame only while no newer change came: a late refine of
+    change N never replaces change N+1's waiting request (it would show the older scene)."""
+    rec.session.set_fit([900, 900], 1024)
+    rec.settle()
+    hold = threading.Event()
+    rec.session.worker.call(hold.wait)                  # the render thread is busy
+    rec.session.on_change({**rec.values, "ks": 0.6}, {"ks"})
+    replaced = rec.session.rendering.seq
+    rec.session.on_change({**rec.values, "ks": 0.2}, {"ks"})
+    submitted = rec.session.worker.submitted
+    rec.session.rendering.refine(replaced)              # the refine of the older change, late
+    assert rec.session.worker.submitted == submitted
+    hold.set()
+    values = rec.settle()
+    assert values["shown_seq"] == values["scene_seq"] == rec.session.rendering.seq
+    assert rec.session.rendering.shown_scene()[1].material.ks == pytest.approx(0.2)
+
+
+def test_requests_from_two_threads_wait_in_the_order_of_their_numbers(rec):
+    """The render thread (a refine) and the event loop (a slider) ask at once: the request left
+    waiting is always the newest number, so the views end on the newest change."""
+    rendering, seen = rec.session.rendering, []
+    submit = rendering.worker.submit
+
+    def slow_submit(job, delay=0.0):
+        threading.Event().wait(0.0005)                  # widen the window between number and submit
+        seen.append(job.seq)
+        submit(job, delay)
+
+    rendering.worker.submit = slow_submit
+    scene = rec.session.scene
+
+    def ask():
+        for _ in range(100):
+            rendering.request(scene, rec.session.options, None, size=(64, 64))
+
+    threads = [threading.Thread(target=ask) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert seen == sorted(seen) and len(seen) == 200
+    assert rec.settle()["shown_seq"] == rendering.seq
