@@ -55,8 +55,9 @@ PAGE_METHODS = frozenset({"trame.state.get", "trame.state.update", "trame.trigge
 FOLLOWER_METHODS = frozenset({"trame.state.get", "trame.lifecycle.update"})
 #: Page life-cycle events a follower may report (trame's client sends them; they change nothing).
 FOLLOWER_LIFECYCLE = frozenset({"client_connected", "client_exited", "client_unmounted"})
-#: Triggers that only read the scene (the share link and the scene file of what is shown).
-FOLLOWER_TRIGGERS = frozenset({"scene_link", "shown_link", "scene_toml"})
+#: Triggers that only read: the share link and the scene file of what is shown, and a preview of
+#: the share link the page was opened with (drawn once, for that page alone, rationed).
+FOLLOWER_TRIGGERS = frozenset({"scene_link", "shown_link", "scene_toml", "preview_link"})
 #: State keys a follower is never sent: the teacher's uploads (a 20 MB mesh file is the teacher's
 #: page's own business; a follower's page shows the mesh once it is rendered).
 FOLLOWER_HIDDEN_KEYS = frozenset({"mesh_upload", "scene_upload"})

@@ -32,6 +32,7 @@ from ...core.scene import Scene
 from ..page.layout import build_page, builtin_panels
 from ..page.panel import Panel
 from ..session.pagekeys import TITLE, initial_state
+from ..session.preview import Previews
 from ..session.session import OPTION_KEYS, Session
 from ..session.state import SCENE_KEYS, StateError
 from .access import FOLLOWER, Access
@@ -58,6 +59,7 @@ class App(TrameApp):
         self._early: list[Callable[[], None]] = []
         self._early_lock = threading.Lock()
         self._listeners: list[Callable[[Scene, dict[str, Any]], None]] = []
+        self.previews = Previews()                    #: followers' previews of share links
         self.session = Session(scene, publish=self.publish, send_weights=self._send_weights,
                                frame_shown=self._frame_shown)
         self.update({**initial_state(), **self.session.state()})
@@ -288,6 +290,25 @@ class App(TrameApp):
     def _shown_link(self) -> dict[str, Any]:
         """The last frames' number and scene (link parameter): tests and benchmarks compare them."""
         return self.session.shown_param()
+
+    @trigger("preview_link")
+    async def _preview_link(self, search: Any = "") -> dict[str, Any]:
+        """A follower's page opened a share link: the link's scene drawn once, answered to that page
+        alone (:mod:`explorer.web.session.preview`; rationed, the render thread is the teacher's)."""
+        from ..session import preview
+
+        try:
+            scene = preview.preview_scene(search)
+        except StateError as exc:
+            return {"error": str(exc)}
+        if not self.previews.take():
+            return {"error": preview.BUSY}
+        rendering = self.session.rendering
+        try:
+            return await asyncio.wrap_future(self.session.worker.call(
+                lambda: preview.preview(scene, lambda s: rendering.export_frames(s, s.view.size))))
+        finally:
+            self.previews.done()
 
     @trigger("still_here")
     def _still_here(self) -> None:
