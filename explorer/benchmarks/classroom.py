@@ -9,7 +9,10 @@ wslink's launcher starts that student's process), connects to it with the secret
 wslink, :mod:`explorer.benchmarks.wsclient`, no browser) and, for ``--duration`` seconds, moves a
 control (k_s, k_d, h, a light's azimuth, or orbits the camera), waits until the views show the
 new scene (a pushed frame whose ``shown_seq`` is new), then moves the next one.  Per student:
-frames per second (closed loop: one change at a time) and the median / p95 of change → frame.
+frames per second (closed loop: one change at a time) and the median / p95 of change → frame;
+for the class, frames per second in total.  Each student's page measures its views as a laptop's
+does (``view_fit``, ``--view`` device pixels a side; 468: a 1366×768 laptop without a lesson), so
+the frames are rendered at the size a student's page shows.
 
 Resident memory (``VmRSS`` from ``/proc``) of every student's process: idle (its first frames
 shown, then 5 s without a message) and after the run, and the total of the server and all its
@@ -84,8 +87,8 @@ def children(pid: int) -> list[int]:
 class Student:
     """One simulated student: their own explorer, a closed loop of changes."""
 
-    def __init__(self, index: int) -> None:
-        self.index = index
+    def __init__(self, index: int, view: int = 468) -> None:
+        self.index, self.view = index, view
         self.client: Client | None = None
         self.pid = 0
         self.latencies: list[float] = []
@@ -93,6 +96,7 @@ class Student:
         self.rss_idle = self.rss_used = self.rss_peak = self.private = 0
         self.frames_per_s = 0.0
         self.last_shown: Any = None
+        self.drawn = 0                                 #: the side of the last frame, pixels
         self._moved = dict.fromkeys(MOVES, 0)
 
     async def join(self, base: str, server_pid: int) -> None:
@@ -109,6 +113,7 @@ class Student:
         ws = await session.ws_connect(url, headers={"Origin": origin}, max_msg_size=0)
         self.client = Client(session, ws)
         await self.client.hello(answer["secret"])
+        await self.client.update({"view_fit": [self.view, self.view]})   # what the page measured
         state = (await self.client.call("trame.state.get")).get("state", {})
         self.last_shown = state.get("shown_seq") or None     # the first frame may be there already
         self.pid = next(iter(set(children(server_pid)) - before), 0)
@@ -141,6 +146,7 @@ class Student:
         self.last_shown = next(s for s in client.pushed("shown_seq") if s != self.last_shown)
         self.latencies.append((time.perf_counter() - t0) * 1000)
         self.frames += 1
+        self.drawn = (client.pushed("view_w") or [self.drawn])[-1]   # the side the frame has
 
     async def run(self, until: float) -> None:
         step = self.index          # students start on different controls
@@ -149,14 +155,16 @@ class Student:
             step += 1
 
 
-async def run_class(base: str, server_pid: int, n: int, duration: float) -> list[Student]:
-    students = [Student(i) for i in range(n)]
+async def run_class(base: str, server_pid: int, n: int, duration: float,
+                    view: int = 468) -> tuple[list[Student], float]:
+    students = [Student(i, view) for i in range(n)]
     for s in students:                        # one after another, as a class logs in
         await s.join(base, server_pid)
     await asyncio.gather(*(s.settle() for s in students))
     await asyncio.sleep(5.0)                   # idle: first frames shown, no messages
     for s in students:
         s.rss_idle = rss_kib(s.pid)
+        s.drawn = (s.client.pushed("view_w") or [0])[-1]    # the frames' side, once fitted
     t0 = time.monotonic()
     await asyncio.gather(*(s.run(t0 + duration) for s in students))
     elapsed = time.monotonic() - t0
@@ -164,15 +172,17 @@ async def run_class(base: str, server_pid: int, n: int, duration: float) -> list
     for s in students:
         s.rss_used, s.rss_peak, s.private = rss_kib(s.pid), rss_kib(s.pid, "VmHWM:"), private_kib(s.pid)
         s.frames_per_s = s.frames / elapsed
-    return students
+    return students, elapsed
 
 
 def report(students: Sequence[Student], total_kib: int, pss_kib: int, left: list[int],
-           duration: float) -> dict[str, Any]:
+           duration: float, elapsed: float) -> dict[str, Any]:
     from .shade import machine
 
+    side = max(s.drawn for s in students)
     print(f"Lighting Explorer, a class of {len(students)} simulated students for {duration:.0f} s: "
-          "512² views, Phong | Blinn-Phong, per-pixel, sphere, 1 light; one change at a time each")
+          f"{side}² views (as drawn), Phong | Blinn-Phong, per-pixel, sphere, 1 light; "
+          "one change at a time each")
     print(f"{'student':>8} {'frames/s':>9} {'median ms':>10} {'p95 ms':>8} {'RSS idle':>9} {'RSS used':>9} "
           f"{'peak':>7} {'private':>8}")
     for s in students:
@@ -182,6 +192,7 @@ def report(students: Sequence[Student], total_kib: int, pss_kib: int, left: list
               f"{s.rss_peak / 1024:>5.0f}MB {s.private / 1024:>6.0f}MB")
     summary = {
         "students": len(students),
+        "frames_per_s_total": sum(s.frames for s in students) / elapsed,
         "frames_per_s_median": statistics.median(s.frames_per_s for s in students),
         "p95_ms_median": statistics.median(float(np.percentile(s.latencies, 95)) for s in students),
         "latency_ms_median": statistics.median(float(np.median(s.latencies)) for s in students),
@@ -193,6 +204,7 @@ def report(students: Sequence[Student], total_kib: int, pss_kib: int, left: list
         "pss_total_mb": pss_kib / 1024,
         "processes_left": len(left),
     }
+    print(f"the class: {summary['frames_per_s_total']:.0f} frames/s in total")
     print(f"medians over the students: {summary['frames_per_s_median']:.1f} frames/s, change → frame "
           f"median {summary['latency_ms_median']:.0f} ms, p95 {summary['p95_ms_median']:.0f} ms; "
           f"RSS per student idle {summary['rss_idle_mb_median']:.0f} MB, after use "
@@ -210,16 +222,18 @@ def main(argv: Sequence[str] | None = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sessions", type=int, default=8, help="simulated students (default 8)")
     parser.add_argument("--duration", type=float, default=60.0, help="seconds of slider moves (default 60)")
+    parser.add_argument("--view", type=int, default=468,
+                        help="device pixels a side each student's page measures (default 468)")
     args = parser.parse_args(argv)
-    if not 1 <= args.sessions <= 64 or not 1 <= args.duration <= 3600:
-        parser.error("--sessions in 1…64, --duration in 1…3600 s")
+    if not 1 <= args.sessions <= 64 or not 1 <= args.duration <= 3600 or not 64 <= args.view <= 2048:
+        parser.error("--sessions in 1…64, --duration in 1…3600 s, --view in 64…2048 px")
     # a SIGTERM (a time limit) still stops the server and its students (the finally below)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     proc, url = start_server(["--sessions", str(args.sessions), "--idle-timeout", "3600"])
     base = url.split("?", 1)[0]
     pids: list[int] = []
     try:
-        students = asyncio.run(run_class(base, proc.pid, args.sessions, args.duration))
+        students, elapsed = asyncio.run(run_class(base, proc.pid, args.sessions, args.duration, args.view))
         pids = children(proc.pid)
         total = rss_kib(proc.pid) + sum(rss_kib(p) for p in pids)
         pss = sum(private_kib(p, ("Pss:",)) for p in [proc.pid, *pids])
@@ -230,7 +244,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     while any(rss_kib(p) for p in pids) and time.monotonic() < deadline:
         time.sleep(0.2)
     left = [p for p in pids if Path(f"/proc/{p}").exists() and rss_kib(p)]
-    report(students, total, pss, left, args.duration)
+    report(students, total, pss, left, args.duration, elapsed)
     return 0 if not left else 1
 
 
