@@ -15,11 +15,16 @@
 //   a drag's last camera may be shown before the release) of a scene numbered `seq` or later
 //   (any, if null: a frame of an older scene arriving late is not the input's), and until both
 //   are painted so at `full` pixels wide.
+// - The stages of a change (the first paint's): input → the page's websocket send (the page's
+//   handling) → received by the server → sent by it (the frame's or tint's `served`: [received,
+//   sent] in epoch ms, the server's clock, the same machine's) → the first message arriving after
+//   that → the view's new content made (decoded, composed) → painted.  The websocket is wrapped
+//   (a subclass) to stamp each send and each message's arrival.
 // Nothing here listens to the page's own signals about its frames (explorer-composed, img_seq).
 (function () {
   "use strict";
   const VIEWS = ["a", "b"];
-  const probe = { input: [], shown: { a: [], b: [] }, since: 0, waiting: [] };
+  const probe = { input: [], shown: { a: [], b: [] }, since: 0, waiting: [], sent: [], arrived: [] };
   window.explorerLatency = probe;
   const views = {};
   for (const v of VIEWS) {
@@ -31,6 +36,17 @@
     window.addEventListener(type, (e) => { if (e.isTrusted) probe.input.push({ type, t: e.timeStamp }); },
                             { capture: true, passive: true });
   }
+
+  // --- the transport -----------------------------------------------------------------------------
+  const Native = window.WebSocket;
+  window.WebSocket = class extends Native {
+    constructor(...args) {
+      super(...args);
+      this.addEventListener("message", () => probe.arrived.push(performance.now()));   // before trame's
+    }
+    send(data) { probe.sent.push(performance.now()); return super.send(data); }
+  };
+  const epoch = (ms) => ms - performance.timeOrigin;        // the server's epoch ms → this clock
 
   // --- what the views show ----------------------------------------------------------------------
   const slot = (el, prefix) => (el && el.id && el.id.startsWith(prefix) ? el.id.slice(prefix.length) : "");
@@ -56,7 +72,8 @@
       const out = original.apply(this, args);
       const v = slot(this.canvas, "cv-");
       if (views[v]) {
-        views[v].drawn = { madeAt: performance.now(), seq: state("scene_seq") };
+        const tint = state("tint");
+        views[v].drawn = { madeAt: performance.now(), seq: state("scene_seq"), served: tint && tint.served };
         queueMicrotask(() => update(v));    // after the page's task: it unhides the canvas after drawing
       }
       return out;
@@ -65,10 +82,11 @@
 
   function newSource(img, v) {
     const src = img.getAttribute("src"), madeAt = performance.now(), seq = state("shown_seq");
+    const served = state("served");
     if (!src) return;
     img.decode().then(() => {
       if (img.getAttribute("src") !== src) return;        // replaced meanwhile: the newer one counts
-      views[v].img = { madeAt, width: img.naturalWidth, seq };
+      views[v].img = { madeAt, width: img.naturalWidth, seq, served };
       update(v);
     }, () => {});                                         // (rejected when replaced while decoding)
   }
@@ -85,6 +103,8 @@
   probe.arm = () => {                       // (the logs start again: a long run keeps no old ones)
     probe.since = performance.now();
     probe.input = [];
+    probe.sent = [];
+    probe.arrived = [];
     for (const v of VIEWS) probe.shown[v] = [];
   };
   probe.stamp = (type) => {                 // the first input of `type` since arm()
@@ -95,16 +115,27 @@
   // the time both views are painted with content made after `stamp` (and at least `width` wide)
   function bothPainted(after, width, seq) {
     const fresh = (x) => x.madeAt > after && (seq === null || x.seq >= seq);
-    let last = 0;
+    let last = 0, lastEvent = null;
     const sources = [], widths = [];
     for (const v of VIEWS) {
       const e = probe.shown[v].find((x) => fresh(x) && x.width >= width);
       if (!e || e.painted === null) return null;
-      last = Math.max(last, e.painted);
+      if (e.painted >= last) { last = e.painted; lastEvent = e; }
       sources.push(e.source);
       widths.push(e.width);
     }
-    return { painted: last, sources, widths };
+    return { painted: last, sources, widths, event: lastEvent };
+  }
+
+  // the first paint's stages (ms each; null where a stamp is missing), from the view painted last
+  function stages(stamp, e) {
+    const send = probe.sent.find((t) => t >= stamp);
+    const served = Array.isArray(e.served) ? e.served.map(epoch) : null;
+    const arrival = served ? probe.arrived.find((t) => t >= served[1]) : undefined;
+    const span = (a, b) => (a === undefined || b === undefined || a === null || b === null ? null : b - a);
+    return { page_in: span(stamp, send), to_server: span(send, served && served[0]),
+             server: served && served[1] - served[0], to_page: span(served && served[1], arrival),
+             page_out: span(arrival, e.madeAt), paint: span(e.madeAt, e.painted) };
   }
 
   // → {stamp, first, full: ms after the stamp (null: not seen within `timeout` ms); sources, widths:
@@ -119,7 +150,8 @@
       probe.waiting.splice(probe.waiting.indexOf(check), 1);
       clearInterval(timer);
       resolve({ stamp, first: first && first.painted - stamp, full: whole && whole.painted - stamp,
-                sources: first ? first.sources : [], widths: first ? first.widths : [] });
+                sources: first ? first.sources : [], widths: first ? first.widths : [],
+                stages: first && stamp !== null ? stages(stamp, first.event) : null });
     };
     probe.waiting.push(check);
     const timer = setInterval(check, 50);   // (for the timeout: painting wakes it otherwise)

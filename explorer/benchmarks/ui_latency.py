@@ -71,6 +71,10 @@ PICK_UP = 500
 LABELS = {"k_s": "k_s slider (colour)", "h": "h typed (lighting again)", "light": "light azimuth key",
           "camera": "camera drag step", "drag": "drag: release → last camera"}
 
+#: The stages of a change's first paint (the probe's names → the table's), in order.
+STAGES = {"page_in": "input → sent", "to_server": "→ server", "server": "server", "to_page": "→ page",
+          "page_out": "→ made", "paint": "→ on screen"}
+
 SETTLED_JS = """() => { const s = window.trame && window.trame.state;
   return s && s.get('shown_seq') > 0 && s.get('shown_seq') === s.get('scene_seq') && !s.get('busy')
          && !s.get('refining'); }"""
@@ -123,6 +127,19 @@ def summary(name: str, ms: Sequence[float | None]) -> str:
         return f"{name:<54} no measurement{missing}"
     return (f"{name:<54} median {np.median(seen):6.1f} ms   p95 {np.percentile(seen, 95):6.1f} ms   "
             f"min {seen.min():6.1f}   max {seen.max():6.1f}   (n = {seen.size}{missing})")
+
+
+def stage_line(name: str, stages: Sequence[dict[str, float | None] | None]) -> str:
+    """``name: input → sent 1.2 · → server 0.8 · …`` — each stage's median (n/a: never stamped).
+
+    >>> stage_line("k_s", [{"server": 2.0}, {"server": 4.0}, None])
+    '  k_s: input → sent n/a · → server n/a · server 3.0 · → page n/a · → made n/a · → on screen n/a'
+    """
+    parts = []
+    for key, label in STAGES.items():
+        seen = [s[key] for s in stages if s and s.get(key) is not None]
+        parts.append(f"{label} {np.median(seen):.1f}" if seen else f"{label} n/a")
+    return f"  {name}: " + " · ".join(parts)
 
 
 def machine_line(browser_version: str, load_before: str) -> str:
@@ -298,6 +315,10 @@ def report(results: dict[str, list[dict[str, Any]]], size: int, machine: str) ->
         print(f"{'drag: pointer moves taken in per second':<54} median {rate:.0f} (sent at 60 Hz)")
         print(f"{'drag: frames shown per second':<54} median {shown:.0f} "
               "(latest wins: moves that arrive while a frame computes replace each other)")
+    print("stages of the first paint, medians in ms (input → the page's websocket send → received by "
+          "the server → sent by it → arrived in the page → picture made (decoded, composed) → on screen):")
+    for name in ("k_s", "h", "light", "camera"):
+        print(stage_line(LABELS[name], [m.get("stages") for m in results[name]]))
     print(f"goal: {GOAL}")
     print(f"machine: {machine}")
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 import asyncio
 import os
 import threading
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -185,7 +186,11 @@ class App(TrameApp):
 
     @change(*SCENE_KEYS, *OPTION_KEYS)
     def _on_controls(self, **values: Any) -> None:
-        self.update(self.session.on_change(values, set(self.state.modified_keys)))
+        self.session.rendering.received = time.time()      # the change's server stage starts
+        try:
+            self.update(self.session.on_change(values, set(self.state.modified_keys)))
+        finally:
+            self.session.rendering.received = 0.0
 
     @change("view_fit", "view_max")
     def _on_fit(self, view_fit: Any = None, view_max: Any = None, **_: Any) -> None:

@@ -16,6 +16,7 @@ scene now with every update (``scene_seq``), each frame the number of the scene 
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from typing import Any
@@ -48,6 +49,13 @@ class FrameJob:
     final: bool = True                            #: False: a smaller frame while something moves
     seq: int = 0                                  #: orders its images against the page's tints
     composed: bool = False                        #: the page composes it from weights (no images)
+    received: float = 0.0                         #: when the change reached the server (epoch s)
+
+
+def served(received: float) -> list[float]:
+    """[when a change reached the server, now] in epoch milliseconds: the server's stage of it
+    (the page compares them with its own clock, the same machine's in a benchmark)."""
+    return [round(received * 1e3, 2), round(time.time() * 1e3, 2)]
 
 
 class Rendering:
@@ -72,6 +80,10 @@ class Rendering:
         self.frames: dict[str, Any] | None = None         #: the last frames shown
         self.card_fit: tuple[int, float] | None = None    #: the formula card's width and pixel ratio
         self._shown: tuple[int, Scene] | None = None      #: the number and scene they show
+        #: When the page change being handled reached the server (epoch s; the bridge sets it, 0:
+        #: none, e.g. a refine): each frame and tint says ``served`` [received, sent] in epoch ms,
+        #: the server's stage of a change for the latency benchmark.
+        self.received = 0.0
         self.worker: Worker[FrameJob, tuple[FrameJob, dict[str, Any], dict[str, Any]]] = Worker(
             self._render, self._rendered, self._failed)
 
@@ -87,7 +99,8 @@ class Rendering:
             if not composed:
                 self.seq += 1
             job = FrameJob(scene, options["show_clipped"], options["show_diff"], probe_at, size=size,
-                           final=size == self._full_size(), seq=self.seq, composed=composed)
+                           final=size == self._full_size(), seq=self.seq, composed=composed,
+                           received=self.received or time.time())
             # submitted under the lock, so the waiting request is always the newest number: the
             # render thread (a refine) and the event loop (a slider) never replace a newer one
             self.worker.submit(job, delay=COMPOSED_DELAY if composed else 0.0)
@@ -106,7 +119,8 @@ class Rendering:
             if not self.composer.can_tint(scene, self._full_size()):
                 return None
             self.seq += 1
-            return tint(scene, view_keys(scene.view.models), self.composer.wid, self.seq, **options)
+            message = tint(scene, view_keys(scene.view.models), self.composer.wid, self.seq, **options)
+        return {**message, "served": served(self.received or time.time())}
 
     def shown(self) -> dict[str, Any] | None:
         """The last frames (read on the event loop while the render thread may replace them)."""
@@ -168,6 +182,7 @@ class Rendering:
         if images:
             updates["img_seq"] = job.seq
         updates["shown_seq"] = job.seq                     # which change the views show (= scene_seq)
+        updates["served"] = served(job.received)
         updates["refining"] = not job.final                # a smaller frame: the full one follows
         updates.update(self._frame_keys())                 # the size the views are drawn at
         if job.probe_at is not None:

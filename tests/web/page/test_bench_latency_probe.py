@@ -124,3 +124,61 @@ def test_the_pixel_hash_tells_a_change_from_none(page):
     page.wait_for_timeout(100)
     after = page.evaluate("window.explorerLatency.look()")
     assert after[0] != before[0] and after[1] != before[1]
+
+
+#: A stand-in for the page's transport: on a key it sends after 80 ms (the page's handling); the
+#: routed "server" answers at once with its `served` stamps; the page makes its picture 120 ms
+#: after the answer arrives (decoding, composing).
+STAGED_PAGE = """<!doctype html><html><body>
+<img id="img-a"><canvas id="cv-a" hidden></canvas><img id="img-b"><canvas id="cv-b" hidden></canvas>
+<script>
+  const store = {};
+  window.trame = {state: {get: (k) => store[k]}};
+  const ws = new WebSocket("ws://probe.test/ws");
+  ws.addEventListener("message", (m) => { store.tint = JSON.parse(m.data); setTimeout(() => {
+    for (const v of ["a", "b"]) {
+      const cv = document.getElementById("cv-" + v);
+      cv.width = cv.height = 16;
+      const pixels = new ImageData(16, 16);
+      for (let i = 0; i < pixels.data.length; i += 4) { pixels.data[i] = 200; pixels.data[i + 3] = 255; }
+      cv.getContext("2d").putImageData(pixels, 0, 0);
+      cv.hidden = false;
+    } }, 120); });
+  document.addEventListener("keydown", () => setTimeout(() => ws.send("change"), 80));
+</script></body></html>"""
+
+
+def test_the_stages_of_a_change_add_up_to_its_first_paint(browser):
+    import json
+    import time
+
+    context = browser.new_context()
+    page = context.new_page()
+
+    def server(ws):
+        def answer(message):
+            now = time.time() * 1000                # the server's clock: epoch ms
+            ws.send(json.dumps({"served": [now, now + 0.0]}))
+        ws.on_message(answer)
+
+    try:
+        page.route("http://probe.test/", lambda r: r.fulfill(status=200, content_type="text/html",
+                                                              body=STAGED_PAGE))
+        page.route_web_socket("ws://probe.test/ws", server)
+        page.add_init_script(path=str(PROBE))
+        page.goto("http://probe.test/")
+        page.focus("body")
+        page.wait_for_timeout(300)                  # the socket open
+        page.evaluate("window.explorerLatency.arm()")
+        page.keyboard.press("x")
+        result = page.evaluate(MEASURE_JS, ["keydown", 16, 3000, None, False])
+    finally:
+        context.close()
+    stages = result["stages"]
+    assert set(stages) == {"page_in", "to_server", "server", "to_page", "page_out", "paint"}
+    assert all(v is not None for v in stages.values()), stages
+    assert stages["page_in"] >= 80 and stages["page_out"] >= 120, stages    # the page's own delays
+    assert stages["server"] == 0.0                  # served[1] − served[0]
+    assert -5 < stages["to_server"] < 1000 and -5 < stages["to_page"] < 1000, stages   # one clock
+    assert stages["paint"] > 0
+    assert sum(stages.values()) == pytest.approx(result["first"], abs=0.01)
