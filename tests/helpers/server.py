@@ -15,6 +15,7 @@ import concurrent.futures
 import os
 import re
 import signal
+import ssl
 import subprocess
 import sys
 import threading
@@ -30,9 +31,11 @@ CHROMIUM = os.environ.get("EXPLORER_CHROMIUM") or (
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",
                  "--no-first-run", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync"]
-#: The first line ``explorer serve`` prints: the teacher's URL.
-TEACHER_URL = re.compile(r"(http://[\w.\-]+:(\d+)/)\?token=([A-Za-z0-9._~-]+)")
+#: The first line ``explorer serve`` prints: the teacher's URL (https: --certfile; a path: --base-url).
+TEACHER_URL = re.compile(r"(https?://[\w.\-]+:(\d+)/(?:[a-z0-9._~-]+/)*)\?token=([A-Za-z0-9._~-]+)")
 ROOT = Path(__file__).resolve().parents[2]
+#: For a server with a test's self-signed certificate (``--certfile``): TLS without checking who it is.
+UNVERIFIED = ssl._create_unverified_context()  # noqa: SLF001 - the standard library's own helper
 
 
 class Server:
@@ -73,7 +76,7 @@ class Server:
         deadline = time.monotonic() + timeout
         while True:
             try:
-                with urllib.request.urlopen(self.url, timeout=5) as response:
+                with urllib.request.urlopen(self.url, timeout=5, context=UNVERIFIED) as response:
                     if response.status == 200:
                         break
             except OSError:

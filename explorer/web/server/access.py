@@ -73,7 +73,7 @@ FOLLOWER_BURST, FOLLOWER_RATE = 20.0, 5.0
 FORBIDDEN_PAGE = """<!doctype html><meta charset="utf-8"><title>Lighting Explorer: wrong token</title>
 <body style="font: 18px sans-serif; margin: 3em"><h1>This token is not this server's</h1>
 <p>The address carries a token that this explorer server did not issue (it makes a new one each time
-it starts). Ask the teacher for the current address, or open <a href="/">the page without a token</a>
+it starts). Ask the teacher for the current address, or open <a href="./">the page without a token</a>
 to follow the teacher's screen.</p></body>"""
 
 TOKEN_NEEDED_PAGE = """<!doctype html><meta charset="utf-8"><title>Lighting Explorer: token needed</title>

@@ -43,6 +43,9 @@ from .plugins import PLUGINS
 class App(TrameApp):
     """The web explorer (``explorer serve``)."""
 
+    #: Where the page is served and over what (``explorer serve --base-url``, ``--certfile``).
+    base_url, scheme = "/", "http"
+
     def __init__(self, server: Any = None, *, scene: Scene | None = None,
                  panels: Sequence[Panel] = (), lessons_dirs: Sequence[str] = (),
                  access: Access | None = None) -> None:
@@ -173,7 +176,8 @@ class App(TrameApp):
             import socket
 
             host = socket.gethostname()
-        base = f"http://{'[' + host + ']' if ':' in host else host}:{self.server.port}/"
+        host = f"[{host}]" if ":" in host else host
+        base = f"{self.scheme}://{host}:{self.server.port}{self.base_url}"
         if self.access is None:
             return [base, f"{TITLE} serving on {base} (no token: every page can change the scene)"]
         if self.classroom is not None:                  # explorer serve --sessions

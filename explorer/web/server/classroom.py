@@ -50,6 +50,7 @@ from ...core.scene import BUILTIN_MESHES, MeshSpec, Scene
 from ..page.classbar import teacher_bar
 from ..page.panel import Panel
 from .access import Access
+from .prefix import local_path
 
 log = logging.getLogger("explorer.web")
 
@@ -68,7 +69,7 @@ CLASS_FULL_PAGE = """<!doctype html><meta charset="utf-8"><title>Lighting Explor
 <body style="font: 18px sans-serif; margin: 3em"><h1>The class is full</h1>
 <p>Every seat of this explorer server ({seats}) has a student's explorer running. A seat is free
 again when a student closes their page, or after {idle} of no use. Try again in a minute,
-or ask the teacher.</p><p><a href="/">Try again</a></p></body>"""
+or ask the teacher.</p><p><a href="./">Try again</a></p></body>"""
 
 
 def _duration(seconds: int) -> str:
@@ -187,7 +188,8 @@ class Classroom:
     "send my scene to the class" and the live scene."""
 
     def __init__(self, app: Any, access: Access, *, sessions: int, idle_timeout: int = DEFAULT_IDLE_TIMEOUT,
-                 host: str = "127.0.0.1", lessons_dirs: Sequence[str] = ()) -> None:
+                 host: str = "127.0.0.1", lessons_dirs: Sequence[str] = (), extra_args: Sequence[str] = ()
+                 ) -> None:
         from wslink.backends.aiohttp.launcher import LauncherResource
 
         self.app, self.access, self.sessions, self.idle_timeout = app, access, sessions, idle_timeout
@@ -199,6 +201,7 @@ class Classroom:
         self.ports = free_port_range(host, sessions)
         self._extra = [arg for d in lessons_dirs for arg in ("--lessons", os.path.abspath(d))]
         self._extra += [arg for o in access.allowed_origins for arg in ("--allow-origin", o)]
+        self._extra += list(extra_args)             # the server's own (--certfile, --keyfile)
         self.launcher = LauncherResource(None, self._config(host))
         self._write_sent(app.scene)
         app.update({"classroom": "teacher", "class_students": 0, "class_note": ""})
@@ -257,11 +260,12 @@ class Classroom:
         if request.method not in ("GET", "POST") or self._is_teacher(request) \
                 or request.headers.get("Upgrade", "").lower() == "websocket":
             return await handler(request)
-        if request.method == "POST" and request.path == "/paraview/":
+        path = local_path(request)                   # below --base-url
+        if request.method == "POST" and path == "/paraview/":
             return await self._launch(request)
-        if request.path == "/explorer-role":
+        if path == "/explorer-role":
             return web.json_response({"role": "student"}, headers={"Cache-Control": "no-store"})
-        if request.method == "GET" and request.path in ("/", "/index.html"):
+        if request.method == "GET" and path in ("/", "/index.html"):
             self.release_ended()
             if self.students >= self.sessions:
                 return web.Response(status=503, content_type="text/html", headers={"Retry-After": "60"},

@@ -6,6 +6,7 @@
     explorer serve --token my-class-token --scene explorer/scenes/sphere.toml
     explorer serve --lessons my-lessons/   # add a teacher's lessons to the picker
     explorer serve --sessions 25        # a class: every student their own explorer
+    explorer serve --base-url /class/   # everything under /class/ (behind a proxy that keeps the path)
 
 The first line printed on stdout is the teacher's URL, ``http://HOST:PORT/?token=TOKEN``: the
 page opened with it can change the scene.  Pages opened without the token follow it, view only
@@ -18,6 +19,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from typing import Any
 
 from ...export.cli import add_raster_argument
 
@@ -77,17 +79,31 @@ def _seconds(text: str) -> int:
     return n
 
 
+def _base_url(text: str) -> str:
+    from .prefix import check_base_url
+
+    try:
+        return check_base_url(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``explorer serve``."""
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = ("The first line printed is the teacher's URL (with the token). Pages opened without\n"
                      "the token follow the teacher's page, view only. The server runs until Ctrl-C or\n"
-                     "SIGTERM. There is no TLS: beyond a classroom network use an SSH tunnel or a proxy.")
+                     "SIGTERM. There is no TLS: beyond a classroom network use an SSH tunnel or an HTTPS\n"
+                     "reverse proxy (--base-url when it serves the explorer under a path).")
     parser.add_argument("--host", default="127.0.0.1",
                         help="address to bind (default 127.0.0.1: this machine only; 0.0.0.0 opens it "
                              "to the network)")
     parser.add_argument("--port", type=_port, default=8080,
                         help="port to listen on (default 8080; 0 picks a free one and prints it)")
+    parser.add_argument("--base-url", type=_base_url, default="/", metavar="/PATH/",
+                        help="serve everything under this path (default /), e.g. /class/ behind a reverse "
+                             "proxy that keeps the path; with --sessions the students' websockets still go "
+                             "to their own ports, not through the proxy")
     parser.add_argument("--scene", metavar="SCENE",
                         help="open with this scene (a .toml scene file or a PNG with an embedded scene)")
     parser.add_argument("--lessons", action="append", default=[], metavar="DIR",
@@ -133,23 +149,33 @@ def _log_to_stderr() -> None:
         logger.propagate = False
 
 
+def _checked(args: argparse.Namespace) -> Any:
+    """The scene of ``--scene`` (None when not given); a ``ValueError`` naming what is wrong."""
+    scene = _load(args.scene) if args.scene else None
+    for folder in args.lessons:
+        if not os.path.isdir(folder):
+            raise ValueError(f"--lessons {folder!r} is not a folder")
+    return scene
+
+
+def _bind(server: Any, base_url: str) -> None:
+    """Where the web server answers: under ``base_url``."""
+    from .prefix import serve_under
+
+    server.controller.on_server_bind.add(lambda ws_server: serve_under(ws_server, base_url))
+
+
 def run(args: argparse.Namespace) -> int:
-    """Start the server (blocks until it is stopped). Returns 0, or 2 for a bad --scene."""
+    """Start the server (blocks until it is stopped). Returns 0, or 2 for a bad --scene or --lessons."""
     if args.raster:                          # every Renderer of this server and its students' processes
         from ...renderer.zbuffer import RASTER_VARIABLE
 
         os.environ[RASTER_VARIABLE] = args.raster
-    scene = None
-    if args.scene:
-        try:
-            scene = _load(args.scene)
-        except ValueError as exc:
-            print(f"explorer serve: {exc}", file=sys.stderr)
-            return 2
-    for folder in args.lessons:
-        if not os.path.isdir(folder):
-            print(f"explorer serve: --lessons {folder!r} is not a folder", file=sys.stderr)
-            return 2
+    try:
+        scene = _checked(args)
+    except ValueError as exc:
+        print(f"explorer serve: {exc}", file=sys.stderr)
+        return 2
     # trame parses sys.argv itself unless TRAME_ARGS is set: keep our options to ourselves
     os.environ.setdefault("TRAME_ARGS", "")
     from trame.app import get_server
@@ -162,6 +188,9 @@ def run(args: argparse.Namespace) -> int:
     _log_to_stderr()
     raise_open_files_limit()       # a thousand half-open connections must not lock the class out
     os.environ["WSLINK_READY_MSG"] = ""      # wslink's own start-up note would follow our first line
+    server = get_server("lighting-explorer", client_type="vue3")
+    # a student's process serves only its websocket, on its own port: never under the base URL
+    _bind(server, "/" if args.student_of else args.base_url)
     if args.student_of:
         from .student import run_student
 
@@ -169,7 +198,6 @@ def run(args: argparse.Namespace) -> int:
     followers = DEFAULT_MAX_FOLLOWERS if args.max_followers is None else args.max_followers
     access = Access(args.token or new_token(), allowed_origins=tuple(args.allow_origin),
                     max_followers=0 if args.sessions else followers)
-    server = get_server("lighting-explorer", client_type="vue3")
     classroom = None
     try:
         if args.sessions:
@@ -183,6 +211,7 @@ def run(args: argparse.Namespace) -> int:
     except StateError as exc:
         print(f"explorer serve: {args.scene}: {exc}", file=sys.stderr)
         return 2
+    app.base_url = args.base_url
     try:
         server.start(host=args.host, port=args.port, open_browser=False, show_connection_info=False,
                      timeout=0, disable_logging=True)

@@ -1,7 +1,7 @@
 """The classroom rules of :mod:`explorer.web.server.access`, applied to the web server wslink runs for trame.
 
 :func:`install` hooks into trame's ``on_server_bind`` (the aiohttp application exists, nothing
-is served yet) and adds:
+is served yet) and adds (every path below the base URL, :mod:`explorer.web.server.prefix`):
 
 - a middleware: a page address with ``?token=`` sets the teacher's cookie and comes back
   without the token (a wrong token gets a plain 403 page); a websocket opening from a page of
@@ -64,6 +64,7 @@ from .access import (
 from .admission import HELLO_TIMEOUT, BoundedUnChunker, Notes, PendingSlots, Slot, hello_secret, quote
 from .httpguard import harden_http
 from .outbox import Outbox, pack
+from .prefix import base_of, is_https
 
 log = logging.getLogger("explorer.web")
 
@@ -353,7 +354,7 @@ class Guard:
         location = (request.path.rsplit("/", 1)[-1] or "./") + ("?" + urlencode(rest) if rest else "")
         response = web.HTTPFound(location)
         response.set_cookie(self.access.cookie_name(self._get_port()), self.access.cookie_value(),
-                            path="/", httponly=True, samesite="Strict", secure=request.secure)
+                            path=base_of(request), httponly=True, samesite="Strict", secure=is_https(request))
         response.headers["Cache-Control"] = "no-store"
         return response
 
@@ -362,9 +363,10 @@ class Guard:
         if not self.access.origin_allowed(request.headers.get("Origin"), request.host):
             return web.json_response({"error": "request from another origin refused"}, status=403)
         teacher = self._is_teacher(request)
-        prefix = forwarded_prefix(request.headers.get("X-Forwarded-Prefix"))
+        prefix = forwarded_prefix(request.headers.get("X-Forwarded-Prefix")) + base_of(request)
+        scheme = "wss" if is_https(request) else "ws"
         # trame's client puts the page's host (and ws/wss) in place of use_host, and lower-cases it
-        return web.json_response({"sessionURL": f"ws://use_host{prefix}/ws",
+        return web.json_response({"sessionURL": f"{scheme}://use_host{prefix}ws",
                                   "secret": self.access.secret_for(teacher=teacher)},
                                  headers={"Cache-Control": "no-store"})
 
