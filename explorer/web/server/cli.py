@@ -7,6 +7,7 @@
     explorer serve --lessons my-lessons/   # add a teacher's lessons to the picker
     explorer serve --sessions 25        # a class: every student their own explorer
     explorer serve --base-url /class/   # everything under /class/ (behind a proxy that keeps the path)
+    explorer serve --certfile c.pem --keyfile k.pem   # https:// and wss://, no proxy needed
 
 The first line printed on stdout is the teacher's URL, ``http://HOST:PORT/?token=TOKEN``: the
 page opened with it can change the scene.  Pages opened without the token follow it, view only
@@ -93,8 +94,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = ("The first line printed is the teacher's URL (with the token). Pages opened without\n"
                      "the token follow the teacher's page, view only. The server runs until Ctrl-C or\n"
-                     "SIGTERM. There is no TLS: beyond a classroom network use an SSH tunnel or an HTTPS\n"
-                     "reverse proxy (--base-url when it serves the explorer under a path).")
+                     "SIGTERM. Beyond a classroom network use --certfile/--keyfile (TLS), or a reverse\n"
+                     "proxy in front (HTTPS there; --base-url when it serves the explorer under a path).")
     parser.add_argument("--host", default="127.0.0.1",
                         help="address to bind (default 127.0.0.1: this machine only; 0.0.0.0 opens it "
                              "to the network)")
@@ -104,6 +105,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="serve everything under this path (default /), e.g. /class/ behind a reverse "
                              "proxy that keeps the path; with --sessions the students' websockets still go "
                              "to their own ports, not through the proxy")
+    parser.add_argument("--certfile", metavar="FILE",
+                        help="serve over TLS (https:// and wss://) with this PEM certificate (chain)")
+    parser.add_argument("--keyfile", metavar="FILE",
+                        help="the PEM private key of --certfile (default: in the certificate's file)")
     parser.add_argument("--scene", metavar="SCENE",
                         help="open with this scene (a .toml scene file or a PNG with an embedded scene)")
     parser.add_argument("--lessons", action="append", default=[], metavar="DIR",
@@ -149,30 +154,43 @@ def _log_to_stderr() -> None:
         logger.propagate = False
 
 
-def _checked(args: argparse.Namespace) -> Any:
-    """The scene of ``--scene`` (None when not given); a ``ValueError`` naming what is wrong."""
+def _checked(args: argparse.Namespace) -> tuple[Any, Any]:
+    """The scene of ``--scene`` and the TLS context of ``--certfile`` (each None when not given);
+    a ``ValueError`` naming what is wrong with the files."""
     scene = _load(args.scene) if args.scene else None
     for folder in args.lessons:
         if not os.path.isdir(folder):
             raise ValueError(f"--lessons {folder!r} is not a folder")
-    return scene
+    if args.keyfile and not args.certfile:
+        raise ValueError("--keyfile needs --certfile (the certificate it is the key of)")
+    if not args.certfile:
+        return scene, None
+    from .tls import tls_context
+
+    return scene, tls_context(args.certfile, args.keyfile)
 
 
-def _bind(server: Any, base_url: str) -> None:
-    """Where the web server answers: under ``base_url``."""
+def _bind(server: Any, base_url: str, tls: Any) -> None:
+    """Where and how the web server listens: under ``base_url``, over TLS with ``tls`` (or plain)."""
     from .prefix import serve_under
+    from .tls import serve_tls
 
-    server.controller.on_server_bind.add(lambda ws_server: serve_under(ws_server, base_url))
+    def bind(ws_server: Any) -> None:
+        serve_tls(ws_server, tls)
+        serve_under(ws_server, base_url)
+
+    server.controller.on_server_bind.add(bind)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Start the server (blocks until it is stopped). Returns 0, or 2 for a bad --scene or --lessons."""
+    """Start the server (blocks until it is stopped). Returns 0, or 2 for a bad --scene, --lessons,
+    --certfile or --keyfile."""
     if args.raster:                          # every Renderer of this server and its students' processes
         from ...renderer.zbuffer import RASTER_VARIABLE
 
         os.environ[RASTER_VARIABLE] = args.raster
     try:
-        scene = _checked(args)
+        scene, tls = _checked(args)
     except ValueError as exc:
         print(f"explorer serve: {exc}", file=sys.stderr)
         return 2
@@ -184,13 +202,14 @@ def run(args: argparse.Namespace) -> int:
     from .access import DEFAULT_MAX_FOLLOWERS, Access, new_token
     from .app import App
     from .httpguard import raise_open_files_limit
+    from .tls import tls_arguments
 
     _log_to_stderr()
     raise_open_files_limit()       # a thousand half-open connections must not lock the class out
     os.environ["WSLINK_READY_MSG"] = ""      # wslink's own start-up note would follow our first line
     server = get_server("lighting-explorer", client_type="vue3")
     # a student's process serves only its websocket, on its own port: never under the base URL
-    _bind(server, "/" if args.student_of else args.base_url)
+    _bind(server, "/" if args.student_of else args.base_url, tls)
     if args.student_of:
         from .student import run_student
 
@@ -205,13 +224,14 @@ def run(args: argparse.Namespace) -> int:
 
             app = App(server, scene=scene, lessons_dirs=args.lessons, access=access, panels=teacher_panels())
             classroom = app.classroom = Classroom(app, access, sessions=args.sessions, host=args.host,
-                                                  idle_timeout=args.idle_timeout, lessons_dirs=args.lessons)
+                                                  idle_timeout=args.idle_timeout, lessons_dirs=args.lessons,
+                                                  extra_args=tls_arguments(args.certfile, args.keyfile))
         else:
             app = App(server, scene=scene, lessons_dirs=args.lessons, access=access)
     except StateError as exc:
         print(f"explorer serve: {args.scene}: {exc}", file=sys.stderr)
         return 2
-    app.base_url = args.base_url
+    app.base_url, app.scheme = args.base_url, "https" if tls else "http"
     try:
         server.start(host=args.host, port=args.port, open_browser=False, show_connection_info=False,
                      timeout=0, disable_logging=True)
