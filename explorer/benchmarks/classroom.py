@@ -37,7 +37,7 @@ import aiohttp
 import numpy as np
 
 from .ui_latency import start_server, stop_server
-from .wsclient import Client
+from .wsclient import Client, class_session, take_class_code
 
 #: The changes a simulated student makes, in turn: each control alternates between two values,
 #: neither the default one, so that every change is a new scene; the camera orbits on by 12°
@@ -47,6 +47,8 @@ VALUES: dict[str, tuple[Any, Any]] = {"ks": (0.55, 0.35), "kd": (0.45, 0.65), "h
 MOVES = tuple(VALUES)
 #: Seconds to wait for the frame of one change before giving up on the run.
 FRAME_TIMEOUT = 60.0
+#: The class code the simulated students take before asking for a seat.
+CLASS_CODE = "benchmark-class"
 
 
 def rss_kib(pid: int, field: str = "VmRSS:") -> int:
@@ -103,7 +105,8 @@ class Student:
         """Ask for a seat as a page does, connect to the student's own process, say hello."""
         before = set(children(server_pid))
         origin = base.rstrip("/")
-        session = aiohttp.ClientSession()
+        session = class_session()
+        await take_class_code(session, base, CLASS_CODE)
         async with session.post(f"{base}paraview/", json={}, headers={"Origin": origin},
                                 timeout=aiohttp.ClientTimeout(total=300)) as r:
             answer = await r.json(content_type=None)
@@ -229,7 +232,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error("--sessions in 1…64, --duration in 1…3600 s, --view in 64…2048 px")
     # a SIGTERM (a time limit) still stops the server and its students (the finally below)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
-    proc, url = start_server(["--sessions", str(args.sessions), "--idle-timeout", "3600"])
+    proc, url = start_server(["--sessions", str(args.sessions), "--idle-timeout", "3600",
+                              "--class-code", CLASS_CODE])
     base = url.split("?", 1)[0]
     pids: list[int] = []
     try:

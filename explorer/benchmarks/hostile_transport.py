@@ -44,9 +44,11 @@ import aiohttp
 
 from .rawsocket import TEXT, RawSocket
 from .ui_latency import stop_server
-from .wsclient import Client
+from .wsclient import Client, class_session, take_class_code
 
 HOST = "127.0.0.1"
+#: The class code of the ``class`` server (students take it before asking for a seat).
+CLASS_CODE = "hostile-transport"
 #: The attacker's address: another loopback address, as a student's laptop is another machine (the
 #: bounds per address then show; the teacher and the reading follower stay on 127.0.0.1).
 ATTACKER = "127.0.0.2"
@@ -143,9 +145,10 @@ async def follower_secret(base: str) -> str:
         return (await r.json(content_type=None))["secret"]
 
 
-async def join_as_student(base: str) -> tuple[Client, int, str]:
+async def join_as_student(base: str, class_code: str = CLASS_CODE) -> tuple[Client, int, str]:
     """A seat, as a student's page asks for one: (their own explorer's client, its port, secret)."""
-    session = aiohttp.ClientSession()
+    session = class_session()
+    await take_class_code(session, base, class_code)
     async with session.post(f"{base}paraview/", json={}, headers={"Origin": base.rstrip("/")},
                             timeout=aiohttp.ClientTimeout(total=300)) as r:
         answer = await r.json(content_type=None)
@@ -354,7 +357,8 @@ def main(argv: list[str] | None = None) -> int:
         wanted = [m for m in group if m in modes]
         if not wanted:
             continue
-        served = start(["--sessions", "2", "--idle-timeout", "3600"] if group[0] == "class" else [])
+        served = start(["--sessions", "2", "--idle-timeout", "3600", "--class-code", CLASS_CODE]
+                       if group[0] == "class" else [])
         try:
             for mode in wanted:
                 rows += asyncio.run(run_mode(mode, served, cases, args.seconds))

@@ -27,6 +27,19 @@ DEFAULT_SECRET = "wslink-secret"
 CHUNK = 64 * 1024
 
 
+def class_session() -> aiohttp.ClientSession:
+    """A client session that keeps cookies of a numeric host (127.0.0.1), as a browser does."""
+    return aiohttp.ClientSession(cookie_jar=aiohttp.CookieJar(unsafe=True))
+
+
+async def take_class_code(session: aiohttp.ClientSession, base_url: str, code: str) -> None:
+    """Open ``base_url?class=CODE`` as a student's page does: ``session`` then holds the class code's
+    cookie, which sessions mode's launcher asks for (:mod:`explorer.web.server.classcode`)."""
+    async with session.get(f"{base_url}?class={code}", allow_redirects=False) as r:
+        if r.status != 302:
+            raise RemoteError(r.status, "the class code was not taken")
+
+
 class RemoteError(Exception):
     """The server answered a call with an error (``.code``, ``.message``)."""
 

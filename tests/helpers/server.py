@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
+import http.cookiejar
 import os
 import re
 import signal
@@ -20,6 +21,7 @@ import subprocess
 import sys
 import threading
 import time
+import urllib.error
 import urllib.request
 from collections.abc import Sequence
 from pathlib import Path
@@ -34,6 +36,8 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--
 #: The first line ``explorer serve`` prints: the teacher's URL (https: --certfile; a path: --base-url).
 TEACHER_URL = re.compile(r"(https?://[\w.\-]+:(\d+)/(?:[a-z0-9._~-]+/)*)\?token=([A-Za-z0-9._~-]+)")
 ROOT = Path(__file__).resolve().parents[2]
+#: Sessions mode's second line: "students open URL with the class code CODE (or …)".
+CLASS_CODE = re.compile(r"with the class code ([A-Za-z0-9._~-]+) ")
 #: For a server with a test's self-signed certificate (``--certfile``): TLS without checking who it is.
 UNVERIFIED = ssl._create_unverified_context()  # noqa: SLF001 - the standard library's own helper
 
@@ -79,11 +83,44 @@ class Server:
                 with urllib.request.urlopen(self.url, timeout=5, context=UNVERIFIED) as response:
                     if response.status == 200:
                         break
+            except urllib.error.HTTPError as exc:
+                if exc.code == 401:             # sessions mode's page asking for the class code: served
+                    break
+                if time.monotonic() > deadline:
+                    self.stop()
+                    raise
+                time.sleep(0.2)
             except OSError:
                 if time.monotonic() > deadline:
                     self.stop()
                     raise
                 time.sleep(0.2)
+
+    @property
+    def class_code(self) -> str:
+        """Sessions mode: the class code the second line names (students need it for a seat)."""
+        deadline = time.monotonic() + 30
+        while not (found := [m for line in self.lines[1:3] if (m := CLASS_CODE.search(line))]):
+            if time.monotonic() > deadline:
+                raise AssertionError("no class code printed:\n" + "".join(self.lines))
+            time.sleep(0.1)
+        return found[0][1]
+
+    @property
+    def student_url(self) -> str:
+        """Sessions mode: the students' address with the class code (what the teacher hands out)."""
+        return f"{self.url}?class={self.class_code}"
+
+    def seat_opener(self) -> urllib.request.OpenerDirector:
+        """An HTTP client holding the class code's cookie, as a student's browser after the code."""
+        opener = urllib.request.build_opener(urllib.request.HTTPCookieProcessor(http.cookiejar.CookieJar()),
+                                             urllib.request.HTTPSHandler(context=UNVERIFIED))
+        try:
+            opener.open(self.student_url, timeout=30).close()
+        except urllib.error.HTTPError as exc:      # the class is full: the cookie came before that
+            if exc.code != 503:
+                raise
+        return opener
 
     def stop(self) -> int | None:
         """SIGTERM, then (only if needed) kill this process; returns its exit code."""

@@ -50,6 +50,7 @@ from ...core.scene import BUILTIN_MESHES, MeshSpec, Scene
 from ..page.classbar import teacher_bar
 from ..page.panel import Panel
 from .access import Access
+from .classcode import NO_CODE, ClassCode, new_class_code
 from .prefix import local_path
 
 log = logging.getLogger("explorer.web")
@@ -188,11 +189,12 @@ class Classroom:
     "send my scene to the class" and the live scene."""
 
     def __init__(self, app: Any, access: Access, *, sessions: int, idle_timeout: int = DEFAULT_IDLE_TIMEOUT,
-                 host: str = "127.0.0.1", lessons_dirs: Sequence[str] = (), extra_args: Sequence[str] = ()
-                 ) -> None:
+                 host: str = "127.0.0.1", lessons_dirs: Sequence[str] = (), extra_args: Sequence[str] = (),
+                 class_code: str | None = None) -> None:
         from wslink.backends.aiohttp.launcher import LauncherResource
 
         self.app, self.access, self.sessions, self.idle_timeout = app, access, sessions, idle_timeout
+        self.code = ClassCode(class_code or new_class_code(), lambda: app.server.port)
         self.dir = ClassDir()
         self.version = 0
         self._live: Scene | None = None
@@ -266,6 +268,9 @@ class Classroom:
         if path == "/explorer-role":
             return web.json_response({"role": "student"}, headers={"Cache-Control": "no-store"})
         if request.method == "GET" and path in ("/", "/index.html"):
+            refused = self.code.gate(request)               # the form, a wrong code, or its cookie
+            if refused is not None:
+                return refused
             self.release_ended()
             if self.students >= self.sessions:
                 return web.Response(status=503, content_type="text/html", headers={"Retry-After": "60"},
@@ -279,6 +284,8 @@ class Classroom:
         if not self.access.origin_allowed(request.headers.get("Origin"), request.host):
             return web.json_response({"error": "request from another origin refused"}, status=403,
                                      headers=headers)
+        if not self.code.admitted(request):                 # no seat, no process without the class code
+            return web.json_response({"error": NO_CODE}, status=403, headers=headers)
         self.release_ended()
         if self.students >= self.sessions:
             return web.json_response({"error": f"The class is full: all {self.sessions} seats are taken."},
@@ -363,7 +370,9 @@ class Classroom:
 
     def addresses(self, base: str) -> str:
         """The line ``explorer serve`` prints after the teacher's URL."""
-        return (f"students open {base} — each their own explorer, at most {self.sessions} at once "
+        code = self.code.code
+        return (f"students open {base} with the class code {code} (or {base}?class={code})"
+                f" — each their own explorer, at most {self.sessions} at once "
                 f"(idle timeout {_duration(self.idle_timeout)})")
 
 

@@ -89,6 +89,15 @@ def _base_url(text: str) -> str:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def _class_code(text: str) -> str:
+    from .classcode import check_class_code
+
+    try:
+        return check_class_code(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``explorer serve``."""
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -124,6 +133,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sessions", type=_sessions, default=0, metavar="N",
                         help="a class of students: every page without the token gets its own explorer "
                              "(a process each, started by wslink's launcher), at most N at once")
+    parser.add_argument("--class-code", type=_class_code, metavar="WORD",
+                        help="with --sessions: a seat only for pages that know this code (default: a new "
+                             "one each start, printed; 4-64 URL-safe characters); the token stays the "
+                             "teacher's")
     parser.add_argument("--idle-timeout", type=_seconds, default=600, metavar="SECONDS",
                         help="with --sessions: a student's explorer ends after this long without use "
                              "(default 600), or soon after its page is closed")
@@ -161,6 +174,8 @@ def _checked(args: argparse.Namespace) -> tuple[Any, Any]:
     for folder in args.lessons:
         if not os.path.isdir(folder):
             raise ValueError(f"--lessons {folder!r} is not a folder")
+    if args.class_code and not args.sessions and not args.student_of:
+        raise ValueError("--class-code needs --sessions (it gives the students' seats)")
     if args.keyfile and not args.certfile:
         raise ValueError("--keyfile needs --certfile (the certificate it is the key of)")
     if not args.certfile:
@@ -225,7 +240,8 @@ def run(args: argparse.Namespace) -> int:
             app = App(server, scene=scene, lessons_dirs=args.lessons, access=access, panels=teacher_panels())
             classroom = app.classroom = Classroom(app, access, sessions=args.sessions, host=args.host,
                                                   idle_timeout=args.idle_timeout, lessons_dirs=args.lessons,
-                                                  extra_args=tls_arguments(args.certfile, args.keyfile))
+                                                  extra_args=tls_arguments(args.certfile, args.keyfile),
+                                                  class_code=args.class_code)
         else:
             app = App(server, scene=scene, lessons_dirs=args.lessons, access=access)
     except StateError as exc:

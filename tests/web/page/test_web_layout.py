@@ -364,7 +364,7 @@ def test_one_student_is_singular_and_a_students_explorer_says_it_is_theirs(brows
 
     try:
         teacher = open_(server.teacher_url, "teacher")
-        student = open_(server.url, "student")
+        student = open_(server.student_url, "student")
         own = student.locator("#own-explorer")
         own.wait_for(timeout=60_000)
         assert own.inner_text().strip() == "your own explorer"
@@ -373,7 +373,7 @@ def test_one_student_is_singular_and_a_students_explorer_says_it_is_theirs(brows
         assert teacher.locator("#own-explorer").count() == 0
         teacher.wait_for_function("() => document.querySelector('#class-students').innerText.trim() "
                                   "=== '1 student'", timeout=60_000)
-        open_(server.url, "student")
+        open_(server.student_url, "student")
         teacher.wait_for_function("() => document.querySelector('#class-students').innerText.trim() "
                                   "=== '2 students'", timeout=60_000)
     finally:

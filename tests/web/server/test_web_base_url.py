@@ -189,7 +189,8 @@ def test_sessions_mode_under_the_base_url_through_the_proxy(browser, proxy):
     contexts = []
     try:
         proxy.route("/course/", srv.url[: -len("/course/")])
-        ctx, student, student_ws = open_through(browser, f"{proxy.url}course/", "student")
+        student_url = f"{proxy.url}course/?class={srv.class_code}"     # the code the teacher gives out
+        ctx, student, student_ws = open_through(browser, student_url, "student")
         contexts.append(ctx)
         settle(student)
         assert on_screen(student).std() > 5

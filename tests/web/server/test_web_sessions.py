@@ -97,7 +97,7 @@ def open_page(browser, url: str, role: str):
 
 def open_student(browser, server):
     """A student's page: the students' address, an explorer process of its own."""
-    return open_page(browser, server.url, "student")
+    return open_page(browser, server.student_url, "student")
 
 
 def open_teacher(browser, server):
@@ -146,14 +146,14 @@ def test_two_students_get_independent_scenes(server, students):
 def test_a_third_student_is_told_the_class_is_full(browser, server, students):
     context = browser.new_context()
     page = context.new_page()
-    response = page.goto(server.url)
+    response = page.goto(server.student_url)
     assert response is not None and response.status == 503
     assert "The class is full" in page.inner_text("h1")
     context.close()
     # and a script asking the launcher directly gets no process either
     request = urllib.request.Request(server.url + "paraview/", data=b"{}", method="POST")
     with pytest.raises(urllib.error.HTTPError) as info:
-        urllib.request.urlopen(request, timeout=10)
+        server.seat_opener().open(request, timeout=10)
     assert info.value.code == 503
     assert len(children(server.proc.pid)) == 2
 
@@ -264,7 +264,7 @@ def test_every_students_process_ends_with_the_server():
     srv = start_server("--sessions", "2")
     try:
         request = urllib.request.Request(srv.url + "paraview/", data=b"{}", method="POST")
-        with urllib.request.urlopen(request, timeout=150) as response:
+        with srv.seat_opener().open(request, timeout=150) as response:
             answer = json.loads(response.read())
         assert set(answer) >= {"sessionURL", "secret", "id"}
         assert answer["secret"] != "wslink-secret"
@@ -281,7 +281,7 @@ def test_every_students_process_ends_with_the_server():
 def test_a_killed_servers_students_end_too():
     srv = start_server("--sessions", "1")
     request = urllib.request.Request(srv.url + "paraview/", data=b"{}", method="POST")
-    with urllib.request.urlopen(request, timeout=150):
+    with srv.seat_opener().open(request, timeout=150):
         pass
     pids = children(srv.proc.pid)
     assert len(pids) == 1

@@ -140,7 +140,7 @@ def test_a_students_explorer_paints_over_wss_to_its_own_port(browser, pem):
     srv = start_server("--sessions", "1", "--certfile", str(pem["both"]))
     try:
         assert srv.first_line.startswith("https://")
-        context, sockets = open_https(browser, srv.url, "student")
+        context, sockets = open_https(browser, srv.student_url, "student")
         context.close()
         port = srv.url.rsplit(":", 1)[1].rstrip("/")
         own = [url.startswith("wss://127.0.0.1:") and f":{port}/" not in url for url in sockets]

@@ -207,7 +207,7 @@ def test_in_sessions_mode_a_students_port_and_the_class_server_keep_their_bounds
     class_port = port_of(server)
     try:
         async def go() -> list[float]:
-            student, student_port, _ = await join_as_student(server.url)
+            student, student_port, _ = await join_as_student(server.url, server.class_code)
             silent = [RawSocket.websocket(HOST, p) for p in (student_port, class_port) for _ in range(8)]
             callers = [RawSocket.websocket(HOST, p) for p in (student_port, class_port)]
             try:
