@@ -64,7 +64,7 @@ from .access import (
 from .admission import HELLO_TIMEOUT, BoundedUnChunker, Notes, PendingSlots, Slot, hello_secret, quote
 from .httpguard import harden_http
 from .outbox import Outbox, pack
-from .prefix import base_of, is_https
+from .prefix import base_of, is_https, local_path
 
 log = logging.getLogger("explorer.web")
 
@@ -326,6 +326,8 @@ class Guard:
         if self.access.private and not teacher:
             return web.Response(status=403, text=TOKEN_NEEDED_PAGE, content_type="text/html")
         if request.headers.get("Upgrade", "").lower() != "websocket":
+            if local_path(request) == "/ws":      # wslink's handler would end in a traceback
+                return web.Response(status=400, text="this address takes websocket connections only")
             return await handler(request)
         if not self.access.origin_allowed(request.headers.get("Origin"), request.host):
             self.notes.note("origin", "refused a websocket from another origin: %s",

@@ -84,11 +84,13 @@ def test_every_route_is_under_the_base_url_and_nothing_answers_outside_it(server
     for path, code in inside.items():
         assert status(f"{root}{BASE_URL}{path}") == code, path
     assert status(f"{root}{BASE_URL}paraview/", "POST") == 200
+    assert status(f"{root}{BASE_URL}ws") == 400          # the websocket's address, asked without an upgrade
     assert status(f"{root}/class") == 302                # the base URL without its last slash
     for path in ("/", "/index.html", "/__explorer/explorer.js", "/explorer-role", "/logo.png", "/ws",
                  f"/?token={server.token}", "/other/", "/classes/", "/class-x/index.html"):
         assert status(root + path) == 404, path
     assert status(f"{root}/paraview/", "POST") == 404
+    assert not [line for line in server.lines if "Traceback" in line], "".join(server.lines)
 
 
 def test_the_websocket_is_under_the_base_url_only(server):
