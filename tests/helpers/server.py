@@ -3,7 +3,8 @@
 :class:`Server` starts ``python -m explorer serve --host 127.0.0.1 --port 0``, reads the teacher's
 URL from the first line it prints (``http://HOST:PORT/?token=…``), waits until the page is served
 and stops the server with SIGTERM (killing only that process if it does not stop).
-:func:`start_server` starts one with extra options (e.g. ``--sessions``); the shared one is the
+:func:`start_server` starts one with extra options (e.g. ``--sessions``: its ``class_code``,
+``student_url`` and ``seat_opener`` are the students' way in); the shared one is the
 ``explorer_server`` fixture of tests/conftest.py.  :func:`run_async` runs a coroutine on an event
 loop of its own (Playwright's sync API may own the test thread's).
 """

@@ -49,7 +49,8 @@ MAX_ADDRESSES = 10_000
 QUERY_KEY = "class"
 _COOKIE_LABEL = b"lighting-explorer-class"
 
-PAGE = """<!doctype html><meta charset="utf-8"><title>Lighting Explorer: {title}</title>
+PAGE = """<!doctype html><html lang="en"><meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1"><title>Lighting Explorer: {title}</title>
 <body style="font: 18px sans-serif; margin: 3em; max-width: 40em"><h1>{title}</h1><p>{text}</p>
 <form method="get" action="./"><label>Class code <input name="class" autocomplete="off" autofocus
  required minlength="4" maxlength="64" style="font: inherit"></label>

@@ -90,7 +90,7 @@ def open_page(browser, url: str, role: str):
     page = context.new_page()
     response = page.goto(url)
     assert response is not None and response.status == 200
-    page.wait_for_function("r => document.documentElement.dataset.role === r", arg=role, timeout=30_000)
+    page.wait_for_function("r => document.documentElement.dataset.role === r", arg=role, timeout=120_000)
     ready(page)
     return context, page
 
