@@ -9,8 +9,10 @@
     explorer serve --base-url /class/   # everything under /class/ (behind a proxy that keeps the path)
     explorer serve --certfile c.pem --keyfile k.pem   # https:// and wss://, no proxy needed
 
-The first line printed on stdout is the teacher's URL, ``http://HOST:PORT/?token=TOKEN``: the
-page opened with it can change the scene.  Pages opened without the token follow it, view only
+The first line printed on stdout is the teacher's URL, ``http://HOST:PORT/?token=TOKEN``
+(``https://`` with ``--certfile``, the path of ``--base-url`` after the port): the page opened
+with it can change the scene.  With ``--sessions`` the second line names the students' address
+and the class code.  Pages opened without the token follow it, view only
 (see :mod:`explorer.web.server.access`).  The server runs until it is stopped (Ctrl-C or SIGTERM); it
 never opens a browser by itself and has no idle timeout.
 """
