@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import datetime
 import ipaddress
-import os
 import ssl
 import subprocess
 import sys
@@ -79,12 +78,22 @@ def test_wrong_files_are_refused_saying_what_is_wrong(pem, tmp_path):
             tls_context(certfile, keyfile)
 
 
-@pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0, reason="root reads files of any mode")
-def test_an_unreadable_file_is_refused(pem, tmp_path):
+def test_an_unreadable_file_is_refused(pem, tmp_path, monkeypatch):
+    """A key file the server may not read (mode 0 for another user; the tests run as root, who reads
+    any mode, so the refusal of the read itself is what the test makes)."""
+    import explorer.web.server.tls as tls
+
     secret = tmp_path / "key.pem"
     secret.write_bytes(pem["key"].read_bytes())
     secret.chmod(0)
-    with pytest.raises(ValueError, match=r"--keyfile .*: cannot be read"):
+
+    def refused(path, *args, **kwargs):
+        if str(path) == str(secret):
+            raise PermissionError(13, "Permission denied", str(path))
+        return open(path, *args, **kwargs)
+
+    monkeypatch.setattr(tls, "open", refused, raising=False)
+    with pytest.raises(ValueError, match=r"--keyfile .*: cannot be read \(Permission denied\)"):
         tls_context(str(pem["cert"]), str(secret))
 
 
