@@ -124,7 +124,11 @@ def test_previews_are_rationed_one_at_a_time_and_a_few_a_minute(browser):
             follower.wait_for_function("() => window.trame && window.trame.state"
                                        " && window.trame.state.get('frame_count') !== undefined",
                                        timeout=90_000)
-        search = "?scene=" + scene_to_url_param(LINKED)
+        # a scene the server has not drawn yet, large enough that its first drawing (the mesh made,
+        # rasterized) outlasts the moment between the two pages' requests
+        heavy = LINKED.with_(mesh=ex.MeshSpec("sphere", resolution=400),
+                             lights=tuple(ex.PointLight(position=(x, 2.0, 4.0)) for x in (-3, -1, 1, 3)))
+        search = "?scene=" + scene_to_url_param(heavy)
         for follower in followers:
             follower.evaluate(START, search)
         together = [follower.evaluate(ANSWER) for follower in followers]
