@@ -22,6 +22,32 @@ def teacher_bar() -> None:
                 click="trigger('class_send')")
 
 
+def class_list() -> None:
+    """The teacher's list of the class (sessions mode): one row per seat — lesson and step, tasks
+    done, time on the step, idle time — and "send my scene" to that seat alone
+    (:mod:`explorer.web.server.seats`)."""
+    html.Div("No student has taken a seat yet.", v_if="!class_seats || !class_seats.length",
+             classes="text-medium-emphasis", id="class-empty")
+    with v3.VTable(density="compact", v_if="class_seats && class_seats.length", id="class-seats",
+                   classes="class-seats"):
+        with html.Thead():
+            with html.Tr():
+                for head in ("seat", "lesson · step", "tasks done", "on this step", "idle", ""):
+                    html.Th(head, scope="col")
+        with html.Tbody():
+            with html.Tr(v_for="row in class_seats", key="row.port", id=("'seat-' + row.seat",),
+                         classes=("{'seat-quiet': row.quiet, 'seat-done': row.all_done}",)):
+                html.Td("{{ row.seat }}")
+                html.Td("{{ row.where }}")
+                html.Td("{{ row.tasks }}")
+                html.Td("{{ row.on_step }}")
+                html.Td("{{ row.idle }}")
+                with html.Td():
+                    v3.VBtn("send my scene", size="small", variant="tonal", prepend_icon="mdi-send",
+                            click="trigger('class_send', [row.port])",
+                            raw_attrs=[':aria-label="\'send my scene to seat \' + row.seat"'])
+
+
 def student_bar() -> None:
     """"your own explorer" (a student's page looks like the teacher's otherwise), the class note and
     "follow the teacher" (lit while following)."""

@@ -47,11 +47,12 @@ from typing import Any
 from aiohttp import web
 
 from ...core.scene import BUILTIN_MESHES, MeshSpec, Scene
-from ..page.classbar import teacher_bar
+from ..page.classbar import class_list, teacher_bar
 from ..page.panel import Panel
 from .access import Access
 from .classcode import NO_CODE, ClassCode, new_class_code
 from .prefix import local_path
+from .seats import read_seats, seat_port, sent_name
 
 log = logging.getLogger("explorer.web")
 
@@ -201,12 +202,13 @@ class Classroom:
         self._live_version = 0
         self._tick: asyncio.Task[None] | None = None
         self.ports = free_port_range(host, sessions)
+        self.seat_ports = list(range(self.ports[0], self.ports[1] + 1))   #: seat n has port n - 1
         self._extra = [arg for d in lessons_dirs for arg in ("--lessons", os.path.abspath(d))]
         self._extra += [arg for o in access.allowed_origins for arg in ("--allow-origin", o)]
         self._extra += list(extra_args)             # the server's own (--certfile, --keyfile)
         self.launcher = LauncherResource(None, self._config(host))
         self._write_sent(app.scene)
-        app.update({"classroom": "teacher", "class_students": 0, "class_note": ""})
+        app.update({"classroom": "teacher", "class_students": 0, "class_note": "", "class_seats": []})
         app.server.trigger("class_send")(self.send)
         app.ctrl.on_server_bind.add(self._bind)
         app.ctrl.on_server_ready.add(self._ready)
@@ -308,22 +310,24 @@ class Classroom:
             return "", 0
         return str(lesson.get("lesson_id") or ""), int(lesson.get("step_index") or 0)
 
-    def _write_sent(self, scene: Scene) -> str:
+    def _write_sent(self, scene: Scene, name: str = "sent.json") -> str:
         scene, note = shareable(scene)
-        self.version += 1
-        self.dir.write("sent.json", scene_message(self.version, scene, *self._lesson()))
+        self.version += 1                          # one count for the class's and each seat's
+        self.dir.write(name, scene_message(self.version, scene, *self._lesson()))
         return note
 
-    def send(self) -> None:
-        """"Send my scene to the class": every student's explorer loads it (and carries on)."""
+    def send(self, port: Any = None) -> None:
+        """"Send my scene to the class": every student's explorer loads it (and carries on); with
+        a seat's ``port`` (the list of the class, :mod:`explorer.web.server.seats`) only that seat's."""
         try:
-            note = self._write_sent(self.app.scene)
+            seat = None if port is None else seat_port(port, self.seat_ports)
+            note = self._write_sent(self.app.scene, "sent.json" if seat is None else sent_name(seat))
         except (ValueError, OSError) as exc:
             self.app.update({"error": f"send to the class: {exc}"})
             return
-        shown = time.strftime("%H:%M:%S")
-        self.app.update({"class_note": f"scene sent to the class at {shown}" + (f" ({note})" if note else "")
-                         })
+        whom = "the class" if seat is None else f"seat {self.seat_ports.index(seat) + 1}"
+        self.app.update({"class_note": f"scene sent to {whom} at {time.strftime('%H:%M:%S')}"
+                         + (f" ({note})" if note else "")})
 
     def _write_live(self) -> None:
         scene = self.app.scene
@@ -344,6 +348,9 @@ class Classroom:
                 self._write_live()
                 if self.app.state.class_students != self.students:
                     self.app.update({"class_students": self.students})
+                seats = read_seats(self.dir.read, self.seat_ports)
+                if seats != self.app.state.class_seats:
+                    self.app.update({"class_seats": seats})
             except (ValueError, OSError) as exc:
                 log.warning("class: %s", exc)
             await asyncio.sleep(1.0)
@@ -377,6 +384,8 @@ class Classroom:
 
 
 def teacher_panels() -> list[Panel]:
-    """The teacher's app bar in sessions mode: "send my scene to the class" and the seats taken."""
+    """The teacher's app bar in sessions mode ("send my scene to the class", the seats taken) and the
+    list of the class below the views."""
     return [Panel("class-send", "Send to the class", teacher_bar, "mdi-cast-education", where="toolbar",
-                  order=90)]
+                  order=90),
+            Panel("class-seats", "The class", class_list, "mdi-account-group", where="below", order=5)]

@@ -34,6 +34,7 @@ from ..page.classbar import student_bar
 from ..page.panel import Panel
 from .access import Access
 from .classroom import ClassDir, read_scene_message
+from .seats import SeatReport, sent_name
 
 log = logging.getLogger("explorer.web")
 
@@ -192,6 +193,7 @@ class StudentLink:
         self.live_version = 0
         self.applied: Scene | None = None          # the teacher's scene as this page got it
         self._frames, self._quiet, self._trimmed = -1, 0, False
+        self.report = SeatReport(class_dir.write, app.server.port)   # the teacher's list of the class
         app.update({"classroom": "student", "following": False, "class_note": "",
                     "heartbeat_ms": heartbeat_ms(idle_timeout)})
         app.server.trigger("follow_teacher")(self.follow)
@@ -225,6 +227,8 @@ class StudentLink:
                 return
             self._trim()
             try:
+                self.report.tick(self.app.state["lesson"] if self.app.state.has("lesson") else None,
+                                 time.monotonic() - self.app.access.last_message)
                 await self._teacher()
             except (ValueError, OSError) as exc:
                 log.warning("the teacher's scene: %s", exc)
@@ -260,15 +264,16 @@ class StudentLink:
         state = self.app.state
         if state.following and self.applied is not None and self.app.scene != self.applied:
             self.app.update({"following": False})     # the student moved something: on their own now
-        sent = self.dir.read("sent.json")
-        if sent is not None:
-            version, scene, lesson, step = read_scene_message(sent)
-            if version > self.sent_version:
-                self.sent_version = version
-                self.app.update({"following": False,
-                                 "class_note": f"the teacher sent a scene ({time.strftime('%H:%M')})"})
-                await self._show(scene, lesson, step)
-                return
+        texts = [self.dir.read(name) for name in ("sent.json", sent_name(self.app.server.port))]
+        sent = max((read_scene_message(t) for t in texts if t is not None), default=None,
+                   key=lambda message: message[0])        # the newer of the class's and this seat's
+        if sent is not None and sent[0] > self.sent_version:
+            version, scene, lesson, step = sent
+            self.sent_version = version
+            self.app.update({"following": False,
+                             "class_note": f"the teacher sent a scene ({time.strftime('%H:%M')})"})
+            await self._show(scene, lesson, step)
+            return
         if state.following:
             live = self.dir.read("live.json")
             if live is not None:
