@@ -52,7 +52,7 @@ def test_every_field_of_a_status_is_bounded():
     row = seat_row(1, 9000, hostile, now=100.0)
     assert len(row["where"]) < 160 and "step 0 of 0" in row["where"]
     assert row["tasks"] == "2 of 2"                                   # done never exceeds the tasks
-    assert row["idle"].endswith("h 40") and row["on_step"] == "0 s"
+    assert row["idle"] == "2777 h 46" and row["on_step"] == "0 s"     # at most 10⁷ s; a string: 0
 
 
 def test_the_class_reads_each_seat_of_its_ports_in_order_and_skips_the_unreadable():
