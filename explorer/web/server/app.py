@@ -73,11 +73,12 @@ class App(TrameApp):
         self.update({"open_panels": [p.key for p in self.panels if p.open]})
         self.ui = build_page(self.server, self.panels)
         self.ctrl.on_server_ready.add(self._on_ready)
+        self.guard: Any = None                          #: the connections' guard (with an Access)
         if access is not None:
             from .guard import install
 
-            install(self.server, access, current_values=self._values,
-                    on_followers=lambda n: self.update(self.session.set_followers(n)))
+            self.guard = install(self.server, access, current_values=self._values,
+                                 on_followers=lambda n: self.update(self.session.set_followers(n)))
 
     # --- hooks for lessons and other panels --------------------------------------------------------
 

@@ -12,7 +12,14 @@ It is an ``explorer serve`` on a port of the launcher's range with three differe
   current scene and keeps following it until the student changes something;
 - **it ends by itself**: when its page has been closed (wslink's timeout,
   :data:`CLOSED_GRACE` seconds), when the page sent nothing for the idle timeout, and when its
-  parent (the class's server) is gone.
+  parent (the class's server) is gone or stops it (SIGTERM, SIGINT).  Except for a closed page,
+  it first tells the page why (``seat_end``: :func:`seat_end`, with the student's scene as a
+  link) and closes the page's connection once that is sent; the page then offers to start again
+  with that scene (``explorer/web/page/static/seatend.js``).
+
+A share link opened on the class's address (``?scene=…``) opens in the student's own explorer:
+the page sends it when it mounts (``open_link``), and the teacher's lesson step the explorer
+starts at never replaces it (:meth:`StudentLink._ready` opens the step on the scene the page has).
 """
 
 from __future__ import annotations
@@ -51,6 +58,42 @@ _M_ARENA_MAX = -8
 #: Seconds without a new frame after which a student's process gives freed memory back (glibc
 #: keeps freed frame buffers in its heap otherwise: ``malloc_trim``).
 QUIET_TRIM = 2
+
+
+#: Seconds at most a student's page is given to receive why its explorer ends (its connection
+#: closes once that is sent), before the process stops.
+GOODBYE = 5.0
+#: What the page says when its explorer ends, by why (``{duration}``: the idle timeout in words).
+SEAT_END_REASONS = {
+    "idle": "Your explorer closed after {duration} without use, and its seat went back to the class.",
+    "class-gone": "The class's server is gone: the class has ended, and your explorer with it.",
+    "class-ended": "The class's server is stopping: the class has ended, and your explorer with it.",
+}
+
+
+def in_words(seconds: int) -> str:
+    """A duration as the page says it.
+
+    >>> in_words(600), in_words(60), in_words(90), in_words(1)
+    ('10 minutes', '1 minute', '90 seconds', '1 second')
+    """
+    if seconds >= 60 and seconds % 60 == 0:
+        minutes = seconds // 60
+        return f"{minutes} minute{'s' if minutes != 1 else ''}"
+    return f"{seconds} second{'s' if seconds != 1 else ''}"
+
+
+def seat_end(why: str, idle_timeout: int, link: str) -> dict[str, str]:
+    """The page key ``seat_end``: why the explorer ends (a key of :data:`SEAT_END_REASONS`), what
+    the page says, and the student's scene as a share-link parameter (to start again with).
+
+    >>> seat_end("idle", 600, "eNo")["reason"]
+    'Your explorer closed after 10 minutes without use, and its seat went back to the class.'
+    """
+    if why not in SEAT_END_REASONS:
+        raise ValueError(f"a seat ends for one of {sorted(SEAT_END_REASONS)}, not {why!r}")
+    return {"why": why, "reason": SEAT_END_REASONS[why].format(duration=in_words(idle_timeout)),
+            "link": link}
 
 
 #: Bytes of output a student's process writes into its log in the class's folder; then it stops.
@@ -192,15 +235,52 @@ class StudentLink:
         self.live_version = 0
         self.applied: Scene | None = None          # the teacher's scene as this page got it
         self._frames, self._quiet, self._trimmed = -1, 0, False
+        self._ending = False
         app.update({"classroom": "student", "following": False, "class_note": "",
-                    "heartbeat_ms": heartbeat_ms(idle_timeout)})
+                    "heartbeat_ms": heartbeat_ms(idle_timeout), "seat_end": None})
         app.server.trigger("follow_teacher")(self.follow)
         app.ctrl.on_server_ready.add(self._ready)
 
     def _ready(self, **_: Any) -> None:
-        if self._lesson:
-            asyncio.ensure_future(self._show(self.app.scene, self._lesson, self._step))
+        # the explorer starts with the teacher's scene (run_student): their lesson step opens on
+        # the scene the page has then, which is the link the student opened if it came first
+        if self._lesson and self.app.lessons is not None:
+            asyncio.ensure_future(self.app.lessons.show_step(self._lesson, self._step, None))
+        loop = asyncio.get_event_loop()
+        for signum in (signal.SIGTERM, signal.SIGINT):     # instead of aiohttp's: say why first
+            with contextlib.suppress(NotImplementedError, RuntimeError):
+                loop.add_signal_handler(signum, self._stopped)
         asyncio.ensure_future(self._every_second())
+
+    def _stopped(self) -> None:
+        """SIGTERM or SIGINT: the class's server stops its students (or is gone: the parent death
+        signal)."""
+        gone = os.getppid() != self.parent
+        asyncio.ensure_future(self.end("class-gone" if gone else "class-ended"))
+
+    async def end(self, why: str) -> None:
+        """Tell the page why its explorer ends, with the student's scene, then stop the server."""
+        if self._ending:
+            return
+        self._ending = True
+        try:
+            self.app.update({"seat_end": seat_end(why, self.idle_timeout, self.app.session.share_param())})
+            await asyncio.sleep(0.25)                 # trame's publication reaches each page's outbox
+            await self._goodbye()
+        finally:
+            await self.app.server.stop()
+
+    async def _goodbye(self) -> None:
+        """Close each page's connection once what it was sent has gone (a frame on a slow network
+        ahead of the reason), waiting :data:`GOODBYE` s at most."""
+        from aiohttp import WSCloseCode
+
+        outboxes = self.app.guard.outboxes if self.app.guard is not None else {}
+        for box in list(outboxes.values()):
+            box.finish(WSCloseCode.GOING_AWAY, "the explorer ends")
+        deadline = time.monotonic() + GOODBYE
+        while outboxes and time.monotonic() < deadline:
+            await asyncio.sleep(0.1)
 
     async def _show(self, scene: Scene, lesson: str, step: int) -> None:
         """Show the teacher's ``scene`` at their lesson step (the lesson card follows)."""
@@ -218,10 +298,11 @@ class StudentLink:
         self.applied, self.live_version = None, 0       # load the current one even if seen before
 
     async def _every_second(self) -> None:
-        while True:
+        while not self._ending:
             await asyncio.sleep(1.0)
-            if self._should_end():
-                await self.app.server.stop()
+            why = self._why_end()
+            if why:
+                await self.end(why)
                 return
             self._trim()
             try:
@@ -229,14 +310,15 @@ class StudentLink:
             except (ValueError, OSError) as exc:
                 log.warning("the teacher's scene: %s", exc)
 
-    def _should_end(self) -> bool:
+    def _why_end(self) -> str:
+        """Why this explorer ends now (a key of :data:`SEAT_END_REASONS`), or "" if it does not."""
         if os.getppid() != self.parent:
             log.warning("the class's server is gone: this student's explorer ends")
-            return True
+            return "class-gone"
         if time.monotonic() - self.app.access.last_message > self.idle_timeout:
             log.warning("idle for %d s: this student's explorer ends", self.idle_timeout)
-            return True
-        return False
+            return "idle"
+        return ""
 
     def _trim(self) -> None:
         """Caches sized to the view: :data:`QUIET_TRIM` s after the last frame the renderer keeps

@@ -47,16 +47,20 @@ class LessonsController:
     async def _on_thread(self, fn: Callable[[], Any]) -> Any:
         return await asyncio.wrap_future(self._worker.call(fn))
 
-    async def _show(self, fn: Callable[[], Scene]) -> None:
-        """Run a navigation ``fn() -> Scene`` on the render thread, then show its scene."""
+    async def _show(self, fn: Callable[[], Scene | None]) -> None:
+        """Run a navigation ``fn() -> Scene`` on the render thread, then show its scene (None: the
+        scene the page shows stays, and the step's tasks are checked on it)."""
         try:
             scene = await self._on_thread(fn)
         except ValueError as exc:
             self._publish({"error": f"lesson: {exc}"})
             return
         self._checked = None
-        self._show_scene(scene)
+        if scene is not None:
+            self._show_scene(scene)
         self._publish({"lesson": await self._on_thread(self.lessons.state)})
+        if scene is None:               # no new scene, so no new frame: check the tasks now
+            self.on_frame(self._scene(), {})
 
     async def pick(self, lesson_pick: Any = None) -> None:
         """The picker chose ``lesson_pick`` (a lesson id): open it at its first step."""
@@ -71,10 +75,11 @@ class LessonsController:
         """One of :data:`NAVIGATION`'s triggers: next, previous, the lesson's start, the step's start."""
         await self._show(getattr(self.lessons, NAVIGATION[trigger]))
 
-    async def show_step(self, lesson_id: str, step: int, scene: Scene) -> None:
+    async def show_step(self, lesson_id: str, step: int, scene: Scene | None) -> None:
         """Open ``lesson_id`` at ``step`` (unless it is open there) and show ``scene`` instead of the
-        step's own (a student's explorer gets the teacher's scene this way); "" closes the lesson."""
-        def go() -> Scene:
+        step's own (a student's explorer gets the teacher's scene this way; None: the scene shown
+        now stays); "" closes the lesson."""
+        def go() -> Scene | None:
             if not lesson_id:
                 self.lessons.close()
                 return scene
