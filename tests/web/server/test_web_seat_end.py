@@ -71,6 +71,14 @@ def wait_until(condition, timeout: float, what: str) -> None:
         time.sleep(0.2)
 
 
+def close(context, server, before: set[int]) -> None:
+    """Close a student's browser and wait until the seats it took are given back (the next test
+    needs one)."""
+    mine = children(server.proc.pid) - before
+    context.close()
+    wait_until(lambda: not any(alive(p) for p in mine), 60, "a closed page's explorer ends")
+
+
 def scene_now(page) -> ex.Scene:
     """The scene the student's explorer has now (read back from it, as a link)."""
     return scene_from_url_param(page.evaluate("window.trame.trigger('scene_link')"))
@@ -84,12 +92,12 @@ def server():
 
 
 def open_student(browser, server, query: str = "", viewport=(1366, 768)):
-    """A student's page at the class's address (+ ``query``) in a browser of its own, and the pid
-    of the explorer process it got."""
+    """A student's page at the class's address with the class code (and ``query``, e.g. a scene
+    link) in a browser of its own, and the pid of the explorer process it got."""
     context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
     page = context.new_page()
     before = children(server.proc.pid)
-    response = page.goto(server.url + query)
+    response = page.goto(server.student_url + query)
     assert response is not None and response.status == 200
     return context, page, seat_of(page, server, before)
 
@@ -137,6 +145,7 @@ def the_card(page, timeout: float) -> dict:
 
 
 def test_an_idle_seat_says_why_and_starts_again_with_the_students_scene(browser, server):
+    start = children(server.proc.pid)
     context, page, pid = open_student(browser, server)
     try:
         mine = make_it_mine(page)
@@ -154,12 +163,13 @@ def test_an_idle_seat_says_why_and_starts_again_with_the_students_scene(browser,
         assert scene_now(page) == mine
         assert page.locator("#seat-end").count() == 0
     finally:
-        context.close()
+        close(context, server, start)
 
 
 def test_a_lost_explorer_says_so_and_starts_again_with_the_scene_the_page_showed(browser, server):
     """The process killed (nothing could tell the page): the page says the connection was lost,
     and the scene it kept (the views' last settled scene) comes back in a new seat."""
+    start = children(server.proc.pid)
     context, page, pid = open_student(browser, server)
     try:
         mine = make_it_mine(page)
@@ -174,7 +184,7 @@ def test_a_lost_explorer_says_so_and_starts_again_with_the_scene_the_page_showed
         seat_of(page, server, before)
         assert scene_now(page) == mine
     finally:
-        context.close()
+        close(context, server, start)
 
 
 def test_a_link_opened_on_the_class_address_shows_its_scene_in_the_students_explorer(browser, server):
@@ -197,7 +207,8 @@ def test_a_link_opened_on_the_class_address_shows_its_scene_in_the_students_expl
     link = scene_to_url_param(MINE)
     linked = scene_from_url_param(link)
     assert linked != teachers
-    context, page, _ = open_student(browser, server, "?scene=" + link)
+    start = children(server.proc.pid)
+    context, page, _ = open_student(browser, server, "&scene=" + link)
     try:
         page.wait_for_function("id => { const l = window.trame.state.get('lesson');"
                                " return l && l.lesson_id === id && l.step_index === 1; }", arg=lesson,
@@ -206,7 +217,7 @@ def test_a_link_opened_on_the_class_address_shows_its_scene_in_the_students_expl
         page.wait_for_function(READY, timeout=60_000)
         assert scene_now(page) == linked
     finally:
-        context.close()
+        close(context, server, start)
 
 
 def test_the_class_ending_says_so_on_a_projector_too(browser, server):
