@@ -179,7 +179,7 @@ def test_a_students_output_is_capped_in_its_log(tmp_path):
     import sys
 
     code = ("import os, sys\n"
-            "from explorer.web.server.student import cap_output\n"
+            "from explorer.web.server.process import cap_output\n"
             "cap_output(limit=5000)\n"
             "print('ready line', flush=True)\n"
             "for i in range(300):\n"
