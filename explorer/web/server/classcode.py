@@ -47,12 +47,15 @@ GUESS_BURST, GUESSES_PER_MINUTE = 10, 10
 #: Addresses whose wrong guesses are remembered (the oldest is forgotten first).
 MAX_ADDRESSES = 10_000
 QUERY_KEY = "class"
+#: The address's other parameters the code's form carries on (a share link's ``scene``), and
+#: their largest value (a scene link is far shorter).
+MAX_KEPT, MAX_KEPT_CHARS = 4, 70_000
 _COOKIE_LABEL = b"lighting-explorer-class"
 
 PAGE = """<!doctype html><html lang="en"><meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1"><title>Lighting Explorer: {title}</title>
 <body style="font: 18px sans-serif; margin: 3em; max-width: 40em"><h1>{title}</h1><p>{text}</p>
-<form method="get" action="./"><label>Class code <input name="class" autocomplete="off" autofocus
+<form method="get" action="./">{keep}<label>Class code <input name="class" autocomplete="off" autofocus
  required minlength="4" maxlength="64" style="font: inherit"></label>
 <button type="submit" style="font: inherit">Join the class</button></form></body>"""
 ASK = ("Ask for the class code", "This class's explorer gives a seat to students who know its code: the "
@@ -138,14 +141,14 @@ class ClassCode:
         """For a student's request of the page: None to serve it (the cookie is there), else the
         form, the wrong-code or wait page, or the right code's cookie and the address without it."""
         given = request.query.get(QUERY_KEY)
-        if given is None:
-            return None if self.admitted(request) else _page(ASK, 401)
+        if given is None:       # the form keeps the rest of the address (a share link's ?scene=…)
+            return None if self.admitted(request) else _page(ASK, 401, keep=list(request.query.items()))
         address = request.remote or "?"
         if not self.guesses.may_guess(address):
             return _page(WAIT, 429, {"Retry-After": "60"})
         if not self.is_code(given):
             self.guesses.wrong(address)
-            return _page(WRONG, 403)
+            return _page(WRONG, 403, keep=[(k, v) for k, v in request.query.items() if k != QUERY_KEY])
         rest = [(k, v) for k, v in request.query.items() if k != QUERY_KEY]
         location = (request.path.rsplit("/", 1)[-1] or "./") + ("?" + urlencode(rest) if rest else "")
         response = web.HTTPFound(location)
@@ -155,7 +158,13 @@ class ClassCode:
         return response
 
 
-def _page(words: tuple[str, str], status: int, headers: dict[str, str] | None = None) -> web.Response:
+def _page(words: tuple[str, str], status: int, headers: dict[str, str] | None = None,
+          keep: list[tuple[str, str]] = ()) -> web.Response:
+    """One of the class code's pages; ``keep``: the address's other parameters, carried by the form
+    as hidden fields (at most :data:`MAX_KEPT`, each at most :data:`MAX_KEPT_CHARS`)."""
     title, text = (html.escape(w) for w in words)
-    return web.Response(status=status, text=PAGE.format(title=title, text=text), content_type="text/html",
+    fields = "".join(f'<input type="hidden" name="{html.escape(k)}" value="{html.escape(v)}">'
+                     for k, v in keep[:MAX_KEPT] if len(k) <= 40 and len(v) <= MAX_KEPT_CHARS)
+    return web.Response(status=status, text=PAGE.format(title=title, text=text, keep=fields),
+                        content_type="text/html",
                         headers={"Cache-Control": "no-store", **(headers or {})})

@@ -156,10 +156,16 @@ def test_too_many_wrong_guesses_are_answered_unchecked(server):
 @pytest.mark.browser
 @pytest.mark.slow
 def test_in_chromium_the_form_asks_for_the_code_and_the_seat_paints(browser, server):
+    """A share link opened without the code: the form (and the wrong code's page) keep the link,
+    and the seat opens on the link's scene."""
+    import explorer as ex
+    from explorer.io.scenelink import scene_from_url_param, scene_to_url_param
+
+    linked = ex.Scene(mesh=ex.MeshSpec("torus", resolution=32), material=ex.Material(ks=0.15))
     context = browser.new_context(viewport={"width": 1366, "height": 768})
     try:
         page = context.new_page()
-        response = page.goto(server.url)
+        response = page.goto(server.url + "?scene=" + scene_to_url_param(linked))
         assert response is not None and response.status == 401
         page.fill("input[name=class]", "not-the-code")
         page.click("button[type=submit]")
@@ -171,6 +177,8 @@ def test_in_chromium_the_form_asks_for_the_code_and_the_seat_paints(browser, ser
         page.wait_for_function("() => document.documentElement.dataset.role === 'student'", timeout=60_000)
         settle(page)
         assert on_screen(page).std() > 5 and "class=" not in page.url     # painted; the code left the address
+        shown = page.evaluate("window.trame.trigger('scene_link')")
+        assert scene_from_url_param(shown) == linked                      # the link's scene, kept
         assert len(children(server.proc.pid)) == 1
     finally:
         context.close()
