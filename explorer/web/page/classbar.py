@@ -32,16 +32,17 @@ def class_list() -> None:
                    classes="class-seats"):
         with html.Thead():
             with html.Tr():
-                for head in ("seat", "lesson · step", "tasks done", "on this step", "idle", ""):
+                for head in ("seat", "lesson", "step", "tasks done", "on the step", "idle", ""):
                     html.Th(head, scope="col")
         with html.Tbody():
             with html.Tr(v_for="row in class_seats", key="row.port", id=("'seat-' + row.seat",),
                          classes=("{'seat-quiet': row.quiet, 'seat-done': row.all_done}",)):
                 html.Td("{{ row.seat }}")
-                html.Td("{{ row.where }}")
-                html.Td("{{ row.tasks }}")
-                html.Td("{{ row.on_step }}")
-                html.Td("{{ row.idle }}")
+                html.Td("{{ row.lesson || 'no lesson' }}")
+                html.Td("{{ row.step }}", classes="class-nowrap")
+                html.Td("{{ row.tasks }}", classes="class-nowrap")
+                html.Td("{{ row.on_step }}", classes="class-nowrap")
+                html.Td("{{ row.idle }}", classes="class-nowrap")
                 with html.Td():
                     v3.VBtn("send my scene", size="small", variant="tonal", prepend_icon="mdi-send",
                             click="trigger('class_send', [row.port])",

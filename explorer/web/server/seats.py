@@ -57,8 +57,8 @@ class SeatReport:
     """A student's explorer's side: its seat's status, written every :data:`STATUS_EVERY` seconds
     with how long the page has been on its lesson step."""
 
-    def __init__(self, write: Any, port: int) -> None:
-        self._write, self._name = write, status_name(port)
+    def __init__(self, write: Any, port: Any) -> None:
+        self._write, self._port = write, port          # port(): this explorer's, once it serves
         self._step: Any = None
         self._since = self._written = 0.0
 
@@ -70,7 +70,7 @@ class SeatReport:
             self._step, self._since = step, now
         if now - self._written >= STATUS_EVERY:
             self._written = now
-            self._write(self._name, seat_status(lesson, idle, self._since, now))
+            self._write(status_name(self._port()), seat_status(lesson, idle, self._since, now))
 
 
 def _count(value: Any, top: int = 10_000) -> int:
@@ -100,22 +100,22 @@ def seat_row(seat: int, port: int, text: str, now: float) -> dict[str, Any] | No
     """The page's row of seat number ``seat`` from its status ``text`` (None: unreadable or stale).
 
     >>> row = seat_row(3, 9003, seat_status({}, 75, 0.0, now=100.0), now=101.0)
-    >>> row["seat"], row["where"], row["tasks"], row["idle"]
-    (3, 'no lesson', '—', '1 min')
+    >>> row["seat"], row["lesson"], row["step"], row["tasks"], row["idle"]
+    (3, '', '—', '—', '1 min')
     """
     try:
         data = json.loads(text)
     except ValueError:
         return None
-    if not isinstance(data, dict) or now - _seconds(data.get("at")) > STALE:
-        return None
+    at = data.get("at") if isinstance(data, dict) else None
+    if not isinstance(at, (int, float)) or isinstance(at, bool) or not abs(now - at) <= STALE:
+        return None                       # not a status, or an ended explorer's (NaN: neither)
     lesson = str(data.get("lesson") or "")[:120]
     step, steps = _count(data.get("step")), _count(data.get("steps"))
     tasks = _count(data.get("tasks"))
     done = min(_count(data.get("done")), tasks)
     idle, on_step = _seconds(data.get("idle")), _seconds(data.get("on_step"))
-    return {"seat": seat, "port": port,
-            "where": f"{lesson} · step {step} of {steps}" if lesson else "no lesson",
+    return {"seat": seat, "port": port, "lesson": lesson, "step": f"{step} of {steps}" if lesson else "—",
             "tasks": f"{done} of {tasks}" if tasks else "—", "all_done": bool(tasks) and done == tasks,
             "idle": duration(idle), "on_step": duration(on_step) if lesson else "—",
             "quiet": idle >= 120}

@@ -151,7 +151,7 @@ class StudentLink:
         self.live_version = 0
         self.applied: Scene | None = None          # the teacher's scene as this page got it
         self._frames, self._quiet, self._trimmed = -1, 0, False
-        self.report = SeatReport(class_dir.write, app.server.port)   # the teacher's list of the class
+        self.report = SeatReport(class_dir.write, lambda: app.server.port)   # the teacher's list
         self._ending = False
         app.update({"classroom": "student", "following": False, "class_note": "",
                     "heartbeat_ms": heartbeat_ms(idle_timeout), "seat_end": None})

@@ -29,18 +29,20 @@ LESSON = {"lesson_id": "lambert", "lesson_title": "Lambert's law", "step_index":
 
 
 def test_a_status_becomes_the_row_the_teacher_reads():
-    row = seat_row(4, 9003, seat_status(LESSON, idle=150.0, on_step_since=1000.0, now=1200.0), now=1201.0)
-    assert row == {"seat": 4, "port": 9003, "where": "Lambert's law · step 3 of 5", "tasks": "2 of 3",
+    now = 1_798_000_000.0                                            # a clock of today (epoch s)
+    row = seat_row(4, 9003, seat_status(LESSON, idle=150.0, on_step_since=now - 200, now=now), now=now + 1)
+    assert row == {"seat": 4, "port": 9003, "lesson": "Lambert's law", "step": "3 of 5", "tasks": "2 of 3",
                    "all_done": False, "idle": "2 min", "on_step": "3 min", "quiet": True}
     done = dict(LESSON, tasks=[{"state": "done"}])
-    assert seat_row(1, 9000, seat_status(done, 3.0, 1190.0, now=1200.0), now=1200.0)["all_done"] is True
+    assert seat_row(1, 9000, seat_status(done, 3.0, now - 10, now=now), now=now)["all_done"] is True
     none = seat_row(2, 9001, seat_status({"lesson_id": "", "lesson_title": ""}, 0.0, 0.0, now=5.0), now=5.0)
-    assert (none["where"], none["tasks"], none["on_step"]) == ("no lesson", "—", "—")
+    assert (none["lesson"], none["step"], none["tasks"], none["on_step"]) == ("", "—", "—", "—")
 
 
 @pytest.mark.parametrize("text", [
     "not json", "[]", json.dumps({"at": "yesterday"}),
     json.dumps({"at": 0.0, "lesson": "old"}),                          # an ended explorer's
+    json.dumps({"at": float("nan")}), json.dumps({"at": True}),
 ])
 def test_an_unreadable_or_stale_status_gives_no_row(text):
     assert seat_row(1, 9000, text, now=STALE + 100.0) is None
@@ -50,7 +52,7 @@ def test_every_field_of_a_status_is_bounded():
     hostile = json.dumps({"at": 100.0, "lesson": "x" * 10_000, "step": -3, "steps": True, "tasks": 2,
                           "done": 5, "idle": 1e300, "on_step": "soon"})
     row = seat_row(1, 9000, hostile, now=100.0)
-    assert len(row["where"]) < 160 and "step 0 of 0" in row["where"]
+    assert len(row["lesson"]) <= 120 and row["step"] == "0 of 0"
     assert row["tasks"] == "2 of 2"                                   # done never exceeds the tasks
     assert row["idle"] == "2777 h 46" and row["on_step"] == "0 s"     # at most 10⁷ s; a string: 0
 
@@ -110,14 +112,19 @@ def test_the_teacher_sees_each_seat_live_and_sends_a_scene_to_one(browser):
         first.wait_for_function("id => window.trame.state.get('lesson').lesson_id === id",
                                 arg=lesson["value"])
         steps = first.evaluate("window.trame.state.get('lesson').step_count")
+        title = first.evaluate("window.trame.state.get('lesson').lesson_title")
         teacher.wait_for_function(f"() => ({ROWS})().length === 2", timeout=60_000)
-        teacher.wait_for_function(f"() => ({ROWS})()[0][1].includes('step 1 of {steps}')", timeout=60_000)
+        teacher.wait_for_function(f"() => ({ROWS})().some(r => r[2] === '1 of {steps}')",
+                                  timeout=60_000)
         rows = teacher.evaluate(ROWS)
         assert [r[0] for r in rows] == ["1", "2"]                 # in seat order
-        assert any("no lesson" in r[1] for r in rows) and any(f"step 1 of {steps}" in r[1] for r in rows)
+        assert sorted(r[1] for r in rows) == sorted(["no lesson", title])
+        assert any(r[2] == f"1 of {steps}" for r in rows)
         table = teacher.locator("#class-seats")
         table.scroll_into_view_if_needed()
-        assert table.is_visible() and table.bounding_box()["width"] > 300
+        assert table.is_visible() and table.bounding_box()["width"] > 900    # the row below the views
+        heights = [tr.bounding_box()["height"] for tr in table.locator("tbody tr").all()]
+        assert max(heights) < 60, heights                                    # each seat on one line
         shot = np.asarray(Image.open(io.BytesIO(table.screenshot())).convert("L")).astype(float)
         assert shot.std() > 10                                     # text drawn, not a blank box
         # the teacher's scene, sent to the seat without the lesson only
@@ -132,8 +139,7 @@ def test_the_teacher_sees_each_seat_live_and_sends_a_scene_to_one(browser):
         button.click()
         teacher.wait_for_function("s => window.trame.state.get('class_note').includes('sent to seat ' + s)",
                                   arg=seat)
-        lesson_less = second if "no lesson" in rows[1][1] else first
-        other = first if lesson_less is second else second
+        lesson_less, other = second, first                        # only the first opened a lesson
         lesson_less.wait_for_function("() => window.trame.state.get('ks') === 0.05", timeout=30_000)
         other.wait_for_timeout(3000)
         assert other.evaluate("window.trame.state.get('ks')") == before != 0.05
