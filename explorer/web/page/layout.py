@@ -46,7 +46,7 @@ def build_page(server: Any, panels: Sequence[Panel]) -> Any:
     """The whole page on ``server`` (trame's), with ``panels`` in their places; returns the layout."""
     server.enable_module({"serve": {"__explorer": str(STATIC)},
                           "styles": ["__explorer/explorer.css", "__explorer/seatend.css"],
-                          "scripts": ["__explorer/explorer.js", "__explorer/tint.js",
+                          "scripts": ["__explorer/explorer.js", "__explorer/tint_gl.js", "__explorer/tint.js",
                                       "__explorer/preview.js", "__explorer/seatend.js"]})
     with VAppLayout(server, full_height=True) as layout:
         html.A("skip to the views", href="#views", classes="skip-link", id="skip-link",

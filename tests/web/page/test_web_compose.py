@@ -1,60 +1,26 @@
 """Colour changes composed in the page, in Chromium: the server sends the views' weights once per
 geometry and then only colours; the page's canvas must show the core's pixels (explorer.web.session.tint,
-static/tint.js).  Messages are counted on the page's own websocket; pixels are read back from
-the canvas and from an element screenshot of what the screen shows."""
+static/tint.js, on its WebGL2 path where the browser has one: test_web_compose_paths.py tests both
+paths).  Messages are counted on the page's own websocket; pixels are read back from the canvas and
+from an element screenshot of what the screen shows."""
 
 from __future__ import annotations
 
-import base64
 import dataclasses
 import io
 
 import numpy as np
 import pytest
 from helpers.browser import BASE, in_middle, set_state, settle, shown_scene, state
+from helpers.compose import COMPOSED, assert_like_core, canvas_pixels, decoded, hold_weights, open_page
 from PIL import Image
 
 import explorer as ex
 from explorer.export.compose import difference, heatmap, nice_scale
-from explorer.io.scenelink import scene_to_url_param
 from explorer.renderer.render import render_models
 from explorer.web.session.present import view_pixels
 
 pytestmark = pytest.mark.browser
-
-HELD = "n => window.explorerTint && window.explorerTint.weights >= n"
-COMPOSED = "n => window.explorerTint.composed >= n"
-
-
-class Wire:
-    """What the server sent one page over its websocket: frames holding a JPEG, weights messages."""
-
-    def __init__(self, page) -> None:
-        self.frames: list[bytes] = []
-        page.on("websocket", lambda ws: ws.on("framereceived", self._got))
-
-    def _got(self, payload) -> None:
-        self.frames.append(payload if isinstance(payload, bytes) else payload.encode())
-
-    def count(self, marker: bytes) -> int:
-        return sum(marker in f for f in self.frames)
-
-    def images(self) -> int:
-        return self.count(b"data:image/jpeg")
-
-    def weights(self) -> int:
-        return self.count(b"explorer.weights")
-
-
-def open_page(browser, url: str, scene: ex.Scene | None = BASE):
-    context = browser.new_context(viewport={"width": 1500, "height": 1100})
-    page = context.new_page()
-    wire = Wire(page)
-    link = "" if scene is None else ("&" if "?" in url else "?") + "scene=" + scene_to_url_param(scene)
-    page.goto(url + link)
-    page.wait_for_function("() => window.trame && window.trame.state "
-                           "&& window.trame.state.get('scene_seq')")
-    return context, page, wire
 
 
 @pytest.fixture
@@ -68,25 +34,6 @@ def teacher(browser, explorer_server):
     context.close()
 
 
-def hold_weights(page) -> None:
-    """Wait until the page holds the weights of the frame it shows and the server knows it."""
-    n = page.evaluate("window.explorerTint.weights")
-    page.wait_for_function(HELD, arg=max(n, 1), timeout=30_000)
-    page.wait_for_timeout(400)                       # a frame after settling sends new weights
-    page.wait_for_function(HELD, arg=page.evaluate("window.explorerTint.weights"), timeout=30_000)
-    page.evaluate("window.trame.trigger('scene_link')")   # after the page's "held" (calls keep order)
-
-
-def canvas_pixels(page, view: str) -> np.ndarray:
-    url = page.evaluate(f"document.getElementById('cv-{view}').toDataURL('image/png')")
-    return decoded(url).astype(int)
-
-
-def decoded(url: str) -> np.ndarray:
-    """A data URL's image as (H, W, 3) uint8."""
-    return np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGB"))
-
-
 def compose_by_keys(page, key: str, *keys: str, until=None) -> ex.Scene:
     """Press ``keys`` on slider ``key`` and wait until the views show ``until(scene)`` (default:
     any change of the material or lights), composed in the page."""
@@ -97,13 +44,6 @@ def compose_by_keys(page, key: str, *keys: str, until=None) -> ex.Scene:
     scene = settle(page, until or (lambda s: s.material != BASE.material or s.lights != BASE.lights))
     page.wait_for_function(COMPOSED, arg=n + 1, timeout=10_000)
     return scene
-
-
-def assert_like_core(shown: np.ndarray, core: np.ndarray, mask: np.ndarray, what: str) -> None:
-    """Within 1 level on ≥ 99 % of the covered pixels, and black elsewhere."""
-    close = (np.abs(shown - core.astype(int)) <= 1).all(axis=-1)
-    assert close[mask].mean() >= 0.99, (what, close[mask].mean())
-    assert not shown[~mask].any(), what
 
 
 def assert_on_screen(page, view: str, image: np.ndarray) -> None:

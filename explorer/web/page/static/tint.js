@@ -11,6 +11,11 @@
 //
 // The composed picture is a <canvas> over the view's <img> (pointer events pass through to the
 // img); it is shown while the newest tint is newer than the newest image (`img_seq`).
+//
+// Two paths compute the same pixels: with WebGL2, static/tint_gl.js (the same formulas as shaders;
+// W on the GPU once per geometry, C per change), else — no WebGL2, its context lost, a shader
+// that does not compile — the functions below on the CPU, into a 2D canvas (said once in the
+// console).  `window.explorerTint.path` says which is live: "webgl2" or "2d".
 (function () {
   "use strict";
   const TOPIC = "explorer.weights";
@@ -19,10 +24,35 @@
   let held = null;          // the weights: {wid, width, height, covered, heat, clip, views: {slot: {terms, w}}}
   let shownSeq = -1;        // the seq of the tint the canvases show
   let session = null;
+  let gpu = null;           // the WebGL2 composer (static/tint_gl.js) while it works
+  let tried = false;        // whether the page has tried to make one
+  let fellBack = false;     // whether it has given up on it (and said why)
   // `enabled = false` (a benchmark's A/B switch): hold no weights, so every change comes as images
   const stats = { weights: 0, composed: 0, lastMs: 0, enabled: true };
   window.explorerTint = stats;                       // read by the browser tests and benchmarks
   stats.recompose = () => compose(stats.last);       // (to time the composition alone)
+  stats.path = "2d";
+
+  function startGPU() {                     // once, with the first weights (a follower never)
+    if (tried) return;
+    tried = true;
+    try {
+      if (!window.explorerTintGL) throw new Error("static/tint_gl.js is not loaded");
+      gpu = window.explorerTintGL.create({ SRGB, EXPOSURE_WHITE }, (why) => fallBack(why, true));
+      stats.path = "webgl2";
+    } catch (error) {
+      fallBack(error.message, false);
+    }
+  }
+
+  function fallBack(why, again) {           // the 2D path from now on; `again`: show the last tint anew
+    if (fellBack) return;                            // said once
+    fellBack = true;
+    gpu = null;
+    stats.path = "2d";
+    console.warn(`Lighting Explorer composes colour changes on a 2D canvas: ${why}`);
+    if (again && stats.last) compose(stats.last);
+  }
 
   const trame = () => (window.trame && window.trame.state ? window.trame : null);
 
@@ -70,6 +100,12 @@
     held = { wid: m.wid, width: m.width, height: m.height, covered, views,
              heat: new Uint8Array(m.heat.slice().buffer), clip: m.clip,
              diff: new ImageData(diff, m.width, m.height) };
+    startGPU();
+    try {
+      if (gpu) gpu.load(held);                           // W to the GPU, once per geometry
+    } catch (error) {
+      fallBack(error.message, false);
+    }
     stats.weights += 1;
     stats.decodeMs = performance.now() - t0;
     const t = trame();
@@ -113,9 +149,11 @@
   const reinhard = (w2) => { const f = reinhardValue(w2); return (x) => clampCode(f(x)); };
   const EXPOSURE_WHITE = 4;                 // frame.EXPOSURE_WHITE: "exposure" maps E = 4 to 255
 
+  const marking = (mode, markClipped) => markClipped && CLIPPING.includes(mode);   // a display that clips
+
   function display(v, mode, markClipped) {   // Frame.to_uint8 (+ the clipped marking) into v.image
     const covered = held.covered, m = covered.length, out = v.image.data, [r, g, b] = v.e;
-    const mark = markClipped && CLIPPING.includes(mode), clip = held.clip;
+    const mark = marking(mode, markClipped), clip = held.clip;
     let code = mode === "srgb" ? srgbCode : clampCode;
     if (mode === "exposure") code = reinhard(EXPOSURE_WHITE * EXPOSURE_WHITE);
     if (mode === "tonemap" || mode === "tonemap-srgb") {
@@ -160,14 +198,38 @@
     return held.diff;
   }
 
-  function paint(id, image) {
+  function paint(id, image) {                // an ImageData (2D path) or tint_gl.js's canvas
     const canvas = document.getElementById(id);
     if (!canvas) return;
     if (canvas.width !== image.width || canvas.height !== image.height) {
       canvas.width = image.width; canvas.height = image.height;
     }
-    canvas.getContext("2d").putImageData(image, 0, 0);
+    const context = canvas.getContext("2d");
+    if (image instanceof ImageData) context.putImageData(image, 0, 0);
+    else context.drawImage(image, 0, 0);
     canvas.hidden = false;
+  }
+
+  function composeGPU(tint, slots) {         // the WebGL2 path; false if it failed (then 2D)
+    try {
+      for (const s of slots) {
+        paint("cv-" + s, gpu.view(held, s, tint.views[s], tint.display, marking(tint.display, tint.clipped)));
+      }
+      if (tint.diff && held.views.a && held.views.b) paint("cv-diff", gpu.heat(held, "a", "b"));
+      return true;
+    } catch (error) {
+      fallBack(error.message, false);
+      return false;
+    }
+  }
+
+  function composeCPU(tint, slots) {         // the 2D path
+    const e = {};
+    for (const s of slots) {
+      e[s] = radiance(held.views[s], tint.views[s]);
+      paint("cv-" + s, display(held.views[s], tint.display, tint.clipped));
+    }
+    if (tint.diff && e.a && e.b) paint("cv-diff", heat(e.a, e.b));
   }
 
   function compose(tint) {
@@ -180,12 +242,8 @@
       t.trigger("weights_missing");          // a new tab, a reconnect: the server sends images
       return;
     }
-    const t0 = performance.now(), e = {};
-    for (const s of slots) {
-      e[s] = radiance(held.views[s], tint.views[s]);
-      paint("cv-" + s, display(held.views[s], tint.display, tint.clipped));
-    }
-    if (tint.diff && e.a && e.b) paint("cv-diff", heat(e.a, e.b));
+    const t0 = performance.now();
+    if (!(gpu && composeGPU(tint, slots))) composeCPU(tint, slots);
     shownSeq = tint.seq;
     stats.last = tint;
     stats.composed += 1;

@@ -1,0 +1,94 @@
+"""Colour changes composed in the page, in Chromium (explorer.web.session.tint, static/tint.js and
+static/tint_gl.js): open a teacher's page and count what its websocket brought (:class:`Wire`), wait
+until it holds the views' weights, read a composed canvas back, compare it with the core's pixels.
+
+The page composes with WebGL2 where it gets a context (``window.explorerTint.path == "webgl2"``;
+headless Chromium draws it with SwiftShader), else on a 2D canvas; :data:`NO_WEBGL2`, a page init
+script, takes WebGL2 away as a machine without it would."""
+
+from __future__ import annotations
+
+import base64
+import io
+
+import numpy as np
+from PIL import Image
+
+import explorer as ex
+from explorer.io.scenelink import scene_to_url_param
+from helpers.browser import BASE
+
+HELD = "n => window.explorerTint && window.explorerTint.weights >= n"
+COMPOSED = "n => window.explorerTint.composed >= n"
+#: A page init script: the page gets no WebGL2 context (a browser or machine without it).
+NO_WEBGL2 = """(() => {
+  const get = HTMLCanvasElement.prototype.getContext;
+  HTMLCanvasElement.prototype.getContext = function (kind, ...rest) {
+    return kind === "webgl2" ? null : get.call(this, kind, ...rest);
+  };
+})()"""
+
+
+class Wire:
+    """What the server sent one page over its websocket (frames holding a JPEG, weights messages),
+    and what the page wrote to its console (``console``: the texts, in order)."""
+
+    def __init__(self, page) -> None:
+        self.frames: list[bytes] = []
+        self.console: list[str] = []
+        page.on("websocket", lambda ws: ws.on("framereceived", self._got))
+        page.on("console", lambda message: self.console.append(message.text))
+
+    def _got(self, payload) -> None:
+        self.frames.append(payload if isinstance(payload, bytes) else payload.encode())
+
+    def count(self, marker: bytes) -> int:
+        return sum(marker in f for f in self.frames)
+
+    def images(self) -> int:
+        return self.count(b"data:image/jpeg")
+
+    def weights(self) -> int:
+        return self.count(b"explorer.weights")
+
+
+def open_page(browser, url: str, scene: ex.Scene | None = BASE, init_script: str | None = None):
+    """A new context's page at ``url`` showing ``scene`` (None: no link); ``init_script`` runs in
+    it before the page's own scripts.  Returns (context, page, wire)."""
+    context = browser.new_context(viewport={"width": 1500, "height": 1100})
+    if init_script:
+        context.add_init_script(init_script)
+    page = context.new_page()
+    wire = Wire(page)
+    link = "" if scene is None else ("&" if "?" in url else "?") + "scene=" + scene_to_url_param(scene)
+    page.goto(url + link)
+    page.wait_for_function("() => window.trame && window.trame.state "
+                           "&& window.trame.state.get('scene_seq')")
+    return context, page, wire
+
+
+def hold_weights(page) -> None:
+    """Wait until the page holds the weights of the frame it shows and the server knows it."""
+    n = page.evaluate("window.explorerTint.weights")
+    page.wait_for_function(HELD, arg=max(n, 1), timeout=30_000)
+    page.wait_for_timeout(400)                       # a frame after settling sends new weights
+    page.wait_for_function(HELD, arg=page.evaluate("window.explorerTint.weights"), timeout=30_000)
+    page.evaluate("window.trame.trigger('scene_link')")   # after the page's "held" (calls keep order)
+
+
+def canvas_pixels(page, view: str) -> np.ndarray:
+    """The canvas of view ``view`` ("a", "b", "diff") as (H, W, 3) int."""
+    url = page.evaluate(f"document.getElementById('cv-{view}').toDataURL('image/png')")
+    return decoded(url).astype(int)
+
+
+def decoded(url: str) -> np.ndarray:
+    """A data URL's image as (H, W, 3) uint8."""
+    return np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))).convert("RGB"))
+
+
+def assert_like_core(shown: np.ndarray, core: np.ndarray, mask: np.ndarray, what: str) -> None:
+    """Within 1 level on ≥ 99 % of the covered pixels, and black elsewhere."""
+    close = (np.abs(shown - core.astype(int)) <= 1).all(axis=-1)
+    assert close[mask].mean() >= 0.99, (what, close[mask].mean())
+    assert not shown[~mask].any(), what
