@@ -31,9 +31,12 @@ from pathlib import Path
 #: chromium``, e.g. on macOS or Ubuntu, whose chromium is a snap).
 CHROMIUM = os.environ.get("EXPLORER_CHROMIUM") or (
     "/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
+#: WebGL2 (the page's composition on the GPU, static/tint_gl.js) is drawn by SwiftShader, on the CPU:
+#: ``--use-angle=swiftshader --enable-unsafe-swiftshader`` ask for it rather than leave it to Chromium's
+#: fallback for a machine without a GPU.
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",
                  "--no-first-run", "--disable-background-networking", "--disable-component-update",
-                 "--disable-sync"]
+                 "--disable-sync", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
 #: The first line ``explorer serve`` prints: the teacher's URL (https: --certfile; a path: --base-url).
 TEACHER_URL = re.compile(r"(https?://[\w.\-]+:(\d+)/(?:[a-z0-9._~-]+/)*)\?token=([A-Za-z0-9._~-]+)")
 ROOT = Path(__file__).resolve().parents[2]
