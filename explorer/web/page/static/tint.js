@@ -215,7 +215,7 @@
       for (const s of slots) {
         paint("cv-" + s, gpu.view(held, s, tint.views[s], tint.display, marking(tint.display, tint.clipped)));
       }
-      if (tint.diff && held.views.a && held.views.b) paint("cv-diff", gpu.heat(held, "a", "b"));
+      if (tint.diff && tint.views.a && tint.views.b) paint("cv-diff", gpu.heat(held, "a", "b"));
       return true;
     } catch (error) {
       fallBack(error.message, false);
