@@ -2,14 +2,16 @@
 static/tint_gl.js): open a teacher's page and count what its websocket brought (:class:`Wire`), wait
 until it holds the views' weights, read a composed canvas back, compare it with the core's pixels.
 
-The page composes with WebGL2 where it gets a context (``window.explorerTint.path == "webgl2"``;
-headless Chromium draws it with SwiftShader), else on a 2D canvas; :data:`NO_WEBGL2`, a page init
-script, takes WebGL2 away as a machine without it would."""
+The page composes with WebGL2 where a GPU draws it (``window.explorerTint.path == "webgl2"``), else
+on a 2D canvas.  Headless Chromium has SwiftShader's WebGL2, drawn on the CPU, which the page leaves
+alone; :data:`AS_IF_GPU`, a page init script, gives it a GPU's name so the WebGL2 path runs on it;
+:data:`NO_WEBGL2` takes WebGL2 away as a machine without it would."""
 
 from __future__ import annotations
 
 import base64
 import io
+from collections.abc import Sequence
 
 import numpy as np
 from PIL import Image
@@ -20,6 +22,13 @@ from helpers.browser import BASE
 
 HELD = "n => window.explorerTint && window.explorerTint.weights >= n"
 COMPOSED = "n => window.explorerTint.composed >= n"
+#: A page init script: the page's WebGL2 names a GPU as what draws it (UNMASKED_RENDERER_WEBGL).
+AS_IF_GPU = """(() => {
+  const get = WebGL2RenderingContext.prototype.getParameter;
+  WebGL2RenderingContext.prototype.getParameter = function (name) {
+    return name === 0x9246 ? "Test GPU (renamed by the test)" : get.call(this, name);
+  };
+})()"""
 #: A page init script: the page gets no WebGL2 context (a browser or machine without it).
 NO_WEBGL2 = """(() => {
   const get = HTMLCanvasElement.prototype.getContext;
@@ -52,12 +61,12 @@ class Wire:
         return self.count(b"explorer.weights")
 
 
-def open_page(browser, url: str, scene: ex.Scene | None = BASE, init_script: str | None = None):
-    """A new context's page at ``url`` showing ``scene`` (None: no link); ``init_script`` runs in
+def open_page(browser, url: str, scene: ex.Scene | None = BASE, init_scripts: Sequence[str] = ()):
+    """A new context's page at ``url`` showing ``scene`` (None: no link); ``init_scripts`` run in
     it before the page's own scripts.  Returns (context, page, wire)."""
     context = browser.new_context(viewport={"width": 1500, "height": 1100})
-    if init_script:
-        context.add_init_script(init_script)
+    for script in init_scripts:
+        context.add_init_script(script)
     page = context.new_page()
     wire = Wire(page)
     link = "" if scene is None else ("&" if "?" in url else "?") + "scene=" + scene_to_url_param(scene)

@@ -1,7 +1,7 @@
 """Colour changes composed in the page, in Chromium: the server sends the views' weights once per
 geometry and then only colours; the page's canvas must show the core's pixels (explorer.web.session.tint,
-static/tint.js, on its WebGL2 path where the browser has one: test_web_compose_paths.py tests both
-paths).  Messages are counted on the page's own websocket; pixels are read back from the canvas and
+static/tint.js; here on its 2D path, the test browser's WebGL2 being SwiftShader's: test_web_compose_paths.py
+tests both paths).  Messages are counted on the page's own websocket; pixels are read back from the canvas and
 from an element screenshot of what the screen shows."""
 
 from __future__ import annotations

@@ -1,15 +1,24 @@
-"""The page's two paths for a colour change, in Chromium: WebGL2 (static/tint_gl.js, drawn here by
-SwiftShader) where the page gets a context, the 2D canvas (static/tint.js) where it does not, where
-the context is lost or a shader does not compile.  Both must show the core's pixels
+"""The page's two paths for a colour change, in Chromium: WebGL2 (static/tint_gl.js) where a GPU draws
+it, the 2D canvas (static/tint.js) where the page gets no WebGL2, where software draws it, where the
+context is lost or a shader does not compile.  Both must show the core's pixels
 (explorer.web.session.present.view_pixels, explorer.export.compose.heatmap) and each other's, within
-one 8-bit level, in every display; the 2D path is forced from outside the page (an init script)."""
+one 8-bit level, in every display.  Each case is made from outside the page, by init scripts: the
+WebGL2 path runs on SwiftShader renamed as a GPU (helpers.compose.AS_IF_GPU)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 from helpers.browser import ALL_PANELS, set_state, settle, shown_scene, state
-from helpers.compose import COMPOSED, NO_WEBGL2, assert_like_core, canvas_pixels, hold_weights, open_page
+from helpers.compose import (
+    AS_IF_GPU,
+    COMPOSED,
+    NO_WEBGL2,
+    assert_like_core,
+    canvas_pixels,
+    hold_weights,
+    open_page,
+)
 
 import explorer as ex
 from explorer.core.scene import DISPLAYS
@@ -43,9 +52,9 @@ BROKEN_SHADERS = """(() => {
 })()"""
 
 
-def ready(browser, server, init_script: str | None = None):
+def ready(browser, server, init_scripts: tuple[str, ...] = ()):
     """A teacher's page on BRIGHT with clipped pixels and |Δ| shown, holding the weights."""
-    context, page, wire = open_page(browser, server.teacher_url, BRIGHT, init_script)
+    context, page, wire = open_page(browser, server.teacher_url, BRIGHT, init_scripts)
     set_state(page, lock="off", show_diff=True, show_clipped=True, view_max=1024)   # setup
     page.evaluate(f"window.trame.state.set('open_panels', {ALL_PANELS})")
     settle(page, lambda scene: scene == BRIGHT)
@@ -74,9 +83,9 @@ def show(page, display: str) -> None:
                            "&& window.explorerTint.last.display === d", arg=[n, display], timeout=30_000)
 
 
-def composed_in_every_display(browser, server, init_script: str | None):
+def composed_in_every_display(browser, server, init_scripts: tuple[str, ...]):
     """The path the page took, the scene, and each display's canvases {display: {view: pixels}}."""
-    context, page, wire = ready(browser, server, init_script)
+    context, page, wire = ready(browser, server, init_scripts)
     try:
         scene, images, shown = brighter(page), wire.images(), {}
         for display in DISPLAYS:
@@ -99,8 +108,8 @@ def core_views(scene: ex.Scene, side: int) -> tuple[dict, np.ndarray]:
 
 
 def test_both_paths_show_the_cores_pixels_and_each_others_in_every_display(browser, explorer_server):
-    gl_path, scene, side, gl = composed_in_every_display(browser, explorer_server, None)
-    cpu_path, cpu_scene, cpu_side, cpu = composed_in_every_display(browser, explorer_server, NO_WEBGL2)
+    gl_path, scene, side, gl = composed_in_every_display(browser, explorer_server, (AS_IF_GPU,))
+    cpu_path, cpu_scene, cpu_side, cpu = composed_in_every_display(browser, explorer_server, (NO_WEBGL2,))
     assert (gl_path, cpu_path) == ("webgl2", "2d")
     assert (cpu_scene, cpu_side) == (scene, side)
     frames, heat = core_views(scene, side)
@@ -125,7 +134,7 @@ def assert_composes_like_core(page) -> None:
 
 
 def test_a_lost_context_leaves_the_2d_canvas_which_shows_the_same_and_says_so_once(browser, explorer_server):
-    context, page, wire = ready(browser, explorer_server, KEEP_CONTEXTS)
+    context, page, wire = ready(browser, explorer_server, (AS_IF_GPU, KEEP_CONTEXTS))
     try:
         assert_composes_like_core(page)
         assert page.evaluate("window.explorerTint.path") == "webgl2"
@@ -142,11 +151,13 @@ def test_a_lost_context_leaves_the_2d_canvas_which_shows_the_same_and_says_so_on
         context.close()
 
 
-@pytest.mark.parametrize(("init_script", "why"),
-                         [(NO_WEBGL2, "no WebGL2"), (BROKEN_SHADERS, "did not compile")])
-def test_without_webgl2_or_with_a_shader_that_fails_the_page_composes_on_the_2d_canvas(
-        browser, explorer_server, init_script, why):
-    context, page, wire = ready(browser, explorer_server, init_script)
+@pytest.mark.parametrize(("init_scripts", "why"),
+                         [((), "drawn on the CPU here"), ((NO_WEBGL2,), "no WebGL2"),
+                          ((AS_IF_GPU, BROKEN_SHADERS), "did not compile")],
+                         ids=["software WebGL2", "no WebGL2", "a broken shader"])
+def test_without_a_gpu_or_webgl2_or_with_a_shader_that_fails_the_page_composes_on_the_2d_canvas(
+        browser, explorer_server, init_scripts, why):
+    context, page, wire = ready(browser, explorer_server, init_scripts)
     try:
         assert page.evaluate("window.explorerTint.path") == "2d"
         assert_composes_like_core(page)

@@ -12,10 +12,11 @@
 // The composed picture is a <canvas> over the view's <img> (pointer events pass through to the
 // img); it is shown while the newest tint is newer than the newest image (`img_seq`).
 //
-// Two paths compute the same pixels: with WebGL2, static/tint_gl.js (the same formulas as shaders;
-// W on the GPU once per geometry, C per change), else — no WebGL2, its context lost, a shader
-// that does not compile — the functions below on the CPU, into a 2D canvas (said once in the
-// console).  `window.explorerTint.path` says which is live: "webgl2" or "2d".
+// Two paths compute the same pixels: on a GPU, static/tint_gl.js (the same formulas as WebGL2
+// shaders; W on the GPU once per geometry, C per change), else — no WebGL2, WebGL2 drawn on the
+// CPU (SwiftShader: slower than these loops), its context lost, a shader that does not compile —
+// the functions below, into a 2D canvas (said once in the console).  `window.explorerTint.path`
+// says which is live: "webgl2" or "2d".
 (function () {
   "use strict";
   const TOPIC = "explorer.weights";

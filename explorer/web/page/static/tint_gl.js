@@ -5,7 +5,8 @@
 // map (explorer/export/compose.py).  The weights W go to the GPU once per geometry (`load`:
 // textures); a colour change uploads only the term colours C (uniforms).  Each picture is drawn
 // in one hidden canvas, which tint.js copies into the view's own canvas (drawImage), so both paths
-// paint the same 2D canvases and tint.js stays the 2D path when this one cannot run.
+// paint the same 2D canvases and tint.js stays the 2D path when this one cannot run or when no GPU
+// draws it (`create` says why not).
 //
 // The textures (texel row y is the frame's row y, top first; only the last pass, into the canvas
 // whose rows GL counts from the bottom, turns it over):
@@ -22,6 +23,9 @@
   const MAX_TERMS = 32;          // C's uniform array: E_a and three terms per light fit many times
   const BLOCK = 8;               // a reduction pass takes the largest of 8 × 8 texels
   const MODES = ["clamp", "srgb", "tonemap", "tonemap-srgb", "exposure"];   // frame.DISPLAYS
+  // WebGL drawn on the CPU (Chromium's SwiftShader, Mesa's llvmpipe, Windows' WARP) is several times
+  // slower here than tint.js's loops over the covered pixels alone: only a GPU is worth it
+  const SOFTWARE = /swiftshader|llvmpipe|softpipe|lavapipe|software|basic render/i;
 
   const VERTEX = `#version 300 es
   void main() {                  // one triangle over the whole viewport, no vertex buffer
@@ -141,6 +145,11 @@
     pixel = vec4(texelFetch(table, ivec2(k, 0), 0).rgb, 1.0);
   }`;
 
+  function rendererName(gl) {    // the driver's name for what draws (the GPU's, or a software one)
+    const info = gl.getExtension("WEBGL_debug_renderer_info");
+    return String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+  }
+
   function program(gl, header, source) {
     const stages = [[gl.VERTEX_SHADER, VERTEX], [gl.FRAGMENT_SHADER, header + source]];
     const p = gl.createProgram();
@@ -205,6 +214,8 @@
     const gl = canvas.getContext("webgl2", { alpha: false, antialias: false, depth: false, stencil: false,
                                              premultipliedAlpha: false, preserveDrawingBuffer: false });
     if (!gl) throw new Error("the page got no WebGL2 context");
+    const renderer = rendererName(gl);
+    if (SOFTWARE.test(renderer)) throw new Error(`WebGL2 is drawn on the CPU here (${renderer})`);
     if (!gl.getExtension("EXT_color_buffer_float")) throw new Error("WebGL2 cannot draw into float textures");
     const header = head(constants);
     const programs = { radiance: program(gl, header, RADIANCE), largest: program(gl, header, LARGEST),
