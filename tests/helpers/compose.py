@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import base64
 import io
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -18,7 +19,7 @@ from PIL import Image
 
 import explorer as ex
 from explorer.io.scenelink import scene_to_url_param
-from helpers.browser import BASE
+from helpers.browser import BASE, in_middle
 
 HELD = "n => window.explorerTint && window.explorerTint.weights >= n"
 COMPOSED = "n => window.explorerTint.composed >= n"
@@ -101,3 +102,22 @@ def assert_like_core(shown: np.ndarray, core: np.ndarray, mask: np.ndarray, what
     close = (np.abs(shown - core.astype(int)) <= 1).all(axis=-1)
     assert close[mask].mean() >= 0.99, (what, close[mask].mean())
     assert not shown[~mask].any(), what
+
+
+def assert_on_screen(page, view: str, image: np.ndarray) -> None:
+    """The screen shows ``image`` where view ``view`` is: visible, at its size, its pixels."""
+    page.evaluate("document.activeElement && document.activeElement.blur()")   # no slider tooltip
+    box = page.locator(f"#view-{view} .view-box")
+    in_middle(box)
+    canvas = page.locator(f"#cv-{view}")
+    assert canvas.is_visible()
+    h, w = image.shape[:2]
+    size = canvas.bounding_box()
+    assert round(size["width"]) == w and round(size["height"]) == h
+    # the screen pixels wholly inside the canvas (its box may start between two: the views' titles)
+    x, y = math.ceil(size["x"]), math.ceil(size["y"])
+    col, row = math.floor(x + 0.5 - size["x"]), math.floor(y + 0.5 - size["y"])   # their first image pixel
+    shot = page.screenshot(clip={"x": x, "y": y, "width": w - col, "height": h - row})
+    shot = np.asarray(Image.open(io.BytesIO(shot)).convert("RGB")).astype(int)
+    part = image[row:, col:]
+    assert shot.shape == part.shape and np.abs(shot - part).mean() < 1.0, (view, np.abs(shot - part).mean())

@@ -7,13 +7,19 @@ from an element screenshot of what the screen shows."""
 from __future__ import annotations
 
 import dataclasses
-import io
 
 import numpy as np
 import pytest
-from helpers.browser import BASE, in_middle, set_state, settle, shown_scene, state
-from helpers.compose import COMPOSED, assert_like_core, canvas_pixels, decoded, hold_weights, open_page
-from PIL import Image
+from helpers.browser import BASE, set_state, settle, shown_scene, state
+from helpers.compose import (
+    COMPOSED,
+    assert_like_core,
+    assert_on_screen,
+    canvas_pixels,
+    decoded,
+    hold_weights,
+    open_page,
+)
 
 import explorer as ex
 from explorer.export.compose import difference, heatmap, nice_scale
@@ -44,21 +50,6 @@ def compose_by_keys(page, key: str, *keys: str, until=None) -> ex.Scene:
     scene = settle(page, until or (lambda s: s.material != BASE.material or s.lights != BASE.lights))
     page.wait_for_function(COMPOSED, arg=n + 1, timeout=10_000)
     return scene
-
-
-def assert_on_screen(page, view: str, image: np.ndarray) -> None:
-    """The screen shows ``image`` where view ``view`` is: visible, at its size, its pixels."""
-    page.evaluate("document.activeElement && document.activeElement.blur()")   # no slider tooltip
-    box = page.locator(f"#view-{view} .view-box")
-    in_middle(box)
-    canvas = page.locator(f"#cv-{view}")
-    assert canvas.is_visible()
-    h, w = image.shape[:2]
-    size = canvas.bounding_box()
-    assert round(size["width"]) == w and round(size["height"]) == h
-    shot = np.asarray(Image.open(io.BytesIO(canvas.screenshot())).convert("RGB")).astype(int)
-    shot = shot[:h, :w]
-    assert shot.shape[:2] == (h, w) and np.abs(shot - image).mean() < 1.0, (view, np.abs(shot - image).mean())
 
 
 def test_a_colour_slider_repaints_both_views_in_the_page_and_no_image_comes(teacher):

@@ -15,6 +15,7 @@ from helpers.compose import (
     COMPOSED,
     NO_WEBGL2,
     assert_like_core,
+    assert_on_screen,
     canvas_pixels,
     hold_weights,
     open_page,
@@ -138,6 +139,8 @@ def test_a_lost_context_leaves_the_2d_canvas_which_shows_the_same_and_says_so_on
     try:
         assert_composes_like_core(page)
         assert page.evaluate("window.explorerTint.path") == "webgl2"
+        for view in ("a", "diff"):                                     # the GPU's pictures, on the screen
+            assert_on_screen(page, view, canvas_pixels(page, view))
         before = canvas_pixels(page, "a")
         n = page.evaluate("window.explorerTint.composed")
         page.evaluate("window.testContexts[0].getExtension('WEBGL_lose_context').loseContext()")
