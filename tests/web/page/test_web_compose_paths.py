@@ -66,10 +66,10 @@ def ready(browser, server, init_scripts: tuple[str, ...] = ()):
 
 def brighter(page) -> ex.Scene:
     """One step up of light 1's intensity by the keyboard, composed in the page: the scene shown."""
-    n = page.evaluate("window.explorerTint.composed")
+    n, before = page.evaluate("window.explorerTint.composed"), shown_scene(page).lights[0].intensity
     page.locator("#ctl-l0_intensity [role=slider]").focus()
     page.keyboard.press("ArrowRight")
-    settle(page, lambda s: s.lights[0].intensity > BRIGHT.lights[0].intensity)
+    settle(page, lambda s: s.lights[0].intensity > before)
     page.wait_for_function(COMPOSED, arg=n + 1, timeout=30_000)
     page.evaluate("document.activeElement && document.activeElement.blur()")
     return shown_scene(page)
