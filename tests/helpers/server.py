@@ -31,9 +31,9 @@ from pathlib import Path
 #: chromium``, e.g. on macOS or Ubuntu, whose chromium is a snap).
 CHROMIUM = os.environ.get("EXPLORER_CHROMIUM") or (
     "/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
-#: WebGL2 (the page's composition on the GPU, static/tint_gl.js) is drawn by SwiftShader, on the CPU:
-#: ``--use-angle=swiftshader --enable-unsafe-swiftshader`` ask for it rather than leave it to Chromium's
-#: fallback for a machine without a GPU.
+#: WebGL2 here is SwiftShader's, drawn on the CPU: ``--use-angle=swiftshader --enable-unsafe-swiftshader``
+#: ask for it rather than leave it to Chromium's fallback for a machine without a GPU.  The page composes
+#: on its 2D path there; tests/helpers/compose.py's AS_IF_GPU runs its WebGL2 path (static/tint_gl.js) on it.
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",
                  "--no-first-run", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
