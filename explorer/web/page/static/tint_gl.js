@@ -1,4 +1,4 @@
-// Lighting Explorer: the colour changes of static/tint.js composed with WebGL2, where the page has it.
+// Lighting Explorer: the colour changes of static/tint.js composed with WebGL2, on a GPU.
 //
 // The same maths as tint.js, written as shaders: E = Σ_t W_t·C_t per pixel, the display mapping
 // of Frame.to_uint8 (explorer/renderer/frame.py), the magenta of clipped pixels and the |Δ| heat
@@ -45,7 +45,7 @@
   #define SRGB_GAMMA ${c.SRGB.gamma.toFixed(6)}
   #define SRGB_OFFSET ${c.SRGB.offset.toFixed(6)}
   ${MODES.map((m, i) => `#define ${m.replace("-", "_").toUpperCase()} ${i}`).join("\n")}
-  ivec2 below(sampler2D image) {  // this fragment's frame pixel (col, row), row 0 at the top
+  ivec2 framePixel(sampler2D image) {   // this fragment's frame pixel (col, row), row 0 at the top
     return ivec2(int(gl_FragCoord.x), textureSize(image, 0).y - 1 - int(gl_FragCoord.y));
   }
   `;
@@ -104,7 +104,7 @@
     return clampCode(x);
   }
   void main() {
-    vec3 e = texelFetch(E, below(E), 0).rgb;
+    vec3 e = texelFetch(E, framePixel(E), 0).rgb;
     // W = max(1, the largest covered value) (frame.white_point), or exposure's fixed W = 4
     float w = mode == EXPOSURE ? EXPOSURE_WHITE : max(1.0, texelFetch(white, ivec2(0), 0).r);
     vec3 c = mark && any(greaterThan(e, vec3(1.0))) ? clip
@@ -138,7 +138,7 @@
     return 10.0 * power;
   }
   void main() {                  // |Δ| through the colour table, the background black (tint.js heat)
-    ivec2 p = below(D);
+    ivec2 p = framePixel(D);
     if (texelFetch(index, p, 0).r < 0) { pixel = vec4(0.0, 0.0, 0.0, 1.0); return; }
     float top = niceScale(texelFetch(largest, ivec2(0), 0).r);
     int k = int(clamp(floor(texelFetch(D, p, 0).r / top * 255.0 + 0.5), 0.0, 255.0));
